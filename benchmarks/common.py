@@ -1,0 +1,49 @@
+"""Shared helpers of the benchmarks: machine description and timing."""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import time
+from datetime import datetime, timezone
+
+import numpy as np
+import scipy
+
+
+def machine() -> str:
+    """One line naming the machine and the versions that matter for timings."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    memory = ""
+    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+        memory = f", {os.sysconf('SC_PHYS_PAGES') * os.sysconf('SC_PAGE_SIZE') / 2**30:.0f} GiB"
+    return (f"{cpu}, {os.cpu_count()} cores{memory}; {platform.system()} {platform.release()}; "
+            f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+
+
+def header(title: str) -> str:
+    return "\n".join([
+        f"== {title}",
+        f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}",
+        f"machine: {machine()}",
+        f"date:    {datetime.now(timezone.utc).isoformat(timespec='seconds')}",
+    ])
+
+
+def best_time(function, repeats: int) -> float:
+    """Smallest wall time of ``repeats`` calls, in seconds (the least disturbed run)."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - start)
+    return best

@@ -1,0 +1,88 @@
+"""The ``bridges`` command line.
+
+    bridges --version
+    bridges info FILE [--tol TOL] [--margin M]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+import bridges
+
+DEFAULT_INFO_TOL = 0.01
+
+
+def _info(args: argparse.Namespace) -> int:
+    packing = bridges.load(args.file)
+    n = len(packing)
+    print(f"file           {args.file}")
+    print(f"grains         {n}  (fixed: {int(packing.fixed.sum())})")
+    if n:
+        radii = packing.radii
+        print(f"radius         mean {radii.mean():.6g}, min {radii.min():.6g}, "
+              f"max {radii.max():.6g}")
+    print(f"box            {'none (not periodic)' if packing.box is None else packing.box}")
+    print(f"floor          {'none' if packing.floor is None else packing.floor}")
+    if n == 0:
+        return 0
+    try:
+        fraction = f"{packing.packing_fraction(margin=args.margin):.4f}"
+    except ValueError as error:
+        fraction = f"n/a ({error})"
+    print(f"phi            {fraction}  (bulk region, margin {args.margin} mean diameters)")
+    coordination = packing.coordination(tol=args.tol)
+    print(f"coordination   mean {coordination.mean():.3f} at tol {args.tol} "
+          f"(gap < tol * (r_i + r_j)); grains with < 3 contacts: "
+          f"{int(np.sum(coordination < 3))}")
+    try:
+        lo, hi = packing.analysis_region(args.margin)
+        inner = np.all((packing.centres > lo) & (packing.centres < hi), axis=1)
+        if inner.any():
+            print(f"               mean {coordination[inner].mean():.3f} over the "
+                  f"{int(inner.sum())} grains inside the bulk region")
+    except ValueError:
+        pass
+    overlaps = packing.overlaps()
+    print(f"overlaps       {len(overlaps.pairs)} pairs, {len(overlaps.floor_grains)} into the "
+          f"floor; deepest {overlaps.max_depth:.3g}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``bridges`` command."""
+    parser = argparse.ArgumentParser(
+        prog="bridges",
+        description="Find and measure bridges in 3D granular packings.",
+    )
+    parser.add_argument("--version", action="version", version=f"bridges {bridges.__version__}")
+    verbs = parser.add_subparsers(dest="verb", metavar="COMMAND")
+    info = verbs.add_parser("info", help="summary of a packing file (.npz or .csv)")
+    info.add_argument("file", help="packing file, .npz or .csv (x, y, z, r)")
+    info.add_argument("--tol", type=float, default=DEFAULT_INFO_TOL,
+                      help=f"relative contact gap tolerance (default {DEFAULT_INFO_TOL})")
+    info.add_argument("--margin", type=float, default=3.0,
+                      help="bulk region margin in mean diameters for phi (default 3)")
+    info.set_defaults(run=_info)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``bridges`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.verb is None:
+        parser.print_help()
+        return 2
+    try:
+        return args.run(args)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"bridges: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,517 @@
+"""The Packing model: sphere centres and radii, lateral periodicity, floor, fixed base grains.
+
+A :class:`Packing` is the plain-data hand-off between every stage of the pipeline
+(simulation, segmentation, user files -> contacts -> supports -> bridges). It is validated
+once, on construction, so that later stages can trust its arrays.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from bridges._geometry import sphere_box_volume
+from bridges._io import atomic_write
+
+__all__ = ["Overlaps", "Packing", "load"]
+
+_NPZ_FORMAT = "bridges-packing-1"
+_CSV_META_PREFIX = "# bridges:"
+
+
+class Overlaps(NamedTuple):
+    """Overlapping grains of a packing (see :meth:`Packing.overlaps`).
+
+    Attributes
+    ----------
+    pairs : ndarray of int, shape (K, 2)
+        Overlapping grain pairs ``i < j``, sorted.
+    depth : ndarray of float, shape (K,)
+        Overlap depth ``r_i + r_j - |x_i - x_j|`` (minimum image), in length units.
+    floor_grains : ndarray of int, shape (F,)
+        Grains reaching below the floor (empty when the packing has no floor).
+    floor_depth : ndarray of float, shape (F,)
+        How far each of those reaches below the floor, ``floor - (z_i - r_i)``.
+    """
+
+    pairs: np.ndarray
+    depth: np.ndarray
+    floor_grains: np.ndarray
+    floor_depth: np.ndarray
+
+    def __len__(self) -> int:  # number of overlapping contacts of any kind
+        return len(self.depth) + len(self.floor_depth)
+
+    @property
+    def max_depth(self) -> float:
+        """Largest overlap depth of any kind, 0.0 when there is none."""
+        depths = np.concatenate([self.depth, self.floor_depth])
+        return float(depths.max()) if len(depths) else 0.0
+
+
+def _finite_float(value, name: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not np.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {number}")
+    return number
+
+
+def _first_bad(mask: np.ndarray) -> int:
+    """Index of the first grain flagged in a (N,) or (N, k) boolean mask."""
+    rows = np.flatnonzero(mask.reshape(len(mask), -1).any(axis=1))
+    return int(rows[0])
+
+
+class Packing:
+    """Spheres in 3D, with optional lateral periodicity, floor and fixed base grains.
+
+    Parameters
+    ----------
+    centres : array_like, shape (N, 3)
+        Sphere centres ``(x, y, z)``, z pointing up (against gravity).
+    radii : array_like, shape (N,) or scalar
+        Sphere radii, strictly positive; a scalar is used for every grain.
+    box : (float, float) or None, optional
+        Lateral box lengths ``(Lx, Ly)``: the packing is periodic in x and y, and centres are
+        wrapped into ``[0, Lx) x [0, Ly)``. ``None`` (default) means no periodicity, as for
+        measured data.
+    floor : float or None, optional
+        Height of a flat hard floor, or ``None`` (default) for none.
+    fixed : array_like of bool, shape (N,), optional
+        Grains held fixed (a simulation's hard base). Default: none fixed.
+
+    Raises
+    ------
+    ValueError
+        On NaN or infinite coordinates or radii, non-positive radii, wrong shapes, length
+        mismatches, a non-positive or non-finite box, a non-finite floor, or a non-boolean
+        ``fixed``. The message names the problem and the first offending grain.
+
+    Notes
+    -----
+    Overlaps are allowed, since measured packings overlap by their coordinate error; see
+    :meth:`overlaps`. The arrays are copied and made read-only, so a Packing never changes
+    after validation.
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> p = br.Packing([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]], 0.5, box=(4.0, 4.0), floor=0.0)
+    >>> len(p), p.box
+    (2, (4.0, 4.0))
+    """
+
+    def __init__(self, centres, radii, box=None, floor=None, fixed=None):
+        try:
+            centres = np.array(centres, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"centres must be an (N, 3) array of real numbers: {error}") from None
+        if centres.ndim == 1 and centres.size == 0:
+            centres = centres.reshape(0, 3)
+        if centres.ndim != 2 or centres.shape[1] != 3:
+            raise ValueError(f"centres must have shape (N, 3), got {centres.shape}")
+        n = len(centres)
+        bad = ~np.isfinite(centres)
+        if bad.any():
+            raise ValueError(f"centres contain NaN or inf (first at grain {_first_bad(bad)})")
+
+        try:
+            radii = np.array(radii, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"radii must be real numbers: {error}") from None
+        if radii.ndim == 0:
+            radii = np.full(n, float(radii))
+        if radii.ndim != 1:
+            raise ValueError(f"radii must have shape (N,), got {radii.shape}")
+        if len(radii) != n:
+            raise ValueError(f"radii has length {len(radii)} but centres has {n} grains")
+        if (~np.isfinite(radii)).any():
+            raise ValueError(
+                f"radii contain NaN or inf (first at grain {_first_bad(~np.isfinite(radii))})"
+            )
+        if (radii <= 0).any():
+            first = _first_bad(radii <= 0)
+            raise ValueError(
+                f"radii must be positive (grain {first} has radius {radii[first]})"
+            )
+
+        if box is not None:
+            try:
+                box_array = np.array(box, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"box must be (Lx, Ly) or None, got {box!r}") from None
+            if box_array.shape != (2,):
+                raise ValueError(f"box must be (Lx, Ly) or None, got shape {box_array.shape}")
+            if not np.all(np.isfinite(box_array)) or np.any(box_array <= 0):
+                raise ValueError(f"box lengths must be positive and finite, got {tuple(box)}")
+            box = (float(box_array[0]), float(box_array[1]))
+            for axis, length in enumerate(box):
+                wrapped = np.mod(centres[:, axis], length)
+                # np.mod of a tiny negative number rounds up to exactly `length`.
+                wrapped[wrapped >= length] = 0.0
+                centres[:, axis] = wrapped
+
+        if floor is not None:
+            floor = _finite_float(floor, "floor")
+
+        if fixed is None:
+            fixed = np.zeros(n, dtype=bool)
+        else:
+            fixed_in = np.asarray(fixed)
+            if fixed_in.shape != (n,):
+                raise ValueError(f"fixed must have shape ({n},), got {fixed_in.shape}")
+            if fixed_in.dtype != bool:
+                if fixed_in.dtype.kind not in "iuf" or not np.isin(fixed_in, (0, 1)).all():
+                    raise ValueError("fixed must be boolean (or 0/1)")
+            fixed = fixed_in.astype(bool)
+
+        for array in (centres, radii, fixed):
+            array.setflags(write=False)
+        self._centres, self._radii, self._fixed = centres, radii, fixed
+        self._box, self._floor = box, floor
+
+    # ----------------------------------------------------------------- fields
+    @property
+    def centres(self) -> np.ndarray:
+        """Sphere centres, (N, 3) float64, read-only; wrapped into the box when periodic."""
+        return self._centres
+
+    @property
+    def radii(self) -> np.ndarray:
+        """Sphere radii, (N,) float64, read-only."""
+        return self._radii
+
+    @property
+    def box(self) -> tuple[float, float] | None:
+        """Lateral periodic box ``(Lx, Ly)``, or ``None``."""
+        return self._box
+
+    @property
+    def floor(self) -> float | None:
+        """Floor height, or ``None``."""
+        return self._floor
+
+    @property
+    def fixed(self) -> np.ndarray:
+        """Fixed (base) grains, (N,) bool, read-only."""
+        return self._fixed
+
+    def __len__(self) -> int:
+        return len(self._radii)
+
+    def __repr__(self) -> str:
+        return (
+            f"Packing(n={len(self)}, box={self._box}, floor={self._floor}, "
+            f"fixed={int(self._fixed.sum())})"
+        )
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Packing):
+            return NotImplemented
+        return (
+            self._box == other._box
+            and self._floor == other._floor
+            and np.array_equal(self._centres, other._centres)
+            and np.array_equal(self._radii, other._radii)
+            and np.array_equal(self._fixed, other._fixed)
+        )
+
+    __hash__ = None  # equal by value; hashing whole arrays would be costly and is never needed
+
+    # ------------------------------------------------------- derived quantities
+    def overlaps(self) -> Overlaps:
+        """Report overlapping pairs and grains reaching below the floor.
+
+        Returns
+        -------
+        Overlaps
+            Pairs with ``|x_i - x_j| < r_i + r_j`` (minimum image where periodic), their
+            depths, and grains with ``z_i - r_i < floor``.
+        """
+        from bridges.contacts import contacts, pair_distances
+
+        pairs = contacts(self, tol=0.0)
+        depth = self._radii[pairs].sum(axis=1) - pair_distances(self, pairs)
+        bottoms = self._centres[:, 2] - self._radii
+        if self._floor is None:
+            floor_grains = np.empty(0, dtype=np.int64)
+        else:
+            floor_grains = np.flatnonzero(bottoms < self._floor)
+        floor_depth = (self._floor or 0.0) - bottoms[floor_grains]
+        return Overlaps(pairs, depth, floor_grains, floor_depth)
+
+    def coordination(self, tol: float, include_floor: bool = True) -> np.ndarray:
+        """Number of contacts of each grain at gap tolerance ``tol``.
+
+        Parameters
+        ----------
+        tol : float
+            Relative gap tolerance, as in :func:`bridges.contacts`.
+        include_floor : bool, optional
+            Count a floor contact (see :func:`bridges.touches_floor`) as one contact.
+
+        Returns
+        -------
+        ndarray of int, shape (N,)
+        """
+        from bridges.contacts import contacts, touches_floor
+
+        pairs = contacts(self, tol=tol)
+        counts = np.bincount(pairs.ravel(), minlength=len(self))
+        if include_floor and self._floor is not None:
+            counts = counts + touches_floor(self, tol=tol)
+        return counts
+
+    def analysis_region(self, margin: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+        """Box ``(lo, hi)`` away from the boundaries, used for bulk averages.
+
+        Vertically the region runs from ``margin`` mean diameters above the base (the floor,
+        or the lowest grain bottom when there is none) to ``margin`` mean diameters below the
+        free surface, taken as the top of the highest grain. Laterally it is the whole box
+        when periodic, otherwise the grains' bounding box shrunk by ``margin`` diameters.
+
+        Raises
+        ------
+        ValueError
+            If the packing is empty or the margin leaves no region.
+        """
+        margin = _finite_float(margin, "margin")
+        if margin < 0:
+            raise ValueError(f"margin must be non-negative, got {margin}")
+        if len(self) == 0:
+            raise ValueError("an empty packing has no analysis region")
+        width = margin * 2.0 * float(self._radii.mean())
+        bottoms = self._centres - self._radii[:, None]
+        tops = self._centres + self._radii[:, None]
+        lo = bottoms.min(axis=0) + width
+        hi = tops.max(axis=0) - width
+        if self._floor is not None:
+            lo[2] = self._floor + width
+        if self._box is not None:
+            lo[:2] = -np.inf
+            hi[:2] = np.inf
+        if np.any(hi <= lo):
+            raise ValueError(
+                f"margin {margin} (in mean diameters) leaves no analysis region: "
+                f"lo={lo.tolist()}, hi={hi.tolist()}"
+            )
+        return lo, hi
+
+    def packing_fraction(self, margin: float = 3.0, region=None) -> float:
+        """Solid volume fraction of a bulk region.
+
+        Parameters
+        ----------
+        margin : float, optional
+            Distance from base, free surface and (non-periodic) side walls, in mean grain
+            diameters; see :meth:`analysis_region`. Default 3.
+        region : (lo, hi) pair of 3-vectors, optional
+            An explicit box instead; in a periodic packing its x and y bounds are ignored and
+            the whole lateral box is used.
+
+        Returns
+        -------
+        float
+            Exact sphere volume inside the region (grains cut by its faces count only their
+            inner part) divided by the region volume. Overlaps are counted twice.
+        """
+        if region is None:
+            lo, hi = self.analysis_region(margin)
+        else:
+            lo, hi = (np.array(bound, dtype=float) for bound in region)
+            if lo.shape != (3,) or hi.shape != (3,):
+                raise ValueError("region must be two 3-vectors (lo, hi)")
+            if self._box is not None:
+                lo[:2], hi[:2] = -np.inf, np.inf
+            if np.any(np.isnan(lo) | np.isnan(hi)) or np.any(hi <= lo):
+                raise ValueError(f"region is empty: lo={lo.tolist()}, hi={hi.tolist()}")
+        if self._box is None:
+            if not np.all(np.isfinite(np.concatenate([lo, hi]))):
+                raise ValueError("a non-periodic packing needs finite region bounds")
+            area = (hi[0] - lo[0]) * (hi[1] - lo[1])
+        else:
+            area = self._box[0] * self._box[1]
+        # In a periodic packing a grain cut by a side of the box is completed by its image,
+        # so only the vertical bounds clip volumes.
+        solid = sphere_box_volume(self._centres, self._radii, lo, hi).sum()
+        return float(solid / (area * (hi[2] - lo[2])))
+
+    # ----------------------------------------------------------------------- I/O
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the packing to ``.npz`` (every field, lossless) or ``.csv``.
+
+        The CSV holds columns ``x, y, z, r`` (and ``fixed`` when any grain is fixed) written
+        with 17 significant digits, so float64 values survive a round trip; box and floor go
+        in a ``# bridges:`` comment line. The write is atomic: on error no file is left.
+
+        Raises
+        ------
+        ValueError
+            If the suffix is neither ``.npz`` nor ``.csv``.
+        """
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".npz":
+            with atomic_write(path, "wb") as handle:
+                np.savez(
+                    handle,
+                    format=np.array(_NPZ_FORMAT),
+                    centres=self._centres,
+                    radii=self._radii,
+                    box=np.array(self._box if self._box is not None else [], dtype=float),
+                    floor=np.array([] if self._floor is None else [self._floor], dtype=float),
+                    fixed=self._fixed,
+                )
+        elif suffix == ".csv":
+            text = io.StringIO()
+            box = "none" if self._box is None else f"{self._box[0]!r},{self._box[1]!r}"
+            floor = "none" if self._floor is None else repr(self._floor)
+            text.write(f"{_CSV_META_PREFIX} box={box} floor={floor}\n")
+            columns = [self._centres, self._radii[:, None]]
+            header = "x,y,z,r"
+            if self._fixed.any():
+                columns.append(self._fixed[:, None].astype(float))
+                header += ",fixed"
+            text.write(header + "\n")
+            if len(self):
+                np.savetxt(text, np.hstack(columns), delimiter=",", fmt="%.17g")
+            with atomic_write(path, "w") as handle:
+                handle.write(text.getvalue())
+        else:
+            raise ValueError(f"unsupported file type {path.suffix!r}: use .npz or .csv")
+
+
+def load(path: str | os.PathLike) -> Packing:
+    """Read a packing from ``.npz`` or ``.csv``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An ``.npz`` written by :meth:`Packing.save` (keys ``centres``, ``radii`` and optional
+        ``box``, ``floor``, ``fixed``; never unpickled), or a ``.csv``. A CSV may start with
+        ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z`` line sets box and floor. Its
+        first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
+        or ``d``/``diameter`` (plus an optional ``fixed``; other columns are ignored), or
+        already data, then read as ``x, y, z, r``. Commas or whitespace separate fields.
+
+    Returns
+    -------
+    Packing
+
+    Raises
+    ------
+    ValueError
+        For an unknown suffix, missing fields or columns, unparsable numbers, or any value
+        :class:`Packing` rejects; the message names the file.
+    FileNotFoundError
+        If the file does not exist.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".npz", ".csv"):
+        raise ValueError(f"unsupported file type {path.suffix!r} for {path}: use .npz or .csv")
+    if not path.is_file():
+        raise FileNotFoundError(f"no such file: {path}")
+    try:
+        return _load_npz(path) if suffix == ".npz" else _load_csv(path)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+
+
+def _load_npz(path: Path) -> Packing:
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"
+        raise ValueError(f"not a readable .npz archive ({error})") from None
+    with archive:
+        missing = {"centres", "radii"} - set(archive.files)
+        if missing:
+            raise ValueError(
+                f"missing arrays {sorted(missing)} (found {sorted(archive.files)})"
+            )
+        try:
+            fields = {name: archive[name] for name in archive.files}
+        except ValueError as error:  # object arrays would need pickle
+            raise ValueError(f"unreadable array ({error})") from None
+    box = fields.get("box", np.array([]))
+    floor = fields.get("floor", np.array([]))
+    if np.size(floor) > 1:
+        raise ValueError(f"floor must hold at most one value, got {np.size(floor)}")
+    return Packing(
+        fields["centres"],
+        fields["radii"],
+        box=None if np.size(box) == 0 else box,
+        floor=None if np.size(floor) == 0 else np.ravel(floor)[0],
+        fixed=fields.get("fixed"),
+    )
+
+
+def _parse_meta(line: str) -> dict:
+    meta = {}
+    for token in line[len(_CSV_META_PREFIX) :].split():
+        key, _, value = token.partition("=")
+        if key not in ("box", "floor"):
+            continue
+        if value.lower() == "none":
+            meta[key] = None
+        else:
+            try:
+                numbers = [float(part) for part in value.split(",")]
+            except ValueError:
+                raise ValueError(f"cannot read {key}={value!r} in the metadata line") from None
+            meta[key] = numbers if key == "box" else numbers[0]
+    return meta
+
+
+def _load_csv(path: Path) -> Packing:
+    meta, lines = {}, []
+    with open(path, encoding="utf-8") as handle:
+        for line in handle:
+            stripped = line.strip()
+            if stripped.startswith(_CSV_META_PREFIX):
+                meta.update(_parse_meta(stripped))
+            elif stripped and not stripped.startswith("#"):
+                lines.append(stripped)
+    if not lines:
+        raise ValueError("no header and no data")
+    delimiter = "," if "," in lines[0] else None
+    first = lines[0].split(delimiter)
+    try:
+        [float(token) for token in first]
+        names = ["x", "y", "z", "r"]
+    except ValueError:
+        names = [token.strip().lower() for token in first]
+        lines = lines[1:]
+    if lines:
+        try:
+            table = np.loadtxt(lines, delimiter=delimiter, ndmin=2, dtype=np.float64)
+        except ValueError as error:
+            raise ValueError(f"cannot read the data rows ({error})") from None
+    else:
+        table = np.empty((0, len(names)))
+    if table.shape[1] != len(names):
+        raise ValueError(f"rows have {table.shape[1]} columns, header names {len(names)}")
+    column = {name: table[:, k] for k, name in enumerate(names)}
+    if not {"x", "y", "z"} <= column.keys():
+        raise ValueError(f"columns x, y, z are required (found {names})")
+    if "r" in column or "radius" in column:
+        radii = column.get("r", column.get("radius"))
+    elif "d" in column or "diameter" in column:
+        radii = 0.5 * column.get("d", column.get("diameter"))
+    else:
+        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
+                         f"(found {names})")
+    return Packing(
+        np.column_stack([column["x"], column["y"], column["z"]]),
+        radii,
+        box=meta.get("box"),
+        floor=meta.get("floor"),
+        fixed=column.get("fixed"),
+    )
