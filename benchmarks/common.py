@@ -6,7 +6,7 @@ import os
 import platform
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 import scipy
@@ -26,8 +26,10 @@ def machine() -> str:
     memory = ""
     if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         memory = f", {os.sysconf('SC_PHYS_PAGES') * os.sysconf('SC_PAGE_SIZE') / 2**30:.0f} GiB"
-    return (f"{cpu}, {os.cpu_count()} cores{memory}; {platform.system()} {platform.release()}; "
-            f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+    system = f"{platform.system()} {platform.release()}"
+    versions = (f"Python {platform.python_version()}, numpy {np.__version__}, "
+                f"scipy {scipy.__version__}")
+    return f"{cpu}, {os.cpu_count()} cores{memory}; {system}; {versions}"
 
 
 def header(title: str) -> str:
@@ -35,7 +37,7 @@ def header(title: str) -> str:
         f"== {title}",
         f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}",
         f"machine: {machine()}",
-        f"date:    {datetime.now(timezone.utc).isoformat(timespec='seconds')}",
+        f"date:    {datetime.now(UTC).isoformat(timespec='seconds')}",
     ])
 
 

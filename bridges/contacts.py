@@ -51,9 +51,20 @@ def pair_distances(packing: Packing, pairs: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray of float, shape (M,)
+
+    Raises
+    ------
+    ValueError
+        If ``pairs`` is not an (M, 2) array of grain indices of this packing.
     """
     _check_packing(packing)
-    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    pairs = np.asarray(pairs)
+    if pairs.size == 0:
+        pairs = pairs.reshape(0, 2)
+    if pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.dtype.kind not in "iu":
+        raise ValueError(f"pairs must be an (M, 2) integer array, got {pairs.dtype} {pairs.shape}")
+    if len(pairs) and (pairs.min() < 0 or pairs.max() >= len(packing)):
+        raise ValueError(f"pairs hold grain indices outside 0..{len(packing) - 1}")
     delta = minimum_image(packing.centres[pairs[:, 0]] - packing.centres[pairs[:, 1]], packing.box)
     return np.sqrt(np.einsum("ij,ij->i", delta, delta))
 

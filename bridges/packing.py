@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import io
 import os
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
@@ -23,8 +23,12 @@ _NPZ_FORMAT = "bridges-packing-1"
 _CSV_META_PREFIX = "# bridges:"
 
 
-class Overlaps(NamedTuple):
+@dataclass(frozen=True)
+class Overlaps:
     """Overlapping grains of a packing (see :meth:`Packing.overlaps`).
+
+    ``len(overlaps)`` counts overlaps of both kinds, so ``bool(overlaps)`` says whether there
+    are any.
 
     Attributes
     ----------
@@ -43,7 +47,7 @@ class Overlaps(NamedTuple):
     floor_grains: np.ndarray
     floor_depth: np.ndarray
 
-    def __len__(self) -> int:  # number of overlapping contacts of any kind
+    def __len__(self) -> int:
         return len(self.depth) + len(self.floor_depth)
 
     @property
@@ -430,6 +434,8 @@ def _load_npz(path: Path) -> Packing:
         archive = np.load(path, allow_pickle=False)
     except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"
         raise ValueError(f"not a readable .npz archive ({error})") from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise ValueError("holds a single array (.npy), not an .npz archive of named arrays")
     with archive:
         missing = {"centres", "radii"} - set(archive.files)
         if missing:

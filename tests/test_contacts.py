@@ -2,7 +2,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import bridges as br
@@ -69,15 +69,7 @@ def test_output_is_sorted_int64_with_i_below_j(rng):
     assert np.all(np.diff(pairs[:, 0] * len(centres) + pairs[:, 1]) > 0)
 
 
-@given(
-    n=st.integers(0, 30),
-    seed=st.integers(0, 2**32 - 1),
-    periodic=st.booleans(),
-    polydispersity=st.floats(0.0, 0.9),
-    tol=st.floats(0.0, 0.3),
-    length=st.floats(2.5, 6.0),
-)
-def test_contacts_match_brute_force(n, seed, periodic, polydispersity, tol, length):
+def check_against_brute_force(n, seed, periodic, polydispersity, tol, length):
     generator = np.random.default_rng(seed)
     radii = 0.5 * (1.0 - polydispersity * generator.random(n))
     centres = generator.uniform(-1.0, length + 1.0, (n, 3))
@@ -87,6 +79,28 @@ def test_contacts_match_brute_force(n, seed, periodic, polydispersity, tol, leng
     found, undecided = brute_force_contacts(p.centres, p.radii, box, tol, margin=1e-9)
     got = as_set(br.contacts(p, tol=tol))
     assert got - undecided == found
+
+
+random_packings = dict(
+    n=st.integers(0, 30),
+    seed=st.integers(0, 2**32 - 1),
+    periodic=st.booleans(),
+    polydispersity=st.floats(0.0, 0.9),
+    tol=st.floats(0.0, 0.3),
+    length=st.floats(2.5, 6.0),
+)
+
+
+@given(**random_packings)
+def test_contacts_match_brute_force(**case):
+    check_against_brute_force(**case)
+
+
+@pytest.mark.slow
+@settings(max_examples=2000)
+@given(**dict(random_packings, n=st.integers(0, 120), length=st.floats(2.05, 12.0)))
+def test_contacts_match_brute_force_many_examples(**case):
+    check_against_brute_force(**case)
 
 
 def test_contacts_of_a_dense_periodic_packing_match_brute_force(rng):
@@ -128,7 +142,7 @@ def test_box_too_small_for_the_minimum_image():
 
 
 def test_not_a_packing():
-    with pytest.raises(TypeError, match="expected a bridges.Packing"):
+    with pytest.raises(TypeError, match=r"expected a bridges\.Packing"):
         br.contacts(np.zeros((3, 3)), tol=0.1)
 
 
@@ -148,5 +162,18 @@ def test_finney_coordination_matches_its_provenance_note(finney, tol, mean_coord
 
 def test_finney_contact_counts_regression(finney, data_regression):
     data_regression.check(
-        {f"tol_{tol}": int(len(br.contacts(finney, tol=tol))) for tol in (0.0, 0.005, 0.02, 0.05)}
+        {f"tol_{tol}": len(br.contacts(finney, tol=tol)) for tol in (0.0, 0.005, 0.02, 0.05)}
     )
+
+
+def test_pair_distances_minimum_image_and_bad_pairs():
+    p = br.Packing([[0.2, 0.0, 0.0], [9.7, 0.0, 0.0], [5.0, 0.0, 3.0]], 0.5, box=(10.0, 10.0))
+    np.testing.assert_allclose(br.pair_distances(p, [[0, 1], [0, 2]]),
+                               [0.5, np.hypot(4.8, 3.0)])
+    assert br.pair_distances(p, np.empty((0, 2), dtype=int)).shape == (0,)
+    with pytest.raises(ValueError, match=r"outside 0\.\.2"):
+        br.pair_distances(p, [[0, 3]])
+    with pytest.raises(ValueError, match=r"\(M, 2\) integer array"):
+        br.pair_distances(p, [[0.0, 1.0]])
+    with pytest.raises(ValueError, match=r"\(M, 2\) integer array"):
+        br.pair_distances(p, [0, 1, 2])

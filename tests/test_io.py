@@ -84,7 +84,7 @@ def test_npz_missing_fields_and_garbage(tmp_path):
     with pytest.raises(ValueError, match=r"missing arrays \['radii'\]"):
         br.load(tmp_path / "partial.npz")
     (tmp_path / "garbage.npz").write_bytes(b"not a zip file")
-    with pytest.raises(ValueError, match="not a readable .npz"):
+    with pytest.raises(ValueError, match=r"not a readable \.npz"):
         br.load(tmp_path / "garbage.npz")
 
 
@@ -129,3 +129,11 @@ def test_written_file_has_ordinary_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_npy_is_not_an_npz(tmp_path):
+    path = tmp_path / "array.npz"
+    with open(path, "wb") as handle:
+        np.save(handle, np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"not an \.npz archive"):
+        br.load(path)

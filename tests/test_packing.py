@@ -10,11 +10,15 @@ def _grid(n_side=3, spacing=1.0, radius=0.5):
 
 
 # ------------------------------------------------------------------ validation
+ONE = dict(centres=np.zeros((1, 3)), radii=[1])
+TWO = dict(centres=np.zeros((2, 3)), radii=[1, 1])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
         (dict(centres=[[0, 0, np.nan]], radii=[1]), "NaN or inf"),
-        (dict(centres=[[0, 0, 0], [np.inf, 0, 0]], radii=[1, 1]), r"NaN or inf \(first at grain 1\)"),
+        (dict(TWO, centres=[[0, 0, 0], [np.inf, 0, 0]]), r"NaN or inf \(first at grain 1\)"),
         (dict(centres=[[0, 0, 0]], radii=[np.nan]), "radii contain NaN"),
         (dict(centres=[[0, 0, 0]], radii=[0.0]), "radii must be positive"),
         (dict(centres=[[0, 0, 0], [1, 1, 1]], radii=[1.0, -0.5]), r"positive \(grain 1"),
@@ -25,15 +29,15 @@ def _grid(n_side=3, spacing=1.0, radius=0.5):
         (dict(centres=[["a", 0, 0]], radii=[1]), "real numbers"),
         (dict(centres=np.zeros((3, 3)), radii=[1, 1]), "radii has length 2 but centres has 3"),
         (dict(centres=np.zeros((2, 3)), radii=np.ones((2, 1))), r"radii must have shape \(N,\)"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], box=(10.0, 0.0)), "box lengths must be positive"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], box=(10.0, -1.0)), "box lengths must be positive"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], box=(10.0, np.inf)), "positive and finite"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], box=(10.0,)), "box must be"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], box=(1, 2, 3)), "box must be"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], floor=np.nan), "floor must be finite"),
-        (dict(centres=np.zeros((1, 3)), radii=[1], floor="low"), "floor must be a real number"),
-        (dict(centres=np.zeros((2, 3)), radii=[1, 1], fixed=[True]), r"fixed must have shape \(2,\)"),
-        (dict(centres=np.zeros((2, 3)), radii=[1, 1], fixed=[0, 2]), "fixed must be boolean"),
+        (dict(ONE, box=(10.0, 0.0)), "box lengths must be positive"),
+        (dict(ONE, box=(10.0, -1.0)), "box lengths must be positive"),
+        (dict(ONE, box=(10.0, np.inf)), "positive and finite"),
+        (dict(ONE, box=(10.0,)), "box must be"),
+        (dict(ONE, box=(1, 2, 3)), "box must be"),
+        (dict(ONE, floor=np.nan), "floor must be finite"),
+        (dict(ONE, floor="low"), "floor must be a real number"),
+        (dict(TWO, fixed=[True]), r"fixed must have shape \(2,\)"),
+        (dict(TWO, fixed=[0, 2]), "fixed must be boolean"),
     ],
 )
 def test_bad_input_raises_naming_the_problem(kwargs, message):
