@@ -21,6 +21,7 @@ __all__ = ["Overlaps", "Packing", "load"]
 
 _NPZ_FORMAT = "bridges-packing-1"
 _CSV_META_PREFIX = "# bridges:"
+_MIN_REGION_DIAMETERS = 2.0
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,10 @@ def _finite_float(value, name: str) -> float:
     if not np.isfinite(number):
         raise ValueError(f"{name} must be finite, got {number}")
     return number
+
+
+def _span(lo: np.ndarray, hi: np.ndarray) -> str:
+    return " x ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(lo, hi, strict=True))
 
 
 def _first_bad(mask: np.ndarray) -> int:
@@ -284,14 +289,16 @@ class Packing:
         Raises
         ------
         ValueError
-            If the packing is empty or the margin leaves no region.
+            If the packing is empty or the margin leaves a region narrower than two mean
+            diameters in some direction.
         """
         margin = _finite_float(margin, "margin")
         if margin < 0:
             raise ValueError(f"margin must be non-negative, got {margin}")
         if len(self) == 0:
             raise ValueError("an empty packing has no analysis region")
-        width = margin * 2.0 * float(self._radii.mean())
+        diameter = 2.0 * float(self._radii.mean())
+        width = margin * diameter
         bottoms = self._centres - self._radii[:, None]
         tops = self._centres + self._radii[:, None]
         lo = bottoms.min(axis=0) + width
@@ -301,10 +308,11 @@ class Packing:
         if self._box is not None:
             lo[:2] = -np.inf
             hi[:2] = np.inf
-        if np.any(hi <= lo):
+        # A region a grain or so across would give a "bulk" fraction of 0 or 1.
+        if np.any(hi - lo < _MIN_REGION_DIAMETERS * diameter):
             raise ValueError(
-                f"margin {margin} (in mean diameters) leaves no analysis region: "
-                f"lo={lo.tolist()}, hi={hi.tolist()}"
+                f"margin {margin} (in mean diameters) leaves no analysis region at least "
+                f"{_MIN_REGION_DIAMETERS:g} diameters wide (it would span {_span(lo, hi)})"
             )
         return lo, hi
 
@@ -335,7 +343,7 @@ class Packing:
             if self._box is not None:
                 lo[:2], hi[:2] = -np.inf, np.inf
             if np.any(np.isnan(lo) | np.isnan(hi)) or np.any(hi <= lo):
-                raise ValueError(f"region is empty: lo={lo.tolist()}, hi={hi.tolist()}")
+                raise ValueError(f"region is empty: {_span(lo, hi)}")
         if self._box is None:
             if not np.all(np.isfinite(np.concatenate([lo, hi]))):
                 raise ValueError("a non-periodic packing needs finite region bounds")

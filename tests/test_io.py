@@ -2,6 +2,8 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import bridges as br
 from bridges._io import atomic_write
@@ -137,3 +139,30 @@ def test_npy_is_not_an_npz(tmp_path):
         np.save(handle, np.zeros((2, 3)))
     with pytest.raises(ValueError, match=r"not an \.npz archive"):
         br.load(path)
+
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@given(
+    centres=st.lists(st.tuples(finite, finite, finite), max_size=8),
+    radius=st.floats(min_value=5e-324, max_value=1e300),
+    floor=st.none() | finite,
+)
+def test_csv_and_npz_round_trips_keep_every_float64_bit(tmp_path_factory, centres, radius,
+                                                        floor):
+    # Subnormal and huge values, negative zero: 17 significant digits restore them all.
+    p = br.Packing(np.array(centres, dtype=float).reshape(-1, 3), radius, floor=floor)
+    directory = tmp_path_factory.mktemp("round_trip")
+    for suffix in (".csv", ".npz"):
+        p.save(directory / f"p{suffix}")
+        q = br.load(directory / f"p{suffix}")
+        assert q == p
+        np.testing.assert_array_equal(np.signbit(q.centres), np.signbit(p.centres))
+
+
+def test_whitespace_separated_csv_with_comments(tmp_path):
+    path = tmp_path / "plain.csv"
+    path.write_text("# from a tracking code\n\n1.0 2.0 3.0 0.5\n# interleaved comment\n4 5 6 0.5\n")
+    p = br.load(path)
+    np.testing.assert_array_equal(p.centres, [[1, 2, 3], [4, 5, 6]])

@@ -131,6 +131,11 @@ def test_packing_fraction_region_errors():
     p = br.Packing(centres, radius)
     with pytest.raises(ValueError, match="leaves no analysis region"):
         p.packing_fraction(margin=3.0)
+    # A margin that leaves a sliver narrower than two diameters is refused too: its
+    # "bulk" fraction would say more about one grain than about the packing.
+    with pytest.raises(ValueError, match="at least 2 diameters wide"):
+        p.packing_fraction(margin=0.6)
+    assert 0 < p.packing_fraction(margin=0.2) < 1
     with pytest.raises(ValueError, match="region is empty"):
         p.packing_fraction(region=([0, 0, 2], [3, 3, 1]))
     with pytest.raises(ValueError, match="margin must be non-negative"):
