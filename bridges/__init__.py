@@ -6,6 +6,7 @@ The public API is listed in ``__all__``; everything else is internal.
 from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, paths
+from bridges._io import save_figure
 from bridges.contacts import contacts, pair_distances, touches_floor
 from bridges.packing import Overlaps, Packing, load
 
@@ -23,5 +24,6 @@ __all__ = [
     "load",
     "pair_distances",
     "paths",
+    "save_figure",
     "touches_floor",
 ]

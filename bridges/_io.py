@@ -40,3 +40,29 @@ def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
+
+
+def save_figure(figure, path: str | os.PathLike, **savefig_kwargs) -> Path:
+    """Save a matplotlib figure atomically, creating the directory if needed.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+    path : str or path-like
+        Target file; its suffix (``.png``, ``.pdf``, ``.svg``...) sets the format.
+    **savefig_kwargs
+        Passed to :meth:`matplotlib.figure.Figure.savefig` (``dpi``, ``bbox_inches``...).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
+    path = Path(path)
+    file_format = path.suffix.lstrip(".").lower()
+    if not file_format:
+        raise ValueError(f"figure path {path} needs a suffix naming its format")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path, "wb") as handle:
+        figure.savefig(handle, format=file_format, **savefig_kwargs)
+    return path

@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges.paths import FIGURES, ensure
+from bridges.paths import FIGURES
 
 packing = br.datasets.finney()
 print(packing)
@@ -61,7 +61,7 @@ right.set_xlabel("gap tolerance tol")
 right.set_ylabel("mean coordination number Z")
 right.set_title("Z against the contact tolerance")
 right.grid(alpha=0.3)
-figure.savefig(ensure(FIGURES) / "finney_contacts.png", dpi=150)
+br.save_figure(figure, FIGURES / "finney_contacts.png", dpi=150)
 plt.show()
 
 # %% [markdown]

@@ -166,3 +166,21 @@ def test_whitespace_separated_csv_with_comments(tmp_path):
     path.write_text("# from a tracking code\n\n1.0 2.0 3.0 0.5\n# interleaved comment\n4 5 6 0.5\n")
     p = br.load(path)
     np.testing.assert_array_equal(p.centres, [[1, 2, 3], [4, 5, 6]])
+
+
+def test_save_figure_is_atomic_and_creates_the_directory(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots()
+    axes.plot([0, 1], [1, 0])
+    path = br.save_figure(figure, tmp_path / "new" / "line.png", dpi=50)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="needs a suffix"):
+        br.save_figure(figure, tmp_path / "line")
+    with pytest.raises(ValueError):  # matplotlib refuses an unknown format: no file left
+        br.save_figure(figure, tmp_path / "new" / "line.unknownformat")
+    assert sorted(f.name for f in (tmp_path / "new").iterdir()) == ["line.png"]
+    plt.close(figure)
