@@ -7,6 +7,7 @@ import platform
 import sys
 import time
 from datetime import UTC, datetime
+from pathlib import Path
 
 import numpy as np
 import scipy
@@ -32,10 +33,18 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores{memory}; {system}; {versions}"
 
 
+def _relative(argument: str) -> str:
+    """A path argument relative to the working directory, when it lies below it."""
+    try:
+        return str(Path(argument).resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return argument
+
+
 def header(title: str) -> str:
     return "\n".join([
         f"== {title}",
-        f"command: {' '.join([os.path.basename(sys.executable), *sys.argv])}",
+        f"command: {' '.join(['python', *map(_relative, sys.argv)])}",
         f"machine: {machine()}",
         f"date:    {datetime.now(UTC).isoformat(timespec='seconds')}",
     ])

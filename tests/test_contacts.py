@@ -177,3 +177,23 @@ def test_pair_distances_minimum_image_and_bad_pairs():
         br.pair_distances(p, [[0.0, 1.0]])
     with pytest.raises(ValueError, match=r"\(M, 2\) integer array"):
         br.pair_distances(p, [0, 1, 2])
+
+
+@given(seed=st.integers(0, 2**32 - 1), offset_exponent=st.integers(0, 6))
+def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_exponent):
+    generator = np.random.default_rng(seed)
+    n = 60
+    centres = generator.uniform(0, 4, (n, 3))
+    radii = generator.uniform(0.3, 0.5, n)
+    reference = as_set(br.contacts(br.Packing(centres, radii), tol=0.05))
+    # Relabelled grains give the same contacts under the new labels.
+    order = generator.permutation(n)
+    relabelled = as_set(br.contacts(br.Packing(centres[order], radii[order]), tol=0.05))
+    assert {tuple(sorted((int(order[i]), int(order[j])))) for i, j in relabelled} == reference
+    # A far translation loses digits to cancellation in the differences, but the contact
+    # set only changes for pairs within that rounding of the threshold.
+    offset = 10.0**offset_exponent * np.array([1.0, -2.0, 3.0])
+    moved = as_set(br.contacts(br.Packing(centres + offset, radii), tol=0.05))
+    _, undecided = brute_force_contacts(centres, radii, None, 0.05,
+                                        margin=1e-15 * 10.0**offset_exponent * 10)
+    assert moved - undecided == reference - undecided
