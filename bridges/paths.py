@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["BUILD", "CACHE", "DATA", "FIGURES", "REPORTS", "ROOT", "ensure"]
+__all__ = ["BUILD", "CACHE", "DATA", "FIGURES", "REPORTS", "ROOT"]
 
 PACKAGE = Path(__file__).resolve().parent
 DATA = PACKAGE / "data"
@@ -32,8 +32,3 @@ CACHE = ROOT / "build" / "cache"
 FIGURES = ROOT / "figures"
 REPORTS = ROOT / "reports"
 
-
-def ensure(directory: Path) -> Path:
-    """Create ``directory`` (and parents) if needed and return it."""
-    directory.mkdir(parents=True, exist_ok=True)
-    return directory
