@@ -7,7 +7,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, paths
 from bridges._io import save_figure
-from bridges.contacts import contacts, pair_distances, touches_floor
+from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
 from bridges.packing import Overlaps, Packing, load
 
 try:
@@ -20,6 +20,7 @@ __all__ = [
     "Packing",
     "__version__",
     "contacts",
+    "contacts_with_distances",
     "datasets",
     "load",
     "pair_distances",

@@ -30,22 +30,21 @@ def _info(args: argparse.Namespace) -> int:
     if n == 0:
         return 0
     try:
-        fraction = f"{packing.packing_fraction(margin=args.margin):.4f}"
+        region = packing.analysis_region(args.margin)
+        fraction = f"{packing.packing_fraction(region=region):.4f}"
     except ValueError as error:
-        fraction = f"n/a ({error})"
+        region, fraction = None, f"n/a ({error})"
     print(f"phi            {fraction}  (bulk region, margin {args.margin} mean diameters)")
     coordination = packing.coordination(tol=args.tol)
     print(f"coordination   mean {coordination.mean():.3f} at tol {args.tol} "
           f"(gap < tol * (r_i + r_j)); grains with < 3 contacts: "
           f"{int(np.sum(coordination < 3))}")
-    try:
-        lo, hi = packing.analysis_region(args.margin)
+    if region is not None:
+        lo, hi = region
         inner = np.all((packing.centres > lo) & (packing.centres < hi), axis=1)
         if inner.any():
             print(f"               mean {coordination[inner].mean():.3f} over the "
                   f"{int(inner.sum())} grains inside the bulk region")
-    except ValueError:
-        pass
     overlaps = packing.overlaps()
     print(f"overlaps       {len(overlaps.pairs)} pairs, {len(overlaps.floor_grains)} into the "
           f"floor; deepest {overlaps.max_depth:.3g}")

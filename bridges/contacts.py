@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 from bridges._geometry import minimum_image
 from bridges.packing import Packing
 
-__all__ = ["contacts", "pair_distances", "touches_floor"]
+__all__ = ["contacts", "contacts_with_distances", "pair_distances", "touches_floor"]
 
 # The k-d tree prunes with its own rounding; widening its search radius by this relative
 # amount keeps every pair the exact gap test would accept.
@@ -65,6 +65,10 @@ def pair_distances(packing: Packing, pairs: np.ndarray) -> np.ndarray:
         raise ValueError(f"pairs must be an (M, 2) integer array, got {pairs.dtype} {pairs.shape}")
     if len(pairs) and (pairs.min() < 0 or pairs.max() >= len(packing)):
         raise ValueError(f"pairs hold grain indices outside 0..{len(packing) - 1}")
+    return _distances(packing, pairs)
+
+
+def _distances(packing: Packing, pairs: np.ndarray) -> np.ndarray:
     delta = minimum_image(packing.centres[pairs[:, 0]] - packing.centres[pairs[:, 1]], packing.box)
     return np.sqrt(np.einsum("ij,ij->i", delta, delta))
 
@@ -102,10 +106,23 @@ def contacts(packing: Packing, tol: float) -> np.ndarray:
     very large grains among small ones make the search radius, and the candidate count, large.
     Floor contacts are separate: :func:`touches_floor`.
     """
+    return contacts_with_distances(packing, tol)[0]
+
+
+def contacts_with_distances(packing: Packing, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`contacts` together with the centre distance of each contact pair.
+
+    Returns
+    -------
+    pairs : ndarray of int64, shape (M, 2)
+        As returned by :func:`contacts`.
+    distances : ndarray of float, shape (M,)
+        Centre distances (minimum image), as :func:`pair_distances` would give them.
+    """
     _check_packing(packing)
     tol = _check_tol(tol)
     if len(packing) < 2:
-        return np.empty((0, 2), dtype=np.int64)
+        return np.empty((0, 2), dtype=np.int64), np.empty(0)
     radii = packing.radii
     reach = (1.0 + tol) * 2.0 * float(radii.max())
     if packing.box is None:
@@ -120,12 +137,13 @@ def contacts(packing: Packing, tol: float) -> np.ndarray:
     tree = cKDTree(packing.centres, boxsize=boxsize, balanced_tree=False, compact_nodes=False)
     candidates = tree.query_pairs(reach * (1.0 + _SEARCH_SLACK), output_type="ndarray")
     candidates = candidates.astype(np.int64, copy=False)
+    # query_pairs already gives i < j; only the order of the rows is left to fix.
     sum_radii = radii[candidates[:, 0]] + radii[candidates[:, 1]]
-    gap = pair_distances(packing, candidates) - sum_radii
-    pairs = candidates[gap < tol * sum_radii]
-    pairs.sort(axis=1)
+    distances = _distances(packing, candidates)
+    touching = distances - sum_radii < tol * sum_radii
+    pairs, distances = candidates[touching], distances[touching]
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return pairs[order]
+    return pairs[order], distances[order]
 
 
 def touches_floor(packing: Packing, tol: float) -> np.ndarray:

@@ -244,10 +244,10 @@ class Packing:
             Pairs with ``|x_i - x_j| < r_i + r_j`` (minimum image where periodic), their
             depths, and grains with ``z_i - r_i < floor``.
         """
-        from bridges.contacts import contacts, pair_distances
+        from bridges.contacts import contacts_with_distances
 
-        pairs = contacts(self, tol=0.0)
-        depth = self._radii[pairs].sum(axis=1) - pair_distances(self, pairs)
+        pairs, distances = contacts_with_distances(self, tol=0.0)
+        depth = self._radii[pairs].sum(axis=1) - distances
         bottoms = self._centres[:, 2] - self._radii
         if self._floor is None:
             floor_grains = np.empty(0, dtype=np.int64)

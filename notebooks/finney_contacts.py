@@ -41,9 +41,9 @@ print(packing)
 # every smaller tolerance is a subset of these pairs).
 
 # %%
-pairs = br.contacts(packing, tol=gap_range)
+pairs, distances = br.contacts_with_distances(packing, tol=gap_range)
 sum_radii = packing.radii[pairs].sum(axis=1)
-relative_gap = (br.pair_distances(packing, pairs) - sum_radii) / sum_radii
+relative_gap = (distances - sum_radii) / sum_radii
 mean_coordination = [2 * np.sum(relative_gap < tol) / len(packing) for tol in tolerances]
 for tol, z in zip(tolerances, mean_coordination, strict=True):
     print(f"tol = {tol:<7} mean coordination = {z:.3f}")

@@ -197,3 +197,10 @@ def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_e
     _, undecided = brute_force_contacts(centres, radii, None, 0.05,
                                         margin=1e-15 * 10.0**offset_exponent * 10)
     assert moved - undecided == reference - undecided
+
+
+def test_contacts_with_distances_agrees_with_pair_distances(rng):
+    p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0))
+    pairs, distances = br.contacts_with_distances(p, tol=0.05)
+    np.testing.assert_array_equal(pairs, br.contacts(p, tol=0.05))
+    np.testing.assert_array_equal(distances, br.pair_distances(p, pairs))
