@@ -7,8 +7,12 @@ from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, paths
 from bridges._io import save_figure
+from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
+from bridges.descriptors import DescriptorOptions
 from bridges.packing import Overlaps, Packing, load
+from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
+from bridges.table import BridgeTable, read_table
 
 try:
     __version__ = version("bridges")
@@ -16,15 +20,27 @@ except PackageNotFoundError:  # running from a source tree that was never instal
     __version__ = "0.0.0+unknown"
 
 __all__ = [
+    "FLOOR",
+    "NO_SUPPORT",
+    "Bridge",
+    "BridgeSet",
+    "BridgeTable",
+    "DescriptorOptions",
     "Overlaps",
     "Packing",
+    "Supports",
     "__version__",
     "contacts",
     "contacts_with_distances",
     "datasets",
+    "find_bridges",
     "load",
+    "mutual_pairs",
     "pair_distances",
     "paths",
+    "read_table",
     "save_figure",
+    "support_details",
+    "supports",
     "touches_floor",
 ]

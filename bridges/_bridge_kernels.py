@@ -1,0 +1,336 @@
+"""Numba kernels of bridge identification: stabilising triplets and bridge descriptors.
+
+Plain C-contiguous arrays in and out, no user-facing errors: ``bridges.supports`` and
+``bridges.find_bridges`` validate their input and call these. ``bridges._bridge_reference``
+holds a plain-Python implementation of the same rules that the tests compare against.
+
+Conventions shared with the reference:
+- ``lx, ly``: lateral box lengths; ``lx <= 0`` means not periodic.
+- contacts as CSR: the neighbours of grain ``i`` are ``neighbours[indptr[i]:indptr[i+1]]``.
+- a support row is three grain indices, or ``FLOOR`` three times, or ``NO_SUPPORT`` three times.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+FLOOR = -2
+NO_SUPPORT = -1
+
+RULE_LOWEST_CENTROID = 0
+RULE_LOWEST_SEPARATION = 1
+
+AXIS_CHAIN = 0
+AXIS_MEMBER_TRIANGLES = 1
+AXIS_PCA = 2
+
+EXTENSION_VERTICAL = 0
+EXTENSION_MAIN_AXIS = 1
+
+
+@njit(cache=True)
+def _image(delta, lx, ly):
+    """Minimum image of a displacement (3,) in place of a copy."""
+    out = delta.copy()
+    if lx > 0.0:
+        out[0] -= lx * np.round(out[0] / lx)
+        out[1] -= ly * np.round(out[1] / ly)
+    return out
+
+
+@njit(cache=True)
+def _triple(a, b, c):
+    """a . (b x c)."""
+    return (a[0] * (b[1] * c[2] - b[2] * c[1])
+            + a[1] * (b[2] * c[0] - b[0] * c[2])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+
+
+@njit(cache=True)
+def _lex_less(a0, a1, a2, b0, b1, b2):
+    if a0 != b0:
+        return a0 < b0
+    if a1 != b1:
+        return a1 < b1
+    return a2 < b2
+
+
+@njit(cache=True)
+def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, rule,
+                         eps_det, eps_lam, tie_tol):
+    """Each grain's stabilising triplet by the cone test and the chosen ranking rule.
+
+    Returns ``(triplets (N, 3) int64, min_multiplier (N,) float64, n_stabilising (N,) int64)``;
+    ``min_multiplier`` is the smallest cone multiplier of the chosen triplet (NaN when none)
+    and ``n_stabilising`` the number of triplets that pass the cone test.
+    """
+    n = centres.shape[0]
+    triplets = np.full((n, 3), NO_SUPPORT, dtype=np.int64)
+    min_multiplier = np.full(n, np.nan)
+    n_stabilising = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        if grounded[i]:
+            triplets[i, :] = FLOOR
+            continue
+        start = indptr[i]
+        m = indptr[i + 1] - start
+        if m < 3:
+            continue
+        normals = np.empty((m, 3))
+        score = np.empty(m)
+        for a in range(m):
+            j = neighbours[start + a]
+            delta = _image(centres[i] - centres[j], lx, ly)
+            distance = np.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
+            normals[a] = delta / distance
+            if rule == RULE_LOWEST_CENTROID:
+                score[a] = centres[j, 2]
+            else:
+                gap = distance - radii[i] - radii[j]
+                score[a] = gap * gap
+        best_score = np.inf
+        best_low = -np.inf
+        b0 = b1 = b2 = NO_SUPPORT
+        count = 0
+        for a in range(m - 2):
+            for b in range(a + 1, m - 1):
+                for c in range(b + 1, m):
+                    det = _triple(normals[a], normals[b], normals[c])
+                    if abs(det) < eps_det:
+                        continue
+                    # Cramer's rule for z = la n_a + lb n_b + lc n_c: only z-components of
+                    # the cross products enter, since the right-hand side is z.
+                    la = (normals[b, 0] * normals[c, 1] - normals[b, 1] * normals[c, 0]) / det
+                    lb = (normals[c, 0] * normals[a, 1] - normals[c, 1] * normals[a, 0]) / det
+                    lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
+                    low = min(la, min(lb, lc))
+                    if low < -eps_lam:
+                        continue
+                    count += 1
+                    s = (score[a] + score[b] + score[c]) / 3.0
+                    ja = neighbours[start + a]
+                    jb = neighbours[start + b]
+                    jc = neighbours[start + c]
+                    # sort the ids so that the lexicographic tie-break sees a set
+                    if ja > jb:
+                        ja, jb = jb, ja
+                    if jb > jc:
+                        jb, jc = jc, jb
+                    if ja > jb:
+                        ja, jb = jb, ja
+                    if s < best_score - tie_tol:
+                        better = True
+                    elif s > best_score + tie_tol:
+                        better = False
+                    elif low > best_low + eps_lam:
+                        better = True
+                    elif low < best_low - eps_lam:
+                        better = False
+                    else:
+                        better = _lex_less(ja, jb, jc, b0, b1, b2) or b0 == NO_SUPPORT
+                    if better:
+                        best_score = s
+                        best_low = low
+                        b0, b1, b2 = ja, jb, jc
+        n_stabilising[i] = count
+        if count:
+            triplets[i, 0] = b0
+            triplets[i, 1] = b1
+            triplets[i, 2] = b2
+            min_multiplier[i] = best_low
+    return triplets, min_multiplier, n_stabilising
+
+
+@njit(cache=True)
+def _upward_normal(p0, p1, p2, area_weighted):
+    """Upward normal of the triangle p0 p1 p2 (unit, or of length = area); zeros if flat."""
+    u = p1 - p0
+    v = p2 - p0
+    normal = np.empty(3)
+    normal[0] = u[1] * v[2] - u[2] * v[1]
+    normal[1] = u[2] * v[0] - u[0] * v[2]
+    normal[2] = u[0] * v[1] - u[1] * v[0]
+    length = np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2)
+    scale = np.sqrt((u[0] ** 2 + u[1] ** 2 + u[2] ** 2) * (v[0] ** 2 + v[1] ** 2 + v[2] ** 2))
+    # A triangle of (numerically) collinear points has no normal.
+    if scale == 0.0 or length <= 1e-12 * scale:
+        return np.zeros(3)
+    if normal[2] < 0.0:
+        normal = -normal
+    if area_weighted:
+        return normal / 2.0
+    return normal / length
+
+
+@njit(cache=True)
+def _angle_to_vertical(vector):
+    length = np.sqrt(vector[0] ** 2 + vector[1] ** 2 + vector[2] ** 2)
+    if length == 0.0:
+        return np.nan
+    return np.arccos(min(1.0, max(-1.0, vector[2] / length)))
+
+
+@njit(cache=True)
+def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_members,
+                       adj_indptr, adj, linear, axis, area_weighted, extension):
+    """Descriptors of every bridge, on coordinates unwrapped across the periodic boundary.
+
+    ``bridge_members[bridge_indptr[k]:bridge_indptr[k+1]]`` are the members of bridge ``k``
+    (sorted), ``label[i]`` the bridge of grain ``i`` (-1 if none), ``adj`` the CSR of mutual
+    stabilisation edges, ``linear[k]`` whether the backbone of bridge ``k`` is a simple path.
+
+    Returns ``(ordered_members, base_indptr, base, base_extension, theta, end_to_end,
+    link_indptr, link_angles)``: members in path order for linear bridges (from the end with
+    the smaller index), sorted otherwise; base particles in chain order; per-triangle tilt
+    angles of the normals that make up the main axis.
+    """
+    n_bridges = bridge_indptr.shape[0] - 1
+    n = centres.shape[0]
+    position = np.empty((n, 3))
+    stamp = np.full(n, -1, dtype=np.int64)
+    ordered = np.empty_like(bridge_members)
+    base_indptr = np.zeros(n_bridges + 1, dtype=np.int64)
+    base = np.empty(3 * bridge_members.shape[0], dtype=np.int64)
+    link_indptr = np.zeros(n_bridges + 1, dtype=np.int64)
+    link_angles = np.empty(3 * bridge_members.shape[0])
+    base_extension = np.full(n_bridges, np.nan)
+    theta = np.full(n_bridges, np.nan)
+    end_to_end = np.full(n_bridges, np.nan)
+    queue = np.empty(bridge_members.shape[0], dtype=np.int64)
+    n_base_total = 0
+    n_links_total = 0
+    for k in range(n_bridges):
+        start = bridge_indptr[k]
+        size = bridge_indptr[k + 1] - start
+        # unwrap the members by breadth-first search over mutual edges
+        root = bridge_members[start]
+        position[root] = centres[root]
+        stamp[root] = k
+        queue[0] = root
+        head = 0
+        tail = 1
+        while head < tail:
+            current = queue[head]
+            head += 1
+            for e in range(adj_indptr[current], adj_indptr[current + 1]):
+                other = adj[e]
+                if stamp[other] != k:
+                    stamp[other] = k
+                    position[other] = position[current] + _image(
+                        centres[other] - centres[current], lx, ly)
+                    queue[tail] = other
+                    tail += 1
+        # member order: along the path for linear bridges
+        if linear[k]:
+            first = -1
+            for q in range(start, start + size):
+                member = bridge_members[q]
+                if adj_indptr[member + 1] - adj_indptr[member] <= 1:
+                    first = member
+                    break
+            previous = -1
+            current = first
+            for q in range(size):
+                ordered[start + q] = current
+                following = -1
+                for e in range(adj_indptr[current], adj_indptr[current + 1]):
+                    if adj[e] != previous:
+                        following = adj[e]
+                        break
+                previous = current
+                current = following
+            end_to_end[k] = np.sqrt(np.sum(
+                (position[ordered[start]] - position[ordered[start + size - 1]]) ** 2))
+        else:
+            for q in range(size):
+                ordered[start + q] = bridge_members[start + q]
+        # base particles, in chain order, unwrapped from the member that rests on them
+        base_start = n_base_total
+        for q in range(size):
+            member = ordered[start + q]
+            chosen = np.empty(3, dtype=np.int64)
+            n_chosen = 0
+            for t in range(3):
+                support = triplets[member, t]
+                if support >= 0 and label[support] != k and stamp[support] != k:
+                    stamp[support] = k
+                    position[support] = position[member] + _image(
+                        centres[support] - centres[member], lx, ly)
+                    chosen[n_chosen] = support
+                    n_chosen += 1
+            if n_chosen == 2 and linear[k] and size > 1:
+                # The support nearer the neighbouring member's supports sits on that side:
+                # second for the first member, first for every later one.
+                neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
+                reference = position[neighbour]
+                d0 = np.sum((position[chosen[0]] - reference) ** 2)
+                d1 = np.sum((position[chosen[1]] - reference) ** 2)
+                if (q == 0 and d0 < d1) or (q > 0 and d1 < d0):
+                    chosen[0], chosen[1] = chosen[1], chosen[0]
+            for t in range(n_chosen):
+                base[n_base_total] = chosen[t]
+                n_base_total += 1
+        base_indptr[k + 1] = n_base_total
+        n_base = n_base_total - base_start
+        # main axis as a sum of upward triangle normals
+        main_axis = np.zeros(3)
+        link_start = n_links_total
+        if axis == AXIS_CHAIN and linear[k]:
+            for t in range(n_base - 2):
+                normal = _upward_normal(position[base[base_start + t]],
+                                        position[base[base_start + t + 1]],
+                                        position[base[base_start + t + 2]], area_weighted)
+                if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
+                    main_axis += normal
+                    link_angles[n_links_total] = _angle_to_vertical(normal)
+                    n_links_total += 1
+        elif axis == AXIS_PCA:
+            if n_base >= 3:
+                points = np.empty((n_base, 3))
+                for t in range(n_base):
+                    points[t] = position[base[base_start + t]]
+                mean = np.empty(3)
+                for c in range(3):
+                    mean[c] = points[:, c].mean()
+                points -= mean
+                _, vectors = np.linalg.eigh(points.T @ points)
+                main_axis = vectors[:, 0].copy()
+                if main_axis[2] < 0.0:
+                    main_axis = -main_axis
+        else:
+            # one triangle per member, of its three supports (members or base)
+            for q in range(size):
+                member = ordered[start + q]
+                normal = _upward_normal(position[triplets[member, 0]],
+                                        position[triplets[member, 1]],
+                                        position[triplets[member, 2]], area_weighted)
+                if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
+                    main_axis += normal
+                    link_angles[n_links_total] = _angle_to_vertical(normal)
+                    n_links_total += 1
+        link_indptr[k + 1] = n_links_total
+        if n_links_total > link_start or axis == AXIS_PCA:
+            theta[k] = _angle_to_vertical(main_axis)
+        # base extension: radius of gyration about an axis through the base centroid
+        if n_base > 0:
+            centroid = np.zeros(3)
+            for t in range(n_base):
+                centroid += position[base[base_start + t]]
+            centroid /= n_base
+            direction = np.zeros(3)
+            direction[2] = 1.0
+            if extension == EXTENSION_MAIN_AXIS:
+                length = np.sqrt(np.sum(main_axis ** 2))
+                if length == 0.0:
+                    direction[2] = np.nan
+                else:
+                    direction = main_axis / length
+            total = 0.0
+            for t in range(n_base):
+                d = position[base[base_start + t]] - centroid
+                along = d[0] * direction[0] + d[1] * direction[1] + d[2] * direction[2]
+                total += d[0] ** 2 + d[1] ** 2 + d[2] ** 2 - along * along
+            base_extension[k] = np.sqrt(max(total / n_base, 0.0))
+    return (ordered, base_indptr, base[:n_base_total].copy(), base_extension, theta,
+            end_to_end, link_indptr, link_angles[:n_links_total].copy())

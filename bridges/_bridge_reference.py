@@ -1,0 +1,177 @@
+"""Plain-Python reference of the bridge kernels in ``bridges._bridge_kernels``.
+
+Written for clarity, not speed: one grain, one triplet, one bridge at a time, with
+``numpy.linalg.solve`` where the kernel uses Cramer's rule and dictionaries where it uses
+stamps. The tests check the kernels against it on small packings and ``make bench`` times it
+as the straightforward implementation of the same rules. Same arguments and results as the
+kernels.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from itertools import combinations
+
+import numpy as np
+
+from bridges._bridge_kernels import (
+    AXIS_CHAIN,
+    AXIS_PCA,
+    EXTENSION_MAIN_AXIS,
+    FLOOR,
+    NO_SUPPORT,
+    RULE_LOWEST_CENTROID,
+)
+
+
+def _image(delta, lx, ly):
+    delta = np.array(delta, dtype=float)
+    if lx > 0:
+        delta[0] -= lx * np.round(delta[0] / lx)
+        delta[1] -= ly * np.round(delta[1] / ly)
+    return delta
+
+
+def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, rule,
+                         eps_det, eps_lam, tie_tol):
+    n = len(centres)
+    triplets = np.full((n, 3), NO_SUPPORT, dtype=np.int64)
+    min_multiplier = np.full(n, np.nan)
+    n_stabilising = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        if grounded[i]:
+            triplets[i] = FLOOR
+            continue
+        candidates = []
+        for triple in combinations(neighbours[indptr[i]:indptr[i + 1]], 3):
+            deltas = [_image(centres[i] - centres[j], lx, ly) for j in triple]
+            normals = np.array([d / np.linalg.norm(d) for d in deltas]).T
+            if abs(np.linalg.det(normals)) < eps_det:
+                continue
+            multipliers = np.linalg.solve(normals, [0.0, 0.0, 1.0])
+            if multipliers.min() < -eps_lam:
+                continue
+            if rule == RULE_LOWEST_CENTROID:
+                score = np.mean([centres[j][2] for j in triple])
+            else:
+                score = np.mean([(np.linalg.norm(d) - radii[i] - radii[j]) ** 2
+                                 for d, j in zip(deltas, triple)])
+            candidates.append((score, multipliers.min(), tuple(sorted(int(j) for j in triple))))
+        n_stabilising[i] = len(candidates)
+        if not candidates:
+            continue
+        best = candidates[0]
+        for candidate in candidates[1:]:
+            if _better(candidate, best, tie_tol, eps_lam):
+                best = candidate
+        triplets[i] = best[2]
+        min_multiplier[i] = best[1]
+    return triplets, min_multiplier, n_stabilising
+
+
+def _better(candidate, best, tie_tol, eps_lam):
+    """Ranking: lower score, then larger smallest multiplier, then smaller ids."""
+    (score, low, ids), (best_score, best_low, best_ids) = candidate, best
+    if abs(score - best_score) > tie_tol:
+        return score < best_score
+    if abs(low - best_low) > eps_lam:
+        return low > best_low
+    return ids < best_ids
+
+
+def _upward_normal(p0, p1, p2, area_weighted):
+    u, v = p1 - p0, p2 - p0
+    normal = np.cross(u, v)
+    length = np.linalg.norm(normal)
+    if length <= 1e-12 * np.linalg.norm(u) * np.linalg.norm(v) or length == 0:
+        return None
+    if normal[2] < 0:
+        normal = -normal
+    return normal / 2 if area_weighted else normal / length
+
+
+def _angle(vector):
+    length = np.linalg.norm(vector)
+    return np.nan if length == 0 else float(np.arccos(np.clip(vector[2] / length, -1, 1)))
+
+
+def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_members,
+                       adj_indptr, adj, linear, axis, area_weighted, extension):
+    neighbours = {i: list(adj[adj_indptr[i]:adj_indptr[i + 1]]) for i in range(len(centres))}
+    ordered_all, base_all, base_indptr, links_all, link_indptr = [], [], [0], [], [0]
+    base_extension, theta, end_to_end = [], [], []
+    for k in range(len(bridge_indptr) - 1):
+        members = [int(m) for m in bridge_members[bridge_indptr[k]:bridge_indptr[k + 1]]]
+        position = {members[0]: np.array(centres[members[0]], dtype=float)}
+        queue = deque([members[0]])
+        while queue:
+            current = queue.popleft()
+            for other in neighbours[current]:
+                if other not in position:
+                    position[other] = position[current] + _image(
+                        centres[other] - centres[current], lx, ly)
+                    queue.append(other)
+        if linear[k]:
+            ends = [m for m in members if len(neighbours[m]) <= 1]
+            order = [ends[0]]
+            while len(order) < len(members):
+                order.append(next(o for o in neighbours[order[-1]]
+                                  if len(order) < 2 or o != order[-2]))
+            end_to_end.append(float(np.linalg.norm(position[order[0]] - position[order[-1]])))
+        else:
+            order = members
+            end_to_end.append(np.nan)
+        base = []
+        for q, member in enumerate(order):
+            chosen = []
+            for support in triplets[member]:
+                support = int(support)
+                if support >= 0 and label[support] != k and support not in position:
+                    position[support] = position[member] + _image(
+                        centres[support] - centres[member], lx, ly)
+                    chosen.append(support)
+            if len(chosen) == 2 and linear[k]:
+                neighbour = order[1] if q == 0 else order[q - 1]
+                d0, d1 = (np.sum((position[c] - position[neighbour]) ** 2) for c in chosen)
+                if (q == 0 and d0 < d1) or (q > 0 and d1 < d0):
+                    chosen.reverse()
+            base.extend(chosen)
+        points = np.array([position[b] for b in base]).reshape(-1, 3)
+        if axis == AXIS_PCA:
+            triangles = []
+            if len(base) >= 3:
+                _, vectors = np.linalg.eigh((points - points.mean(0)).T
+                                            @ (points - points.mean(0)))
+                main_axis = vectors[:, 0] * np.sign(vectors[2, 0] or 1.0)
+            else:
+                main_axis = np.zeros(3)
+        else:
+            if axis == AXIS_CHAIN and linear[k]:
+                triangles = [points[t:t + 3] for t in range(len(base) - 2)]
+            else:
+                triangles = [np.array([position[int(s)] for s in triplets[m]]) for m in order]
+            normals = [_upward_normal(*tri, area_weighted) for tri in triangles]
+            normals = [nm for nm in normals if nm is not None]
+            main_axis = np.sum(normals, axis=0) if normals else np.zeros(3)
+            links_all.extend(_angle(nm) for nm in normals)
+        link_indptr.append(len(links_all))
+        theta.append(_angle(main_axis) if (axis == AXIS_PCA or link_indptr[-1]
+                                           > link_indptr[-2]) else np.nan)
+        if base:
+            centred = points - points.mean(axis=0)
+            if extension == EXTENSION_MAIN_AXIS:
+                length = np.linalg.norm(main_axis)
+                direction = main_axis / length if length else np.full(3, np.nan)
+            else:
+                direction = np.array([0.0, 0.0, 1.0])
+            squared = np.sum(centred ** 2, axis=1) - (centred @ direction) ** 2
+            base_extension.append(float(np.sqrt(max(squared.mean(), 0.0))))
+        else:
+            base_extension.append(np.nan)
+        ordered_all.extend(order)
+        base_all.extend(base)
+        base_indptr.append(len(base_all))
+    return (np.array(ordered_all, dtype=np.int64), np.array(base_indptr, dtype=np.int64),
+            np.array(base_all, dtype=np.int64), np.array(base_extension),
+            np.array(theta), np.array(end_to_end), np.array(link_indptr, dtype=np.int64),
+            np.array(links_all, dtype=float))

@@ -1,0 +1,319 @@
+"""Bridges: clusters of mutually stabilising grains.
+
+Grains ``i`` and ``j`` stabilise each other when each is in the other's stabilising triplet
+(:func:`bridges.supports`). A bridge is a connected component, of size two or more, of the
+graph of these mutual-stabilisation edges (found with scipy's iterative connected components,
+so there is no recursion limit). Its *backbone* is that graph restricted to its members (the
+reading of algorithms.md §2; contacts among members that are not mutual are not backbone).
+A bridge is ``"linear"`` when its backbone is a simple path (``n - 1`` edges, no node of
+degree > 2) and ``"complex"`` otherwise (a branch or a loop). Its *base* is the set of grains
+that support a member without being members themselves; grounded grains (the floor, fixed base
+grains) are never members, but a fixed grain can be a base particle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from bridges import descriptors as _descriptors
+from bridges.descriptors import DescriptorOptions
+from bridges.packing import Packing
+from bridges.supports import (
+    DEFAULT_EPS_DET,
+    DEFAULT_EPS_LAM,
+    Supports,
+    support_details,
+)
+from bridges.table import BridgeTable
+
+__all__ = ["Bridge", "BridgeSet", "find_bridges", "mutual_pairs"]
+
+
+def mutual_pairs(triplets: np.ndarray) -> np.ndarray:
+    """Mutual-stabilisation edges: pairs ``i < j`` with ``j`` in T(i) and ``i`` in T(j).
+
+    Parameters
+    ----------
+    triplets : ndarray of int, shape (N, 3)
+        As returned by :func:`bridges.supports` (negative entries are not grains).
+
+    Returns
+    -------
+    ndarray of int64, shape (E, 2), sorted by rows.
+    """
+    triplets = np.asarray(triplets)
+    if triplets.ndim != 2 or triplets.shape[1] != 3 or triplets.dtype.kind not in "iu":
+        raise ValueError(f"triplets must be an (N, 3) integer array, got {triplets.dtype} "
+                         f"{triplets.shape}")
+    n = len(triplets)
+    if triplets.size and triplets.max() >= n:
+        raise ValueError(f"triplets hold grain indices outside 0..{n - 1}")
+    grain = np.repeat(np.arange(n, dtype=np.int64), 3)
+    support = triplets.reshape(-1).astype(np.int64)
+    real = support >= 0
+    grain, support = grain[real], support[real]
+    forward = grain * n + support
+    backward = support * n + grain
+    mutual = np.isin(forward, backward) & (grain < support)
+    pairs = np.column_stack([grain[mutual], support[mutual]])
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+@dataclass(frozen=True, eq=False)
+class Bridge:
+    """One bridge and its descriptors (see :mod:`bridges.descriptors` for the definitions).
+
+    Attributes
+    ----------
+    members : ndarray of int64
+        Member grains; in path order (from the end with the smaller index) for linear bridges,
+        sorted otherwise.
+    base : ndarray of int64
+        Base particles, in chain order for linear bridges.
+    backbone : ndarray of int64, shape (size - 1 or more, 2)
+        Mutual-stabilisation edges among the members.
+    kind : {"linear", "complex"}
+    base_extension, theta, end_to_end : float
+        b, Θ (radians) and R; NaN where undefined (R of a complex bridge).
+    link_angles : ndarray of float
+        Tilt from the vertical of each normal summed into the main axis, in order.
+    """
+
+    members: np.ndarray
+    base: np.ndarray
+    backbone: np.ndarray
+    kind: str
+    base_extension: float
+    theta: float
+    end_to_end: float
+    link_angles: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of members n."""
+        return len(self.members)
+
+    @property
+    def n_base(self) -> int:
+        return len(self.base)
+
+
+class BridgeSet:
+    """The bridges of one packing, with the supports they were found from.
+
+    Iterating gives :class:`Bridge` objects in order of their smallest member; ``table()``
+    gives one row per bridge in the same order. Build it with :func:`find_bridges`.
+    """
+
+    def __init__(self, packing: Packing, supports: Supports, edges: np.ndarray,
+                 label: np.ndarray, bridge_indptr: np.ndarray, linear: np.ndarray,
+                 backbone_indptr: np.ndarray, backbone: np.ndarray, described: dict,
+                 options: DescriptorOptions, tol: float):
+        self.packing = packing
+        self.supports = supports
+        self.mutual_edges = edges
+        self.label = label
+        self.options = options
+        self.tol = tol
+        self._indptr = bridge_indptr
+        self._linear = linear
+        self._backbone_indptr = backbone_indptr
+        self._backbone = backbone
+        self._d = described
+        for array in (edges, label, *described.values()):
+            array.setflags(write=False)
+
+    def __len__(self) -> int:
+        return len(self._indptr) - 1
+
+    def __getitem__(self, k: int) -> Bridge:
+        if not -len(self) <= k < len(self):
+            raise IndexError(f"bridge index {k} out of range for {len(self)} bridges")
+        k %= len(self)
+        d = self._d
+        return Bridge(
+            members=d["ordered_members"][self._indptr[k]:self._indptr[k + 1]],
+            base=d["base"][d["base_indptr"][k]:d["base_indptr"][k + 1]],
+            backbone=self._backbone[self._backbone_indptr[k]:self._backbone_indptr[k + 1]],
+            kind="linear" if self._linear[k] else "complex",
+            base_extension=float(d["base_extension"][k]),
+            theta=float(d["theta"][k]),
+            end_to_end=float(d["end_to_end"][k]),
+            link_angles=d["link_angles"][d["link_indptr"][k]:d["link_indptr"][k + 1]],
+        )
+
+    def __iter__(self) -> Iterator[Bridge]:
+        for k in range(len(self)):
+            yield self[k]
+
+    def __repr__(self) -> str:
+        return (f"BridgeSet({len(self)} bridges: {self.n_linear} linear, {self.n_complex} "
+                f"complex; {self.fraction_in_bridges:.1%} of mobile grains in bridges)")
+
+    @property
+    def sizes(self) -> np.ndarray:
+        return np.diff(self._indptr)
+
+    @property
+    def linear(self) -> np.ndarray:
+        """Boolean per bridge: the backbone is a simple path."""
+        return self._linear.copy()
+
+    @property
+    def n_linear(self) -> int:
+        return int(self._linear.sum())
+
+    @property
+    def n_complex(self) -> int:
+        return len(self) - self.n_linear
+
+    @property
+    def n_mobile(self) -> int:
+        """Grains that are not fixed (the denominator of the fraction in bridges)."""
+        return int(np.sum(~self.packing.fixed))
+
+    @property
+    def n_in_bridges(self) -> int:
+        return int(self._indptr[-1])
+
+    @property
+    def fraction_in_bridges(self) -> float:
+        """Fraction of mobile grains that are bridge members (0 for a packing of none)."""
+        return self.n_in_bridges / self.n_mobile if self.n_mobile else 0.0
+
+    @property
+    def n_unsupported(self) -> int:
+        """Grains with no stabilising triplet (excluded from bridges)."""
+        return len(self.supports.unsupported)
+
+    def summary(self) -> dict:
+        """Counts of the bridge analysis as plain numbers."""
+        sizes = self.sizes
+        return {
+            "grains": len(self.packing),
+            "mobile grains": self.n_mobile,
+            "grounded grains": int(self.supports.grounded.sum()),
+            "unsupported grains": self.n_unsupported,
+            "marginal supports": self.supports.n_marginal,
+            "grains where the rule chose": self.supports.n_chosen,
+            "mutual edges": len(self.mutual_edges),
+            "bridges": len(self),
+            "linear bridges": self.n_linear,
+            "complex bridges": self.n_complex,
+            "grains in bridges": self.n_in_bridges,
+            "fraction in bridges": self.fraction_in_bridges,
+            "largest bridge": int(sizes.max()) if len(sizes) else 0,
+        }
+
+    def table(self) -> BridgeTable:
+        """One row per bridge, columns of :data:`bridges.table.COLUMNS`."""
+        d = self._d
+        members = [d["ordered_members"][a:b] for a, b in zip(self._indptr[:-1], self._indptr[1:])]
+        base = [d["base"][a:b] for a, b in zip(d["base_indptr"][:-1], d["base_indptr"][1:])]
+        return BridgeTable({
+            "size": self.sizes,
+            "kind": np.where(self._linear, "linear", "complex"),
+            "base_extension": d["base_extension"],
+            "theta": d["theta"],
+            "end_to_end": d["end_to_end"],
+            "n_base": np.diff(d["base_indptr"]),
+            "members": members,
+            "base": base,
+        })
+
+
+def _group(n: int, pairs: np.ndarray, key: np.ndarray):
+    """CSR of rows of ``pairs`` grouped by ``key`` in 0..n-1 (stable within a group)."""
+    order = np.argsort(key, kind="stable")
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=n), out=indptr[1:])
+    return indptr, pairs[order]
+
+
+def bridges_from_supports(packing: Packing, details: Supports,
+                          options: DescriptorOptions = DescriptorOptions(),
+                          tol: float = float("nan"),
+                          kernel=None) -> BridgeSet:
+    """Bridges of a packing given its supports; the second half of :func:`find_bridges`."""
+    n = len(packing)
+    edges = mutual_pairs(details.triplets)
+    if len(edges):
+        graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        _, component = connected_components(graph, directed=False)
+    else:
+        component = np.arange(n)
+    component_size = np.bincount(component, minlength=n)
+    in_bridge = component_size[component] >= 2
+    # bridges numbered by their smallest member: components met in index order
+    first_members = np.flatnonzero(in_bridge)
+    seen, first_index = np.unique(component[first_members], return_index=True)
+    order = np.argsort(first_members[first_index])
+    number = np.full(n, -1, dtype=np.int64)
+    number[seen[order]] = np.arange(len(seen))
+    label = np.where(in_bridge, number[component], -1)
+    n_bridges = len(seen)
+
+    member_indptr, members = _group(n_bridges, first_members, label[first_members])
+    backbone_indptr, backbone = _group(n_bridges, edges, label[edges[:, 0]])
+    n_edges = np.diff(backbone_indptr)
+    degree = np.bincount(edges.reshape(-1), minlength=n)
+    max_degree = np.zeros(n_bridges, dtype=np.int64)
+    np.maximum.at(max_degree, label[first_members], degree[first_members])
+    linear = (n_edges == np.diff(member_indptr) - 1) & (max_degree <= 2)
+
+    both = np.concatenate([edges, edges[:, ::-1]])
+    adj_indptr, adjacency = _group(n, both[:, 1], both[:, 0])
+    described = _descriptors.compute(
+        packing.centres, packing.box, details.triplets, label, member_indptr, members,
+        adj_indptr, adjacency, linear, options,
+        **({} if kernel is None else {"kernel": kernel}))
+    return BridgeSet(packing, details, edges, label, member_indptr, linear, backbone_indptr,
+                     backbone, described, options, tol)
+
+
+def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
+                 contacts=None, axis: str = "chain", weighting: str = "unit",
+                 extension_axis: str = "vertical", eps_det: float = DEFAULT_EPS_DET,
+                 eps_lam: float = DEFAULT_EPS_LAM) -> BridgeSet:
+    """Find the bridges of a packing and measure them.
+
+    Parameters
+    ----------
+    packing : Packing
+    tol : float
+        Relative contact gap tolerance (see :func:`bridges.contacts`); required.
+    rule : {"lowest-centroid", "lowest-separation"}
+        Choice of the stabilising triplet (see :mod:`bridges.supports`).
+    contacts : ndarray of int, shape (M, 2), optional
+        Contact pairs to use instead of ``bridges.contacts(packing, tol)``.
+    axis, weighting, extension_axis : str
+        Readings of the main axis and of the base extension (:mod:`bridges.descriptors`).
+    eps_det, eps_lam : float
+        Tolerances of the cone test (see :func:`bridges.supports`).
+
+    Returns
+    -------
+    BridgeSet
+
+    Examples
+    --------
+    Two grains side by side, each resting on the other and on two fixed grains:
+
+    >>> import numpy as np, bridges as br
+    >>> h = np.sqrt(0.5)
+    >>> centres = [[0, 0, h], [1, 0, h], [-0.5, -0.5, 0], [-0.5, 0.5, 0],
+    ...            [1.5, -0.5, 0], [1.5, 0.5, 0]]
+    >>> p = br.Packing(centres, 0.5, fixed=[False, False, True, True, True, True])
+    >>> bs = br.find_bridges(p, tol=1e-6)
+    >>> [(b.size, b.kind, b.base.tolist()) for b in bs]
+    [(2, 'linear', [2, 3, 4, 5])]
+    """
+    options = DescriptorOptions(axis=axis, weighting=weighting, extension_axis=extension_axis)
+    details = support_details(packing, contacts, tol=tol, rule=rule, eps_det=eps_det,
+                              eps_lam=eps_lam)
+    return bridges_from_supports(packing, details, options, tol=float(tol))

@@ -1,0 +1,150 @@
+"""The bridge table: one row per bridge, plain columns, CSV in and out.
+
+Columns (design.md): ``size`` (int), ``kind`` (``"linear"`` or ``"complex"``),
+``base_extension``, ``theta`` (radians), ``end_to_end`` (floats, NaN where undefined),
+``n_base`` (int), ``members`` and ``base`` (tuples of grain indices; space-separated in CSV).
+A table can be built from a :class:`~bridges.BridgeSet` or read back from its CSV, so that a
+user can enter the pipeline with their own bridge table.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from bridges._io import atomic_write
+
+__all__ = ["COLUMNS", "BridgeTable", "read_table"]
+
+COLUMNS = ("size", "kind", "base_extension", "theta", "end_to_end", "n_base", "members", "base")
+_INTEGER = ("size", "n_base")
+_FLOAT = ("base_extension", "theta", "end_to_end")
+_IDS = ("members", "base")
+KINDS = ("linear", "complex")
+
+
+class BridgeTable:
+    """Columns of per-bridge values, all of one length.
+
+    Parameters
+    ----------
+    columns : mapping of str to array-like
+        Every name of ``COLUMNS``; ``members`` and ``base`` are sequences of index sequences.
+
+    Examples
+    --------
+    >>> t = BridgeTable({"size": [2], "kind": ["linear"], "base_extension": [0.9],
+    ...                  "theta": [0.3], "end_to_end": [1.0], "n_base": [4],
+    ...                  "members": [(3, 7)], "base": [(0, 1, 2, 4)]})
+    >>> len(t), t["size"], t["members"][0]
+    (1, array([2]), (3, 7))
+    """
+
+    def __init__(self, columns):
+        missing = [name for name in COLUMNS if name not in columns]
+        if missing:
+            raise ValueError(f"bridge table lacks the columns {missing}")
+        lengths = {name: len(columns[name]) for name in COLUMNS}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"bridge table columns differ in length: {lengths}")
+        data = {}
+        for name in _INTEGER:
+            data[name] = np.asarray(columns[name], dtype=np.int64).reshape(-1)
+        for name in _FLOAT:
+            data[name] = np.asarray(columns[name], dtype=np.float64).reshape(-1)
+        kinds = np.asarray(columns["kind"], dtype=object).reshape(-1)
+        bad = [k for k in kinds if k not in KINDS]
+        if bad:
+            raise ValueError(f"kind must be 'linear' or 'complex', got {bad[0]!r}")
+        data["kind"] = kinds.astype(str)
+        for name in _IDS:
+            ids = np.empty(lengths[name], dtype=object)
+            ids[:] = [tuple(int(i) for i in row) for row in columns[name]]
+            data[name] = ids
+        if np.any(data["size"] < 2):
+            raise ValueError("bridge sizes must be >= 2")
+        if any(len(m) != s for m, s in zip(data["members"], data["size"])):
+            raise ValueError("members do not match size")
+        for array in data.values():
+            array.setflags(write=False)
+        self._data = data
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return COLUMNS
+
+    def __len__(self) -> int:
+        return len(self._data["size"])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._data:
+            raise KeyError(f"no column {name!r}; columns are {COLUMNS}")
+        return self._data[name]
+
+    def __repr__(self) -> str:
+        linear = int(np.sum(self._data["kind"] == "linear"))
+        return f"BridgeTable({len(self)} bridges, {linear} linear)"
+
+    def select(self, mask) -> BridgeTable:
+        """The rows where a boolean mask is true, e.g. ``t.select(t["kind"] == "linear")``."""
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (len(self),):
+            raise ValueError(f"mask must have shape ({len(self)},), got {mask.shape}")
+        return BridgeTable({name: self._data[name][mask] for name in COLUMNS})
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write the table as CSV (atomic); floats round-trip exactly."""
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(COLUMNS)
+        for row in range(len(self)):
+            values = []
+            for name in COLUMNS:
+                value = self._data[name][row]
+                if name in _FLOAT:
+                    values.append(repr(float(value)))
+                elif name in _IDS:
+                    values.append(" ".join(map(str, value)))
+                else:
+                    values.append(str(value))
+            writer.writerow(values)
+        with atomic_write(path, "w") as handle:
+            handle.write(buffer.getvalue())
+
+
+def read_table(path: str | os.PathLike) -> BridgeTable:
+    """Read a bridge table written by :meth:`BridgeTable.to_csv` (or by hand, same columns).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or a value does not parse.
+    """
+    path = Path(path)
+    with open(path, newline="", encoding="utf-8") as handle:
+        reader = csv.DictReader(handle)
+        if reader.fieldnames is None:
+            raise ValueError(f"{path}: empty file, expected a header with {COLUMNS}")
+        missing = [name for name in COLUMNS if name not in reader.fieldnames]
+        if missing:
+            raise ValueError(f"{path}: missing columns {missing}")
+        columns = {name: [] for name in COLUMNS}
+        for line, row in enumerate(reader, start=2):
+            try:
+                for name in _INTEGER:
+                    columns[name].append(int(row[name]))
+                for name in _FLOAT:
+                    columns[name].append(float(row[name]))
+                for name in _IDS:
+                    columns[name].append(tuple(int(i) for i in row[name].split()))
+            except (TypeError, ValueError) as error:
+                raise ValueError(f"{path}, line {line}: {error}") from None
+            columns["kind"].append(row["kind"])
+    try:
+        return BridgeTable(columns)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
