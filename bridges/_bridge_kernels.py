@@ -143,6 +143,21 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
 
 
 @njit(cache=True)
+def _nearer_first(p0, p1, reference):
+    """Whether p0 is nearer ``reference`` than p1.
+
+    Equal distances (within 1e-9 relative, e.g. a symmetric pair) are ordered by handedness
+    seen from above, so that the order survives translation, rotation and relabelling.
+    """
+    d0 = np.sqrt(np.sum((p0 - reference) ** 2))
+    d1 = np.sqrt(np.sum((p1 - reference) ** 2))
+    if abs(d0 - d1) > 1e-9 * (d0 + d1):
+        return d0 < d1
+    return ((p1[0] - p0[0]) * (reference[1] - p0[1])
+            - (p1[1] - p0[1]) * (reference[0] - p0[0])) > 0.0
+
+
+@njit(cache=True)
 def _upward_normal(p0, p1, p2, area_weighted):
     """Upward normal of the triangle p0 p1 p2 (unit, or of length = area); zeros if flat."""
     u = p1 - p0
@@ -264,9 +279,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 # second for the first member, first for every later one.
                 neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
                 reference = position[neighbour]
-                d0 = np.sum((position[chosen[0]] - reference) ** 2)
-                d1 = np.sum((position[chosen[1]] - reference) ** 2)
-                if (q == 0 and d0 < d1) or (q > 0 and d1 < d0):
+                if _nearer_first(position[chosen[0]], position[chosen[1]], reference) == (q == 0):
                     chosen[0], chosen[1] = chosen[1], chosen[0]
             for t in range(n_chosen):
                 base[n_base_total] = chosen[t]

@@ -55,7 +55,7 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
                 score = np.mean([centres[j][2] for j in triple])
             else:
                 score = np.mean([(np.linalg.norm(d) - radii[i] - radii[j]) ** 2
-                                 for d, j in zip(deltas, triple)])
+                                 for d, j in zip(deltas, triple, strict=True)])
             candidates.append((score, multipliers.min(), tuple(sorted(int(j) for j in triple))))
         n_stabilising[i] = len(candidates)
         if not candidates:
@@ -77,6 +77,14 @@ def _better(candidate, best, tie_tol, eps_lam):
     if abs(low - best_low) > eps_lam:
         return low > best_low
     return ids < best_ids
+
+
+def _nearer_first(p0, p1, reference):
+    d0, d1 = np.linalg.norm(p0 - reference), np.linalg.norm(p1 - reference)
+    if abs(d0 - d1) > 1e-9 * (d0 + d1):
+        return d0 < d1
+    u, v = p1 - p0, reference - p0
+    return u[0] * v[1] - u[1] * v[0] > 0.0
 
 
 def _upward_normal(p0, p1, p2, area_weighted):
@@ -132,8 +140,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                     chosen.append(support)
             if len(chosen) == 2 and linear[k]:
                 neighbour = order[1] if q == 0 else order[q - 1]
-                d0, d1 = (np.sum((position[c] - position[neighbour]) ** 2) for c in chosen)
-                if (q == 0 and d0 < d1) or (q > 0 and d1 < d0):
+                if _nearer_first(*(position[c] for c in chosen), position[neighbour]) == (q == 0):
                     chosen.reverse()
             base.extend(chosen)
         points = np.array([position[b] for b in base]).reshape(-1, 3)

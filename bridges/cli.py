@@ -2,6 +2,7 @@
 
     bridges --version
     bridges info FILE [--tol TOL] [--margin M]
+    bridges analyse FILE --tol TOL [--rule R] [-o bridges.csv]
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import sys
 import numpy as np
 
 import bridges
+from bridges.descriptors import AXES
+from bridges.supports import RULES
 
 DEFAULT_INFO_TOL = 0.01
 
@@ -51,6 +54,28 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _analyse(args: argparse.Namespace) -> int:
+    packing = bridges.load(args.file)
+    bridge_set = bridges.find_bridges(packing, tol=args.tol, rule=args.rule, axis=args.axis)
+    print(f"file           {args.file}")
+    print(f"contact rule   gap < {args.tol} * (r_i + r_j); triplet rule {args.rule}; "
+          f"axis {args.axis}")
+    for name, value in bridge_set.summary().items():
+        shown = f"{value:.4f}" if isinstance(value, float) else str(value)
+        print(f"{name:<28} {shown}")
+    sizes = bridge_set.sizes
+    if len(sizes):
+        counts = np.bincount(sizes)
+        linear = np.bincount(sizes[bridge_set.linear], minlength=len(counts))
+        shown = ", ".join(f"{n}: {counts[n]} ({linear[n]} linear)"
+                          for n in range(2, min(len(counts), 13)) if counts[n])
+        print(f"{'bridges by size':<28} {shown}{' ...' if len(counts) > 13 else ''}")
+    if args.output:
+        bridge_set.table().to_csv(args.output)
+        print(f"table          {len(bridge_set)} rows -> {args.output}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``bridges`` command."""
     parser = argparse.ArgumentParser(
@@ -66,6 +91,17 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--margin", type=float, default=3.0,
                       help="bulk region margin in mean diameters for phi (default 3)")
     info.set_defaults(run=_info)
+    analyse = verbs.add_parser("analyse", aliases=["analyze"],
+                               help="find the bridges of a packing, print counts, write a table")
+    analyse.add_argument("file", help="packing file, .npz or .csv (x, y, z, r)")
+    analyse.add_argument("--tol", type=float, required=True,
+                         help="relative contact gap tolerance (required: it sets Z)")
+    analyse.add_argument("--rule", choices=sorted(RULES),
+                         default="lowest-centroid", help="stabilising-triplet rule")
+    analyse.add_argument("--axis", choices=sorted(AXES), default="chain",
+                         help="main-axis construction for theta")
+    analyse.add_argument("-o", "--output", help="write the bridge table as CSV")
+    analyse.set_defaults(run=_analyse)
     return parser
 
 

@@ -213,8 +213,8 @@ class BridgeSet:
     def table(self) -> BridgeTable:
         """One row per bridge, columns of :data:`bridges.table.COLUMNS`."""
         d = self._d
-        members = [d["ordered_members"][a:b] for a, b in zip(self._indptr[:-1], self._indptr[1:])]
-        base = [d["base"][a:b] for a, b in zip(d["base_indptr"][:-1], d["base_indptr"][1:])]
+        members = [d["ordered_members"][a:b] for a, b in zip(self._indptr[:-1], self._indptr[1:], strict=True)]
+        base = [d["base"][a:b] for a, b in zip(d["base_indptr"][:-1], d["base_indptr"][1:], strict=True)]
         return BridgeTable({
             "size": self.sizes,
             "kind": np.where(self._linear, "linear", "complex"),
@@ -236,10 +236,11 @@ def _group(n: int, pairs: np.ndarray, key: np.ndarray):
 
 
 def bridges_from_supports(packing: Packing, details: Supports,
-                          options: DescriptorOptions = DescriptorOptions(),
+                          options: DescriptorOptions | None = None,
                           tol: float = float("nan"),
                           kernel=None) -> BridgeSet:
     """Bridges of a packing given its supports; the second half of :func:`find_bridges`."""
+    options = DescriptorOptions() if options is None else options
     n = len(packing)
     edges = mutual_pairs(details.triplets)
     if len(edges):

@@ -7,8 +7,10 @@ may therefore be longer than half the box.
 
 Base particles of a linear bridge are listed in chain order: the two supports of the first end
 member (the one nearer the next member second), each interior member's support in backbone
-order, then the two supports of the other end (the one nearer the previous member first); a
-base particle shared by several members appears once, where it is first met.
+order, then the two supports of the other end (the one nearer the previous member first); two
+supports at equal distance (a symmetric pair) are ordered by handedness seen from above, so
+the order does not depend on labels or round-off. A base particle shared by several members
+appears once, where it is first met.
 
 The readings of the paper's ambiguous definitions (algorithms.md §3) and their options:
 
@@ -100,4 +102,4 @@ def compute(centres, box, triplets, label, bridge_indptr, bridge_members, adj_in
         np.ascontiguousarray(linear, dtype=np.bool_),
         AXES[options.axis], WEIGHTINGS[options.weighting],
         EXTENSION_AXES[options.extension_axis])
-    return dict(zip(names, results))
+    return dict(zip(names, results, strict=True))

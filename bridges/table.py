@@ -67,7 +67,7 @@ class BridgeTable:
             data[name] = ids
         if np.any(data["size"] < 2):
             raise ValueError("bridge sizes must be >= 2")
-        if any(len(m) != s for m, s in zip(data["members"], data["size"])):
+        if any(len(m) != s for m, s in zip(data["members"], data["size"], strict=True)):
             raise ValueError("members do not match size")
         for array in data.values():
             array.setflags(write=False)

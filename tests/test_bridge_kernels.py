@@ -1,0 +1,82 @@
+"""The numba kernels of bridge identification against their plain-Python reference."""
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges import _bridge_kernels as kernels
+from bridges import _bridge_reference as reference
+from bridges.clusters import bridges_from_supports
+from bridges.descriptors import DescriptorOptions
+from bridges.supports import RULES, _contact_csr
+
+
+def jittered_fcc(cells, jitter, seed, periodic=True):
+    """An fcc lattice of unit spheres (nearest neighbours touch), randomly displaced."""
+    rng = np.random.default_rng(seed)
+    a = np.sqrt(2.0)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
+    grid = np.stack(np.meshgrid(*(np.arange(c) for c in cells), indexing="ij"), -1)
+    centres = (grid.reshape(-1, 1, 3) * a + basis).reshape(-1, 3)
+    centres += rng.normal(scale=jitter, size=centres.shape)
+    centres[:, 2] += 0.5
+    box = (cells[0] * a, cells[1] * a) if periodic else None
+    return br.Packing(centres, 0.5, box=box, floor=0.0)
+
+
+PACKINGS = [
+    (jittered_fcc((4, 4, 3), jitter, seed), tol)
+    for seed, jitter, tol in [(1, 0.04, 0.02), (2, 0.06, 0.05), (3, 0.08, 0.05)]
+] + [(jittered_fcc((4, 4, 3), 0.06, 4, periodic=False), 0.02)]
+
+
+def _kernel_inputs(packing, tol):
+    pairs = br.contacts(packing, tol)
+    indptr, neighbours = _contact_csr(len(packing), pairs)
+    grounded = packing.fixed | br.touches_floor(packing, tol)
+    lx, ly = packing.box or (0.0, 0.0)
+    return (np.ascontiguousarray(packing.centres), np.ascontiguousarray(packing.radii),
+            float(lx), float(ly), indptr, neighbours, grounded)
+
+
+@pytest.mark.parametrize("packing, tol", PACKINGS)
+@pytest.mark.parametrize("rule", sorted(RULES))
+def test_stabilising_triplets_match_reference(packing, tol, rule):
+    inputs = _kernel_inputs(packing, tol)
+    args = (*inputs, RULES[rule], 1e-9, 1e-9, 1e-12)
+    fast = kernels.stabilising_triplets(*args)
+    slow = reference.stabilising_triplets(*args)
+    np.testing.assert_array_equal(fast[0], slow[0])
+    np.testing.assert_allclose(fast[1], slow[1], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(fast[2], slow[2])
+    assert (fast[2] > 1).sum() > 10  # the rule really chose somewhere
+
+
+@pytest.mark.parametrize("packing, tol", PACKINGS)
+@pytest.mark.parametrize("options", [
+    DescriptorOptions(),
+    DescriptorOptions(axis="member-triangles", weighting="area"),
+    DescriptorOptions(axis="pca", extension_axis="main-axis"),
+    DescriptorOptions(extension_axis="main-axis"),
+])
+def test_bridge_descriptors_match_reference(packing, tol, options):
+    details = br.support_details(packing, tol=tol)
+    fast = bridges_from_supports(packing, details, options)
+    slow = bridges_from_supports(packing, details, options,
+                                 kernel=reference.bridge_descriptors)
+    assert len(fast) > 3 and fast.n_linear > 0
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a.members, b.members)
+        np.testing.assert_array_equal(a.base, b.base)
+        np.testing.assert_allclose([a.base_extension, a.theta, a.end_to_end],
+                                   [b.base_extension, b.theta, b.end_to_end],
+                                   rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(a.link_angles, b.link_angles, rtol=1e-10, atol=1e-12)
+
+
+def test_mutual_pairs_on_a_small_example():
+    triplets = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3],
+                         [br.FLOOR] * 3, [br.NO_SUPPORT] * 3])
+    assert br.mutual_pairs(triplets).tolist() == [[0, 1], [0, 2], [1, 2]]
+    with pytest.raises(ValueError, match="outside"):
+        br.mutual_pairs(np.array([[0, 1, 7]]))
