@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -213,8 +214,8 @@ class BridgeSet:
     def table(self) -> BridgeTable:
         """One row per bridge, columns of :data:`bridges.table.COLUMNS`."""
         d = self._d
-        members = [d["ordered_members"][a:b] for a, b in zip(self._indptr[:-1], self._indptr[1:], strict=True)]
-        base = [d["base"][a:b] for a, b in zip(d["base_indptr"][:-1], d["base_indptr"][1:], strict=True)]
+        members = [d["ordered_members"][a:b] for a, b in pairwise(self._indptr)]
+        base = [d["base"][a:b] for a, b in pairwise(d["base_indptr"])]
         return BridgeTable({
             "size": self.sizes,
             "kind": np.where(self._linear, "linear", "complex"),
