@@ -7,21 +7,9 @@ import bridges as br
 from bridges import _bridge_kernels as kernels
 from bridges import _bridge_reference as reference
 from bridges.clusters import bridges_from_supports
+from bridges.datasets import jittered_fcc
 from bridges.descriptors import DescriptorOptions
 from bridges.supports import RULES, _contact_csr
-
-
-def jittered_fcc(cells, jitter, seed, periodic=True):
-    """An fcc lattice of unit spheres (nearest neighbours touch), randomly displaced."""
-    rng = np.random.default_rng(seed)
-    a = np.sqrt(2.0)
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
-    grid = np.stack(np.meshgrid(*(np.arange(c) for c in cells), indexing="ij"), -1)
-    centres = (grid.reshape(-1, 1, 3) * a + basis).reshape(-1, 3)
-    centres += rng.normal(scale=jitter, size=centres.shape)
-    centres[:, 2] += 0.5
-    box = (cells[0] * a, cells[1] * a) if periodic else None
-    return br.Packing(centres, 0.5, box=box, floor=0.0)
 
 
 PACKINGS = [
