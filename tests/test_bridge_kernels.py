@@ -11,7 +11,6 @@ from bridges.datasets import jittered_fcc
 from bridges.descriptors import DescriptorOptions
 from bridges.supports import RULES, _contact_csr
 
-
 PACKINGS = [
     (jittered_fcc((4, 4, 3), jitter, seed), tol)
     for seed, jitter, tol in [(1, 0.04, 0.02), (2, 0.06, 0.05), (3, 0.08, 0.05)]
