@@ -116,7 +116,8 @@ def _check_contacts(packing: Packing, pairs) -> np.ndarray:
     if np.any(pairs[:, 0] == pairs[:, 1]):
         raise ValueError("contacts pair a grain with itself")
     pairs = np.sort(pairs.astype(np.int64), axis=1)
-    if len(np.unique(pairs, axis=0)) != len(pairs):
+    keys = np.sort(pairs[:, 0] * len(packing) + pairs[:, 1])
+    if np.any(keys[1:] == keys[:-1]):
         raise ValueError("contacts list a pair more than once")
     return pairs
 
