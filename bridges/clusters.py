@@ -192,6 +192,29 @@ class BridgeSet:
         """Grains with no stabilising triplet (excluded from bridges)."""
         return len(self.supports.unsupported)
 
+    def inside(self, region) -> np.ndarray:
+        """Boolean per bridge: every member's centre lies inside a region.
+
+        Bridges cut by the walls, the base or the free surface of a measured sample are biased
+        (algorithms.md §4); keep the interior ones with, e.g.,
+        ``bs.table().select(bs.inside(packing.analysis_region(margin=2)))``.
+
+        Parameters
+        ----------
+        region : (lo, hi)
+            Corners of an axis-aligned box, each of shape (3,), as returned by
+            :meth:`bridges.Packing.analysis_region`.
+        """
+        lo, hi = (np.asarray(corner, dtype=float) for corner in region)
+        if lo.shape != (3,) or hi.shape != (3,):
+            raise ValueError("region must be a pair (lo, hi) of 3-vectors")
+        members = self._d["ordered_members"]
+        centres = self.packing.centres[members]
+        inside = np.all((centres >= lo) & (centres <= hi), axis=1)
+        # a bridge is inside when none of its members is outside
+        outside = np.add.reduceat(~inside, self._indptr[:-1]) if len(self) else np.zeros(0)
+        return outside == 0
+
     def summary(self) -> dict:
         """Counts of the bridge analysis as plain numbers."""
         sizes = self.sizes

@@ -224,6 +224,20 @@ def test_table_matches_iteration_and_round_trips(tmp_path):
     assert (summary["linear bridges"], summary["complex bridges"]) == (1, 2)
 
 
+def test_inside_keeps_the_bridges_whose_members_are_all_in_the_region():
+    scene = Scene()
+    zigzag_chain(scene, 3)
+    zigzag_chain(scene, 4, origin=(10.0, 0.0))
+    _, bs = _bridges(scene)
+    everything = (np.full(3, -np.inf), np.full(3, np.inf))
+    assert bs.inside(everything).tolist() == [True, True]
+    cut = (np.array([-np.inf, -np.inf, -np.inf]), np.array([11.0, np.inf, np.inf]))
+    assert bs.inside(cut).tolist() == [True, False]
+    assert len(bs.table().select(bs.inside(cut))) == 1
+    with pytest.raises(ValueError, match="region"):
+        bs.inside((np.zeros(2), np.ones(2)))
+
+
 def test_descriptor_options_change_only_what_they_name():
     scene = Scene()
     zigzag_chain(scene, 5, tilt=0.9)
