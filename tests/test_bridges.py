@@ -297,6 +297,16 @@ def chain_scenes(draw):
     return scene
 
 
+def _usable(scene, **kwargs):
+    """The scene's packing, or skip the example when random parts touch by accident."""
+    packing = scene.packing(**kwargs)
+    try:
+        scene.check(packing)
+    except AssertionError:
+        assume(False)
+    return packing
+
+
 def _signature(bs, relabel=None):
     """Bridges as comparable values, in terms of the original grain indices."""
     relabel = np.arange(len(bs.packing)) if relabel is None else relabel
@@ -319,11 +329,7 @@ def _assert_same(a, b):
 @given(chain_scenes(), st.floats(-100, 100), st.floats(-100, 100))
 def test_bridges_unchanged_under_lateral_translation(scene, dx, dy):
     box = (40.0, 40.0)
-    packing = scene.packing(box=box)
-    try:
-        scene.check(packing)
-    except AssertionError:
-        assume(False)
+    packing = _usable(scene, box=box)
     moved = scene.packing(box=box, shift=(dx, dy, 0.0))
     reference = _signature(br.find_bridges(packing, tol=TOL))
     assert len(reference) >= 1
@@ -332,11 +338,7 @@ def test_bridges_unchanged_under_lateral_translation(scene, dx, dy):
 
 @given(chain_scenes(), st.floats(0, 2 * np.pi))
 def test_bridges_unchanged_under_rotation_about_z(scene, angle):
-    packing = scene.packing()
-    try:
-        scene.check(packing)
-    except AssertionError:
-        assume(False)
+    packing = _usable(scene)
     reference = _signature(br.find_bridges(packing, tol=TOL))
     _assert_same(reference, _signature(br.find_bridges(scene.packing(rotation=angle), tol=TOL)))
     # a quarter turn of a square periodic box maps the box onto itself
@@ -347,11 +349,7 @@ def test_bridges_unchanged_under_rotation_about_z(scene, angle):
 
 @given(chain_scenes(), st.randoms(use_true_random=False))
 def test_bridges_unchanged_under_permutation(scene, random):
-    packing = scene.packing()
-    try:
-        scene.check(packing)
-    except AssertionError:
-        assume(False)
+    packing = _usable(scene)
     order = list(range(len(packing)))
     random.shuffle(order)
     order = np.array(order)
@@ -364,11 +362,7 @@ def test_bridges_unchanged_under_permutation(scene, random):
 def test_staircase_has_no_bridges(steps, seed):
     scene = Scene()
     grains = staircase(scene, steps, np.random.default_rng(seed))
-    packing = scene.packing()
-    try:
-        scene.check(packing)
-    except AssertionError:
-        assume(False)
+    packing = _usable(scene)
     details = br.support_details(packing, tol=TOL)
     # every grain is held by the grain below and its own two supports
     assert (details.triplets[grains] >= 0).all()
