@@ -204,6 +204,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     n = centres.shape[0]
     position = np.empty((n, 3))
     stamp = np.full(n, -1, dtype=np.int64)
+    listed = np.full(n, -1, dtype=np.int64)
     ordered = np.empty_like(bridge_members)
     base_indptr = np.zeros(n_bridges + 1, dtype=np.int64)
     base = np.empty(3 * bridge_members.shape[0], dtype=np.int64)
@@ -260,29 +261,41 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         else:
             for q in range(size):
                 ordered[start + q] = bridge_members[start + q]
-        # base particles, in chain order, unwrapped from the member that rests on them
+        # Base particles, unwrapped from the member that first rests on them. The chain lists
+        # every member's base supports in member order, a support repeated by the next
+        # member once, so that reversing the path reverses the chain exactly; the base is
+        # the chain without repeats.
         base_start = n_base_total
+        chain = np.empty(3 * size, dtype=np.int64)
+        n_chain = 0
         for q in range(size):
             member = ordered[start + q]
             chosen = np.empty(3, dtype=np.int64)
             n_chosen = 0
             for t in range(3):
                 support = triplets[member, t]
-                if support >= 0 and label[support] != k and stamp[support] != k:
-                    stamp[support] = k
-                    position[support] = position[member] + _image(
-                        centres[support] - centres[member], lx, ly)
+                if support >= 0 and label[support] != k:
+                    if stamp[support] != k:
+                        stamp[support] = k
+                        position[support] = position[member] + _image(
+                            centres[support] - centres[member], lx, ly)
                     chosen[n_chosen] = support
                     n_chosen += 1
-            if n_chosen == 2 and linear[k] and size > 1:
-                # The support nearer the neighbouring member's supports sits on that side:
-                # second for the first member, first for every later one.
+            if n_chosen == 2 and linear[k]:
+                # The support nearer the neighbouring member sits on that side: second for
+                # the first member, first for every later one.
                 neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
                 reference = position[neighbour]
                 if _nearer_first(position[chosen[0]], position[chosen[1]], reference) == (q == 0):
                     chosen[0], chosen[1] = chosen[1], chosen[0]
             for t in range(n_chosen):
-                base[n_base_total] = chosen[t]
+                if n_chain == 0 or chain[n_chain - 1] != chosen[t]:
+                    chain[n_chain] = chosen[t]
+                    n_chain += 1
+        for t in range(n_chain):
+            if listed[chain[t]] != k:
+                listed[chain[t]] = k
+                base[n_base_total] = chain[t]
                 n_base_total += 1
         base_indptr[k + 1] = n_base_total
         n_base = n_base_total - base_start
@@ -290,10 +303,9 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         main_axis = np.zeros(3)
         link_start = n_links_total
         if axis == AXIS_CHAIN and linear[k]:
-            for t in range(n_base - 2):
-                normal = _upward_normal(position[base[base_start + t]],
-                                        position[base[base_start + t + 1]],
-                                        position[base[base_start + t + 2]], area_weighted)
+            for t in range(n_chain - 2):
+                normal = _upward_normal(position[chain[t]], position[chain[t + 1]],
+                                        position[chain[t + 2]], area_weighted)
                 if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
                     main_axis += normal
                     link_angles[n_links_total] = _angle_to_vertical(normal)

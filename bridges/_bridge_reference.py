@@ -129,20 +129,24 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         else:
             order = members
             end_to_end.append(np.nan)
-        base = []
+        chain = []
         for q, member in enumerate(order):
             chosen = []
             for support in triplets[member]:
                 support = int(support)
-                if support >= 0 and label[support] != k and support not in position:
-                    position[support] = position[member] + _image(
-                        centres[support] - centres[member], lx, ly)
+                if support >= 0 and label[support] != k:
+                    if support not in position:
+                        position[support] = position[member] + _image(
+                            centres[support] - centres[member], lx, ly)
                     chosen.append(support)
             if len(chosen) == 2 and linear[k]:
                 neighbour = order[1] if q == 0 else order[q - 1]
                 if _nearer_first(*(position[c] for c in chosen), position[neighbour]) == (q == 0):
                     chosen.reverse()
-            base.extend(chosen)
+            for support in chosen:
+                if not chain or chain[-1] != support:
+                    chain.append(support)
+        base = list(dict.fromkeys(chain))
         points = np.array([position[b] for b in base]).reshape(-1, 3)
         if axis == AXIS_PCA:
             triangles = []
@@ -154,7 +158,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 main_axis = np.zeros(3)
         else:
             if axis == AXIS_CHAIN and linear[k]:
-                triangles = [points[t:t + 3] for t in range(len(base) - 2)]
+                triangles = [np.array([position[b] for b in chain[t:t + 3]])
+                             for t in range(len(chain) - 2)]
             else:
                 triangles = [np.array([position[int(s)] for s in triplets[m]]) for m in order]
             normals = [_upward_normal(*tri, area_weighted) for tri in triangles]

@@ -9,8 +9,10 @@ Base particles of a linear bridge are listed in chain order: the two supports of
 member (the one nearer the next member second), each interior member's support in backbone
 order, then the two supports of the other end (the one nearer the previous member first); two
 supports at equal distance (a symmetric pair) are ordered by handedness seen from above, so
-the order does not depend on labels or round-off. A base particle shared by several members
-appears once, where it is first met.
+the order does not depend on labels or round-off. The triangles of the main axis are those of
+consecutive entries of this chain, where a base particle shared by consecutive members
+appears once; reversing the path reverses the chain, so Θ does not depend on which end comes
+first. The base list of a bridge is the chain without repeats.
 
 The readings of the paper's ambiguous definitions (algorithms.md §3) and their options:
 

@@ -368,3 +368,19 @@ def test_staircase_has_no_bridges(steps, seed):
     assert (details.triplets[grains] >= 0).all()
     bs = br.find_bridges(packing, tol=TOL)
     assert len(bs) == 0 and len(bs.mutual_edges) == 0
+
+
+@given(st.integers(0, 2**32 - 1), st.floats(-50, 50), st.floats(-50, 50))
+def test_generic_packing_invariant_under_relabelling_translation_and_quarter_turn(seed, dx, dy):
+    packing = br.datasets.jittered_fcc((4, 4, 3), 0.06, seed)
+    reference = _signature(br.find_bridges(packing, tol=0.02))
+    assert reference
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(packing))
+    centres = packing.centres[order] + [dx, dy, 0.0]
+    moved = br.Packing(centres, packing.radii[order], box=packing.box, floor=packing.floor)
+    _assert_same(reference, _signature(br.find_bridges(moved, tol=0.02), relabel=order))
+    x, y, z = packing.centres.T
+    turned = br.Packing(np.column_stack([-y, x, z]), packing.radii, box=packing.box,
+                        floor=packing.floor)
+    _assert_same(reference, _signature(br.find_bridges(turned, tol=0.02)))
