@@ -6,6 +6,7 @@ The public API is listed in ``__all__``; everything else is internal.
 from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, paths
+from bridges.compare import bridge_agreement, match_grains
 from bridges._io import save_figure
 from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
@@ -30,11 +31,13 @@ __all__ = [
     "Packing",
     "Supports",
     "__version__",
+    "bridge_agreement",
     "contacts",
     "contacts_with_distances",
     "datasets",
     "find_bridges",
     "load",
+    "match_grains",
     "mutual_pairs",
     "pair_distances",
     "paths",
