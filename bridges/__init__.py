@@ -6,9 +6,9 @@ The public API is listed in ``__all__``; everything else is internal.
 from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, paths
-from bridges.compare import bridge_agreement, match_grains
 from bridges._io import save_figure
 from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
+from bridges.compare import bridge_agreement, match_grains
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
 from bridges.descriptors import DescriptorOptions
 from bridges.packing import Overlaps, Packing, load
