@@ -5,7 +5,7 @@ The public API is listed in ``__all__``; everything else is internal.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from bridges import datasets, paths
+from bridges import datasets, fits, paths, stats
 from bridges._io import save_figure
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
 from bridges.packing import Overlaps, Packing, load
@@ -22,9 +22,11 @@ __all__ = [
     "contacts",
     "contacts_with_distances",
     "datasets",
+    "fits",
     "load",
     "pair_distances",
     "paths",
     "save_figure",
+    "stats",
     "touches_floor",
 ]

@@ -1,0 +1,450 @@
+"""Distributions of bridge descriptors, pooled over configurations, with counting error bars.
+
+Every function takes a bridge table or a sequence of them, one per configuration. A table is
+anything with named columns ``table["size"]`` etc.: the dict returned by ``BridgeSet.table()``
+(columns size, kind ('linear' | 'complex'), base_extension, theta, end_to_end, n_base, members,
+base; only the first five are read here), a numpy structured array, a pandas DataFrame, or an
+object with a ``table()`` method. Rows of all configurations are pooled (concatenated).
+
+Error bars are the multinomial (counting) standard errors of the pooled sample; they treat
+bridges as independent. Bridges of one configuration are correlated, so for fitted exponents
+use :func:`bridges.fits.bootstrap` over configurations (with :func:`by_configuration`).
+
+Angles are whatever the table holds (radians in ``bridges``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = [
+    "Ccdf",
+    "ConditionalHistograms",
+    "Histogram",
+    "SizeDistribution",
+    "SizeMoments",
+    "by_configuration",
+    "ccdf",
+    "column",
+    "conditional",
+    "histogram",
+    "mean_square",
+    "pooled",
+    "size_distribution",
+]
+
+KINDS = ("linear", "complex")
+
+
+class _Frozen:
+    """Mixin: make every array field read-only after construction."""
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if isinstance(value, np.ndarray):
+                value = value.copy()
+                value.setflags(write=False)
+                object.__setattr__(self, item.name, value)
+
+
+# ------------------------------------------------------------------------------- tables
+def _is_table(obj) -> bool:
+    return (isinstance(obj, Mapping) or hasattr(obj, "columns") or hasattr(obj, "table")
+            or (isinstance(obj, np.ndarray) and obj.dtype.names is not None))
+
+
+def _configurations(tables) -> list:
+    """The list of per-configuration tables, or ValueError."""
+    if _is_table(tables):
+        tables = [tables]
+    elif not isinstance(tables, Sequence) or isinstance(tables, str | bytes):
+        raise ValueError("expected a bridge table (columns size, kind, ...) or a sequence of "
+                         f"them, got {type(tables).__name__}")
+    configurations = []
+    for k, table in enumerate(tables):
+        if hasattr(table, "table") and not isinstance(table, Mapping):
+            table = table.table()
+        if not _is_table(table):
+            raise ValueError(f"configuration {k} is not a bridge table "
+                             f"(got {type(table).__name__})")
+        configurations.append(table)
+    if not configurations:
+        raise ValueError("no configurations given")
+    return configurations
+
+
+def _read(table, name: str, k: int) -> np.ndarray:
+    try:
+        values = table[name]
+    except (KeyError, ValueError, IndexError):
+        raise ValueError(f"configuration {k} has no column {name!r}") from None
+    return np.asarray(values)
+
+
+def _select(table, name: str, kind: str, k: int) -> np.ndarray:
+    """Column ``name`` of one table, rows of the given kind, validated."""
+    values = _read(table, name, k)
+    if values.ndim != 1:
+        raise ValueError(f"column {name!r} of configuration {k} must be 1-D, "
+                         f"got shape {values.shape}")
+    if name != "kind":
+        if values.dtype.kind not in "biuf":
+            raise ValueError(f"column {name!r} of configuration {k} must be numeric, "
+                             f"got dtype {values.dtype}")
+        values = values.astype(np.float64)
+    if kind == "all":
+        return values
+    kinds = _read(table, "kind", k).astype(str)
+    if len(kinds) != len(values):
+        raise ValueError(f"configuration {k}: column 'kind' has {len(kinds)} rows but "
+                         f"{name!r} has {len(values)}")
+    unknown = set(np.unique(kinds)) - set(KINDS)
+    if unknown:
+        raise ValueError(f"configuration {k}: unknown bridge kinds {sorted(unknown)}; "
+                         f"expected {KINDS}")
+    return values[kinds == kind]
+
+
+def _check_kind(kind: str) -> None:
+    if kind not in (*KINDS, "all"):
+        raise ValueError(f"kind must be 'linear', 'complex' or 'all', got {kind!r}")
+
+
+def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
+    """Column ``name`` of the bridges of ``kind``, one array per configuration.
+
+    The input of :func:`bridges.fits.bootstrap`, e.g.
+    ``bootstrap(fits.exponential, by_configuration(tables, "size", "linear"))``.
+    Non-finite values are refused (ValueError).
+    """
+    _check_kind(kind)
+    arrays = [_select(table, name, kind, k) for k, table in enumerate(_configurations(tables))]
+    for k, values in enumerate(arrays):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise ValueError(f"column {name!r} of configuration {k} has NaN or inf among the "
+                             f"{kind} bridges (row {int(np.argmax(bad))} of them)")
+    return arrays
+
+
+def column(tables, name: str, kind: str = "all") -> np.ndarray:
+    """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
+    return np.concatenate(by_configuration(tables, name, kind))
+
+
+def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """Pooled integer sizes (validated) and, if asked, the pooled column beside them."""
+    configurations = _configurations(tables)
+    sizes = column(configurations, "size", kind)
+    if sizes.size == 0:
+        raise ValueError(f"no {kind} bridges in the tables")
+    if np.any(sizes < 0) or np.any(sizes != np.round(sizes)):
+        raise ValueError("bridge sizes must be non-negative whole numbers")
+    if name is None:
+        return sizes.astype(np.int64), None
+    values = column(configurations, name, kind)
+    if len(values) != len(sizes):
+        raise ValueError(f"columns 'size' and {name!r} have different lengths "
+                         f"({len(sizes)} and {len(values)})")
+    return sizes.astype(np.int64), values
+
+
+# ----------------------------------------------------------------------- P(n) and ccdf
+@dataclass(frozen=True, eq=False)
+class SizeDistribution(_Frozen):
+    """P(n) over n = n_min .. max size (zeros included), with multinomial error bars.
+
+    ``p = counts / total``, ``p_err = sqrt(p (1 - p) / total)``; ``ccdf`` is P(size >= n)
+    with its binomial error ``ccdf_err``.
+    """
+
+    n: np.ndarray
+    counts: np.ndarray
+    p: np.ndarray
+    p_err: np.ndarray
+    ccdf: np.ndarray
+    ccdf_err: np.ndarray
+    total: int
+    kind: str
+
+
+def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistribution:
+    """P(n) of the bridges of ``kind`` ('linear', 'complex' or 'all'), normalised over n >= n_min.
+
+    Examples
+    --------
+    >>> table = {"size": [2, 2, 3, 5], "kind": ["linear", "linear", "linear", "complex"]}
+    >>> d = size_distribution(table, kind="all")
+    >>> d.n, d.counts, d.p
+    (array([2, 3, 4, 5]), array([2, 1, 0, 1]), array([0.5 , 0.25, 0.  , 0.25]))
+    """
+    _check_kind(kind)
+    sizes, _ = _sizes_and(tables, None, kind)
+    sizes = sizes[sizes >= n_min]
+    if sizes.size == 0:
+        raise ValueError(f"no {kind} bridges of size >= {n_min}")
+    counts = np.bincount(sizes - n_min)
+    total = int(counts.sum())
+    p = counts / total
+    tail = np.cumsum(counts[::-1])[::-1] / total
+    return SizeDistribution(np.arange(n_min, n_min + len(counts)), counts, p,
+                            np.sqrt(p * (1 - p) / total), tail,
+                            np.sqrt(tail * (1 - tail) / total), total, kind)
+
+
+@dataclass(frozen=True, eq=False)
+class Ccdf(_Frozen):
+    """Complementary CDF: ``ccdf[k]`` = fraction of values >= ``x[k]`` (x sorted, unique)."""
+
+    x: np.ndarray
+    ccdf: np.ndarray
+    ccdf_err: np.ndarray
+    total: int
+
+
+def ccdf(values) -> Ccdf:
+    """Empirical complementary CDF P(X >= x) at each distinct value, with binomial errors.
+
+    Examples
+    --------
+    >>> ccdf([3.0, 1.0, 1.0, 2.0]).ccdf
+    array([1.  , 0.5 , 0.25])
+    """
+    values = _finite(values, "values")
+    x, counts = np.unique(values, return_counts=True)
+    tail = np.cumsum(counts[::-1])[::-1] / len(values)
+    return Ccdf(x, tail, np.sqrt(tail * (1 - tail) / len(values)), len(values))
+
+
+# --------------------------------------------------------------------------- histograms
+def _finite(values, what: str) -> np.ndarray:
+    array = np.asarray(values)
+    if array.dtype.kind not in "biuf" or array.ndim != 1:
+        raise ValueError(f"{what} must be a 1-D array of real numbers")
+    array = array.astype(np.float64)
+    if array.size == 0:
+        raise ValueError(f"{what} is empty")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{what} contains NaN or inf")
+    return array
+
+
+def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
+    if np.ndim(bins) == 0:
+        if isinstance(bins, bool) or int(bins) != bins or bins < 1:
+            raise ValueError(f"bins must be a positive integer or an array of edges, "
+                             f"got {bins!r}")
+        low, high = (values.min(), values.max()) if value_range is None else value_range
+        if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+            raise ValueError(f"invalid range {value_range!r}")
+        if low == high:
+            low, high = low - 0.5, high + 0.5
+        return np.linspace(low, high, int(bins) + 1)
+    edges = _finite(bins, "bin edges")
+    if len(edges) < 2 or np.any(np.diff(edges) <= 0):
+        raise ValueError("bin edges must be at least 2 strictly increasing values")
+    return edges
+
+
+@dataclass(frozen=True, eq=False)
+class Histogram(_Frozen):
+    """Normalised histogram (a pdf) with multinomial error bars.
+
+    ``density = counts / (total * widths)`` so that it integrates to the fraction of values
+    inside the edges; ``density_err = sqrt(counts (1 - counts / total)) / (total * widths)``.
+    ``total`` counts every value, including any outside the edges (``outside`` of them).
+    ``scale`` is the divisor applied to the values before binning (1, or <value> for p(b)
+    against b/<b>).
+    """
+
+    edges: np.ndarray
+    centres: np.ndarray
+    counts: np.ndarray
+    density: np.ndarray
+    density_err: np.ndarray
+    total: int
+    outside: int
+    scale: float
+
+
+def _histogram(values: np.ndarray, edges: np.ndarray, scale: float = 1.0) -> Histogram:
+    counts = np.histogram(values, bins=edges)[0]
+    total = len(values)
+    widths = np.diff(edges)
+    density = counts / (total * widths)
+    error = np.sqrt(counts * (1 - counts / total)) / (total * widths)
+    return Histogram(edges, 0.5 * (edges[1:] + edges[:-1]), counts, density, error, total,
+                     int(total - counts.sum()), float(scale))
+
+
+def histogram(values, bins=20, range=None) -> Histogram:
+    """Normalised histogram of plain values; ``bins`` and ``range`` as in numpy.histogram.
+
+    Examples
+    --------
+    >>> histogram([0.1, 0.2, 0.7, 0.9], bins=2, range=(0, 1)).density
+    array([1., 1.])
+    """
+    values = _finite(values, "values")
+    return _histogram(values, _edges(values, bins, range))
+
+
+def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
+           scale_by_mean: bool = False) -> Histogram:
+    """Pooled pdf of column ``name`` over all sizes, e.g. p(Θ) or p(b) against b/<b>.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a sequence of them (configurations).
+    name : str
+        Column, e.g. ``"theta"`` or ``"base_extension"``.
+    kind : {'linear', 'complex', 'all'}
+        Which bridges (the paper: linear).
+    bins, range
+        As in numpy.histogram, applied to the (scaled) values.
+    scale_by_mean : bool
+        Bin value / <value> (the mean over the selected bridges, kept in ``scale``), as the
+        paper plots ln p(b) against b/<b>.
+
+    The paper's "cumulative" p(b), p(Θ) are read as this pooled pdf (algorithms.md §3); the
+    complementary CDF of the same values is :func:`ccdf` of :func:`column`.
+    """
+    _check_kind(kind)
+    values = column(tables, name, kind)
+    if values.size == 0:
+        raise ValueError(f"no {kind} bridges in the tables")
+    scale = 1.0
+    if scale_by_mean:
+        scale = float(values.mean())
+        if scale <= 0:
+            raise ValueError(f"the mean of {name!r} is {scale:g}: cannot scale by it")
+        values = values / scale
+    return _histogram(values, _edges(values, bins, range), scale)
+
+
+@dataclass(frozen=True, eq=False)
+class ConditionalHistograms(_Frozen):
+    """p(value | n): one normalised histogram per size, on common edges.
+
+    Arrays ``counts``, ``density`` and ``density_err`` have shape (len(n), len(edges) - 1);
+    ``total[k]`` is the number of bridges of size ``n[k]``.
+    """
+
+    n: np.ndarray
+    edges: np.ndarray
+    centres: np.ndarray
+    counts: np.ndarray
+    density: np.ndarray
+    density_err: np.ndarray
+    total: np.ndarray
+
+
+def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
+                range=None) -> ConditionalHistograms:
+    """p(value | n) of column ``name`` (e.g. p(b|n), p(Θ|n)) for each bridge size.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a sequence of them (configurations).
+    name : str
+        Column, e.g. ``"base_extension"`` or ``"theta"``.
+    kind : {'linear', 'complex', 'all'}
+    sizes : sequence of int, optional
+        The sizes wanted (default: every size present). A size with no bridge is refused.
+    bins, range
+        As in numpy.histogram; integer bins span the values of the selected sizes, so all
+        histograms share their edges.
+
+    Examples
+    --------
+    >>> table = {"size": [2, 2, 3], "kind": ["linear"] * 3, "theta": [0.1, 0.3, 0.2]}
+    >>> c = conditional(table, "theta", bins=2, range=(0, 0.4))
+    >>> c.n, c.counts
+    (array([2, 3]), array([[1, 1],
+           [0, 1]]))
+    """
+    _check_kind(kind)
+    all_sizes, values = _sizes_and(tables, name, kind)
+    present = np.unique(all_sizes)
+    if sizes is None:
+        wanted = present
+    else:
+        wanted = np.unique(np.asarray(sizes, dtype=np.int64))
+        missing = np.setdiff1d(wanted, present)
+        if missing.size:
+            raise ValueError(f"no {kind} bridges of size {missing.tolist()}")
+    chosen = np.isin(all_sizes, wanted)
+    edges = _edges(values[chosen], bins, range)
+    rows = [_histogram(values[all_sizes == n], edges) for n in wanted]
+    return ConditionalHistograms(wanted, edges, rows[0].centres,
+                                 np.array([r.counts for r in rows]),
+                                 np.array([r.density for r in rows]),
+                                 np.array([r.density_err for r in rows]),
+                                 np.array([r.total for r in rows]))
+
+
+# -------------------------------------------------------------------- moments against n
+@dataclass(frozen=True, eq=False)
+class SizeMoments(_Frozen):
+    """<v²> and its root against bridge size, with standard errors.
+
+    ``mean_square_err`` = std(v², ddof=1) / sqrt(count); ``rms`` = sqrt(mean_square) and
+    ``rms_err`` = mean_square_err / (2 rms) (first order). ``links`` = n - 1, the abscissa of
+    the paper's R_n plot and the default s of Eq. 1.
+    """
+
+    n: np.ndarray
+    count: np.ndarray
+    mean_square: np.ndarray
+    mean_square_err: np.ndarray
+    rms: np.ndarray
+    rms_err: np.ndarray
+
+    @property
+    def links(self) -> np.ndarray:
+        return self.n - 1
+
+
+def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> SizeMoments:
+    """<v²> of column ``name`` for each bridge size: <Θ²> against n, or R_n = rms end-to-end.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a sequence of them (configurations).
+    name : str
+        ``"theta"`` for <Θ²>(n) (Eq. 1), ``"end_to_end"`` for R_n (use ``.rms`` against
+        ``.links``).
+    kind : {'linear', 'complex', 'all'}
+    min_count : int
+        Sizes with fewer bridges are left out (at least 2, for a standard error).
+
+    Examples
+    --------
+    >>> table = {"size": [2, 2, 3, 3], "kind": ["linear"] * 4, "end_to_end": [1, 1, 2, 2]}
+    >>> m = mean_square(table, "end_to_end")
+    >>> m.links, m.rms, m.rms_err
+    (array([1, 2]), array([1., 2.]), array([0., 0.]))
+    """
+    _check_kind(kind)
+    if isinstance(min_count, bool) or int(min_count) != min_count or min_count < 2:
+        raise ValueError(f"min_count must be an integer >= 2, got {min_count!r}")
+    sizes, values = _sizes_and(tables, name, kind)
+    present, count = np.unique(sizes, return_counts=True)
+    keep = count >= min_count
+    if not keep.any():
+        raise ValueError(f"no bridge size has at least {min_count} {kind} bridges")
+    n, count = present[keep], count[keep]
+    squares = values**2
+    mean = np.array([squares[sizes == k].mean() for k in n])
+    spread = np.array([squares[sizes == k].std(ddof=1) for k in n])
+    error = spread / np.sqrt(count)
+    rms = np.sqrt(mean)
+    rms_error = np.divide(error, 2 * rms, out=np.zeros_like(error), where=rms > 0)
+    return SizeMoments(n, count, mean, error, rms, rms_error)
