@@ -488,8 +488,8 @@ def theta2(s, a, sigma0, sigma_eq) -> np.ndarray:
             raise ValueError(f"{what} must be non-negative")
         arrays.append(array)
     # Python scalars do not set the precision (float32 arrays with a=0.4 stay float32).
-    strong = [array for value, array in zip((s, a, sigma0, sigma_eq), arrays, strict=True)
-              if not isinstance(value, int | float)]
+    strong = [array.dtype for value, array in zip((s, a, sigma0, sigma_eq), arrays, strict=True)
+              if isinstance(value, np.generic) or not isinstance(value, int | float)]
     dtype = np.result_type(*strong) if strong else np.dtype(np.float64)
     if dtype.kind != "f":
         dtype = np.dtype(np.float64)
@@ -521,6 +521,15 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
         ``sigma_eq_sq``, ``chi2_per_dof``. Eq. 1 is linear in the variances, so the fit and its
         covariance are in (a, σ0², σ_eq²) (``param_names``): that stays well defined when a
         fitted σ sits at its bound 0, where the covariance of σ itself would not be.
+
+    Notes
+    -----
+    Over the paper's short range (s = 1..9) the cost can have two minima of nearly equal
+    depth in a (for a, σ0, σ_eq = 0.4, 0.5, 0.3 the second is near a = 1.4 and fits the
+    exact curve to 0.5 %), so at percent-level noise on <Θ²> the estimate of a is bimodal
+    and its linearised stderr understates the scatter; use :func:`bootstrap` there. The
+    global minimum is found by profiling the variances out on a grid of a (1e-4 to 1e3
+    over the median s) before polishing.
 
     Examples
     --------
@@ -573,7 +582,12 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
         return norm, variances
 
     grid = np.logspace(-4, 3, 141) / s_scale
-    a_start = grid[int(np.argmin([profile(a)[0] for a in grid]))]
+    best_on_grid = int(np.argmin([profile(a)[0] for a in grid]))
+    if best_on_grid in (0, len(grid) - 1):
+        raise ValueError("a, σ0 and σ_eq are not identifiable from these points: the best a "
+                         f"is at the end of the search range ({grid[best_on_grid]:.3g}; "
+                         "a flat <Θ²> means a → 0, a 1/s decay a → ∞)")
+    a_start = grid[best_on_grid]
     start = np.concatenate([[a_start], profile(a_start)[1]])
     start = np.maximum(start, 1e-9 * np.array([a_start, *[max(float(y.max()), 1e-300)] * 2]))
     best = optimize.least_squares(residuals, start, jac=jacobian, bounds=(0, np.inf),
