@@ -572,7 +572,7 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
         return root_w[:, None] * np.column_stack([da, h * h, d])
 
     # The cost has local minima in a, but Eq. 1 is linear in (σ0², σ_eq²): profile them out by
-    # non-negative least squares on a log grid of a, then polish all three from the best.
+    # non-negative least squares on a log grid of a, then polish all three together.
     s_scale = float(np.median(s[s > 0])) if np.any(s > 0) else 1.0
 
     def profile(a: float) -> tuple[float, np.ndarray]:
@@ -582,16 +582,24 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
         return norm, variances
 
     grid = np.logspace(-4, 3, 141) / s_scale
-    best_on_grid = int(np.argmin([profile(a)[0] for a in grid]))
-    if best_on_grid in (0, len(grid) - 1):
+    costs = np.array([profile(a)[0] for a in grid])
+    lowest = int(np.argmin(costs))
+    if lowest in (0, len(grid) - 1):
         raise ValueError("a, σ0 and σ_eq are not identifiable from these points: the best a "
-                         f"is at the end of the search range ({grid[best_on_grid]:.3g}; "
+                         f"is at the end of the search range ({grid[lowest]:.3g}; "
                          "a flat <Θ²> means a → 0, a 1/s decay a → ∞)")
-    a_start = grid[best_on_grid]
-    start = np.concatenate([[a_start], profile(a_start)[1]])
-    start = np.maximum(start, 1e-9 * np.array([a_start, *[max(float(y.max()), 1e-300)] * 2]))
-    best = optimize.least_squares(residuals, start, jac=jacobian, bounds=(0, np.inf),
-                                  x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    # Polish from the three deepest local minima of the profile: two basins can be within
+    # the grid's resolution of each other.
+    interior = np.arange(1, len(grid) - 1)
+    minima = interior[(costs[1:-1] <= costs[:-2]) & (costs[1:-1] <= costs[2:])]
+    best = None
+    for k in minima[np.argsort(costs[minima])][:3]:
+        start = np.concatenate([[grid[k]], profile(grid[k])[1]])
+        start = np.maximum(start, 1e-9 * np.array([grid[k], *[max(float(y.max()), 1e-300)] * 2]))
+        result = optimize.least_squares(residuals, start, jac=jacobian, bounds=(0, np.inf),
+                                        x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if best is None or result.cost < best.cost:
+            best = result
     information = best.jac.T @ best.jac
     if np.linalg.cond(information) > 1e14:
         raise ValueError("a, σ0 and σ_eq are not identifiable from these points (the fit "

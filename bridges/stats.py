@@ -85,33 +85,70 @@ def _read(table, name: str, k: int) -> np.ndarray:
     return np.asarray(values)
 
 
-def _select(table, name: str, kind: str, k: int) -> np.ndarray:
-    """Column ``name`` of one table, rows of the given kind, validated."""
+def _numeric(table, name: str, k: int) -> np.ndarray:
     values = _read(table, name, k)
     if values.ndim != 1:
         raise ValueError(f"column {name!r} of configuration {k} must be 1-D, "
                          f"got shape {values.shape}")
-    if name != "kind":
-        if values.dtype.kind not in "biuf":
-            raise ValueError(f"column {name!r} of configuration {k} must be numeric, "
-                             f"got dtype {values.dtype}")
-        values = values.astype(np.float64)
-    if kind == "all":
-        return values
-    kinds = _read(table, "kind", k).astype(str)
-    if len(kinds) != len(values):
-        raise ValueError(f"configuration {k}: column 'kind' has {len(kinds)} rows but "
-                         f"{name!r} has {len(values)}")
-    unknown = set(np.unique(kinds)) - set(KINDS)
-    if unknown:
-        raise ValueError(f"configuration {k}: unknown bridge kinds {sorted(unknown)}; "
-                         f"expected {KINDS}")
-    return values[kinds == kind]
+    if values.dtype.kind not in "biuf":
+        raise ValueError(f"column {name!r} of configuration {k} must be numeric, "
+                         f"got dtype {values.dtype}")
+    return values.astype(np.float64)
 
 
 def _check_kind(kind: str) -> None:
     if kind not in (*KINDS, "all"):
         raise ValueError(f"kind must be 'linear', 'complex' or 'all', got {kind!r}")
+
+
+def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray], np.ndarray]:
+    """Columns ``names`` pooled over configurations, rows of ``kind`` only, validated
+    (aligned, finite); and the configuration of each selected row.
+
+    The tables are read one by one (cheap) and validated once on the pooled arrays; an error
+    names the configuration of the first bad row.
+    """
+    _check_kind(kind)
+    configurations = _configurations(tables)
+    wanted = names if kind == "all" else (*names, "kind")
+    columns: list[list[np.ndarray]] = [[] for _ in wanted]
+    for k, table in enumerate(configurations):
+        read = [_numeric(table, name, k) for name in names]
+        if kind != "all":
+            read.append(_read(table, "kind", k))
+        for name, values in zip(wanted[1:], read[1:], strict=True):
+            if len(values) == len(read[0]):
+                continue
+            if name == "kind":
+                raise ValueError(f"configuration {k}: column 'kind' has {len(values)} rows "
+                                 f"but {names[0]!r} has {len(read[0])}")
+            raise ValueError(f"configuration {k}: columns {names[0]!r} and {name!r} have "
+                             f"different lengths ({len(read[0])} and {len(values)})")
+        for store, values in zip(columns, read, strict=True):
+            store.append(values)
+    configuration = np.repeat(np.arange(len(configurations)),
+                              [len(values) for values in columns[0]])
+    pooled = [np.concatenate(store) for store in columns]
+    if kind != "all":
+        kinds = pooled.pop()
+        linear, complex_ = kinds == "linear", kinds == "complex"
+        known = linear | complex_
+        if not np.all(known):
+            unknown = sorted({str(v) for v in kinds[~known]})
+            raise ValueError(f"configuration {configuration[np.argmin(known)]}: unknown "
+                             f"bridge kinds {unknown}; expected {KINDS}")
+        chosen = linear if kind == "linear" else complex_
+        pooled = [values[chosen] for values in pooled]
+        configuration = configuration[chosen]
+    for name, values in zip(names, pooled, strict=True):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            row = int(np.argmax(bad))
+            k = int(configuration[row])
+            first = int(np.searchsorted(configuration, k))
+            raise ValueError(f"column {name!r} of configuration {k} has NaN or inf among the "
+                             f"{kind} bridges (row {row - first} of them)")
+    return pooled, configuration
 
 
 def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
@@ -121,36 +158,27 @@ def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
     ``bootstrap(fits.exponential, by_configuration(tables, "size", "linear"))``.
     Non-finite values are refused (ValueError).
     """
-    _check_kind(kind)
-    arrays = [_select(table, name, kind, k) for k, table in enumerate(_configurations(tables))]
-    for k, values in enumerate(arrays):
-        bad = ~np.isfinite(values)
-        if bad.any():
-            raise ValueError(f"column {name!r} of configuration {k} has NaN or inf among the "
-                             f"{kind} bridges (row {int(np.argmax(bad))} of them)")
-    return arrays
+    configurations = _configurations(tables)
+    (pooled,), configuration = _gather(configurations, (name,), kind)
+    ends = np.cumsum(np.bincount(configuration, minlength=len(configurations)))
+    return np.split(pooled, ends[:-1])
 
 
 def column(tables, name: str, kind: str = "all") -> np.ndarray:
     """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
-    return np.concatenate(by_configuration(tables, name, kind))
+    return _gather(tables, (name,), kind)[0][0]
 
 
 def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Pooled integer sizes (validated) and, if asked, the pooled column beside them."""
-    configurations = _configurations(tables)
-    sizes = column(configurations, "size", kind)
+    names = ("size",) if name is None else ("size", name)
+    pooled, _ = _gather(tables, names, kind)
+    sizes = pooled[0]
     if sizes.size == 0:
         raise ValueError(f"no {kind} bridges in the tables")
     if np.any(sizes < 0) or np.any(sizes != np.round(sizes)):
         raise ValueError("bridge sizes must be non-negative whole numbers")
-    if name is None:
-        return sizes.astype(np.int64), None
-    values = column(configurations, name, kind)
-    if len(values) != len(sizes):
-        raise ValueError(f"columns 'size' and {name!r} have different lengths "
-                         f"({len(sizes)} and {len(values)})")
-    return sizes.astype(np.int64), values
+    return sizes.astype(np.int64), (None if name is None else pooled[1])
 
 
 # ----------------------------------------------------------------------- P(n) and ccdf
@@ -440,10 +468,12 @@ def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> 
     keep = count >= min_count
     if not keep.any():
         raise ValueError(f"no bridge size has at least {min_count} {kind} bridges")
-    n, count = present[keep], count[keep]
+    # per-size sums by bincount, the spread in a second pass about each size's mean
+    index = np.searchsorted(present, sizes)
     squares = values**2
-    mean = np.array([squares[sizes == k].mean() for k in n])
-    spread = np.array([squares[sizes == k].std(ddof=1) for k in n])
+    mean = np.bincount(index, squares) / count
+    spread = np.sqrt(np.bincount(index, (squares - mean[index]) ** 2) / np.maximum(count - 1, 1))
+    n, count, mean, spread = present[keep], count[keep], mean[keep], spread[keep]
     error = spread / np.sqrt(count)
     rms = np.sqrt(mean)
     rms_error = np.divide(error, 2 * rms, out=np.zeros_like(error), where=rms > 0)

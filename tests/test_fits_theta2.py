@@ -13,6 +13,7 @@ floats, more where σ0 = 0 makes the result subnormal, below 1.2e-38).
 import mpmath
 import numpy as np
 import pytest
+from scipy import optimize
 
 from bridges import fits
 
@@ -210,3 +211,20 @@ def test_fit_theta2_at_a_bound_keeps_a_finite_covariance():
 def test_fit_theta2_bad_input(args, kwargs, message):
     with pytest.raises(ValueError, match=message):
         fits.fit_theta2(*args, **kwargs)
+
+
+def test_fit_theta2_finds_the_global_minimum_on_noisy_data():
+    """At 1 % noise the cost has two basins of similar depth; the fit must never end in a
+    worse one than a local polish started from the true parameters reaches."""
+    y = fits.theta2(S, 0.4, 0.5, 0.3)
+    error = 0.01 * y
+    for seed in range(30):
+        noisy = y + error * np.random.default_rng(seed).standard_normal(9)
+        fit = fits.fit_theta2(S, noisy, weights=1 / error**2)
+
+        def residuals(p, noisy=noisy):
+            return (fits.theta2(S, p[0], np.sqrt(p[1]), np.sqrt(p[2])) - noisy) / error
+
+        from_truth = optimize.least_squares(residuals, [0.4, 0.25, 0.09], bounds=(0, np.inf))
+        chi2 = fit.params["chi2_per_dof"] * (len(S) - 3)
+        assert chi2 <= 2 * from_truth.cost * (1 + 1e-9) + 1e-12

@@ -196,6 +196,28 @@ def test_nan_in_other_kinds_is_fine_but_not_in_the_selection(tables):
         stats.mean_square(tables, "end_to_end", kind="all")
 
 
+def test_errors_name_the_configuration_and_row(tables):
+    broken = [dict(t) for t in tables]
+    theta = broken[3]["theta"].copy()
+    linear_rows = np.flatnonzero(broken[3]["kind"] == "linear")
+    theta[linear_rows[4]] = np.nan
+    broken[3]["theta"] = theta
+    with pytest.raises(ValueError, match=r"'theta' of configuration 3 .* \(row 4 of them\)"):
+        stats.pooled(broken, "theta")
+    broken[2] = dict(broken[2], kind=np.array(["arch"] * len(broken[2]["size"])))
+    with pytest.raises(ValueError, match=r"configuration 2: unknown bridge kinds \['arch'\]"):
+        stats.size_distribution(broken)
+    with pytest.raises(ValueError, match="unknown bridge kinds"):
+        stats.size_distribution({"size": [2, 3], "kind": [0, 1]})
+
+
+def test_by_configuration_keeps_empty_configurations(tables):
+    empty = {name: values[:0] for name, values in tables[0].items()}
+    split = stats.by_configuration([tables[0], empty, tables[1]], "theta", kind="linear")
+    assert [len(s) for s in split] == [int(np.sum(tables[0]["kind"] == "linear")), 0,
+                                       int(np.sum(tables[1]["kind"] == "linear"))]
+
+
 # ----------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize(
     ("call", "message"),
@@ -222,7 +244,7 @@ def test_nan_in_other_kinds_is_fine_but_not_in_the_selection(tables):
         (lambda: stats.size_distribution({"size": ["a"], "kind": ["linear"]}), "numeric"),
         (lambda: stats.size_distribution({"size": [[2]], "kind": ["linear"]}), "1-D"),
         (lambda: stats.mean_square({"size": [2, 2], "kind": ["linear"] * 2, "theta": [0.1]},
-                                   "theta"), "'kind' has 2 rows but 'theta' has 1"),
+                                   "theta"), "'size' and 'theta' have different lengths"),
         (lambda: stats.mean_square({"size": [2, 2, 3], "kind": ["linear"] * 3,
                                     "theta": [0.1, 0.2]}, "theta", kind="all"),
          "different lengths"),
