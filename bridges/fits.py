@@ -647,6 +647,17 @@ class Bootstrap:
     n_failed: int
     n_configurations: int
 
+    def interval(self, level: float = 0.6827) -> tuple[float, float]:
+        """Central percentile interval of the replicates holding ``level`` of them.
+
+        Robust where the replicates are not Gaussian (e.g. a bimodal Eq. 1 fit, see
+        :func:`fit_theta2`), where ``stderr`` is inflated by the minority mode.
+        """
+        if not 0 < level < 1:
+            raise ValueError(f"level must be in (0, 1), got {level!r}")
+        low, high = np.quantile(self.replicates, [(1 - level) / 2, (1 + level) / 2])
+        return float(low), float(high)
+
     def __str__(self) -> str:
         value = self.estimate.value if isinstance(self.estimate, Fit) else self.estimate
         name = self.estimate.name if isinstance(self.estimate, Fit) else "value"

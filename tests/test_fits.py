@@ -371,8 +371,41 @@ def test_bootstrap_counts_failed_replicates_and_refuses_when_most_fail():
         fits.bootstrap(needs_every_configuration, distinct, n_boot=50, seed=0)
 
 
+def test_bootstrap_interval():
+    rng = np.random.default_rng(33)
+    configurations = [sample_exponential(0.5, 2, 100, rng) for _ in range(100)]
+    result = fits.bootstrap(fits.exponential, configurations, n_boot=400, seed=4)
+    low, high = result.interval()
+    assert low < result.estimate.value < high
+    assert (high - low) / 2 == pytest.approx(result.stderr, rel=0.2)  # Gaussian here
+    assert np.mean((result.replicates >= low) & (result.replicates <= high)) == pytest.approx(
+        0.6827, abs=0.01)
+    with pytest.raises(ValueError, match="level"):
+        result.interval(1.0)
+
+
 def test_bootstrap_bad_input():
     with pytest.raises(ValueError, match="at least 2"):
         fits.bootstrap(fits.exponential, [np.array([2, 3])])
     with pytest.raises(ValueError, match="n_boot"):
         fits.bootstrap(fits.exponential, [np.array([2, 3])] * 3, n_boot=1)
+
+
+# --------------------------------------------------------------------------- many seeds
+@pytest.mark.parametrize("case", ["alpha", "alpha_truncated", "tau", "nu"])
+def test_many_seeds_pull_distribution(case):
+    """1000 seeds: pulls (estimate - truth) / stderr have mean ~0 and std ~1 (within 10 %)."""
+    x = np.arange(1.0, 10.0)
+    cases = {
+        "alpha": (0.46, fits.exponential, lambda rng: sample_exponential(0.46, 2, 1000, rng)),
+        "alpha_truncated": (0.46, lambda s: fits.exponential(s, n_max=10),
+                            lambda rng: sample_exponential(0.46, 2, 1000, rng, n_max=10)),
+        "tau": (2.6, fits.power_law, lambda rng: sample_power_law(2.6, 7, 500, rng)),
+        "nu": (0.6, lambda y: fits.scaling(x, y, weights=np.full(9, 0.05**-2)),
+               lambda rng: x**0.6 * np.exp(0.05 * rng.standard_normal(9))),
+    }
+    truth, fit, sampler = cases[case]
+    results = [fit(sampler(np.random.default_rng(seed))) for seed in range(1000)]
+    pulls = np.array([(r.value - truth) / r.stderr for r in results])
+    assert abs(pulls.mean()) < 0.1
+    assert 0.9 < pulls.std() < 1.1
