@@ -18,9 +18,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 from scipy import optimize, special
@@ -92,14 +91,12 @@ class Fit:
     n_max: float
     variable: str = "n"
     unit: str = "bridges"
-    extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         covariance = np.array(self.covariance, dtype=np.float64, copy=True)
         covariance.setflags(write=False)
         object.__setattr__(self, "covariance", covariance)
         object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
-        object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
 
     @property
     def param_stderr(self) -> dict[str, float]:
@@ -164,11 +161,11 @@ def _sizes(sizes, n_min: int, n_max: int | None) -> tuple[np.ndarray, int, int |
 
 
 def _line(x: np.ndarray, y: np.ndarray, weights: np.ndarray | None):
-    """Weighted straight line y = intercept + slope x: (slope, intercept, covariance).
+    """Weighted straight line y = intercept + slope x: (slope, intercept, covariance, chi2).
 
     Without weights the covariance is scaled by the residual variance (needs >= 3 points);
     with weights (inverse variances of y) it is the absolute (X^T W X)^-1 (>= 2 points).
-    Returns also chi^2 (the weighted residual sum of squares).
+    chi2 is the weighted residual sum of squares.
     """
     needed = 3 if weights is None else 2
     if len(x) < needed:
@@ -262,6 +259,9 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
         log_norm = alpha * n_min - math.log1p(mean_k)  # ln(1 - e^-α) + α n_min
     else:
         span = n_max - n_min
+        if span > 10**6:
+            raise ValueError(f"n_max - n_min = {span} is over 10^6 sizes: use n_max=None "
+                             "(the untruncated law) instead")
         if mean_k == span:
             raise ValueError(f"every size equals n_max={n_max}: α is unbounded (growth)")
 
@@ -375,9 +375,10 @@ def scaling(x, y, weights=None, name: str = "ν") -> Fit:
         Positive, finite, same length (e.g. x = n - 1 and y = R_n).
     weights : array_like, optional
         Inverse variances of ln y (for y with standard error σ_y: (y / σ_y)²). They are taken
-        as absolute: the covariance is (XᵀWX)⁻¹ and ``params["chi2_per_dof"]`` says whether
-        the scatter agrees with them. Without weights: ordinary least squares, covariance
-        scaled by the residual variance (at least 3 points).
+        as absolute: the covariance is (XᵀWX)⁻¹, and ``params["chi2"]`` against
+        ``params["dof"]`` says whether the scatter agrees with them. Without weights:
+        ordinary least squares, covariance scaled by the residual variance (at least 3
+        points).
     name : str
         Symbol shown for the exponent.
 
@@ -385,7 +386,7 @@ def scaling(x, y, weights=None, name: str = "ν") -> Fit:
     -------
     Fit
         ``value`` = exponent; ``params``: ``exponent``, ``log_prefactor`` (ln y = log_prefactor
-        + exponent ln x), ``chi2_per_dof``.
+        + exponent ln x), ``chi2`` (weighted residual sum of squares) and ``dof``.
 
     Examples
     --------
@@ -410,7 +411,7 @@ def scaling(x, y, weights=None, name: str = "ν") -> Fit:
     dof = len(x) - 2
     return Fit(name, slope, float(np.sqrt(covariance[0, 0])),
                {"exponent": slope, "log_prefactor": intercept,
-                "chi2_per_dof": chi2 / dof if dof > 0 else math.nan},
+                "chi2": chi2, "dof": dof},
                ("exponent", "log_prefactor"), covariance, "lsq" if w is None else "wls",
                len(x), float(x.min()), float(x.max()), variable="x", unit="points")
 
@@ -518,7 +519,7 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
     -------
     Fit
         ``value`` = a; ``params``: ``a``, ``sigma0``, ``sigma_eq``, ``sigma0_sq``,
-        ``sigma_eq_sq``, ``chi2_per_dof``. Eq. 1 is linear in the variances, so the fit and its
+        ``sigma_eq_sq``, ``chi2``, ``dof``. Eq. 1 is linear in the variances, so the fit and its
         covariance are in (a, σ0², σ_eq²) (``param_names``): that stays well defined when a
         fitted σ sits at its bound 0, where the covariance of σ itself would not be.
 
@@ -612,7 +613,7 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
     a, sigma0_sq, sigma_eq_sq = (float(v) for v in best.x)
     params = {"a": a, "sigma0": math.sqrt(sigma0_sq), "sigma_eq": math.sqrt(sigma_eq_sq),
               "sigma0_sq": sigma0_sq, "sigma_eq_sq": sigma_eq_sq,
-              "chi2_per_dof": chi2 / dof if dof > 0 else math.nan}
+              "chi2": chi2, "dof": dof}
     return Fit("a", a, float(np.sqrt(covariance[0, 0])), params,
                ("a", "sigma0_sq", "sigma_eq_sq"), covariance,
                "lsq" if weights is None else "wls", len(s), float(s.min()), float(s.max()),
@@ -709,7 +710,7 @@ def bootstrap(fit: Callable[..., Fit | float], configurations: Sequence, n_boot:
     if isinstance(n_boot, bool) or int(n_boot) != n_boot or n_boot < 2:
         raise ValueError(f"n_boot must be an integer >= 2, got {n_boot!r}")
     arrays = all(isinstance(c, np.ndarray | list | tuple) and np.ndim(c) == 1
-                 for c in configurations)
+                 and np.asarray(c).dtype.names is None for c in configurations)
     if arrays:
         configurations = [np.asarray(c) for c in configurations]
     everything = np.arange(len(configurations))

@@ -262,6 +262,7 @@ def test_lsq_fits_carry_two_parameter_covariance():
         (lambda: fits.exponential([2, 3], n_min=0), "n_min"),
         (lambda: fits.exponential([2, 3], n_max=2), "n_max"),
         (lambda: fits.exponential([2, 3], method="ols"), "method"),
+        (lambda: fits.exponential([2, 3], n_max=10**7), "use n_max=None"),
         (lambda: fits.exponential([2, 3, 3], method="lsq"), "at least 3 points"),
         (lambda: fits.exponential([[2, 3]]), "1-D"),
         (lambda: fits.exponential(["a"]), "real numbers"),

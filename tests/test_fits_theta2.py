@@ -226,5 +226,4 @@ def test_fit_theta2_finds_the_global_minimum_on_noisy_data():
             return (fits.theta2(S, p[0], np.sqrt(p[1]), np.sqrt(p[2])) - noisy) / error
 
         from_truth = optimize.least_squares(residuals, [0.4, 0.25, 0.09], bounds=(0, np.inf))
-        chi2 = fit.params["chi2_per_dof"] * (len(S) - 3)
-        assert chi2 <= 2 * from_truth.cost * (1 + 1e-9) + 1e-12
+        assert fit.params["chi2"] <= 2 * from_truth.cost * (1 + 1e-9) + 1e-12
