@@ -5,7 +5,7 @@ The public API is listed in ``__all__``; everything else is internal.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from bridges import datasets, paths
+from bridges import datasets, fits, paths, stats
 from bridges._io import save_figure
 from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges.compare import bridge_agreement, match_grains
@@ -36,6 +36,7 @@ __all__ = [
     "contacts_with_distances",
     "datasets",
     "find_bridges",
+    "fits",
     "load",
     "match_grains",
     "mutual_pairs",
@@ -43,6 +44,7 @@ __all__ = [
     "paths",
     "read_table",
     "save_figure",
+    "stats",
     "support_details",
     "supports",
     "touches_floor",
