@@ -98,7 +98,7 @@ def _contact_csr(n: int, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Both directions of every contact pair as CSR (indptr, neighbours)."""
     heads = np.concatenate([pairs[:, 0], pairs[:, 1]])
     tails = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((tails, heads))
+    order = np.argsort(heads * n + tails)  # one integer key sorts faster than lexsort
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(heads, minlength=n), out=indptr[1:])
     return indptr, np.ascontiguousarray(tails[order], dtype=np.int64)
