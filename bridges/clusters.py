@@ -58,9 +58,7 @@ def mutual_pairs(triplets: np.ndarray) -> np.ndarray:
     support = triplets.reshape(-1).astype(np.int64)
     real = support >= 0
     grain, support = grain[real], support[real]
-    forward = grain * n + support
-    backward = support * n + grain
-    mutual = np.isin(forward, backward) & (grain < support)
+    mutual = (grain < support) & np.any(triplets[support] == grain[:, None], axis=1)
     pairs = np.column_stack([grain[mutual], support[mutual]])
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
