@@ -8,6 +8,7 @@ from importlib.metadata import PackageNotFoundError, version
 from bridges import datasets, paths
 from bridges._io import save_figure
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
+from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.packing import Overlaps, Packing, load
 
 try:
@@ -18,6 +19,7 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 __all__ = [
     "Overlaps",
     "Packing",
+    "Scene",
     "__version__",
     "contacts",
     "contacts_with_distances",
@@ -25,6 +27,10 @@ __all__ = [
     "load",
     "pair_distances",
     "paths",
+    "read_volume",
+    "render",
     "save_figure",
+    "segment",
+    "segment_grains",
     "touches_floor",
 ]

@@ -2,6 +2,8 @@
 
     bridges --version
     bridges info FILE [--tol TOL] [--margin M]
+    bridges render PACKING --scene SCENE.toml -o SCAN.tif
+    bridges segment SCAN --voxel-size V -o CENTRES.csv [--radius R] [--origin X Y Z]
 """
 
 from __future__ import annotations
@@ -51,6 +53,32 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render(args: argparse.Namespace) -> int:
+    packing = bridges.load(args.packing)
+    scene = bridges.Scene.from_toml(args.scene)
+    volume = bridges.render(packing, scene)
+    bridges.imaging.write_volume(args.output, volume)
+    origin, _ = scene.grid(packing.centres, packing.radii)
+    print(f"wrote {args.output}: {len(packing)} grains, volume (z, y, x) {volume.shape}, "
+          f"voxel {scene.voxel_size:g}, origin (x, y, z) {tuple(float(v) for v in origin)}")
+    return 0
+
+
+def _segment(args: argparse.Namespace) -> int:
+    volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
+                                 offset=args.offset)
+    result = bridges.segment_grains(volume, args.voxel_size, args.radius, origin=args.origin,
+                                    denoise=args.denoise, markers=args.markers,
+                                    refine=args.refine)
+    result.packing.save(args.output)
+    n_contacts = len(result.contacts(args.tol))
+    print(f"wrote {args.output}: {len(result)} grains ({int(result.cut.sum())} cut by the "
+          f"volume's faces), edge width {result.blur:.3g} voxels")
+    print(f"contacts       {n_contacts} at tol {args.tol} (fitted spheres); "
+          f"{len(result.label_adjacency())} by label adjacency")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``bridges`` command."""
     parser = argparse.ArgumentParser(
@@ -66,6 +94,33 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--margin", type=float, default=3.0,
                       help="bulk region margin in mean diameters for phi (default 3)")
     info.set_defaults(run=_info)
+
+    render = verbs.add_parser("render", help="synthetic tomogram of a packing (TIFF or .npy)")
+    render.add_argument("packing", help="packing file, .npz or .csv (x, y, z, r)")
+    render.add_argument("--scene", required=True, help="scene file (TOML): grid and effects")
+    render.add_argument("-o", "--output", required=True, help="volume to write, .tif or .npy")
+    render.set_defaults(run=_render)
+
+    segment = verbs.add_parser("segment", help="grain centres and radii from a tomogram")
+    segment.add_argument("scan", help="TIFF stack, directory of TIFF slices, .npy or raw file")
+    segment.add_argument("--voxel-size", type=float, required=True, help="voxel edge length")
+    segment.add_argument("-o", "--output", required=True,
+                         help="packing to write, .csv (x, y, z, r) or .npz")
+    segment.add_argument("--radius", type=float, default=None,
+                         help="expected grain radius (default: estimated from the image)")
+    segment.add_argument("--origin", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                         metavar=("X", "Y", "Z"), help="position of voxel (0, 0, 0)")
+    segment.add_argument("--dtype", default=None, help="raw files: voxel type, e.g. '<u2'")
+    segment.add_argument("--shape", type=int, nargs=3, default=None,
+                         metavar=("NZ", "NY", "NX"), help="raw files: volume shape")
+    segment.add_argument("--offset", type=int, default=0, help="raw files: header bytes")
+    segment.add_argument("--denoise", default="reconstruction",
+                         help="median, gaussian, opening, reconstruction (default) or none")
+    segment.add_argument("--markers", default="h-maxima", help="h-maxima (default) or peaks")
+    segment.add_argument("--refine", default="fit", help="fit (default) or centroid")
+    segment.add_argument("--tol", type=float, default=0.02,
+                         help="relative contact gap tolerance for the summary (default 0.02)")
+    segment.set_defaults(run=_segment)
     return parser
 
 

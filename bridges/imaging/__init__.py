@@ -1,0 +1,44 @@
+"""Tomography: synthetic tomograms of packings and their marker-based watershed segmentation.
+
+Scenes (:class:`Scene` and its effects) say what a synthetic scan simulates; :func:`render`
+draws one; :func:`segment` recovers grain centres and radii from a scan; :func:`read_volume`
+reads real scans (TIFF stacks, raw volumes).
+"""
+
+from bridges.imaging.evaluate import Comparison, compare, pair_scores
+from bridges.imaging.io import read_volume, write_volume
+from bridges.imaging.render import occupancy, render
+from bridges.imaging.scene import (
+    EFFECTS,
+    Blur,
+    Cupping,
+    Drift,
+    GaussianNoise,
+    PartialVolume,
+    PoissonNoise,
+    Rings,
+    Scene,
+)
+from bridges.imaging.segment import Segmentation, segment, segment_grains
+
+__all__ = [
+    "EFFECTS",
+    "Blur",
+    "Comparison",
+    "Cupping",
+    "Drift",
+    "GaussianNoise",
+    "PartialVolume",
+    "PoissonNoise",
+    "Rings",
+    "Scene",
+    "Segmentation",
+    "compare",
+    "occupancy",
+    "pair_scores",
+    "read_volume",
+    "render",
+    "segment",
+    "segment_grains",
+    "write_volume",
+]

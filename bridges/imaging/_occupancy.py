@@ -1,0 +1,122 @@
+"""Partial-volume fraction of voxels cut by one sphere, and the blurred-ball edge profile.
+
+Private module, vectorised NumPy: inputs are validated by the public callers. Lengths are in
+voxels; voxel (k, j, i) is the unit cube centred on (i, j, k).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import erf
+
+from bridges._geometry import sphere_box_volume
+
+# A voxel whose centre lies farther than this from the surface is wholly inside or outside.
+HALF_DIAGONAL = math.sqrt(3.0) / 2.0
+_SQRT2 = math.sqrt(2.0)
+_SQRT2PI = math.sqrt(2.0 * math.pi)
+
+
+def voxel_box(centre: np.ndarray, radius: float, shape: tuple[int, int, int]):
+    """Slices (z, y, x) of the voxels that can meet the sphere, and the voxel grid inside them.
+
+    ``centre`` is (x, y, z) in voxel coordinates. Returns None when the sphere misses the volume.
+    """
+    lo = np.maximum(np.floor(centre - radius - HALF_DIAGONAL).astype(int), 0)
+    hi = np.minimum(np.ceil(centre + radius + HALF_DIAGONAL).astype(int) + 1,
+                    np.array(shape[::-1]))
+    if np.any(hi <= lo):
+        return None
+    slices = tuple(slice(int(lo[a]), int(hi[a])) for a in (2, 1, 0))
+    grid = tuple(np.arange(lo[a], hi[a], dtype=np.float64) - centre[a] for a in (2, 1, 0))
+    return slices, grid
+
+
+def _distance(grid) -> np.ndarray:
+    dz, dy, dx = grid
+    return np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
+
+
+def analytic_fraction(grid, radius: float) -> np.ndarray:
+    """clip(r' - d + 1/2, 0, 1): the slab cut by the tangent plane at the voxel's distance d.
+
+    Summed over all space, clip(r - d + 1/2, 0, 1) gives 4 pi (r^3/3 + r/12), too much by a
+    factor 1 + 1/(4 r^2); the radius r' solving r'^3 + r'/4 = r^3 restores the grain volume.
+    """
+    effective = radius
+    for _ in range(3):  # Newton from r: converged to rounding for r >= 1/2
+        effective -= (effective**3 + effective / 4 - radius**3) / (3 * effective**2 + 0.25)
+    return np.clip(effective - _distance(grid) + 0.5, 0.0, 1.0)
+
+
+def _boundary_offsets(grid, radius: float):
+    """Distance array, and the (M, 3) offsets (x, y, z) of voxels the surface may cross."""
+    distance = _distance(grid)
+    boundary = np.abs(distance - radius) < HALF_DIAGONAL
+    dz, dy, dx = grid
+    k, j, i = np.nonzero(boundary)
+    offsets = np.column_stack([dx[i], dy[j], dz[k]])
+    return distance, boundary, offsets
+
+
+def supersampled_fraction(grid, radius: float, samples: int) -> np.ndarray:
+    """Fraction of samples^3 regularly spaced sub-voxel points inside the sphere."""
+    distance, boundary, offsets = _boundary_offsets(grid, radius)
+    fraction = (distance < radius).astype(np.float64)
+    sub = (np.arange(samples) + 0.5) / samples - 0.5
+    points = np.stack(np.meshgrid(sub, sub, sub, indexing="ij"), axis=-1).reshape(-1, 3)
+    # Chunked so that the (M, samples^3) distance table stays small.
+    inside = np.empty(len(offsets))
+    chunk = max(1, 2**20 // len(points))
+    for start in range(0, len(offsets), chunk):
+        block = offsets[start:start + chunk, None, :] + points[None, :, :]
+        inside[start:start + chunk] = np.mean(
+            np.einsum("mpk,mpk->mp", block, block) < radius * radius, axis=1)
+    fraction[boundary] = inside
+    return fraction
+
+
+def exact_fraction(grid, radius: float) -> np.ndarray:
+    """Exact voxel-sphere intersection volume (bridges._geometry.sphere_box_volume)."""
+    distance, boundary, offsets = _boundary_offsets(grid, radius)
+    fraction = (distance < radius).astype(np.float64)
+    # The voxel [v - 1/2, v + 1/2] against the sphere at c is the unit box at the origin
+    # against the sphere at c - v.
+    fraction[boundary] = sphere_box_volume(-offsets, np.full(len(offsets), float(radius)),
+                                           np.full(3, -0.5), np.full(3, 0.5))
+    return fraction
+
+
+def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
+    """Gaussian-blurred indicator of a ball, at distance rho from its centre.
+
+    The probability that a 3-D normal of standard deviation sigma about a point at distance
+    rho falls inside the ball:
+    (erf((R - rho)/(s sqrt2)) + erf((R + rho)/(s sqrt2)))/2
+    + s/(rho sqrt(2 pi)) (exp(-(R + rho)^2/2s^2) - exp(-(R - rho)^2/2s^2)).
+    Only rho near R is used, where R >> s: the (R + rho) terms are below 1e-40 there, so this
+    drops them: Phi(t) - (s/rho) phi(t) with t = (R - rho)/s.
+    """
+    t = (radius - rho) / sigma
+    return _Phi(t) - sigma / rho * _phi(t)
+
+
+def ball_profile_derivatives(rho: np.ndarray, radius, sigma):
+    """Profile and its partial derivatives with respect to rho, R and sigma."""
+    t = (radius - rho) / sigma
+    phi = _phi(t)
+    value = _Phi(t) - sigma / rho * phi
+    d_radius = phi / sigma + t * phi / rho
+    d_rho = -phi / sigma + sigma * phi / rho**2 - t * phi / rho
+    d_sigma = -t * phi / sigma - phi * (1.0 + t * t) / rho
+    return value, d_rho, d_radius, d_sigma
+
+
+def _phi(t):
+    return np.exp(-0.5 * t * t) / _SQRT2PI
+
+
+def _Phi(t):
+    return 0.5 * (1.0 + erf(t / _SQRT2))

@@ -1,0 +1,114 @@
+"""Reading scans (TIFF stacks, raw volumes, .npy) memory-mapped, and writing them atomically."""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+import tifffile
+
+from bridges._io import atomic_write
+
+__all__ = ["read_volume", "write_volume"]
+
+_TIFF = (".tif", ".tiff")
+
+
+def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int = 0
+                ) -> np.ndarray:
+    """A 3-D scan (z, y, x) from a file, memory-mapped where the format allows.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``.tif``/``.tiff``: a multi-page TIFF (one page per z slice), memory-mapped when it is
+        uncompressed and contiguous, read whole otherwise. A directory: its ``*.tif``/
+        ``*.tiff`` files, one 2-D slice each, stacked in name order. ``.npy``: memory-mapped.
+        Any other file is raw binary and needs ``dtype`` and ``shape``.
+    dtype : numpy dtype or str, optional
+        Raw files: the voxel type, with its byte order (e.g. ``'<u2'``, ``'float32'``).
+    shape : tuple of 3 int, optional
+        Raw files: (nz, ny, nx), the last index varying fastest.
+    offset : int
+        Raw files: bytes of header to skip.
+
+    Returns
+    -------
+    ndarray or numpy.memmap, shape (nz, ny, nx)
+        Read-only where memory-mapped.
+
+    Raises
+    ------
+    ValueError
+        Not a 3-D volume, missing or inconsistent ``dtype``/``shape`` for a raw file, or a
+        file size that does not match them.
+    FileNotFoundError
+        No such file or directory.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no such file or directory: {path}")
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in _TIFF)
+        if not files:
+            raise ValueError(f"{path}: directory holds no .tif/.tiff slices")
+        volume = tifffile.TiffSequence(files).asarray()
+    elif path.suffix.lower() in _TIFF:
+        try:
+            volume = tifffile.memmap(path, mode="r")
+        except ValueError:  # compressed or tiled: not memory-mappable
+            volume = tifffile.imread(path)
+    elif path.suffix.lower() == ".npy":
+        volume = np.load(path, mmap_mode="r", allow_pickle=False)
+    else:
+        volume = _read_raw(path, dtype, shape, offset)
+    if volume.ndim != 3:
+        raise ValueError(f"{path}: expected a 3-D volume (z, y, x), got shape {volume.shape}")
+    return volume
+
+
+def _read_raw(path: Path, dtype, shape, offset: int) -> np.memmap:
+    if dtype is None or shape is None:
+        raise ValueError(f"{path}: a raw volume needs dtype and shape (nz, ny, nx)")
+    try:
+        dtype = np.dtype(dtype)
+    except TypeError:
+        raise ValueError(f"not a numpy dtype: {dtype!r}") from None
+    shape = tuple(int(n) for n in shape)
+    if len(shape) != 3 or min(shape) < 1:
+        raise ValueError(f"shape must be three positive ints (nz, ny, nx), got {shape}")
+    if isinstance(offset, bool) or int(offset) != offset or offset < 0:
+        raise ValueError(f"offset must be a non-negative int, got {offset!r}")
+    expected = int(offset) + int(np.prod(shape)) * dtype.itemsize
+    size = path.stat().st_size
+    if size != expected:
+        raise ValueError(f"{path}: {size} bytes, but offset {offset} + shape {shape} of "
+                         f"{dtype} needs {expected}")
+    return np.memmap(path, dtype=dtype, mode="r", offset=int(offset), shape=shape)
+
+
+def write_volume(path: str | os.PathLike, volume) -> None:
+    """Write a 3-D volume atomically: ``.tif``/``.tiff`` (one page per z slice) or ``.npy``.
+
+    Raises
+    ------
+    ValueError
+        Not a 3-D array, or an unsupported suffix.
+    """
+    path = Path(path)
+    volume = np.asarray(volume)
+    if volume.ndim != 3:
+        raise ValueError(f"expected a 3-D volume (z, y, x), got shape {volume.shape}")
+    suffix = path.suffix.lower()
+    if suffix not in (*_TIFF, ".npy"):
+        raise ValueError(f"{path}: volume files are .tif, .tiff or .npy")
+    with atomic_write(path) as handle:
+        if suffix == ".npy":
+            np.save(handle, volume, allow_pickle=False)
+        else:
+            # tifffile wants a named file; the atomic handle is an anonymous descriptor.
+            buffer = io.BytesIO()
+            tifffile.imwrite(buffer, volume, photometric="minisblack")
+            handle.write(buffer.getbuffer())

@@ -1,0 +1,504 @@
+"""Marker-based watershed segmentation of a tomogram into spheres.
+
+The pipeline follows the paper's description (Cao et al. 2013, after Fu et al. and
+Tsukahara et al.): noise removal, binarisation, distance transform (``bwdist``), markers,
+watershed with ridge lines. Then each grain gets a sub-voxel centre and radius from a
+least-squares fit of a blurred-sphere edge model to its grey levels, which the watershed
+labels alone cannot give, and a flag when the volume's faces cut it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+from skimage import filters, morphology, segmentation
+
+from bridges.contacts import contacts as _contacts
+from bridges.imaging import _occupancy
+from bridges.packing import Packing
+
+__all__ = ["Segmentation", "segment", "segment_grains"]
+
+_DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
+_BACKGROUND = ("none", "linear", "quadratic")
+_MARKERS = ("h-maxima", "peaks")
+_REFINE = ("fit", "centroid")
+# Labels smaller than this fraction of the expected grain volume are noise, not grains.
+_MIN_VOLUME_FRACTION = 0.1
+# Gauss-Newton per grain: iterations, and the centre step (voxels) that counts as converged.
+_MAX_ITERATIONS = 12
+_CONVERGED_STEP = 1e-4
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Grains found in a tomogram by :func:`segment_grains`.
+
+    Attributes
+    ----------
+    packing : Packing
+        Centres and radii of all grains found (in the caller's length units, ``box=None``,
+        ``floor=None``), including those cut by the volume's faces.
+    cut : ndarray of bool, shape (N,)
+        The fitted sphere reaches beyond a face of the volume: its centre and radius come
+        from the visible part only (less reliable), and it may have neighbours outside.
+    fitted : ndarray of bool, shape (N,)
+        The edge fit converged (``refine='fit'``); where False the grain keeps its
+        grey-weighted centroid and volume radius.
+    label_ids : ndarray of int, shape (N,)
+        Watershed label of each grain in ``labels``.
+    labels : ndarray of int32, shape (nz, ny, nx)
+        Watershed labels; 0 is void and ridge lines.
+    voxel_size : float
+    origin : ndarray, shape (3,)
+        Position (x, y, z) of the centre of voxel (0, 0, 0).
+    blur : float
+        Edge width (standard deviation of the Gaussian edge, in voxels) used by the fit.
+    radius_estimate : float
+        Expected radius, in voxels, that set the marker and filter scales.
+    """
+
+    packing: Packing
+    cut: np.ndarray
+    fitted: np.ndarray
+    label_ids: np.ndarray
+    labels: np.ndarray
+    voxel_size: float
+    origin: np.ndarray
+    blur: float
+    radius_estimate: float
+
+    @property
+    def centres(self) -> np.ndarray:
+        return self.packing.centres
+
+    @property
+    def radii(self) -> np.ndarray:
+        return self.packing.radii
+
+    def __len__(self) -> int:
+        return len(self.packing)
+
+    def contacts(self, tol: float) -> np.ndarray:
+        """Contacts by the centre-distance rule of :func:`bridges.contacts` on the fitted
+        spheres: gap < tol (r_i + r_j). The edge fit removes the blur bias of the radii, so the
+        rule needs no offset of its own; ``tol`` is the gap tolerance."""
+        return _contacts(self.packing, tol)
+
+    def label_adjacency(self) -> np.ndarray:
+        """Grain pairs (i < j) whose watershed regions touch across a ridge line.
+
+        This is contact by label adjacency, the common shortcut: every pair whose binarised
+        images merge (gaps up to about the blur width) counts, so it over-counts contacts.
+        """
+        labels = self.labels
+        big = np.iinfo(np.int32).max
+        lowest = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=3)
+        highest = ndimage.maximum_filter(labels, size=3)
+        touching = (lowest < highest) & (lowest < big)
+        pairs = np.unique(np.column_stack([lowest[touching], highest[touching]]), axis=0)
+        index = np.full(int(labels.max()) + 1, -1)
+        index[self.label_ids] = np.arange(len(self.label_ids))
+        pairs = index[pairs]
+        pairs = pairs[np.all(pairs >= 0, axis=1)]
+        pairs.sort(axis=1)
+        return np.unique(pairs, axis=0).reshape(-1, 2)
+
+
+def _check_volume(volume) -> np.ndarray:
+    array = np.asanyarray(volume)
+    if array.dtype.kind not in "iuf":
+        raise ValueError(f"volume must hold real numbers (integer or float), got dtype "
+                         f"{array.dtype}")
+    if array.ndim != 3:
+        raise ValueError(f"volume must be 3-D (z, y, x), got {array.ndim}-D shape {array.shape}")
+    if min(array.shape) < 3:
+        raise ValueError(f"volume must be at least 3 voxels along each axis, got {array.shape}")
+    array = np.ascontiguousarray(array, dtype=np.float32)
+    if not np.all(np.isfinite(array)):
+        raise ValueError("volume contains NaN or infinite values")
+    if array.max() == array.min():
+        raise ValueError("volume is constant: there is nothing to segment")
+    return array
+
+
+def _choice(value, allowed, name):
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+    return value
+
+
+def _denoise(volume: np.ndarray, method: str) -> np.ndarray:
+    """The image binarisation sees (the edge fit uses the unfiltered grey levels)."""
+    ball = morphology.ball(1)
+    if method == "median":
+        return ndimage.median_filter(volume, size=3)
+    if method == "gaussian":
+        return ndimage.gaussian_filter(volume, 1.0)
+    if method == "opening":
+        return ndimage.grey_closing(ndimage.grey_opening(volume, footprint=ball), footprint=ball)
+    if method == "reconstruction":
+        # Opening then closing by reconstruction (erosion/dilation followed by a geodesic
+        # reconstruction): removes specks smaller than the ball while keeping the grain
+        # outlines, as in the paper's (MATLAB) recipe.
+        eroded = ndimage.grey_erosion(volume, footprint=ball)
+        opened = morphology.reconstruction(eroded, volume, method="dilation")
+        dilated = ndimage.grey_dilation(opened, footprint=ball)
+        return morphology.reconstruction(dilated, opened, method="erosion").astype(np.float32)
+    return volume
+
+
+def _design(shape, degree: int, stride: int):
+    """Polynomial terms in normalised (z, y, x) up to ``degree`` on a strided grid."""
+    axes = [np.linspace(-1.0, 1.0, n)[::stride] for n in shape]
+    z, y, x = np.meshgrid(*axes, indexing="ij")
+    terms = [np.ones_like(z)]
+    if degree >= 1:
+        terms += [z, y, x]
+    if degree >= 2:
+        terms += [z * z, y * y, x * x, z * y, z * x, y * x]
+    return np.stack([t.ravel() for t in terms], axis=1)
+
+
+def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
+    """Smooth void and grain grey-level fields (z, y, x), by least squares on phase cores.
+
+    Grain and void are classified (Otsu on the first pass, then the normalised image at 1/2).
+    Only their cores enter the fit: grain voxels at least half the typical grain radius from
+    the void, void voxels at least two voxels from the grains (one where the pores are
+    thinner), so that edge voxels and interstices closed by the blur do not bias the levels.
+    A polynomial of ``degree`` in (z, y, x) is fitted to the raw grey levels of each core on
+    a strided subsample; degree 0 is one global level per phase.
+    """
+    stride = max(1, round((smooth.size / 2e6) ** (1 / 3)))
+    design = _design(smooth.shape, degree, stride)
+    full = [np.linspace(-1.0, 1.0, n) for n in smooth.shape]
+    grain = smooth > filters.threshold_otsu(smooth)
+    fields = None
+    for _ in range(2):
+        if grain.all() or not grain.any():
+            raise ValueError("volume has no contrast between grain and void")
+        depth_in = ndimage.distance_transform_edt(grain)
+        depth_out = ndimage.distance_transform_edt(~grain)
+        cores = (depth_out >= min(2.0, max(1.0, 0.5 * depth_out.max())),
+                 depth_in >= max(1.5, 0.5 * np.percentile(depth_in[grain], 99)))
+        fields = []
+        for core in cores:
+            pick = core[::stride, ::stride, ::stride].ravel()
+            if pick.sum() < 4 * design.shape[1]:
+                raise ValueError("volume has too few grain or void voxels to set grey levels")
+            values = raw[::stride, ::stride, ::stride].ravel()[pick]
+            coefficients, *_ = np.linalg.lstsq(design[pick], values, rcond=None)
+            fields.append(_evaluate(coefficients, full, degree))
+        void, solid = fields
+        typical = float(np.median((solid - void)[cores[1]]))
+        if not typical > 0:
+            raise ValueError("grains are not brighter than the void")
+        # Far from any grain the polynomial extrapolates; keep the contrast within a factor
+        # of 1.5 of its typical value there so that no void region flips to grain.
+        solid = void + np.clip(solid - void, typical / 1.5, typical * 1.5)
+        grain = (smooth - void) / (solid - void) > 0.5
+    return void, solid
+
+
+def _evaluate(coefficients, axes, degree):
+    z, y, x = (a.reshape(s).astype(np.float32) for a, s in
+               zip(axes, [(-1, 1, 1), (1, -1, 1), (1, 1, -1)], strict=True))
+    value = np.full((len(axes[0]), len(axes[1]), len(axes[2])), coefficients[0], np.float32)
+    if degree >= 1:
+        value = value + coefficients[1] * z + coefficients[2] * y + coefficients[3] * x
+    if degree >= 2:
+        c = coefficients.astype(np.float32)
+        value = value + (c[4] * z * z + c[5] * y * y + c[6] * x * x + c[7] * z * y
+                         + c[8] * z * x + c[9] * y * x)
+    return value.astype(np.float32)
+
+
+def _estimate_radius(distance: np.ndarray) -> float:
+    """Typical grain radius (voxels): the median height of the distance-map peaks."""
+    top = float(distance.max())
+    peaks = (distance == ndimage.maximum_filter(distance, size=5)) & (distance >= 0.5 * top)
+    return float(np.median(distance[peaks]))
+
+
+def _markers(distance, binary, method, radius, depth, min_distance):
+    if method == "h-maxima":
+        maxima = morphology.h_maxima(distance, depth)
+        markers, _ = ndimage.label(maxima & binary, structure=np.ones((3, 3, 3)))
+        return markers
+    from skimage.feature import peak_local_max
+    points = peak_local_max(distance, min_distance=max(1, round(min_distance)),
+                            threshold_abs=0.3 * radius, labels=binary.astype(np.int32),
+                            exclude_border=False)
+    markers = np.zeros(distance.shape, dtype=np.int32)
+    markers[tuple(points.T)] = np.arange(1, len(points) + 1)
+    return markers
+
+
+class _EdgeFit:
+    """Least-squares fit of u = b + g.s + a (1 + q.s) (f_i + sum_j f_j) around each grain.
+
+    f is the blurred ball (centre, radius, edge width), s the position relative to the grain
+    in units of its radius; the local offset b and contrast a with their linear trends g, q
+    absorb what the global grey-level fields leave of drift and cupping.
+
+    Grains are swept in turn (Gauss-Seidel): each fit holds its neighbours' current spheres
+    fixed, so that their blurred tails near contacts are part of the model, not a bias.
+    Lengths in voxels; centres (x, y, z).
+    """
+
+    def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma):
+        self.image, self.labels, self.label_ids = image, labels, label_ids
+        self.void, self.contrast = void, contrast
+        self.centres, self.radii = centres.copy(), radii.copy()
+        self.sigma = np.full(len(radii), sigma)
+        self.fitted = np.zeros(len(radii), dtype=bool)
+        self.shape = image.shape
+
+    def sweep(self, fix_sigma: bool) -> None:
+        tree = cKDTree(self.centres)
+        reach = 2 * self.radii.max() + 6 * self.sigma.max() + 2
+        for i in range(len(self.radii)):
+            neighbours = [j for j in tree.query_ball_point(self.centres[i], reach) if j != i]
+            self.fitted[i] = self._fit_one(i, np.array(neighbours, dtype=int), fix_sigma)
+
+    def _fit_one(self, i, neighbours, fix_sigma) -> bool:
+        centre, radius, sigma = self.centres[i], self.radii[i], self.sigma[i]
+        shell = 3.0 * sigma + 1.5
+        box = _occupancy.voxel_box(centre, radius + shell, self.shape)
+        if box is None:
+            return False
+        slices, _ = box
+        k, j, l_ = np.nonzero(np.ones(self.labels[slices].shape, bool))
+        points = np.column_stack([l_ + slices[2].start, j + slices[1].start,
+                                  k + slices[0].start]).astype(np.float64)
+        rho = np.linalg.norm(points - centre, axis=1)
+        keep = np.abs(rho - radius) < shell
+        points = points[keep]
+        if len(points) < 50:
+            return False
+        values = self.image[tuple(points[:, ::-1].astype(int).T)].astype(np.float64)
+        others = np.zeros(len(points))
+        for n in neighbours:
+            distance = np.linalg.norm(points - self.centres[n], axis=1)
+            near = np.abs(distance - self.radii[n]) < 6 * self.sigma[n]
+            inside = distance <= self.radii[n] - 6 * self.sigma[n]
+            others[inside] += 1.0
+            others[near] += _occupancy.ball_profile(distance[near], self.radii[n],
+                                                    self.sigma[n])
+
+        # Local coordinates for the linear trends of offset and contrast.
+        local = (points - centre) / radius
+
+        def model(p):
+            delta = points - p[:3]
+            r = np.maximum(np.linalg.norm(delta, axis=1), 1e-9)
+            f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, p[3], p[4])
+            a, b, offset_trend, contrast_trend = p[5], p[6], p[7:10], p[10:13]
+            gain = a * (1.0 + local @ contrast_trend)
+            total = f + others
+            columns = [(-gain * d_rho / r)[:, None] * delta, (gain * d_radius)[:, None],
+                       (gain * d_sigma)[:, None], (gain / a * total)[:, None],
+                       np.ones((len(r), 1)), local, (a * total)[:, None] * local]
+            return b + local @ offset_trend + gain * total, np.hstack(columns)
+
+        # Start from the global grey-level fields at the grain's centre.
+        at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))
+        level, gain0 = float(self.void[at]), float(self.contrast[at])
+        params = np.array([*centre, radius, sigma, gain0, level, *np.zeros(6)])
+        free = np.ones(len(params), dtype=bool)
+        free[4] = not fix_sigma
+        prediction, jacobian = model(params)
+        cost = np.sum((prediction - values) ** 2)
+        damping = 1e-3
+        for _ in range(_MAX_ITERATIONS):
+            jac = jacobian[:, free]
+            normal = jac.T @ jac
+            gradient = jac.T @ (prediction - values)
+            try:
+                step = -np.linalg.solve(normal + damping * np.diag(np.diag(normal)), gradient)
+            except np.linalg.LinAlgError:
+                return False
+            trial = params.copy()
+            trial[free] += step
+            if trial[3] <= 0 or trial[4] <= 0.05 or not np.all(np.isfinite(trial)):
+                damping *= 10
+                continue
+            trial_prediction, trial_jacobian = model(trial)
+            trial_cost = np.sum((trial_prediction - values) ** 2)
+            if trial_cost < cost:
+                params, prediction, jacobian, cost = trial, trial_prediction, trial_jacobian, \
+                    trial_cost
+                damping = max(damping / 10, 1e-6)
+                if np.max(np.abs(step[:3])) < _CONVERGED_STEP:
+                    break
+            else:
+                damping *= 10
+                if damping > 1e6:
+                    break
+        # A fit that wandered off its watershed region is not trusted.
+        if np.linalg.norm(params[:3] - centre) > 0.5 * radius or params[5] <= 0.2 * gain0:
+            return False
+        self.centres[i], self.radii[i], self.sigma[i] = params[:3], params[3], params[4]
+        return True
+
+
+def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None, *,
+                   origin=(0.0, 0.0, 0.0), denoise: str = "reconstruction",
+                   background: str = "quadratic", markers: str = "h-maxima",
+                   marker_depth: float | None = None, min_distance: float | None = None,
+                   refine: str = "fit", blur: float | None = None,
+                   sweeps: int = 2) -> Segmentation:
+    """Find spherical grains in a tomogram: marker-based watershed, then sub-voxel spheres.
+
+    Steps: (1) noise removal for binarisation (``denoise``); (2) grain and void grey levels as
+    smooth fields (``background``), which takes out slow drift and cupping, and the image
+    normalised to void 0, grain 1; (3) binarisation at 1/2; (4) Euclidean distance transform;
+    (5) markers from its maxima, with depth or spacing scaled to the expected radius;
+    (6) watershed of the negated distance map inside the grain phase, with ridge lines;
+    (7) per label, the grey-weighted centroid and the radius of a ball of the label's
+    integrated grey level; (8) with ``refine='fit'``, a least-squares fit of a blurred-ball
+    edge model (centre, radius, edge width, local contrast and offset) to the unfiltered grey
+    levels of each grain and the void around it, neighbours' edges included.
+
+    Parameters
+    ----------
+    volume : array_like, shape (nz, ny, nx)
+        Grey levels (integer or float), grains brighter than void. Voxel (k, j, i) is
+        centred on ``origin + (i, j, k) * voxel_size``.
+    voxel_size : float
+        Edge of a voxel in the caller's length units.
+    radius : float or None
+        Expected grain radius, in length units. None: estimated from the distance map
+        (median height of its peaks).
+    origin : sequence of 3 float
+        Position (x, y, z) of the centre of voxel (0, 0, 0).
+    denoise : {'median', 'gaussian', 'opening', 'reconstruction', 'none'}
+        Filter for the binarisation: 3^3 median; Gaussian of one voxel; grey opening then
+        closing with a unit ball (the paper's "erosion and dilation"); or opening and closing
+        by reconstruction (the paper's erosion/dilation plus "reconstruction", the MATLAB
+        marker-controlled watershed recipe; slowest). The paper does not say which
+        structuring element; the median is the default because it is fast and keeps edges.
+    background : {'quadratic', 'linear', 'none'}
+        Degree of the polynomial fields fitted to the void and grain grey levels ('none':
+        one global level each, as a global threshold assumes).
+    markers : {'h-maxima', 'peaks'}
+        'h-maxima': regional maxima of the distance map deeper than ``marker_depth`` (default
+        0.2 * radius, at least one voxel); 'peaks': ``skimage.feature.peak_local_max`` with
+        ``min_distance`` (default 0.6 * radius voxels).
+    marker_depth, min_distance : float or None
+        In voxels; see ``markers``.
+    refine : {'fit', 'centroid'}
+        Sub-voxel centres and radii from the edge fit, or stop at step (7).
+    blur : float or None
+        Edge width (Gaussian standard deviation, voxels) of the fit's edge model: the
+        point-spread function and the voxel's own averaging together. None: two extra passes
+        over the grains, the second fitting it per grain; its median is then used.
+    sweeps : int
+        Passes of the edge fit over all grains with the edge width fixed.
+
+    Returns
+    -------
+    Segmentation
+        ``.packing`` is the Packing of the grains; ``.cut`` flags grains cut by the faces.
+
+    Raises
+    ------
+    ValueError
+        Not a 3-D volume of real numbers; empty, constant or non-finite; bad options.
+
+    See Also
+    --------
+    segment : the same, returning the Packing only.
+    """
+    image = _check_volume(volume)
+    h = float(voxel_size)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    origin = np.asarray(origin, dtype=float)
+    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
+    _choice(denoise, _DENOISE, "denoise")
+    _choice(background, _BACKGROUND, "background")
+    _choice(markers, _MARKERS, "markers")
+    _choice(refine, _REFINE, "refine")
+    if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
+        raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    if blur is not None and not (math.isfinite(blur) and blur > 0):
+        raise ValueError(f"blur must be positive and finite, got {blur!r}")
+
+    smooth = _denoise(image, denoise)
+    void, solid = _levels(smooth, image, _BACKGROUND.index(background))
+    contrast = solid - void
+    normalised = (image - void) / contrast
+    binary = (smooth - void) / contrast > 0.5
+    del smooth, solid
+    if not binary.any():
+        raise ValueError("no grain voxels after binarisation")
+    distance = ndimage.distance_transform_edt(binary).astype(np.float32)
+    r_voxels = _estimate_radius(distance) if radius is None else radius / h
+    depth = max(1.0, 0.2 * r_voxels) if marker_depth is None else float(marker_depth)
+    spacing = 0.6 * r_voxels if min_distance is None else float(min_distance)
+    seeds = _markers(distance, binary, markers, r_voxels, depth, spacing)
+    labels = segmentation.watershed(-distance, seeds, mask=binary, watershed_line=True)
+    labels = labels.astype(np.int32)
+    del distance, seeds
+
+    ids = np.arange(1, int(labels.max()) + 1)
+    sizes = ndimage.sum_labels(np.ones_like(labels), labels, ids)
+    ids = ids[sizes >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * r_voxels**3]
+    weight = np.clip(normalised, 0.0, 1.0)
+    zyx = np.array(ndimage.center_of_mass(weight, labels, ids)).reshape(-1, 3)
+    centres = zyx[:, ::-1].copy()
+    radii = np.cbrt(3 * ndimage.sum_labels(weight, labels, ids) / (4 * np.pi))
+    fitted = np.zeros(len(ids), dtype=bool)
+    sigma = 1.0 if blur is None else float(blur)
+    if refine == "fit" and len(ids):
+        fit = _EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma)
+        if blur is None:
+            # The edge width is fitted per grain once the neighbours are roughly in place,
+            # then fixed at its median: one point-spread function for the whole scan.
+            fit.sweep(fix_sigma=True)
+            fit.sweep(fix_sigma=False)
+            good = fit.fitted & ~_cut(fit.centres, fit.radii, image.shape)
+            if good.any():
+                sigma = float(np.median(fit.sigma[good]))
+            fit.sigma[:] = sigma
+        for _ in range(sweeps):
+            fit.sweep(fix_sigma=True)
+        centres, radii, fitted = fit.centres, fit.radii, fit.fitted
+    packing = Packing(origin + centres * h, radii * h)
+    return Segmentation(packing=packing, cut=_cut(centres, radii, image.shape), fitted=fitted,
+                        label_ids=ids, labels=labels, voxel_size=h, origin=origin,
+                        blur=sigma, radius_estimate=r_voxels)
+
+
+def _cut(centres: np.ndarray, radii: np.ndarray, shape) -> np.ndarray:
+    """Spheres (voxel units) reaching past the outer faces of the volume's voxels."""
+    upper = np.array(shape[::-1], dtype=float) - 0.5
+    return np.any((centres - radii[:, None] < -0.5) | (centres + radii[:, None] > upper), axis=1)
+
+
+def segment(volume, voxel_size: float = 1.0, radius: float | None = None, **options) -> Packing:
+    """Grain centres and radii of a tomogram, as a Packing (see :func:`segment_grains`).
+
+    Takes the same arguments as :func:`segment_grains` and returns its ``.packing``; use
+    :func:`segment_grains` for the labels, the cut-by-face flags and label adjacency.
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> from bridges.imaging import Scene, Blur
+    >>> truth = br.Packing([[0.0, 0.0, 0.0], [2.0, 0.2, 0.0]], 1.0)
+    >>> vol = br.render(truth, Scene(voxel_size=0.1, effects=[Blur(1.0)]))
+    >>> found = br.segment(vol, voxel_size=0.1, origin=(-1.3, -1.3, -1.3))
+    >>> len(found)
+    2
+    """
+    return segment_grains(volume, voxel_size, radius, **options).packing
