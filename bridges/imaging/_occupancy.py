@@ -86,7 +86,7 @@ def exact_fraction(grid, radius: float) -> np.ndarray:
     # against the sphere at c - v.
     fraction[boundary] = sphere_box_volume(-offsets, np.full(len(offsets), float(radius)),
                                            np.full(3, -0.5), np.full(3, 0.5))
-    return fraction
+    return np.clip(fraction, 0.0, 1.0, out=fraction)  # quadrature rounding: 1 + 1e-15
 
 
 def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
@@ -99,12 +99,14 @@ def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
     Only rho near R is used, where R >> s: the (R + rho) terms are below 1e-40 there, so this
     drops them: Phi(t) - (s/rho) phi(t) with t = (R - rho)/s.
     """
+    rho = np.maximum(rho, 1e-9)  # the centre itself: the term vanishes with phi(R/s) there
     t = (radius - rho) / sigma
     return _Phi(t) - sigma / rho * _phi(t)
 
 
 def ball_profile_derivatives(rho: np.ndarray, radius, sigma):
     """Profile and its partial derivatives with respect to rho, R and sigma."""
+    rho = np.maximum(rho, 1e-9)
     t = (radius - rho) / sigma
     phi = _phi(t)
     value = _Phi(t) - sigma / rho * phi

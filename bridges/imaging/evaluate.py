@@ -27,7 +27,10 @@ class Comparison:
     recovered, recovered_interior : int
         True grains (with centre inside / interior) matched one-to-one by a found grain.
     extra : int
-        Found grains matched to no true grain.
+        Found grains not cut by a face and matched to no true grain (spurious grains).
+    extra_cut : int
+        Found grains cut by a face and matched to no true grain: caps placed more than half a
+        radius from the true centre, which lies outside the volume.
     centre_rms, centre_max : float
         RMS and largest centre error over matched interior grains.
     radius_bias, radius_sd : float
@@ -46,6 +49,7 @@ class Comparison:
     recovered: int
     recovered_interior: int
     extra: int
+    extra_cut: int
     centre_rms: float
     centre_max: float
     radius_bias: float
@@ -124,7 +128,8 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02) -> Co
     return Comparison(
         n_true=int(visible.sum()), n_interior=int(interior.sum()), n_found=len(found),
         recovered=int(np.sum(matched & visible)), recovered_interior=len(inner),
-        extra=int(np.sum(to_truth < 0)),
+        extra=int(np.sum((to_truth < 0) & ~segmentation.cut)),
+        extra_cut=int(np.sum((to_truth < 0) & segmentation.cut)),
         centre_rms=float(np.sqrt(np.mean(error_norm**2))) if len(inner) else float("nan"),
         centre_max=float(error_norm.max()) if len(inner) else float("nan"),
         radius_bias=float(radius_error.mean()) if len(inner) else float("nan"),

@@ -360,7 +360,8 @@ class Scene:
         if self.shape is not None:
             shape = self.shape
         else:
-            counts = np.ceil((hi - origin) / h).astype(int) + 1
+            # The last voxel centre reaches hi; the tolerance keeps rounding from adding one.
+            counts = np.ceil((hi - origin) / h - 1e-9).astype(int) + 1
             shape = (int(counts[2]), int(counts[1]), int(counts[0]))
         return origin, shape
 

@@ -29,9 +29,13 @@ _MARKERS = ("h-maxima", "peaks")
 _REFINE = ("fit", "centroid")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
 _MIN_VOLUME_FRACTION = 0.1
+# Unexplained bright regions smaller than this fraction of a grain are not added as grains.
+_MIN_RESIDUAL_FRACTION = 0.05
 # Gauss-Newton per grain: iterations, and the centre step (voxels) that counts as converged.
 _MAX_ITERATIONS = 12
 _CONVERGED_STEP = 1e-4
+# Scale of the fit's robust loss, as a fraction of the grain/void contrast.
+_ROBUST_SCALE = 0.3
 
 
 @dataclass(frozen=True)
@@ -251,8 +255,10 @@ class _EdgeFit:
     Lengths in voxels; centres (x, y, z).
     """
 
-    def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma):
+    def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
+                 cut_radius):
         self.image, self.labels, self.label_ids = image, labels, label_ids
+        self.cut_radius = cut_radius
         self.void, self.contrast = void, contrast
         self.centres, self.radii = centres.copy(), radii.copy()
         self.sigma = np.full(len(radii), sigma)
@@ -260,11 +266,87 @@ class _EdgeFit:
         self.shape = image.shape
 
     def sweep(self, fix_sigma: bool) -> None:
+        # A cap seen through a face pins its radius poorly: optionally hold it at the median
+        # radius of the whole grains.
+        self.cut = _cut(self.centres, self.radii, self.shape)
+        inner = self.fitted & ~self.cut
+        self.prior = float(np.median(self.radii[inner])) \
+            if self.cut_radius == "median" and inner.sum() >= 3 else None
         tree = cKDTree(self.centres)
         reach = 2 * self.radii.max() + 6 * self.sigma.max() + 2
         for i in range(len(self.radii)):
             neighbours = [j for j in tree.query_ball_point(self.centres[i], reach) if j != i]
             self.fitted[i] = self._fit_one(i, np.array(neighbours, dtype=int), fix_sigma)
+
+    def run(self, normalised: np.ndarray, estimate_blur: bool, sweeps: int) -> float:
+        """The whole refinement; returns the edge width used."""
+        if estimate_blur:
+            # The edge width is fitted per grain once the neighbours are roughly in place,
+            # then fixed at its median: one point-spread function for the whole scan.
+            self.sweep(fix_sigma=True)
+            self.sweep(fix_sigma=False)
+            good = self.fitted & ~_cut(self.centres, self.radii, self.shape)
+            if good.any():
+                self.sigma[:] = np.median(self.sigma[good])
+        self.sweep(fix_sigma=True)
+        found = len(self.radii)
+        if self.fitted.any() and self.add_missed(normalised, np.median(self.radii[self.fitted])):
+            self.sweep(fix_sigma=True)
+            # Added grains whose fit failed were not grains.
+            keep = self.fitted | (np.arange(len(self.radii)) < found)
+            self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
+            for name in ("centres", "radii", "sigma", "fitted", "label_ids"):
+                setattr(self, name, getattr(self, name)[keep])
+        for _ in range(sweeps - 1):
+            self.sweep(fix_sigma=True)
+        return float(self.sigma[0])
+
+    def model_image(self) -> np.ndarray:
+        """The fitted spheres' blurred occupancy, summed (void 0, grain 1)."""
+        model = np.zeros(self.shape, dtype=np.float32)
+        for centre, radius, sigma in zip(self.centres, self.radii, self.sigma, strict=True):
+            box = _occupancy.voxel_box(centre, radius + 6 * sigma, self.shape)
+            if box is None:
+                continue
+            slices, (dz, dy, dx) = box
+            rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2
+                          + dx[None, None, :] ** 2)
+            near = np.abs(rho - radius) < 6 * sigma
+            value = (rho <= radius - 6 * sigma).astype(np.float64)
+            value[near] = _occupancy.ball_profile(rho[near], radius, sigma)
+            model[slices] += value.astype(np.float32)
+        return model
+
+    def add_missed(self, normalised: np.ndarray, radius: float) -> int:
+        """Add grains where the image is bright but no fitted sphere explains it.
+
+        Typically caps of grains cut by a face, whose distance-map maximum merged into a
+        neighbour's basin. Each connected region of residual above 1/2 (after an opening by a
+        unit ball) larger than a tenth of a grain becomes a grain at its centroid, with the
+        typical radius; it gets its own label for the fit. Returns how many were added.
+        """
+        residual = normalised - self.model_image()
+        candidates = ndimage.binary_opening(residual > 0.5, structure=morphology.ball(1))
+        regions, count = ndimage.label(candidates)
+        if count == 0:
+            return 0
+        index = np.arange(1, count + 1)
+        sizes = ndimage.sum_labels(np.ones_like(regions), regions, index)
+        index = index[sizes >= _MIN_RESIDUAL_FRACTION * 4 / 3 * np.pi * radius**3]
+        if len(index) == 0:
+            return 0
+        zyx = np.array(ndimage.center_of_mass(candidates, regions, index)).reshape(-1, 3)
+        new_ids = int(self.labels.max()) + np.arange(1, len(index) + 1)
+        relabel = np.zeros(count + 1, dtype=np.int32)
+        relabel[index] = new_ids
+        claimed = relabel[regions]
+        self.labels[claimed > 0] = claimed[claimed > 0]
+        self.label_ids = np.concatenate([self.label_ids, new_ids])
+        self.centres = np.vstack([self.centres, zyx[:, ::-1]])
+        self.radii = np.concatenate([self.radii, np.full(len(index), radius)])
+        self.sigma = np.concatenate([self.sigma, np.full(len(index), np.median(self.sigma))])
+        self.fitted = np.concatenate([self.fitted, np.zeros(len(index), dtype=bool)])
+        return len(index)
 
     def _fit_one(self, i, neighbours, fix_sigma) -> bool:
         centre, radius, sigma = self.centres[i], self.radii[i], self.sigma[i]
@@ -312,27 +394,42 @@ class _EdgeFit:
         params = np.array([*centre, radius, sigma, gain0, level, *np.zeros(6)])
         free = np.ones(len(params), dtype=bool)
         free[4] = not fix_sigma
+        if self.prior is not None and self.cut[i]:
+            params[3] = self.prior
+            free[3] = False
+        # Robust (Cauchy) loss, scale a fraction of the contrast: noise stays in its quadratic
+        # part, while grey levels the model cannot explain (a grain the watershed missed, a
+        # ring) are down-weighted instead of pulling the sphere. Solved by reweighted
+        # Gauss-Newton with Levenberg damping.
+        scale = _ROBUST_SCALE * abs(gain0)
+
+        def robust(prediction):
+            ratio2 = ((prediction - values) / scale) ** 2
+            return np.sum(np.log1p(ratio2)), 1.0 / (1.0 + ratio2)
+
         prediction, jacobian = model(params)
-        cost = np.sum((prediction - values) ** 2)
+        cost, weight = robust(prediction)
         damping = 1e-3
         for _ in range(_MAX_ITERATIONS):
             jac = jacobian[:, free]
-            normal = jac.T @ jac
-            gradient = jac.T @ (prediction - values)
+            normal = jac.T @ (weight[:, None] * jac)
+            gradient = jac.T @ (weight * (prediction - values))
             try:
                 step = -np.linalg.solve(normal + damping * np.diag(np.diag(normal)), gradient)
             except np.linalg.LinAlgError:
                 return False
             trial = params.copy()
             trial[free] += step
-            if trial[3] <= 0 or trial[4] <= 0.05 or not np.all(np.isfinite(trial)):
+            if not (np.all(np.isfinite(trial)) and 0 < trial[3] < 3 * radius
+                    and 0.05 < trial[4] < radius
+                    and np.linalg.norm(trial[:3] - centre) < 2 * radius):
                 damping *= 10
                 continue
             trial_prediction, trial_jacobian = model(trial)
-            trial_cost = np.sum((trial_prediction - values) ** 2)
+            trial_cost, trial_weight = robust(trial_prediction)
             if trial_cost < cost:
-                params, prediction, jacobian, cost = trial, trial_prediction, trial_jacobian, \
-                    trial_cost
+                params, prediction, jacobian = trial, trial_prediction, trial_jacobian
+                cost, weight = trial_cost, trial_weight
                 damping = max(damping / 10, 1e-6)
                 if np.max(np.abs(step[:3])) < _CONVERGED_STEP:
                     break
@@ -341,7 +438,7 @@ class _EdgeFit:
                 if damping > 1e6:
                     break
         # A fit that wandered off its watershed region is not trusted.
-        if np.linalg.norm(params[:3] - centre) > 0.5 * radius or params[5] <= 0.2 * gain0:
+        if np.linalg.norm(params[:3] - centre) > 0.75 * radius or params[5] <= 0.2 * gain0:
             return False
         self.centres[i], self.radii[i], self.sigma[i] = params[:3], params[3], params[4]
         return True
@@ -352,7 +449,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                    background: str = "quadratic", markers: str = "h-maxima",
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
-                   sweeps: int = 2) -> Segmentation:
+                   sweeps: int = 2, cut_radius: str = "median") -> Segmentation:
     """Find spherical grains in a tomogram: marker-based watershed, then sub-voxel spheres.
 
     Steps: (1) noise removal for binarisation (``denoise``); (2) grain and void grey levels as
@@ -361,9 +458,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     (5) markers from its maxima, with depth or spacing scaled to the expected radius;
     (6) watershed of the negated distance map inside the grain phase, with ridge lines;
     (7) per label, the grey-weighted centroid and the radius of a ball of the label's
-    integrated grey level; (8) with ``refine='fit'``, a least-squares fit of a blurred-ball
-    edge model (centre, radius, edge width, local contrast and offset) to the unfiltered grey
-    levels of each grain and the void around it, neighbours' edges included.
+    integrated grey level; (8) with ``refine='fit'``, a robust least-squares fit of a
+    blurred-ball edge model (centre, radius, edge width, local contrast and offset with their
+    linear trends) to the unfiltered grey levels of each grain and the void around it,
+    neighbours' edges included, swept over all grains in turn; (9) grains the watershed
+    missed (mostly caps cut by a face, merged into a neighbour's basin) are added where the
+    image is bright but no fitted sphere explains it, and the fit is swept again.
 
     Parameters
     ----------
@@ -399,7 +499,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         point-spread function and the voxel's own averaging together. None: two extra passes
         over the grains, the second fitting it per grain; its median is then used.
     sweeps : int
-        Passes of the edge fit over all grains with the edge width fixed.
+        Passes of the edge fit over all grains with the edge width fixed, after the one
+        that precedes step (9) (and the one after it when grains were added).
+    cut_radius : {'median', 'fit'}
+        Radius of grains cut by the faces: the median fitted radius of the whole grains
+        (the default; it assumes a narrow size distribution, and steadies the caps' centres
+        and so their neighbours'), or fitted like the others.
 
     Returns
     -------
@@ -426,6 +531,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     _choice(background, _BACKGROUND, "background")
     _choice(markers, _MARKERS, "markers")
     _choice(refine, _REFINE, "refine")
+    _choice(cut_radius, ("median", "fit"), "cut_radius")
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
         raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
     if radius is not None and not (math.isfinite(radius) and radius > 0):
@@ -460,19 +566,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     fitted = np.zeros(len(ids), dtype=bool)
     sigma = 1.0 if blur is None else float(blur)
     if refine == "fit" and len(ids):
-        fit = _EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma)
-        if blur is None:
-            # The edge width is fitted per grain once the neighbours are roughly in place,
-            # then fixed at its median: one point-spread function for the whole scan.
-            fit.sweep(fix_sigma=True)
-            fit.sweep(fix_sigma=False)
-            good = fit.fitted & ~_cut(fit.centres, fit.radii, image.shape)
-            if good.any():
-                sigma = float(np.median(fit.sigma[good]))
-            fit.sigma[:] = sigma
-        for _ in range(sweeps):
-            fit.sweep(fix_sigma=True)
-        centres, radii, fitted = fit.centres, fit.radii, fit.fitted
+        fit = _EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma, cut_radius)
+        sigma = fit.run(normalised, estimate_blur=blur is None, sweeps=sweeps)
+        centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
     packing = Packing(origin + centres * h, radii * h)
     return Segmentation(packing=packing, cut=_cut(centres, radii, image.shape), fitted=fitted,
                         label_ids=ids, labels=labels, voxel_size=h, origin=origin,

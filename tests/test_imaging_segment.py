@@ -1,0 +1,250 @@
+"""Segmentation: recovery of a known packing from synthetic scans, against the truth.
+
+Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real contacts),
+rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
+of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
+the image model differs from the segmentation's edge model.
+"""
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges.imaging import (
+    Blur,
+    Cupping,
+    Drift,
+    GaussianNoise,
+    PartialVolume,
+    PoissonNoise,
+    Scene,
+    Segmentation,
+    _occupancy,
+    compare,
+    pair_scores,
+    render,
+    segment,
+    segment_grains,
+)
+
+ISSUE_EFFECTS = (PartialVolume("supersampled", 4), Blur(1.0), GaussianNoise(0.08, seed=11),
+                 Drift(0.1, axis="z"))
+
+
+def finney_scan(voxels_per_diameter, size, effects=ISSUE_EFFECTS, shift=(0.0, 0.0, 0.0)):
+    """Finney's packing in a cube of ``size`` voxels about its middle: outer grains are cut."""
+    h = 2.0 / voxels_per_diameter
+    origin = tuple(-(size - 1) / 2 * h + np.asarray(shift) * h)
+    scene = Scene(voxel_size=h, shape=(size, size, size), origin=origin, effects=effects)
+    return render(br.datasets.finney(), scene), h, origin
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    """10 voxels per diameter, 56^3: the fast acceptance case."""
+    volume, h, origin = finney_scan(10, 56)
+    return volume, h, origin, segment_grains(volume, h, origin=origin)
+
+
+def test_coarse_scan_finds_every_grain_within_the_issue_targets(coarse):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    assert score.recovered == score.n_true == 176  # every grain with its centre inside
+    assert score.recovered_interior == score.n_interior > 100
+    assert score.extra == 0
+    assert score.centre_rms <= 0.08
+    assert score.contacts[2] >= 0.9
+    assert abs(score.radius_bias) <= 0.05 and score.radius_sd <= 0.05
+
+
+def test_label_adjacency_over_counts_contacts(coarse):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    assert score.adjacency[1] == 1.0  # it misses nothing...
+    assert score.n_adjacent > 1.3 * score.n_true_contacts  # ...but over-counts by > 30 %
+    assert score.adjacency[0] < score.contacts[0]
+
+
+def test_cut_flags_mark_the_grains_the_faces_cut(coarse):
+    volume, h, origin, result = coarse
+    truth = br.datasets.finney()
+    lo = np.asarray(origin) - 0.5 * h
+    hi = np.asarray(origin) + (np.array(volume.shape[::-1]) - 0.5) * h
+    true_cut = np.any((truth.centres - 1.0 < lo) | (truth.centres + 1.0 > hi), axis=1)
+    nearest = np.argmin(np.linalg.norm(result.centres[:, None] - truth.centres[None], axis=2),
+                        axis=1)
+    assert np.mean(result.cut == true_cut[nearest]) >= 0.97
+    assert 20 < result.cut.sum() < len(result)
+
+
+def test_segmentation_result_is_consistent(coarse):
+    volume, h, origin, result = coarse
+    assert isinstance(result, Segmentation) and isinstance(result.packing, br.Packing)
+    assert result.labels.shape == volume.shape and result.labels.dtype == np.int32
+    assert len(result.label_ids) == len(result) == len(result.cut) == len(result.fitted)
+    assert result.fitted.all()
+    assert result.blur == pytest.approx(np.sqrt(1.0 + 1 / 12), abs=0.05)  # PSF + voxel box
+    pairs = result.label_adjacency()
+    assert pairs.shape[1] == 2 and np.all(pairs[:, 0] < pairs[:, 1])
+    np.testing.assert_array_equal(result.contacts(0.02), br.contacts(result.packing, 0.02))
+
+
+def test_segment_returns_the_packing_of_segment_grains(coarse):
+    volume, h, origin, result = coarse
+    packing = segment(volume, h, origin=origin)
+    assert isinstance(packing, br.Packing)
+    np.testing.assert_allclose(packing.centres, result.centres)
+    np.testing.assert_allclose(packing.radii, result.radii)
+
+
+def test_edge_fit_beats_the_label_centroid(coarse):
+    volume, h, origin, result = coarse
+    truth = br.datasets.finney()
+    quick = segment_grains(volume, h, origin=origin, refine="centroid")
+    fitted, centroid = compare(truth, result), compare(truth, quick)
+    assert centroid.recovered == fitted.recovered
+    assert fitted.centre_rms < 0.5 * centroid.centre_rms
+    assert abs(fitted.radius_bias) < 0.2 * abs(centroid.radius_bias)
+
+
+def test_physical_units_follow_voxel_size_and_origin(coarse):
+    volume, h, origin, result = coarse
+    in_voxels = segment_grains(volume, 1.0, radius=1.0 / h)
+    np.testing.assert_allclose(result.centres, np.asarray(origin) + in_voxels.centres * h,
+                               atol=1e-6)
+    np.testing.assert_allclose(result.radii, in_voxels.radii * h, atol=1e-6)
+
+
+def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
+    effects = (PartialVolume("supersampled", 4), Blur(1.0), PoissonNoise(150.0, seed=3),
+               Cupping(0.15), Drift(0.1))
+    volume, h, origin = finney_scan(10, 48, effects=effects, shift=(0.3, -0.2, 0.4))
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin))
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms < 0.1 and score.contacts[2] > 0.9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shift", [(0.0, 0.0, 0.0), (0.37, -0.21, 0.13)])
+def test_fine_scan_meets_the_issue_targets(shift):
+    volume, h, origin = finney_scan(20, 120, shift=shift)
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered_interior == score.n_interior > 140
+    assert score.extra == 0
+    assert score.centre_rms <= 0.05
+    assert score.contacts[2] >= 0.97
+    assert abs(score.radius_bias) <= 0.02
+
+
+@pytest.mark.slow
+def test_coarse_scan_at_an_other_offset_finds_every_grain():
+    volume, h, origin = finney_scan(10, 64, shift=(0.5, 0.25, -0.3))
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+
+
+def test_isolated_sphere_is_recovered_to_a_hundredth_of_a_voxel():
+    grain = br.Packing([[0.31, -0.17, 0.08]], 5.0)
+    scene = Scene(voxel_size=1.0, shape=(24, 24, 24), origin=(-11.5, -11.5, -11.5),
+                  effects=[PartialVolume("exact"), Blur(1.0)])
+    result = segment_grains(render(grain, scene), 1.0, origin=scene.origin)
+    assert len(result) == 1 and not result.cut[0]
+    np.testing.assert_allclose(result.centres[0], grain.centres[0], atol=0.01)
+    assert result.radii[0] == pytest.approx(5.0, abs=0.01)
+
+
+def test_touching_pair_is_split_and_found_in_contact():
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=2)])
+    origin, _ = scene.grid(pair.centres, pair.radii)
+    result = segment_grains(render(pair, scene), 1.0, origin=origin)
+    assert len(result) == 2
+    np.testing.assert_array_equal(result.contacts(0.02), [[0, 1]])
+
+
+# ----------------------------------------------------------------------- the edge model
+
+
+def test_ball_profile_derivatives_match_finite_differences():
+    rho = np.linspace(3.0, 7.0, 41)
+    value, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(rho, 5.0, 1.1)
+    np.testing.assert_allclose(value, _occupancy.ball_profile(rho, 5.0, 1.1))
+    step = 1e-6
+    for derivative, shifted in [
+        (d_rho, lambda e: _occupancy.ball_profile(rho + e, 5.0, 1.1)),
+        (d_radius, lambda e: _occupancy.ball_profile(rho, 5.0 + e, 1.1)),
+        (d_sigma, lambda e: _occupancy.ball_profile(rho, 5.0, 1.1 + e)),
+    ]:
+        numeric = (shifted(step) - shifted(-step)) / (2 * step)
+        np.testing.assert_allclose(derivative, numeric, atol=1e-7)
+
+
+def test_ball_profile_is_the_blurred_ball():
+    """Against a numerically blurred exact partial-volume ball (variance 1/12 of the voxel box
+    added to the blur's)."""
+    from scipy import ndimage
+
+    radius, sigma = 6.0, 1.5
+    scene = Scene(voxel_size=1.0, shape=(33, 33, 33), origin=(-16.0, -16.0, -16.0),
+                  effects=[PartialVolume("exact")])
+    blurred = ndimage.gaussian_filter(
+        render(br.Packing([[0.0, 0.0, 0.0]], radius), scene).astype(np.float64), sigma)
+    k = np.arange(33) - 16.0
+    rho = np.sqrt(k[:, None, None] ** 2 + k[None, :, None] ** 2 + k[None, None, :] ** 2)
+    near = np.abs(rho - radius) < 3
+    model = _occupancy.ball_profile(rho[near], radius, np.sqrt(sigma**2 + 1 / 12))
+    assert np.abs(model - blurred[near]).max() < 0.01
+
+
+# ------------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize("volume, message", [
+    (np.zeros((10, 10)), "3-D"),
+    (np.zeros((0, 10, 10)), "at least 3"),
+    (np.ones((8, 8, 8)), "constant"),
+    (np.where(np.eye(8, dtype=bool)[None].repeat(8, 0), np.nan, 1.0), "NaN"),
+    (np.full((8, 8, 8), np.inf), "NaN or infinite"),
+    (np.zeros((8, 8, 8), dtype=complex), "real numbers"),
+    (np.zeros((8, 8, 8), dtype=bool), "real numbers"),
+    (np.full((8, 8, 8), "a"), "real numbers"),
+])
+def test_bad_volumes_are_refused(volume, message):
+    with pytest.raises(ValueError, match=message):
+        segment(volume)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(voxel_size=0.0), "voxel_size"),
+    (dict(radius=-1.0), "radius"),
+    (dict(origin=(0.0, 1.0)), "origin"),
+    (dict(denoise="wiener"), "denoise"),
+    (dict(markers="random"), "markers"),
+    (dict(refine="spline"), "refine"),
+    (dict(background="cubic"), "background"),
+    (dict(sweeps=0), "sweeps"),
+    (dict(blur=0.0), "blur"),
+])
+def test_bad_options_are_refused(options, message):
+    volume = np.zeros((12, 12, 12))
+    volume[3:9, 3:9, 3:9] = 1.0
+    with pytest.raises(ValueError, match=message):
+        segment(volume, **options)
+
+
+def test_integer_volumes_are_segmented_like_float_ones():
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.4, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, grain_value=40000.0, void_value=1000.0,
+                  effects=[Blur(1.0), GaussianNoise(0.03, seed=5)])
+    volume = render(pair, scene)
+    as_int = segment(np.clip(np.round(volume), 0, 65535).astype(np.uint16))
+    as_float = segment(volume)
+    np.testing.assert_allclose(as_int.centres, as_float.centres, atol=0.01)
+
+
+def test_pair_scores():
+    truth = np.array([[0, 1], [1, 2], [2, 3]])
+    assert pair_scores(truth, np.array([[1, 0], [2, 3], [0, 3]])) == pytest.approx(
+        (2 / 3, 2 / 3, 2 / 3))
+    assert pair_scores(truth, np.zeros((0, 2), dtype=int)) == (1.0, 0.0, 0.0)
