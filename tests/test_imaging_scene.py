@@ -1,6 +1,8 @@
 """Scenes and rendering: the grid convention, partial volume, locality, and each effect applied
 exactly when listed."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -79,7 +81,7 @@ def test_supersampling_converges_to_the_exact_partial_volume():
     exact = _occupancy.exact_fraction(grid, radius)
     errors = [np.sqrt(np.mean((_occupancy.supersampled_fraction(grid, radius, n) - exact) ** 2))
               for n in (2, 4, 8, 16)]
-    assert all(b < a for a, b in zip(errors, errors[1:], strict=False))
+    assert all(b < a for a, b in itertools.pairwise(errors))
     assert errors[-1] < 0.01
     analytic = _occupancy.analytic_fraction(grid, radius)
     # The tangent-slab approximation: exact volume, per-voxel errors of a few per cent.

@@ -78,7 +78,7 @@ def test_cut_flags_mark_the_grains_the_faces_cut(coarse):
 
 
 def test_segmentation_result_is_consistent(coarse):
-    volume, h, origin, result = coarse
+    volume, *_, result = coarse
     assert isinstance(result, Segmentation) and isinstance(result.packing, br.Packing)
     assert result.labels.shape == volume.shape and result.labels.dtype == np.int32
     assert len(result.label_ids) == len(result) == len(result.cut) == len(result.fitted)
