@@ -6,6 +6,8 @@ of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volum
 the image model differs from the segmentation's edge model.
 """
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -105,6 +107,11 @@ def test_edge_fit_beats_the_label_centroid(coarse):
     assert centroid.recovered == fitted.recovered
     assert fitted.centre_rms < 0.5 * centroid.centre_rms
     assert abs(fitted.radius_bias) < 0.2 * abs(centroid.radius_bias)
+    # The label volumes' radii are too small to touch; calibrating the contact rule on the
+    # contact peak of the gaps recovers the contacts.
+    assert centroid.contacts[2] < 0.1
+    assert quick.contact_offset() > 0.05 and abs(result.contact_offset()) < 0.01
+    assert compare(truth, quick, calibrate=True).contacts[2] > 0.9
 
 
 def test_physical_units_follow_voxel_size_and_origin(coarse):
@@ -248,3 +255,48 @@ def test_pair_scores():
     assert pair_scores(truth, np.array([[1, 0], [2, 3], [0, 3]])) == pytest.approx(
         (2 / 3, 2 / 3, 2 / 3))
     assert pair_scores(truth, np.zeros((0, 2), dtype=int)) == (1.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------- kernel and regression
+
+
+def test_normal_equations_kernel_matches_its_numpy_reference(rng):
+    from bridges.imaging import _fit_kernels
+
+    points = rng.uniform(0.0, 12.0, (300, 3))
+    centre = np.array([6.1, 5.9, 6.2])
+    params = np.array([*centre, 4.3, 1.1, 0.9, 0.05, 0.01, -0.02, 0.03, 0.02, -0.01, 0.04])
+    values = rng.random(300)
+    others = rng.random(300) * 0.3
+    local = (points - centre) / 4.3
+    kernel = _fit_kernels.normal_equations(points, values, others, local, params, 0.3)
+    reference = _fit_kernels.normal_equations_reference(points, values, others, local, params,
+                                                        0.3)
+    for got, expected in zip(kernel, reference, strict=True):
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_the_kernel_and_the_reference_give_the_same_segmentation(monkeypatch):
+    from bridges.imaging import _fit_kernels
+
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=6)])
+    volume = render(pair, scene)
+    with_kernel = segment_grains(volume)
+    monkeypatch.setattr(_fit_kernels, "normal_equations",
+                        _fit_kernels.normal_equations_reference)
+    monkeypatch.setattr(sys.modules["bridges.imaging.segment"]._EdgeFit.__init__,
+                        "__defaults__", (_fit_kernels.normal_equations_reference,))
+    with_reference = segment_grains(volume)
+    np.testing.assert_allclose(with_reference.centres, with_kernel.centres, atol=1e-9)
+    np.testing.assert_allclose(with_reference.radii, with_kernel.radii, atol=1e-9)
+
+
+def test_coarse_scan_regression(coarse, data_regression, num_regression):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    data_regression.check({"found": score.n_found, "recovered": score.recovered,
+                           "contacts": score.n_found_contacts, "adjacent": score.n_adjacent,
+                           "cut": int(result.cut.sum())})
+    num_regression.check({"centre_rms": [score.centre_rms], "radius_bias": [score.radius_bias],
+                          "blur": [result.blur]}, default_tolerance=dict(atol=1e-6, rtol=1e-6))

@@ -72,7 +72,8 @@ def pair_scores(truth: np.ndarray, found: np.ndarray) -> tuple[float, float, flo
     return precision, recall, f1
 
 
-def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02) -> Comparison:
+def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
+            calibrate: bool = False) -> Comparison:
     """Score ``segmentation`` against the packing ``truth`` it was rendered from.
 
     True and found grains are matched one-to-one: a pair matches when each is the other's
@@ -85,6 +86,8 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02) -> Co
     segmentation : Segmentation
     tol : float
         Gap tolerance of :func:`bridges.contacts`, for the true and the found contacts.
+    calibrate : bool
+        Found contacts by the calibrated rule (:meth:`Segmentation.contacts`).
 
     Returns
     -------
@@ -123,7 +126,7 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02) -> Co
 
     identity = np.arange(len(truth))
     true_pairs = restricted(_contacts(truth, tol), identity)
-    found_pairs = restricted(segmentation.contacts(tol), to_truth)
+    found_pairs = restricted(segmentation.contacts(tol, calibrate=calibrate), to_truth)
     adjacent = restricted(segmentation.label_adjacency(), to_truth)
     return Comparison(
         n_true=int(visible.sum()), n_interior=int(interior.sum()), n_found=len(found),

@@ -18,7 +18,8 @@ from scipy.spatial import cKDTree
 from skimage import filters, morphology, segmentation
 
 from bridges.contacts import contacts as _contacts
-from bridges.imaging import _occupancy
+from bridges.contacts import contacts_with_distances as _contacts_with_distances
+from bridges.imaging import _fit_kernels, _occupancy
 from bridges.packing import Packing
 
 __all__ = ["Segmentation", "segment", "segment_grains"]
@@ -87,11 +88,37 @@ class Segmentation:
     def __len__(self) -> int:
         return len(self.packing)
 
-    def contacts(self, tol: float) -> np.ndarray:
-        """Contacts by the centre-distance rule of :func:`bridges.contacts` on the fitted
-        spheres: gap < tol (r_i + r_j). The edge fit removes the blur bias of the radii, so the
-        rule needs no offset of its own; ``tol`` is the gap tolerance."""
-        return _contacts(self.packing, tol)
+    def contact_offset(self, window: float = 0.15) -> float:
+        """Systematic offset of the relative gap (d - r_i - r_j) / (r_i + r_j) of touching
+        grains: the densest value among pairs closer than ``window``.
+
+        Touching grains should give 0; a bias of the radii (e.g. ``refine='centroid'``, whose
+        label volumes miss the ridge lines and the partial voxels) shifts the whole contact
+        peak, and this measures by how much, from the scan alone.
+        """
+        pairs, distance = _contacts_with_distances(self.packing, window)
+        radii = self.radii
+        total = radii[pairs[:, 0]] + radii[pairs[:, 1]]
+        gaps = (distance - total) / total
+        gaps = gaps[gaps > -window]
+        if len(gaps) < 3:
+            return 0.0
+        counts, edges = np.histogram(gaps, bins=np.arange(-window, window + 1e-12, 0.0025))
+        peak = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
+        return float(np.median(gaps[np.abs(gaps - peak) < 0.005]))
+
+    def contacts(self, tol: float, calibrate: bool = False) -> np.ndarray:
+        """Contacts by the centre-distance rule of :func:`bridges.contacts` on the spheres.
+
+        The rule is gap < tol (r_i + r_j). The edge fit removes the blur bias of the radii,
+        so by default the rule is applied as it is. With ``calibrate=True`` the radii are
+        first scaled by 1 + :meth:`contact_offset`, which puts the contact peak of the
+        relative gaps at 0 whatever the radius bias.
+        """
+        packing = self.packing
+        if calibrate:
+            packing = Packing(packing.centres, packing.radii * (1.0 + self.contact_offset()))
+        return _contacts(packing, tol)
 
     def label_adjacency(self) -> np.ndarray:
         """Grain pairs (i < j) whose watershed regions touch across a ridge line.
@@ -111,6 +138,11 @@ class Segmentation:
         pairs = pairs[np.all(pairs >= 0, axis=1)]
         pairs.sort(axis=1)
         return np.unique(pairs, axis=0).reshape(-1, 2)
+
+
+def _norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row of an (M, 3) array."""
+    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
 
 
 def _check_volume(volume) -> np.ndarray:
@@ -178,7 +210,7 @@ def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
     A polynomial of ``degree`` in (z, y, x) is fitted to the raw grey levels of each core on
     a strided subsample; degree 0 is one global level per phase.
     """
-    stride = max(1, round((smooth.size / 2e6) ** (1 / 3)))
+    stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
     design = _design(smooth.shape, degree, stride)
     full = [np.linspace(-1.0, 1.0, n) for n in smooth.shape]
     grain = smooth > filters.threshold_otsu(smooth)
@@ -256,9 +288,10 @@ class _EdgeFit:
     """
 
     def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
-                 cut_radius):
+                 cut_radius, normal_equations=_fit_kernels.normal_equations):
         self.image, self.labels, self.label_ids = image, labels, label_ids
         self.cut_radius = cut_radius
+        self.normal_equations = normal_equations
         self.void, self.contrast = void, contrast
         self.centres, self.radii = centres.copy(), radii.copy()
         self.sigma = np.full(len(radii), sigma)
@@ -354,19 +387,19 @@ class _EdgeFit:
         box = _occupancy.voxel_box(centre, radius + shell, self.shape)
         if box is None:
             return False
-        slices, _ = box
-        k, j, l_ = np.nonzero(np.ones(self.labels[slices].shape, bool))
-        points = np.column_stack([l_ + slices[2].start, j + slices[1].start,
-                                  k + slices[0].start]).astype(np.float64)
-        rho = np.linalg.norm(points - centre, axis=1)
+        # Every voxel of the shell around the sphere: the sum model holds in the void and in
+        # the neighbours alike, and a selection by watershed label would depend on the noise.
+        slices, (dz, dy, dx) = box
+        rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
         keep = np.abs(rho - radius) < shell
-        points = points[keep]
-        if len(points) < 50:
+        if keep.sum() < 50:
             return False
-        values = self.image[tuple(points[:, ::-1].astype(int).T)].astype(np.float64)
+        k, j, l_ = np.nonzero(keep)
+        points = np.column_stack([dx[l_], dy[j], dz[k]]) + centre
+        values = self.image[slices][keep].astype(np.float64)
         others = np.zeros(len(points))
         for n in neighbours:
-            distance = np.linalg.norm(points - self.centres[n], axis=1)
+            distance = _norm(points - self.centres[n])
             near = np.abs(distance - self.radii[n]) < 6 * self.sigma[n]
             inside = distance <= self.radii[n] - 6 * self.sigma[n]
             others[inside] += 1.0
@@ -374,19 +407,8 @@ class _EdgeFit:
                                                     self.sigma[n])
 
         # Local coordinates for the linear trends of offset and contrast.
-        local = (points - centre) / radius
-
-        def model(p):
-            delta = points - p[:3]
-            r = np.maximum(np.linalg.norm(delta, axis=1), 1e-9)
-            f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, p[3], p[4])
-            a, b, offset_trend, contrast_trend = p[5], p[6], p[7:10], p[10:13]
-            gain = a * (1.0 + local @ contrast_trend)
-            total = f + others
-            columns = [(-gain * d_rho / r)[:, None] * delta, (gain * d_radius)[:, None],
-                       (gain * d_sigma)[:, None], (gain / a * total)[:, None],
-                       np.ones((len(r), 1)), local, (a * total)[:, None] * local]
-            return b + local @ offset_trend + gain * total, np.hstack(columns)
+        local = np.ascontiguousarray((points - centre) / radius)
+        points = np.ascontiguousarray(points)
 
         # Start from the global grey-level fields at the grain's centre.
         at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))
@@ -403,19 +425,16 @@ class _EdgeFit:
         # Gauss-Newton with Levenberg damping.
         scale = _ROBUST_SCALE * abs(gain0)
 
-        def robust(prediction):
-            ratio2 = ((prediction - values) / scale) ** 2
-            return np.sum(np.log1p(ratio2)), 1.0 / (1.0 + ratio2)
+        def equations(p):
+            return self.normal_equations(points, values, others, local, p, scale)
 
-        prediction, jacobian = model(params)
-        cost, weight = robust(prediction)
+        cost, normal, gradient = equations(params)
         damping = 1e-3
         for _ in range(_MAX_ITERATIONS):
-            jac = jacobian[:, free]
-            normal = jac.T @ (weight[:, None] * jac)
-            gradient = jac.T @ (weight * (prediction - values))
+            system = normal[np.ix_(free, free)]
             try:
-                step = -np.linalg.solve(normal + damping * np.diag(np.diag(normal)), gradient)
+                step = -np.linalg.solve(system + damping * np.diag(np.diag(system)),
+                                        gradient[free])
             except np.linalg.LinAlgError:
                 return False
             trial = params.copy()
@@ -425,11 +444,9 @@ class _EdgeFit:
                     and np.linalg.norm(trial[:3] - centre) < 2 * radius):
                 damping *= 10
                 continue
-            trial_prediction, trial_jacobian = model(trial)
-            trial_cost, trial_weight = robust(trial_prediction)
+            trial_cost, trial_normal, trial_gradient = equations(trial)
             if trial_cost < cost:
-                params, prediction, jacobian = trial, trial_prediction, trial_jacobian
-                cost, weight = trial_cost, trial_weight
+                params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
                 damping = max(damping / 10, 1e-6)
                 if np.max(np.abs(step[:3])) < _CONVERGED_STEP:
                     break

@@ -1,0 +1,90 @@
+"""Normal equations of the per-grain edge fit: a numba kernel and its NumPy reference.
+
+Private module. Inputs are plain C-contiguous float64 arrays, validated by the caller:
+``points`` (M, 3) voxel positions (x, y, z), ``values`` (M,) grey levels, ``others`` (M,)
+the neighbours' summed blurred occupancy, ``local`` (M, 3) positions relative to the grain
+in units of its starting radius, ``params`` (13,) = centre (3), radius, edge width, contrast
+a, offset b, offset trend g (3), contrast trend q (3), and the robust scale.
+
+The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
+``_occupancy.ball_profile``; the loss is the Cauchy loss sum log(1 + (residual / scale)^2).
+Both functions return that loss and the reweighted Gauss-Newton normal matrix J^T W J and
+gradient J^T W r, W = 1 / (1 + (r / scale)^2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from bridges.imaging import _occupancy
+
+N_PARAMS = 13
+_SQRT2 = math.sqrt(2.0)
+_SQRT2PI = math.sqrt(2.0 * math.pi)
+
+
+def normal_equations_reference(points, values, others, local, params, scale):
+    """NumPy reference of :func:`normal_equations`."""
+    delta = points - params[:3]
+    r = np.maximum(np.sqrt(np.einsum("ij,ij->i", delta, delta)), 1e-9)
+    f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, params[3], params[4])
+    a, b, offset_trend, contrast_trend = params[5], params[6], params[7:10], params[10:13]
+    gain = a * (1.0 + local @ contrast_trend)
+    total = f + others
+    jacobian = np.hstack([(-gain * d_rho / r)[:, None] * delta, (gain * d_radius)[:, None],
+                          (gain * d_sigma)[:, None], (gain / a * total)[:, None],
+                          np.ones((len(r), 1)), local, (a * total)[:, None] * local])
+    residual = b + local @ offset_trend + gain * total - values
+    ratio2 = (residual / scale) ** 2
+    weight = 1.0 / (1.0 + ratio2)
+    normal = jacobian.T @ (weight[:, None] * jacobian)
+    gradient = jacobian.T @ (weight * residual)
+    return float(np.sum(np.log1p(ratio2))), normal, gradient
+
+
+@numba.njit(cache=True, fastmath=False)
+def normal_equations(points, values, others, local, params, scale):
+    """Loss, J^T W J (13, 13) and J^T W r (13,) at ``params``, one pass over the points."""
+    normal = np.zeros((N_PARAMS, N_PARAMS))
+    gradient = np.zeros(N_PARAMS)
+    row = np.empty(N_PARAMS)
+    cost = 0.0
+    cx, cy, cz, radius, sigma, a, b = params[0], params[1], params[2], params[3], params[4], \
+        params[5], params[6]
+    for m in range(points.shape[0]):
+        dx, dy, dz = points[m, 0] - cx, points[m, 1] - cy, points[m, 2] - cz
+        r = max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-9)
+        t = (radius - r) / sigma
+        phi = math.exp(-0.5 * t * t) / _SQRT2PI
+        f = 0.5 * (1.0 + math.erf(t / _SQRT2)) - sigma / r * phi
+        d_rho = -phi / sigma + sigma * phi / (r * r) - t * phi / r
+        d_radius = phi / sigma + t * phi / r
+        d_sigma = -t * phi / sigma - phi * (1.0 + t * t) / r
+        sx, sy, sz = local[m, 0], local[m, 1], local[m, 2]
+        gain = a * (1.0 + sx * params[10] + sy * params[11] + sz * params[12])
+        total = f + others[m]
+        radial = -gain * d_rho / r
+        row[0], row[1], row[2] = radial * dx, radial * dy, radial * dz
+        row[3] = gain * d_radius
+        row[4] = gain * d_sigma
+        row[5] = gain / a * total
+        row[6] = 1.0
+        row[7], row[8], row[9] = sx, sy, sz
+        row[10], row[11], row[12] = a * total * sx, a * total * sy, a * total * sz
+        residual = (b + sx * params[7] + sy * params[8] + sz * params[9] + gain * total
+                    - values[m])
+        ratio2 = (residual / scale) ** 2
+        weight = 1.0 / (1.0 + ratio2)
+        cost += math.log1p(ratio2)
+        for p in range(N_PARAMS):
+            wp = weight * row[p]
+            gradient[p] += wp * residual
+            for q in range(p, N_PARAMS):
+                normal[p, q] += wp * row[q]
+    for p in range(N_PARAMS):
+        for q in range(p):
+            normal[p, q] = normal[q, p]
+    return cost, normal, gradient
