@@ -104,6 +104,14 @@ def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
     return _Phi(t) - sigma / rho * _phi(t)
 
 
+def blurred_ball(rho: np.ndarray, radius, sigma) -> np.ndarray:
+    """:func:`ball_profile` where it differs from 0 or 1 (within 6 sigma of the surface)."""
+    value = (rho <= radius - 6 * sigma).astype(np.float64)
+    near = np.abs(rho - radius) < 6 * sigma
+    value[near] = ball_profile(rho[near], radius, sigma)
+    return value
+
+
 def ball_profile_derivatives(rho: np.ndarray, radius, sigma):
     """Profile and its partial derivatives with respect to rho, R and sigma."""
     rho = np.maximum(rho, 1e-9)

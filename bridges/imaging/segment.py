@@ -52,8 +52,9 @@ class Segmentation:
         The fitted sphere reaches beyond a face of the volume: its centre and radius come
         from the visible part only (less reliable), and it may have neighbours outside.
     fitted : ndarray of bool, shape (N,)
-        The edge fit converged (``refine='fit'``); where False the grain keeps its
-        grey-weighted centroid and volume radius.
+        The last pass of the edge fit converged (``refine='fit'``); where False the grain
+        keeps its last accepted estimate (its grey-weighted centroid and volume radius if no
+        pass converged).
     label_ids : ndarray of int, shape (N,)
         Watershed label of each grain in ``labels``.
     labels : ndarray of int32, shape (nz, ny, nx)
@@ -344,10 +345,7 @@ class _EdgeFit:
             slices, (dz, dy, dx) = box
             rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2
                           + dx[None, None, :] ** 2)
-            near = np.abs(rho - radius) < 6 * sigma
-            value = (rho <= radius - 6 * sigma).astype(np.float64)
-            value[near] = _occupancy.ball_profile(rho[near], radius, sigma)
-            model[slices] += value.astype(np.float32)
+            model[slices] += _occupancy.blurred_ball(rho, radius, sigma).astype(np.float32)
         return model
 
     def add_missed(self, normalised: np.ndarray, radius: float) -> int:
@@ -355,8 +353,8 @@ class _EdgeFit:
 
         Typically caps of grains cut by a face, whose distance-map maximum merged into a
         neighbour's basin. Each connected region of residual above 1/2 (after an opening by a
-        unit ball) larger than a tenth of a grain becomes a grain at its centroid, with the
-        typical radius; it gets its own label for the fit. Returns how many were added.
+        unit ball) larger than a twentieth of a grain becomes a grain at its centroid, with the
+        typical radius, and a label of its own. Returns how many were added.
         """
         residual = normalised - self.model_image()
         candidates = ndimage.binary_opening(residual > 0.5, structure=morphology.ball(1))
@@ -399,12 +397,8 @@ class _EdgeFit:
         values = self.image[slices][keep].astype(np.float64)
         others = np.zeros(len(points))
         for n in neighbours:
-            distance = _norm(points - self.centres[n])
-            near = np.abs(distance - self.radii[n]) < 6 * self.sigma[n]
-            inside = distance <= self.radii[n] - 6 * self.sigma[n]
-            others[inside] += 1.0
-            others[near] += _occupancy.ball_profile(distance[near], self.radii[n],
-                                                    self.sigma[n])
+            others += _occupancy.blurred_ball(_norm(points - self.centres[n]), self.radii[n],
+                                              self.sigma[n])
 
         # Local coordinates for the linear trends of offset and contrast.
         local = np.ascontiguousarray((points - centre) / radius)
