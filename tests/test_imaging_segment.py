@@ -151,6 +151,17 @@ def test_coarse_scan_at_an_other_offset_finds_every_grain():
     assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
 
 
+@pytest.mark.slow
+def test_crop_with_no_void_margin_meets_the_coarse_targets():
+    """A scan cut inside the packing, as real scans are: every face cuts grains, and caps
+    whose distance-map peak merged into a neighbour's basin must be found from the fit's
+    residual, or they bias their neighbours."""
+    volume, h, origin = finney_scan(10, 48)
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+
+
 def test_isolated_sphere_is_recovered_to_a_hundredth_of_a_voxel():
     grain = br.Packing([[0.31, -0.17, 0.08]], 5.0)
     scene = Scene(voxel_size=1.0, shape=(24, 24, 24), origin=(-11.5, -11.5, -11.5),
