@@ -3,13 +3,15 @@
 Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real contacts),
 rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
 of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
-the image model differs from the segmentation's edge model.
+the image model differs from the segmentation's edge model. A second truth is a dense
+random polydisperse packing grown here (radii within +-15 %).
 """
 
 import sys
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 import bridges as br
 from bridges.imaging import (
@@ -39,6 +41,50 @@ def finney_scan(voxels_per_diameter, size, effects=ISSUE_EFFECTS, shift=(0.0, 0.
     origin = tuple(-(size - 1) / 2 * h + np.asarray(shift) * h)
     scene = Scene(voxel_size=h, shape=(size, size, size), origin=origin, effects=effects)
     return render(br.datasets.finney(), scene), h, origin
+
+
+def _relax(centres, radii, side, iterations):
+    """Push overlapping pairs apart (a quarter of the overlap each way, all pairs at once),
+    inside the walls of the box [0, side]^3; returns the centres and the deepest overlap."""
+    worst = np.inf
+    for _ in range(iterations):
+        pairs = cKDTree(centres).query_pairs(2 * radii.max(), output_type="ndarray")
+        delta = centres[pairs[:, 1]] - centres[pairs[:, 0]]
+        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - distance
+        worst = overlap.max(initial=0.0)
+        if worst < 1e-4:
+            break
+        hit = overlap > 0
+        push = 0.25 * (overlap[hit] / distance[hit])[:, None] * delta[hit]
+        move = np.zeros_like(centres)
+        np.add.at(move, pairs[hit, 0], -push)
+        np.add.at(move, pairs[hit, 1], push)
+        centres = np.clip(centres + move, radii[:, None], side - radii[:, None])
+    return centres, worst
+
+
+def dense_polydisperse_packing(n=150, spread=0.15, seed=1):
+    """Random spheres (radii uniform within +-spread) grown in a walled box, relaxing the
+    overlaps after each growth step and refining the step until growth jams; then shrunk by
+    the last overlap, so that the closest pairs touch. Packing fraction ~0.49 with the walls,
+    coordination ~4.4 at 2 % gap."""
+    rng = np.random.default_rng(seed)
+    shape = 1.0 + spread * rng.uniform(-1.0, 1.0, n)
+    side = (np.sum(4 / 3 * np.pi * shape**3) / 0.62) ** (1 / 3)
+    centres = rng.uniform(0, side, (n, 3))
+    scale, growth = 0.5, 0.02
+    while growth > 2e-4:
+        trial, worst = _relax(centres, scale * (1 + growth) * shape, side, 300)
+        if worst > 2e-3 * scale:
+            growth /= 3
+            continue
+        centres, scale = trial, scale * (1 + growth)
+    radii = scale * shape
+    pairs = cKDTree(centres).query_pairs(2 * radii.max(), output_type="ndarray")
+    distance = np.linalg.norm(centres[pairs[:, 1]] - centres[pairs[:, 0]], axis=1)
+    radii *= min(1.0, np.min(distance / (radii[pairs[:, 0]] + radii[pairs[:, 1]])))
+    return br.Packing(centres, radii)
 
 
 @pytest.fixture(scope="module")
@@ -129,6 +175,21 @@ def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
     score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin))
     assert score.recovered == score.n_true and score.extra == 0
     assert score.centre_rms < 0.1 and score.contacts[2] > 0.9
+
+
+def test_polydisperse_packing_cut_by_every_face():
+    truth = dense_polydisperse_packing()
+    assert truth.overlaps().max_depth == 0 and truth.coordination(0.02).mean() > 4
+    assert np.ptp(truth.radii) > 0.25 * truth.radii.mean()
+    h, size = 2 * truth.radii.mean() / 10, 48
+    origin = tuple(truth.centres.mean(axis=0) - (size - 1) / 2 * h)
+    scene = Scene(voxel_size=h, shape=(size,) * 3, origin=origin, effects=ISSUE_EFFECTS)
+    result = segment_grains(render(truth, scene), h, origin=origin)
+    score = compare(truth, result, tol=0.02)
+    assert result.cut.sum() > 50  # the scan is cut inside the packing on every side
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+    assert abs(score.radius_bias) <= 0.03 and score.radius_sd <= 0.03
 
 
 @pytest.mark.slow

@@ -37,6 +37,8 @@ _MAX_ITERATIONS = 12
 _CONVERGED_STEP = 1e-4
 # Scale of the fit's robust loss, as a fraction of the grain/void contrast.
 _ROBUST_SCALE = 0.3
+# Spread of the prior on cut grains' radii, as a fraction of the median radius.
+_CUT_RADIUS_SPREAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -300,12 +302,12 @@ class _EdgeFit:
         self.shape = image.shape
 
     def sweep(self, fix_sigma: bool) -> None:
-        # A cap seen through a face pins its radius poorly: optionally hold it at the median
-        # radius of the whole grains.
+        # A cap seen through a face pins its radius poorly: optionally pull it towards the
+        # median radius of the whole grains.
         self.cut = _cut(self.centres, self.radii, self.shape)
         inner = self.fitted & ~self.cut
         self.prior = float(np.median(self.radii[inner])) \
-            if self.cut_radius == "median" and inner.sum() >= 3 else None
+            if self.cut_radius == "prior" and inner.sum() >= 3 else None
         tree = cKDTree(self.centres)
         reach = 2 * self.radii.max() + 6 * self.sigma.max() + 2
         for i in range(len(self.radii)):
@@ -410,17 +412,26 @@ class _EdgeFit:
         params = np.array([*centre, radius, sigma, gain0, level, *np.zeros(6)])
         free = np.ones(len(params), dtype=bool)
         free[4] = not fix_sigma
-        if self.prior is not None and self.cut[i]:
-            params[3] = self.prior
-            free[3] = False
         # Robust (Cauchy) loss, scale a fraction of the contrast: noise stays in its quadratic
         # part, while grey levels the model cannot explain (a grain the watershed missed, a
         # ring) are down-weighted instead of pulling the sphere. Solved by reweighted
         # Gauss-Newton with Levenberg damping.
         scale = _ROBUST_SCALE * abs(gain0)
 
+        # Prior on the radius of a cut grain: normal about the median radius with a spread of
+        # _CUT_RADIUS_SPREAD of it, in the loss's units (the kernel's equations omit the
+        # loss's common factor 2 / scale^2).
+        prior = self.prior if self.prior is not None and self.cut[i] else None
+        stiffness = (scale / (_CUT_RADIUS_SPREAD * prior)) ** 2 if prior else 0.0
+
         def equations(p):
-            return self.normal_equations(points, values, others, local, p, scale)
+            cost, normal, gradient = self.normal_equations(points, values, others, local, p,
+                                                           scale)
+            if prior:
+                cost += stiffness * (p[3] - prior) ** 2 / scale**2
+                normal[3, 3] += stiffness
+                gradient[3] += stiffness * (p[3] - prior)
+            return cost, normal, gradient
 
         cost, normal, gradient = equations(params)
         damping = 1e-3
@@ -460,7 +471,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                    background: str = "quadratic", markers: str = "h-maxima",
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
-                   sweeps: int = 2, cut_radius: str = "median") -> Segmentation:
+                   sweeps: int = 2, cut_radius: str = "prior") -> Segmentation:
     """Find spherical grains in a tomogram: marker-based watershed, then sub-voxel spheres.
 
     Steps: (1) noise removal for binarisation (``denoise``); (2) grain and void grey levels as
@@ -512,9 +523,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     sweeps : int
         Passes of the edge fit over all grains with the edge width fixed, after the one
         that precedes step (9) (and the one after it when grains were added).
-    cut_radius : {'median', 'fit'}
-        Radius of grains cut by the faces: the median fitted radius of the whole grains
-        (the default; it assumes a narrow size distribution, and steadies the caps' centres
+    cut_radius : {'prior', 'fit'}
+        Radius of grains cut by the faces: fitted with a normal prior about the median radius
+        of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
         and so their neighbours'), or fitted like the others.
 
     Returns
@@ -542,7 +553,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     _choice(background, _BACKGROUND, "background")
     _choice(markers, _MARKERS, "markers")
     _choice(refine, _REFINE, "refine")
-    _choice(cut_radius, ("median", "fit"), "cut_radius")
+    _choice(cut_radius, ("prior", "fit"), "cut_radius")
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
         raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
     if radius is not None and not (math.isfinite(radius) and radius > 0):
