@@ -11,6 +11,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 import bridges as br
@@ -372,3 +374,19 @@ def test_coarse_scan_regression(coarse, data_regression, num_regression):
                            "cut": int(result.cut.sum())})
     num_regression.check({"centre_rms": [score.centre_rms], "radius_bias": [score.radius_bias],
                           "blur": [result.blur]}, default_tolerance=dict(atol=1e-6, rtol=1e-6))
+
+
+@given(offset=st.tuples(*[st.floats(-0.5, 0.5)] * 3), radius=st.floats(4.0, 8.0),
+       sigma=st.floats(0.6, 1.6))
+@settings(max_examples=15)
+def test_any_isolated_sphere_is_recovered(offset, radius, sigma):
+    grain = br.Packing([offset], radius)
+    scene = Scene(voxel_size=1.0, shape=(26, 26, 26), origin=(-12.5, -12.5, -12.5),
+                  effects=[PartialVolume("supersampled", 6), Blur(sigma)])
+    result = segment_grains(render(grain, scene), 1.0, origin=scene.origin)
+    assert len(result) == 1
+    np.testing.assert_allclose(result.centres[0], grain.centres[0], atol=0.02)
+    assert result.radii[0] == pytest.approx(radius, abs=0.03)
+    # The edge width is the model's, a Gaussian standing for the discrete blur of the voxel
+    # box: near the PSF plus the box's variance for wide blurs, below it for narrow ones.
+    assert 0.9 * sigma < result.blur < np.hypot(sigma, np.sqrt(1 / 12)) + 0.05

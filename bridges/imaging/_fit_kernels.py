@@ -58,11 +58,15 @@ def normal_equations(points, values, others, local, params, scale):
         dx, dy, dz = points[m, 0] - cx, points[m, 1] - cy, points[m, 2] - cz
         r = max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-9)
         t = (radius - r) / sigma
-        phi = math.exp(-0.5 * t * t) / _SQRT2PI
-        f = 0.5 * (1.0 + math.erf(t / _SQRT2)) - sigma / r * phi
-        d_rho = -phi / sigma + sigma * phi / (r * r) - t * phi / r
-        d_radius = phi / sigma + t * phi / r
-        d_sigma = -t * phi / sigma - phi * (1.0 + t * t) / r
+        u = (radius + r) / sigma
+        phi_t = math.exp(-0.5 * t * t) / _SQRT2PI
+        phi_u = math.exp(-0.5 * u * u) / _SQRT2PI
+        f = 0.5 * (math.erf(t / _SQRT2) + math.erf(u / _SQRT2)) + sigma / r * (phi_u - phi_t)
+        d_rho = ((phi_u - phi_t) / sigma - sigma / (r * r) * (phi_u - phi_t)
+                 - (u * phi_u + t * phi_t) / r)
+        d_radius = (phi_t + phi_u) / sigma + (t * phi_t - u * phi_u) / r
+        d_sigma = (-(t * phi_t + u * phi_u) / sigma
+                   + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) / r)
         sx, sy, sz = local[m, 0], local[m, 1], local[m, 2]
         gain = a * (1.0 + sx * params[10] + sy * params[11] + sz * params[12])
         total = f + others[m]

@@ -93,15 +93,14 @@ def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
     """Gaussian-blurred indicator of a ball, at distance rho from its centre.
 
     The probability that a 3-D normal of standard deviation sigma about a point at distance
-    rho falls inside the ball:
-    (erf((R - rho)/(s sqrt2)) + erf((R + rho)/(s sqrt2)))/2
-    + s/(rho sqrt(2 pi)) (exp(-(R + rho)^2/2s^2) - exp(-(R - rho)^2/2s^2)).
-    Only rho near R is used, where R >> s: the (R + rho) terms are below 1e-40 there, so this
-    drops them: Phi(t) - (s/rho) phi(t) with t = (R - rho)/s.
+    rho falls inside the ball of radius R: with t = (R - rho)/s and u = (R + rho)/s,
+    Phi(t) + Phi(u) - 1 + (s/rho) (phi(u) - phi(t)), Phi and phi the standard normal
+    distribution and density.
     """
-    rho = np.maximum(rho, 1e-9)  # the centre itself: the term vanishes with phi(R/s) there
+    rho = np.maximum(rho, 1e-9)  # the centre itself: the limit is finite
     t = (radius - rho) / sigma
-    return _Phi(t) - sigma / rho * _phi(t)
+    u = (radius + rho) / sigma
+    return _Phi(t) + _Phi(u) - 1.0 + sigma / rho * (_phi(u) - _phi(t))
 
 
 def blurred_ball(rho: np.ndarray, radius, sigma) -> np.ndarray:
@@ -116,11 +115,14 @@ def ball_profile_derivatives(rho: np.ndarray, radius, sigma):
     """Profile and its partial derivatives with respect to rho, R and sigma."""
     rho = np.maximum(rho, 1e-9)
     t = (radius - rho) / sigma
-    phi = _phi(t)
-    value = _Phi(t) - sigma / rho * phi
-    d_radius = phi / sigma + t * phi / rho
-    d_rho = -phi / sigma + sigma * phi / rho**2 - t * phi / rho
-    d_sigma = -t * phi / sigma - phi * (1.0 + t * t) / rho
+    u = (radius + rho) / sigma
+    phi_t, phi_u = _phi(t), _phi(u)
+    value = _Phi(t) + _Phi(u) - 1.0 + sigma / rho * (phi_u - phi_t)
+    d_radius = (phi_t + phi_u) / sigma + (t * phi_t - u * phi_u) / rho
+    d_rho = ((phi_u - phi_t) / sigma - sigma / rho**2 * (phi_u - phi_t)
+             - (u * phi_u + t * phi_t) / rho)
+    d_sigma = (-(t * phi_t + u * phi_u) / sigma
+               + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) / rho)
     return value, d_rho, d_radius, d_sigma
 
 

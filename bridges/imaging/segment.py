@@ -37,6 +37,8 @@ _MAX_ITERATIONS = 12
 _CONVERGED_STEP = 1e-4
 # Scale of the fit's robust loss, as a fraction of the grain/void contrast.
 _ROBUST_SCALE = 0.3
+# Passes at most of the edge-width estimate.
+_BLUR_PASSES = 3
 # Spread of the prior on cut grains' radii, as a fraction of the median radius.
 _CUT_RADIUS_SPREAD = 0.1
 
@@ -318,12 +320,17 @@ class _EdgeFit:
         """The whole refinement; returns the edge width used."""
         if estimate_blur:
             # The edge width is fitted per grain once the neighbours are roughly in place,
-            # then fixed at its median: one point-spread function for the whole scan.
+            # then fixed at its median: one point-spread function for the whole scan. The fit
+            # region's width follows the edge width, so this repeats until the median settles.
             self.sweep(fix_sigma=True)
-            self.sweep(fix_sigma=False)
-            good = self.fitted & ~_cut(self.centres, self.radii, self.shape)
-            if good.any():
-                self.sigma[:] = np.median(self.sigma[good])
+            for _ in range(_BLUR_PASSES):
+                before = float(np.median(self.sigma))
+                self.sweep(fix_sigma=False)
+                good = self.fitted & ~_cut(self.centres, self.radii, self.shape)
+                if good.any():
+                    self.sigma[:] = np.median(self.sigma[good])
+                if abs(self.sigma[0] - before) < 0.05 * before:
+                    break
         self.sweep(fix_sigma=True)
         found = len(self.radii)
         if self.fitted.any() and self.add_missed(normalised, np.median(self.radii[self.fitted])):
