@@ -16,6 +16,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 from skimage import filters, morphology, segmentation
+from skimage.feature import peak_local_max
 
 from bridges.contacts import contacts as _contacts
 from bridges.contacts import contacts_with_distances as _contacts_with_distances
@@ -193,16 +194,36 @@ def _denoise(volume: np.ndarray, method: str) -> np.ndarray:
     return volume
 
 
-def _design(shape, degree: int, stride: int):
-    """Polynomial terms in normalised (z, y, x) up to ``degree`` on a strided grid."""
-    axes = [np.linspace(-1.0, 1.0, n)[::stride] for n in shape]
-    z, y, x = np.meshgrid(*axes, indexing="ij")
-    terms = [np.ones_like(z)]
+def _terms(z, y, x, degree: int) -> list:
+    """Monomials of (z, y, x) up to ``degree`` (at most 2), constant first."""
+    terms = [np.ones_like(z * y * x)]
     if degree >= 1:
         terms += [z, y, x]
     if degree >= 2:
         terms += [z * z, y * y, x * x, z * y, z * x, y * x]
-    return np.stack([t.ravel() for t in terms], axis=1)
+    return terms
+
+
+def _axes(shape, stride: int = 1):
+    """Coordinates in [-1, 1] along (z, y, x), shaped to broadcast, every ``stride``-th."""
+    return [np.linspace(-1.0, 1.0, n, dtype=np.float32)[::stride].reshape(
+        [-1 if a == axis else 1 for a in range(3)]) for axis, n in enumerate(shape)]
+
+
+def _design(shape, degree: int, stride: int) -> np.ndarray:
+    """Least-squares design matrix of the polynomial on a strided grid, one row a voxel."""
+    z, y, x = _axes(shape, stride)
+    return np.stack([np.broadcast_to(t, (z.size, y.size, x.size)).ravel()
+                     for t in _terms(z, y, x, degree)], axis=1).astype(np.float64)
+
+
+def _evaluate(coefficients, shape, degree: int) -> np.ndarray:
+    """The polynomial on the full grid, float32."""
+    z, y, x = _axes(shape)
+    value = np.zeros(shape, dtype=np.float32)
+    for c, term in zip(coefficients, _terms(z, y, x, degree), strict=True):
+        value += np.float32(c) * term
+    return value
 
 
 def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
@@ -217,7 +238,6 @@ def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
     """
     stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
     design = _design(smooth.shape, degree, stride)
-    full = [np.linspace(-1.0, 1.0, n) for n in smooth.shape]
     grain = smooth > filters.threshold_otsu(smooth)
     fields = None
     for _ in range(2):
@@ -234,7 +254,7 @@ def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
                 raise ValueError("volume has too few grain or void voxels to set grey levels")
             values = raw[::stride, ::stride, ::stride].ravel()[pick]
             coefficients, *_ = np.linalg.lstsq(design[pick], values, rcond=None)
-            fields.append(_evaluate(coefficients, full, degree))
+            fields.append(_evaluate(coefficients, smooth.shape, degree))
         void, solid = fields
         typical = float(np.median((solid - void)[cores[1]]))
         if not typical > 0:
@@ -244,19 +264,6 @@ def _levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
         solid = void + np.clip(solid - void, typical / 1.5, typical * 1.5)
         grain = (smooth - void) / (solid - void) > 0.5
     return void, solid
-
-
-def _evaluate(coefficients, axes, degree):
-    z, y, x = (a.reshape(s).astype(np.float32) for a, s in
-               zip(axes, [(-1, 1, 1), (1, -1, 1), (1, 1, -1)], strict=True))
-    value = np.full((len(axes[0]), len(axes[1]), len(axes[2])), coefficients[0], np.float32)
-    if degree >= 1:
-        value = value + coefficients[1] * z + coefficients[2] * y + coefficients[3] * x
-    if degree >= 2:
-        c = coefficients.astype(np.float32)
-        value = value + (c[4] * z * z + c[5] * y * y + c[6] * x * x + c[7] * z * y
-                         + c[8] * z * x + c[9] * y * x)
-    return value.astype(np.float32)
 
 
 def _estimate_radius(distance: np.ndarray) -> float:
@@ -271,7 +278,6 @@ def _markers(distance, binary, method, radius, depth, min_distance):
         maxima = morphology.h_maxima(distance, depth)
         markers, _ = ndimage.label(maxima & binary, structure=np.ones((3, 3, 3)))
         return markers
-    from skimage.feature import peak_local_max
     points = peak_local_max(distance, min_distance=max(1, round(min_distance)),
                             threshold_abs=0.3 * radius, labels=binary.astype(np.int32),
                             exclude_border=False)
