@@ -11,6 +11,7 @@ from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges.compare import bridge_agreement, match_grains
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
 from bridges.descriptors import DescriptorOptions
+from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.packing import Overlaps, Packing, load
 from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
 from bridges.table import BridgeTable, read_table
@@ -29,6 +30,7 @@ __all__ = [
     "DescriptorOptions",
     "Overlaps",
     "Packing",
+    "Scene",
     "Supports",
     "__version__",
     "bridge_agreement",
@@ -43,7 +45,11 @@ __all__ = [
     "pair_distances",
     "paths",
     "read_table",
+    "read_volume",
+    "render",
     "save_figure",
+    "segment",
+    "segment_grains",
     "stats",
     "support_details",
     "supports",

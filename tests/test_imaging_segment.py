@@ -1,0 +1,392 @@
+"""Segmentation: recovery of a known packing from synthetic scans, against the truth.
+
+Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real contacts),
+rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
+of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
+the image model differs from the segmentation's edge model. A second truth is a dense
+random polydisperse packing grown here (radii within +-15 %).
+"""
+
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial import cKDTree
+
+import bridges as br
+from bridges.imaging import (
+    Blur,
+    Cupping,
+    Drift,
+    GaussianNoise,
+    PartialVolume,
+    PoissonNoise,
+    Scene,
+    Segmentation,
+    _occupancy,
+    compare,
+    pair_scores,
+    render,
+    segment,
+    segment_grains,
+)
+
+ISSUE_EFFECTS = (PartialVolume("supersampled", 4), Blur(1.0), GaussianNoise(0.08, seed=11),
+                 Drift(0.1, axis="z"))
+
+
+def finney_scan(voxels_per_diameter, size, effects=ISSUE_EFFECTS, shift=(0.0, 0.0, 0.0)):
+    """Finney's packing in a cube of ``size`` voxels about its middle: outer grains are cut."""
+    h = 2.0 / voxels_per_diameter
+    origin = tuple(-(size - 1) / 2 * h + np.asarray(shift) * h)
+    scene = Scene(voxel_size=h, shape=(size, size, size), origin=origin, effects=effects)
+    return render(br.datasets.finney(), scene), h, origin
+
+
+def _relax(centres, radii, side, iterations):
+    """Push overlapping pairs apart (a quarter of the overlap each way, all pairs at once),
+    inside the walls of the box [0, side]^3; returns the centres and the deepest overlap."""
+    worst = np.inf
+    for _ in range(iterations):
+        pairs = cKDTree(centres).query_pairs(2 * radii.max(), output_type="ndarray")
+        delta = centres[pairs[:, 1]] - centres[pairs[:, 0]]
+        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - distance
+        worst = overlap.max(initial=0.0)
+        if worst < 1e-4:
+            break
+        hit = overlap > 0
+        push = 0.25 * (overlap[hit] / distance[hit])[:, None] * delta[hit]
+        move = np.zeros_like(centres)
+        np.add.at(move, pairs[hit, 0], -push)
+        np.add.at(move, pairs[hit, 1], push)
+        centres = np.clip(centres + move, radii[:, None], side - radii[:, None])
+    return centres, worst
+
+
+def dense_polydisperse_packing(n=150, spread=0.15, seed=1):
+    """Random spheres (radii uniform within +-spread) grown in a walled box, relaxing the
+    overlaps after each growth step and refining the step until growth jams; then shrunk by
+    the last overlap, so that the closest pairs touch. Packing fraction ~0.49 with the walls,
+    coordination ~4.4 at 2 % gap."""
+    rng = np.random.default_rng(seed)
+    shape = 1.0 + spread * rng.uniform(-1.0, 1.0, n)
+    side = (np.sum(4 / 3 * np.pi * shape**3) / 0.62) ** (1 / 3)
+    centres = rng.uniform(0, side, (n, 3))
+    scale, growth = 0.5, 0.02
+    while growth > 2e-4:
+        trial, worst = _relax(centres, scale * (1 + growth) * shape, side, 300)
+        if worst > 2e-3 * scale:
+            growth /= 3
+            continue
+        centres, scale = trial, scale * (1 + growth)
+    radii = scale * shape
+    pairs = cKDTree(centres).query_pairs(2 * radii.max(), output_type="ndarray")
+    distance = np.linalg.norm(centres[pairs[:, 1]] - centres[pairs[:, 0]], axis=1)
+    radii *= min(1.0, np.min(distance / (radii[pairs[:, 0]] + radii[pairs[:, 1]])))
+    return br.Packing(centres, radii)
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    """10 voxels per diameter, 56^3: the fast acceptance case."""
+    volume, h, origin = finney_scan(10, 56)
+    return volume, h, origin, segment_grains(volume, h, origin=origin)
+
+
+def test_coarse_scan_finds_every_grain_within_the_issue_targets(coarse):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    assert score.recovered == score.n_true == 176  # every grain with its centre inside
+    assert score.recovered_interior == score.n_interior > 100
+    assert score.extra == 0
+    assert score.centre_rms <= 0.08
+    assert score.contacts[2] >= 0.9
+    assert abs(score.radius_bias) <= 0.05 and score.radius_sd <= 0.05
+
+
+def test_label_adjacency_over_counts_contacts(coarse):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    assert score.adjacency[1] == 1.0  # it misses nothing...
+    assert score.n_adjacent > 1.3 * score.n_true_contacts  # ...but over-counts by > 30 %
+    assert score.adjacency[0] < score.contacts[0]
+
+
+def test_cut_flags_mark_the_grains_the_faces_cut(coarse):
+    volume, h, origin, result = coarse
+    truth = br.datasets.finney()
+    lo = np.asarray(origin) - 0.5 * h
+    hi = np.asarray(origin) + (np.array(volume.shape[::-1]) - 0.5) * h
+    true_cut = np.any((truth.centres - 1.0 < lo) | (truth.centres + 1.0 > hi), axis=1)
+    nearest = np.argmin(np.linalg.norm(result.centres[:, None] - truth.centres[None], axis=2),
+                        axis=1)
+    assert np.mean(result.cut == true_cut[nearest]) >= 0.97
+    assert 20 < result.cut.sum() < len(result)
+
+
+def test_segmentation_result_is_consistent(coarse):
+    volume, *_, result = coarse
+    assert isinstance(result, Segmentation) and isinstance(result.packing, br.Packing)
+    assert result.labels.shape == volume.shape and result.labels.dtype == np.int32
+    assert len(result.label_ids) == len(result) == len(result.cut) == len(result.fitted)
+    assert result.fitted.all()
+    assert result.blur == pytest.approx(np.sqrt(1.0 + 1 / 12), abs=0.05)  # PSF + voxel box
+    pairs = result.label_adjacency()
+    assert pairs.shape[1] == 2 and np.all(pairs[:, 0] < pairs[:, 1])
+    np.testing.assert_array_equal(result.contacts(0.02), br.contacts(result.packing, 0.02))
+
+
+def test_segment_returns_the_packing_of_segment_grains(coarse):
+    volume, h, origin, result = coarse
+    packing = segment(volume, h, origin=origin)
+    assert isinstance(packing, br.Packing)
+    np.testing.assert_allclose(packing.centres, result.centres)
+    np.testing.assert_allclose(packing.radii, result.radii)
+
+
+def test_edge_fit_beats_the_label_centroid(coarse):
+    volume, h, origin, result = coarse
+    truth = br.datasets.finney()
+    quick = segment_grains(volume, h, origin=origin, refine="centroid")
+    fitted, centroid = compare(truth, result), compare(truth, quick)
+    assert centroid.recovered == fitted.recovered
+    assert fitted.centre_rms < 0.5 * centroid.centre_rms
+    assert abs(fitted.radius_bias) < 0.2 * abs(centroid.radius_bias)
+    # The label volumes' radii are too small to touch; calibrating the contact rule on the
+    # contact peak of the gaps recovers the contacts.
+    assert centroid.contacts[2] < 0.1
+    assert quick.contact_offset() > 0.05 and abs(result.contact_offset()) < 0.01
+    assert compare(truth, quick, calibrate=True).contacts[2] > 0.9
+
+
+def test_physical_units_follow_voxel_size_and_origin(coarse):
+    volume, h, origin, result = coarse
+    in_voxels = segment_grains(volume, 1.0, radius=1.0 / h)
+    np.testing.assert_allclose(result.centres, np.asarray(origin) + in_voxels.centres * h,
+                               atol=1e-6)
+    np.testing.assert_allclose(result.radii, in_voxels.radii * h, atol=1e-6)
+
+
+def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
+    effects = (PartialVolume("supersampled", 4), Blur(1.0), PoissonNoise(150.0, seed=3),
+               Cupping(0.15), Drift(0.1))
+    volume, h, origin = finney_scan(10, 48, effects=effects, shift=(0.3, -0.2, 0.4))
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin))
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms < 0.1 and score.contacts[2] > 0.9
+
+
+def test_polydisperse_packing_cut_by_every_face():
+    truth = dense_polydisperse_packing()
+    assert truth.overlaps().max_depth == 0 and truth.coordination(0.02).mean() > 4
+    assert np.ptp(truth.radii) > 0.25 * truth.radii.mean()
+    h, size = 2 * truth.radii.mean() / 10, 48
+    origin = tuple(truth.centres.mean(axis=0) - (size - 1) / 2 * h)
+    scene = Scene(voxel_size=h, shape=(size,) * 3, origin=origin, effects=ISSUE_EFFECTS)
+    result = segment_grains(render(truth, scene), h, origin=origin)
+    score = compare(truth, result, tol=0.02)
+    assert result.cut.sum() > 50  # the scan is cut inside the packing on every side
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+    assert abs(score.radius_bias) <= 0.03 and score.radius_sd <= 0.03
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shift", [(0.0, 0.0, 0.0), (0.37, -0.21, 0.13)])
+def test_fine_scan_meets_the_issue_targets(shift):
+    volume, h, origin = finney_scan(20, 120, shift=shift)
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered_interior == score.n_interior > 140
+    assert score.extra == 0
+    assert score.centre_rms <= 0.05
+    assert score.contacts[2] >= 0.97
+    assert abs(score.radius_bias) <= 0.02
+
+
+@pytest.mark.slow
+def test_coarse_scan_at_an_other_offset_finds_every_grain():
+    volume, h, origin = finney_scan(10, 64, shift=(0.5, 0.25, -0.3))
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+
+
+@pytest.mark.slow
+def test_crop_with_no_void_margin_meets_the_coarse_targets():
+    """A scan cut inside the packing, as real scans are: every face cuts grains, and caps
+    whose distance-map peak merged into a neighbour's basin must be found from the fit's
+    residual, or they bias their neighbours."""
+    volume, h, origin = finney_scan(10, 48)
+    score = compare(br.datasets.finney(), segment_grains(volume, h, origin=origin), tol=0.02)
+    assert score.recovered == score.n_true and score.extra == 0
+    assert score.centre_rms <= 0.08 and score.contacts[2] >= 0.9
+
+
+def test_isolated_sphere_is_recovered_to_a_hundredth_of_a_voxel():
+    grain = br.Packing([[0.31, -0.17, 0.08]], 5.0)
+    scene = Scene(voxel_size=1.0, shape=(24, 24, 24), origin=(-11.5, -11.5, -11.5),
+                  effects=[PartialVolume("exact"), Blur(1.0)])
+    result = segment_grains(render(grain, scene), 1.0, origin=scene.origin)
+    assert len(result) == 1 and not result.cut[0]
+    np.testing.assert_allclose(result.centres[0], grain.centres[0], atol=0.01)
+    assert result.radii[0] == pytest.approx(5.0, abs=0.01)
+
+
+def test_touching_pair_is_split_and_found_in_contact():
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=2)])
+    origin, _ = scene.grid(pair.centres, pair.radii)
+    result = segment_grains(render(pair, scene), 1.0, origin=origin)
+    assert len(result) == 2
+    np.testing.assert_array_equal(result.contacts(0.02), [[0, 1]])
+
+
+# ----------------------------------------------------------------------- the edge model
+
+
+def test_ball_profile_derivatives_match_finite_differences():
+    rho = np.linspace(3.0, 7.0, 41)
+    value, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(rho, 5.0, 1.1)
+    np.testing.assert_allclose(value, _occupancy.ball_profile(rho, 5.0, 1.1))
+    step = 1e-6
+    for derivative, shifted in [
+        (d_rho, lambda e: _occupancy.ball_profile(rho + e, 5.0, 1.1)),
+        (d_radius, lambda e: _occupancy.ball_profile(rho, 5.0 + e, 1.1)),
+        (d_sigma, lambda e: _occupancy.ball_profile(rho, 5.0, 1.1 + e)),
+    ]:
+        numeric = (shifted(step) - shifted(-step)) / (2 * step)
+        np.testing.assert_allclose(derivative, numeric, atol=1e-7)
+
+
+def test_ball_profile_is_the_blurred_ball():
+    """Against a numerically blurred exact partial-volume ball (variance 1/12 of the voxel box
+    added to the blur's)."""
+    from scipy import ndimage
+
+    radius, sigma = 6.0, 1.5
+    scene = Scene(voxel_size=1.0, shape=(33, 33, 33), origin=(-16.0, -16.0, -16.0),
+                  effects=[PartialVolume("exact")])
+    blurred = ndimage.gaussian_filter(
+        render(br.Packing([[0.0, 0.0, 0.0]], radius), scene).astype(np.float64), sigma)
+    k = np.arange(33) - 16.0
+    rho = np.sqrt(k[:, None, None] ** 2 + k[None, :, None] ** 2 + k[None, None, :] ** 2)
+    near = np.abs(rho - radius) < 3
+    model = _occupancy.ball_profile(rho[near], radius, np.sqrt(sigma**2 + 1 / 12))
+    assert np.abs(model - blurred[near]).max() < 0.01
+
+
+# ------------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize("volume, message", [
+    (np.zeros((10, 10)), "3-D"),
+    (np.zeros((0, 10, 10)), "at least 3"),
+    (np.ones((8, 8, 8)), "constant"),
+    (np.where(np.eye(8, dtype=bool)[None].repeat(8, 0), np.nan, 1.0), "NaN"),
+    (np.full((8, 8, 8), np.inf), "NaN or infinite"),
+    (np.zeros((8, 8, 8), dtype=complex), "real numbers"),
+    (np.zeros((8, 8, 8), dtype=bool), "real numbers"),
+    (np.full((8, 8, 8), "a"), "real numbers"),
+])
+def test_bad_volumes_are_refused(volume, message):
+    with pytest.raises(ValueError, match=message):
+        segment(volume)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(voxel_size=0.0), "voxel_size"),
+    (dict(radius=-1.0), "radius"),
+    (dict(origin=(0.0, 1.0)), "origin"),
+    (dict(denoise="wiener"), "denoise"),
+    (dict(markers="random"), "markers"),
+    (dict(refine="spline"), "refine"),
+    (dict(background="cubic"), "background"),
+    (dict(sweeps=0), "sweeps"),
+    (dict(blur=0.0), "blur"),
+])
+def test_bad_options_are_refused(options, message):
+    volume = np.zeros((12, 12, 12))
+    volume[3:9, 3:9, 3:9] = 1.0
+    with pytest.raises(ValueError, match=message):
+        segment(volume, **options)
+
+
+def test_integer_volumes_are_segmented_like_float_ones():
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.4, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, grain_value=40000.0, void_value=1000.0,
+                  effects=[Blur(1.0), GaussianNoise(0.03, seed=5)])
+    volume = render(pair, scene)
+    as_int = segment(np.clip(np.round(volume), 0, 65535).astype(np.uint16))
+    as_float = segment(volume)
+    np.testing.assert_allclose(as_int.centres, as_float.centres, atol=0.01)
+
+
+def test_pair_scores():
+    truth = np.array([[0, 1], [1, 2], [2, 3]])
+    assert pair_scores(truth, np.array([[1, 0], [2, 3], [0, 3]])) == pytest.approx(
+        (2 / 3, 2 / 3, 2 / 3))
+    assert pair_scores(truth, np.zeros((0, 2), dtype=int)) == (1.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------- kernel and regression
+
+
+def test_normal_equations_kernel_matches_its_numpy_reference(rng):
+    from bridges.imaging import _fit_kernels
+
+    points = rng.uniform(0.0, 12.0, (300, 3))
+    centre = np.array([6.1, 5.9, 6.2])
+    params = np.array([*centre, 4.3, 1.1, 0.9, 0.05, 0.01, -0.02, 0.03, 0.02, -0.01, 0.04])
+    values = rng.random(300)
+    others = rng.random(300) * 0.3
+    local = (points - centre) / 4.3
+    kernel = _fit_kernels.normal_equations(points, values, others, local, params, 0.3)
+    reference = _fit_kernels.normal_equations_reference(points, values, others, local, params,
+                                                        0.3)
+    for got, expected in zip(kernel, reference, strict=True):
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_the_kernel_and_the_reference_give_the_same_segmentation(monkeypatch):
+    from bridges.imaging import _fit_kernels
+
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=6)])
+    volume = render(pair, scene)
+    with_kernel = segment_grains(volume)
+    monkeypatch.setattr(_fit_kernels, "normal_equations",
+                        _fit_kernels.normal_equations_reference)
+    monkeypatch.setattr(sys.modules["bridges.imaging.segment"]._EdgeFit.__init__,
+                        "__defaults__", (_fit_kernels.normal_equations_reference,))
+    with_reference = segment_grains(volume)
+    np.testing.assert_allclose(with_reference.centres, with_kernel.centres, atol=1e-9)
+    np.testing.assert_allclose(with_reference.radii, with_kernel.radii, atol=1e-9)
+
+
+def test_coarse_scan_regression(coarse, data_regression, num_regression):
+    *_, result = coarse
+    score = compare(br.datasets.finney(), result, tol=0.02)
+    data_regression.check({"found": score.n_found, "recovered": score.recovered,
+                           "contacts": score.n_found_contacts, "adjacent": score.n_adjacent,
+                           "cut": int(result.cut.sum())})
+    num_regression.check({"centre_rms": [score.centre_rms], "radius_bias": [score.radius_bias],
+                          "blur": [result.blur]}, default_tolerance=dict(atol=1e-6, rtol=1e-6))
+
+
+@given(offset=st.tuples(*[st.floats(-0.5, 0.5)] * 3), radius=st.floats(4.0, 8.0),
+       sigma=st.floats(0.6, 1.6))
+@settings(max_examples=15)
+def test_any_isolated_sphere_is_recovered(offset, radius, sigma):
+    grain = br.Packing([offset], radius)
+    scene = Scene(voxel_size=1.0, shape=(26, 26, 26), origin=(-12.5, -12.5, -12.5),
+                  effects=[PartialVolume("supersampled", 6), Blur(sigma)])
+    result = segment_grains(render(grain, scene), 1.0, origin=scene.origin)
+    assert len(result) == 1
+    np.testing.assert_allclose(result.centres[0], grain.centres[0], atol=0.02)
+    assert result.radii[0] == pytest.approx(radius, abs=0.03)
+    # The edge width is the model's, a Gaussian standing for the discrete blur of the voxel
+    # box: near the PSF plus the box's variance for wide blurs, below it for narrow ones.
+    assert 0.9 * sigma < result.blur < np.hypot(sigma, np.sqrt(1 / 12)) + 0.05
