@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from bridges.compare import match_grains
 from bridges.contacts import contacts as _contacts
 from bridges.imaging.segment import Segmentation
 from bridges.packing import Packing
@@ -76,9 +76,10 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
             calibrate: bool = False) -> Comparison:
     """Score ``segmentation`` against the packing ``truth`` it was rendered from.
 
-    True and found grains are matched one-to-one: a pair matches when each is the other's
-    nearest, less than half the mean true radius apart. Contacts are scored at the relative
-    gap tolerance ``tol`` on both sides, over pairs of matched interior grains.
+    True and found grains are matched one-to-one by :func:`bridges.match_grains`: a pair
+    matches when each is the other's nearest, less than half the mean true radius apart.
+    Contacts are scored at the relative gap tolerance ``tol`` on both sides, over pairs of
+    matched interior grains.
 
     Parameters
     ----------
@@ -102,20 +103,16 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
     interior = np.all((centres - radii[:, None] > lo) & (centres + radii[:, None] < hi), axis=1)
 
     found = segmentation.packing
+    to_truth = (match_grains(truth, found, 0.5 * radii.mean()) if len(truth)
+                else np.full(len(found), -1))
     match = np.full(len(truth), -1)
-    if len(found) and len(truth):
-        distance, nearest = cKDTree(found.centres).query(centres)
-        _, back = cKDTree(centres).query(found.centres)
-        mutual = (back[nearest] == np.arange(len(truth))) & (distance < 0.5 * radii.mean())
-        match[mutual] = nearest[mutual]
+    match[to_truth[to_truth >= 0]] = np.flatnonzero(to_truth >= 0)
     matched = match >= 0
     inner = np.flatnonzero(interior & matched)
     error = (found.centres[match[inner]] - centres[inner]) / h if len(inner) else np.zeros((0, 3))
     error_norm = np.linalg.norm(error, axis=1)
     radius_error = (found.radii[match[inner]] - radii[inner]) / h if len(inner) else np.zeros(0)
 
-    to_truth = np.full(len(found), -1)
-    to_truth[match[matched]] = np.flatnonzero(matched)
     keep = np.zeros(len(truth), dtype=bool)
     keep[inner] = True
 
