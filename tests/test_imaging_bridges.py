@@ -34,7 +34,7 @@ def test_bridges_are_identical_after_segmentation_at_20_voxels_per_diameter():
     truth, found = _segmented_finney(20, 120)
     for tol in (0.005, 0.02, 0.05):
         agreement = _agreement(truth, found, tol)
-        # every true bridge is found with its members and base; below the 0.05-voxel centre
-        # error (tol 0.005 is 0.05 voxel here) one spurious bridge may appear
+        # every true bridge is found with its members and base; at a tolerance near the centre
+        # error (tol 0.005 allows a gap of 0.1 voxel here) one spurious bridge may appear
         assert agreement.same_members_and_base == agreement.n_reference
         assert agreement.n_other <= agreement.n_reference + 1
