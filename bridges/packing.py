@@ -356,24 +356,34 @@ class Packing:
         return float(solid / (area * (hi[2] - lo[2])))
 
     # ----------------------------------------------------------------------- I/O
-    def save(self, path: str | os.PathLike) -> None:
+    def save(self, path: str | os.PathLike, extra: dict | None = None) -> None:
         """Write the packing to ``.npz`` (every field, lossless) or ``.csv``.
 
         The CSV holds columns ``x, y, z, r`` (and ``fixed`` when any grain is fixed) written
         with 17 significant digits, so float64 values survive a round trip; box and floor go
         in a ``# bridges:`` comment line. The write is atomic: on error no file is left.
 
+        Parameters
+        ----------
+        path : str or path-like
+        extra : dict of str to array_like, optional
+            Further named arrays stored in an ``.npz`` beside the packing's own (for example
+            a simulation's resumable state); :func:`load` ignores them. Not for ``.csv``.
+
         Raises
         ------
         ValueError
-            If the suffix is neither ``.npz`` nor ``.csv``.
+            If the suffix is neither ``.npz`` nor ``.csv``, or ``extra`` is given for a CSV,
+            names one of the packing's own arrays, or holds an object array.
         """
         path = Path(path)
         suffix = path.suffix.lower()
+        extra_arrays = _extra_arrays(extra, suffix)
         if suffix == ".npz":
             with atomic_write(path, "wb") as handle:
                 np.savez(
                     handle,
+                    **extra_arrays,
                     format=np.array(_NPZ_FORMAT),
                     centres=self._centres,
                     radii=self._radii,
@@ -398,6 +408,26 @@ class Packing:
                 handle.write(text.getvalue())
         else:
             raise ValueError(f"unsupported file type {path.suffix!r}: use .npz or .csv")
+
+
+_NPZ_KEYS = ("format", "centres", "radii", "box", "floor", "fixed")
+
+
+def _extra_arrays(extra: dict | None, suffix: str) -> dict:
+    """Validated extra arrays for :meth:`Packing.save`."""
+    if not extra:
+        return {}
+    if suffix != ".npz":
+        raise ValueError("extra arrays can only be saved to .npz")
+    arrays = {}
+    for name, value in extra.items():
+        if not isinstance(name, str) or name in _NPZ_KEYS:
+            raise ValueError(f"extra array name {name!r} is not a free string key")
+        array = np.asarray(value)
+        if array.dtype.hasobject:
+            raise ValueError(f"extra array {name!r} holds Python objects (would need pickle)")
+        arrays[name] = array
+    return arrays
 
 
 def load(path: str | os.PathLike) -> Packing:

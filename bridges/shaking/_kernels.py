@@ -1,0 +1,562 @@
+"""Numba kernels of the shaking simulation (private: inputs are validated by simulate.py).
+
+Every kernel takes plain C-contiguous arrays of fixed dtype: positions (N, 3) float64 (changed
+in place), radii (N,) float64, mobile (N,) bool, a random state (1,) uint64 (changed in place)
+and a stats (N_STATS,) float64 output. :mod:`bridges.shaking._reference` implements the same
+operations in plain NumPy without cell lists; the tests check one against the other.
+
+Random numbers come from SplitMix64 on the state array, so a kernel and its reference draw
+the same stream, and a run depends only on the seed the wrapper derives from the user's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# SplitMix64 (Steele, Lea & Flood 2014): small, fast, and trivially mirrored in Python.
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S11, _S27, _S30, _S31 = np.uint64(11), np.uint64(27), np.uint64(30), np.uint64(31)
+_TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
+
+# A multiplier at least this negative rejects a triplet; within it the centre's vertical is
+# on an edge of the support triangle, which is marginally stable.
+LAMBDA_TOL = 1e-12
+# Determinants of contact-normal triplets below this are coplanar: no unique multipliers.
+DET_TOL = 1e-12
+# A contact whose normal velocity is below this is moving tangentially or apart: rounding
+# must not let it block a move.
+APPROACH_TOL = 1e-12
+MAX_CONTACTS = 32
+
+# Layout of the stats array filled by shake_cycle.
+STAT_MC_ACCEPTED, STAT_SWEEPS, STAT_VISITS, STAT_MOVES, STAT_STUCK, STAT_LEFT, STAT_OVERFLOW = (
+    range(7)
+)
+N_STATS = 7
+
+VISIT_STABLE, VISIT_MOVED, VISIT_STUCK = 0, 1, 2
+
+
+@njit(cache=True)
+def next_u64(state):
+    s = state[0] + _GOLDEN
+    state[0] = s
+    z = (s ^ (s >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
+
+
+@njit(cache=True)
+def uniform(state):
+    """Uniform double in [0, 1) from the top 53 bits."""
+    return float(next_u64(state) >> _S11) * _TO_UNIT
+
+
+@njit(cache=True)
+def shuffle(items, m, state):
+    """Fisher-Yates shuffle of items[:m] in place."""
+    for k in range(m - 1, 0, -1):
+        j = int(uniform(state) * (k + 1))
+        items[k], items[j] = items[j], items[k]
+
+
+@njit(cache=True)
+def periodic(dx, length):
+    """Minimum image of a difference of two coordinates wrapped into [0, length)."""
+    if dx > 0.5 * length:
+        return dx - length
+    if dx < -0.5 * length:
+        return dx + length
+    return dx
+
+
+@njit(cache=True)
+def wrap(x, length):
+    if x < 0.0:
+        x += length
+    elif x >= length:
+        x -= length
+    return x
+
+
+# ------------------------------------------------------------------------------- cell grid
+@njit(cache=True)
+def grid_shape(lx, ly, ztop, cell):
+    nx = max(1, int(lx / cell))
+    ny = max(1, int(ly / cell))
+    nz = max(1, int(ztop / cell) + 1)
+    return nx, ny, nz, lx / nx, ly / ny, cell
+
+
+@njit(cache=True)
+def cell_of_point(x, y, z, nx, ny, nz, hx, hy, hz):
+    ix = min(int(x / hx), nx - 1)
+    iy = min(int(y / hy), ny - 1)
+    iz = min(max(int(z / hz), 0), nz - 1)
+    return (iz * ny + iy) * nx + ix
+
+
+@njit(cache=True)
+def cell_insert(i, c, members, count, cell_of, slot_of):
+    k = count[c]
+    if k == members.shape[1]:
+        return False
+    members[c, k] = i
+    count[c] = k + 1
+    cell_of[i] = c
+    slot_of[i] = k
+    return True
+
+
+@njit(cache=True)
+def cell_remove(i, members, count, cell_of, slot_of):
+    c = cell_of[i]
+    last = count[c] - 1
+    k = slot_of[i]
+    moved = members[c, last]
+    members[c, k] = moved
+    slot_of[moved] = k
+    count[c] = last
+
+
+@njit(cache=True)
+def periodic_range(x, w, h, n):
+    """Cells (before wrapping) of a periodic axis overlapping [x - w, x + w], none twice."""
+    i0, i1 = int(np.floor((x - w) / h)), int(np.floor((x + w) / h))
+    if i1 - i0 + 1 >= n:
+        return 0, n - 1
+    return i0, i1
+
+
+@njit(cache=True)
+def gather(x, y, z, w, nx, ny, nz, hx, hy, hz, members, count, out):
+    """Grains in the cells overlapping the cube of half-width w about (x, y, z)."""
+    ix0, ix1 = periodic_range(x, w, hx, nx)
+    iy0, iy1 = periodic_range(y, w, hy, ny)
+    # Grains above the grid sit in its top layer of cells.
+    iz0 = min(max(int(np.floor((z - w) / hz)), 0), nz - 1)
+    iz1 = min(max(int(np.floor((z + w) / hz)), 0), nz - 1)
+    k = 0
+    for iz in range(iz0, iz1 + 1):
+        for a in range(iy0, iy1 + 1):
+            iy = a % ny
+            for b in range(ix0, ix1 + 1):
+                c = (iz * ny + iy) * nx + b % nx
+                for s in range(count[c]):
+                    out[k] = members[c, s]
+                    k += 1
+    return k
+
+
+@njit(cache=True)
+def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, count):
+    """Whether grain i placed at (x, y, z) overlaps no other grain (w: largest reach)."""
+    ix0, ix1 = periodic_range(x, w, hx, nx)
+    iy0, iy1 = periodic_range(y, w, hy, ny)
+    # Grains above the grid sit in its top layer of cells.
+    iz0 = min(max(int(np.floor((z - w) / hz)), 0), nz - 1)
+    iz1 = min(max(int(np.floor((z + w) / hz)), 0), nz - 1)
+    ri = radii[i]
+    for iz in range(iz0, iz1 + 1):
+        for a in range(iy0, iy1 + 1):
+            iy = a % ny
+            for b in range(ix0, ix1 + 1):
+                c = (iz * ny + iy) * nx + b % nx
+                for s in range(count[c]):
+                    j = members[c, s]
+                    if j == i:
+                        continue
+                    cx = periodic(pos[j, 0] - x, lx)
+                    cy = periodic(pos[j, 1] - y, ly)
+                    cz = pos[j, 2] - z
+                    rsum = ri + radii[j]
+                    if cx * cx + cy * cy + cz * cz < rsum * rsum:
+                        return False
+    return True
+
+
+# --------------------------------------------------------------------------------- geometry
+@njit(cache=True)
+def cone_residual(normals, k, g):
+    """g = z - (projection of z onto the cone of normals[:k]); True when a triplet holds z.
+
+    The projection onto a polyhedral cone in 3D lies in the span of at most three generators
+    with non-negative weights, so the nearest of those candidates is exact.
+    """
+    for a in range(k):
+        for b in range(a + 1, k):
+            # (n_b x n_c) and friends give Cramer's rule for N lambda = z.
+            for c in range(b + 1, k):
+                bcx = normals[b, 1] * normals[c, 2] - normals[b, 2] * normals[c, 1]
+                bcy = normals[b, 2] * normals[c, 0] - normals[b, 0] * normals[c, 2]
+                bcz = normals[b, 0] * normals[c, 1] - normals[b, 1] * normals[c, 0]
+                det = normals[a, 0] * bcx + normals[a, 1] * bcy + normals[a, 2] * bcz
+                if abs(det) < DET_TOL:
+                    continue
+                la = bcz / det
+                lb = (normals[c, 0] * normals[a, 1] - normals[c, 1] * normals[a, 0]) / det
+                lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
+                if la >= -LAMBDA_TOL and lb >= -LAMBDA_TOL and lc >= -LAMBDA_TOL:
+                    g[0] = 0.0
+                    g[1] = 0.0
+                    g[2] = 0.0
+                    return True
+    best = 1.0
+    g[0] = 0.0
+    g[1] = 0.0
+    g[2] = 1.0
+    for a in range(k):
+        za = normals[a, 2]
+        if za > 0.0:
+            r2 = 1.0 - za * za
+            if r2 < best:
+                best = r2
+                g[0] = -za * normals[a, 0]
+                g[1] = -za * normals[a, 1]
+                g[2] = 1.0 - za * normals[a, 2]
+        for b in range(a + 1, k):
+            zb = normals[b, 2]
+            cab = normals[a, 0] * normals[b, 0] + normals[a, 1] * normals[b, 1] + za * zb
+            det = 1.0 - cab * cab
+            if det < DET_TOL:
+                continue
+            la = (za - cab * zb) / det
+            lb = (zb - cab * za) / det
+            if la < 0.0 or lb < 0.0:
+                continue
+            gx = -(la * normals[a, 0] + lb * normals[b, 0])
+            gy = -(la * normals[a, 1] + lb * normals[b, 1])
+            gz = 1.0 - (la * za + lb * zb)
+            r2 = gx * gx + gy * gy + gz * gz
+            if r2 < best:
+                best = r2
+                g[0] = gx
+                g[1] = gy
+                g[2] = gz
+    return False
+
+
+@njit(cache=True)
+def first_hit(rel, reach, m, ox, oy, oz, ux, uy, uz, smax, z, r):
+    """Largest t <= smax such that moving by t*u from offset o hits neither grain nor floor.
+
+    rel[k] is the vector from the grain's start position to candidate k, reach[k] the sum
+    of radii; the floor is the plane z = r for the grain's centre.
+    """
+    t_min = smax
+    if uz < 0.0:
+        t_floor = (z - r) / -uz
+        if t_floor < t_min:
+            t_min = max(t_floor, 0.0)
+    for k in range(m):
+        cx = rel[k, 0] - ox
+        cy = rel[k, 1] - oy
+        cz = rel[k, 2] - oz
+        b = ux * cx + uy * cy + uz * cz
+        if b <= APPROACH_TOL:
+            continue
+        q = cx * cx + cy * cy + cz * cz - reach[k] * reach[k]
+        disc = b * b - q
+        if disc < 0.0:
+            continue
+        t = b - np.sqrt(disc)
+        if t < 0.0:
+            t = 0.0
+        if t < t_min:
+            t_min = t
+    return t_min
+
+
+# --------------------------------------------------------------------------- one grain move
+@njit(cache=True)
+def neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, travel,
+               nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, normals):
+    """Grains that grain i at (x, y, z) could hit within ``travel``, and its contacts.
+
+    Grains flagged ``absent`` are ignored. Fills rel/reach (m candidates: vector to them, sum of radii) and contact/normals (k
+    contacts: index, unit normal from them to i); returns (m, k).
+    """
+    ri = radii[i]
+    m_all = gather(x, y, z, ri + rmax + 2.0 * eps * rmax + travel,
+                   nx, ny, nz, hx, hy, hz, members, count, buf)
+    m = 0
+    k = 0
+    for s in range(m_all):
+        j = buf[s]
+        if j == i or absent[j]:
+            continue
+        cx = periodic(pos[j, 0] - x, lx)
+        cy = periodic(pos[j, 1] - y, ly)
+        cz = pos[j, 2] - z
+        rsum = ri + radii[j]
+        d2 = cx * cx + cy * cy + cz * cz
+        near = rsum * (1.0 + eps)
+        if d2 >= (rsum + travel) * (rsum + travel) and d2 >= near * near:
+            continue
+        if d2 < near * near and k < MAX_CONTACTS:
+            d = np.sqrt(d2)
+            normals[k, 0] = -cx / d
+            normals[k, 1] = -cy / d
+            normals[k, 2] = -cz / d
+            contact[k] = j
+            k += 1
+        rel[m, 0] = cx
+        rel[m, 1] = cy
+        rel[m, 2] = cz
+        reach[m] = rsum
+        m += 1
+    return m, k
+
+
+@njit(cache=True)
+def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, dirty,
+          nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+          buf, rel, reach, contact, normals, g):
+    """Test grain i for stability; if unstable, one drop-and-roll step (see simulate.py)."""
+    ri = radii[i]
+    x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+    if z - ri <= eps * 2.0 * ri:
+        return VISIT_STABLE
+    # A rolling grain moves at most 2 roll_step (step and drop): look that far first.
+    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, 2.0 * roll_step,
+                      nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
+                      normals)
+    if k == 0:
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, fall_step,
+                          nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
+                          normals)
+    if cone_residual(normals, k, g):
+        return VISIT_STABLE
+    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
+    step = fall_step if k == 0 else roll_step
+    t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
+    ox, oy, oz = t * ux, t * uy, t * uz
+    if k > 0:
+        # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
+        drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
+        oz -= drop
+    if ox == 0.0 and oy == 0.0 and oz == 0.0:
+        return VISIT_STUCK
+    pos[i, 0] = wrap(x + ox, lx)
+    pos[i, 1] = wrap(y + oy, ly)
+    pos[i, 2] = z + oz
+    # Settling only goes down, into cells emptied by the dilation: no overflow.
+    move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of)
+    for s in range(k):
+        j = contact[s]
+        if mobile[j]:
+            dirty[j] = True
+    return VISIT_MOVED
+
+
+@njit(cache=True)
+def move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of):
+    c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
+    if c == cell_of[i]:
+        return True
+    cell_remove(i, members, count, cell_of, slot_of)
+    return cell_insert(i, c, members, count, cell_of, slot_of)
+
+
+@njit(cache=True)
+def lift(i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, count,
+         cell_of, slot_of, buf):
+    """Raise grain i vertically until it overlaps no present grain; False on cell overflow."""
+    ri = radii[i]
+    while True:
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        m_all = gather(x, y, z, ri + rmax, nx, ny, nz, hx, hy, hz, members, count, buf)
+        z_free = z
+        for s in range(m_all):
+            j = buf[s]
+            if j == i or absent[j]:
+                continue
+            cx = periodic(pos[j, 0] - x, lx)
+            cy = periodic(pos[j, 1] - y, ly)
+            cz = pos[j, 2] - z
+            rsum = ri + radii[j]
+            # Rounding leaves touching grains overlapping by ~1e-16: not an overlap here.
+            if cx * cx + cy * cy + cz * cz < rsum * rsum * (1.0 - 1e-12):
+                z_clear = pos[j, 2] + np.sqrt(rsum * rsum - (cx * cx + cy * cy))
+                z_free = max(z_free, z_clear)
+        if z_free == z:
+            return True
+        pos[i, 2] = z_free
+        if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of):
+            return False
+
+
+# ------------------------------------------------------------------------------ the cycle
+@njit(cache=True)
+def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                fall_step, roll_step, eps, sequential, max_sweeps, cell_capacity, state, stats):
+    """One cycle: dilation by (1 + amplitude), mc_sweeps MC sweeps, then settling."""
+    n = len(radii)
+    for s in range(len(stats)):
+        stats[s] = 0.0
+    rmax = 0.0
+    zmax = 0.0
+    n_mobile = 0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+        if mobile[i]:
+            pos[i, 2] *= 1.0 + amplitude
+            n_mobile += 1
+        zmax = max(zmax, pos[i, 2])
+    # No grain may rise above the grid: the MC phase cannot lift one further than this.
+    ceiling = zmax + mc_sweeps * mc_step + 2.0 * rmax
+    cell = 2.0 * rmax * (1.0 + eps)
+    nx, ny, nz, hx, hy, hz = grid_shape(lx, ly, ceiling + rmax, cell)
+    members = np.empty((nx * ny * nz, cell_capacity), np.int64)
+    count = np.zeros(nx * ny * nz, np.int64)
+    cell_of = np.empty(n, np.int64)
+    slot_of = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
+        if not cell_insert(i, c, members, count, cell_of, slot_of):
+            stats[STAT_OVERFLOW] = 1.0
+            return
+    # Enough room for every grain in the cells a settling step can reach.
+    reach_max = 2.0 * rmax * (1.0 + eps) + max(fall_step, 2.0 * roll_step, mc_step * 2.0)
+    per_axis = int(2.0 * reach_max / cell) + 2
+    buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int64)
+    order = np.empty(n_mobile, np.int64)
+
+    # Random MC phase.
+    accepted = 0
+    for sweep in range(mc_sweeps):
+        m = 0
+        for i in range(n):
+            if mobile[i]:
+                order[m] = i
+                m += 1
+        shuffle(order, m, state)
+        for s in range(m):
+            i = order[s]
+            tx = pos[i, 0] + mc_step * (2.0 * uniform(state) - 1.0)
+            ty = pos[i, 1] + mc_step * (2.0 * uniform(state) - 1.0)
+            tz = pos[i, 2] + mc_step * (2.0 * uniform(state) - 1.0 - mc_bias)
+            ri = radii[i]
+            if tz < ri or tz > ceiling:
+                continue
+            tx = wrap(tx, lx)
+            ty = wrap(ty, ly)
+            if is_free(i, tx, ty, tz, pos, radii, lx, ly, ri + rmax,
+                       nx, ny, nz, hx, hy, hz, members, count):
+                accepted += 1
+                pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
+                if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count,
+                                    cell_of, slot_of):
+                    stats[STAT_OVERFLOW] = 1.0
+                    return
+    stats[STAT_MC_ACCEPTED] = accepted
+
+    # Drop-and-roll settling.
+    rel = np.empty((len(buf), 3))
+    reach = np.empty(len(buf))
+    contact = np.empty(MAX_CONTACTS, np.int64)
+    normals = np.empty((MAX_CONTACTS, 3))
+    g = np.empty(3)
+    dirty = mobile.copy()
+    # Sequential settling: grains still waiting for their turn are not there yet.
+    absent = np.zeros(n, np.bool_)
+    sweeps = 0
+    visits = 0
+    moves = 0
+    stuck = 0
+    while True:
+        m = 0
+        for i in range(n):
+            if dirty[i]:
+                order[m] = i
+                m += 1
+        if m == 0 or sweeps == max_sweeps:
+            break
+        sweeps += 1
+        if sequential:
+            # Lowest first, each grain to rest before the next one moves.
+            heights = np.empty(m)
+            for s in range(m):
+                heights[s] = pos[order[s], 2]
+            rank = np.argsort(heights, kind="mergesort")
+            queue = order[:m][rank]
+            for s in range(m):
+                absent[queue[s]] = True
+        else:
+            shuffle(order, m, state)
+            queue = order[:m]
+        for s in range(m):
+            i = queue[s]
+            if sequential:
+                # Its turn: it arrives where it is, or just above the grains already there.
+                absent[i] = False
+                if not lift(i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz,
+                            members, count, cell_of, slot_of, buf):
+                    stats[STAT_OVERFLOW] = 1.0
+                    return
+            while True:
+                dirty[i] = False
+                visits += 1
+                outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
+                                roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members, count,
+                                cell_of, slot_of, buf, rel, reach, contact, normals, g)
+                if outcome == VISIT_STUCK:
+                    stuck += 1
+                if outcome != VISIT_MOVED:
+                    break
+                moves += 1
+                dirty[i] = True
+                if not sequential or visits >= max_sweeps * n:
+                    break
+    left = 0
+    for i in range(n):
+        if dirty[i]:
+            left += 1
+    stats[STAT_SWEEPS] = sweeps
+    stats[STAT_VISITS] = visits
+    stats[STAT_MOVES] = moves
+    stats[STAT_STUCK] = stuck
+    stats[STAT_LEFT] = left
+
+
+# ------------------------------------------------------------------------------ base layer
+@njit(cache=True)
+def random_base(lx, ly, diameter, attempts, state):
+    """Random sequential addition of discs of the given diameter, periodic in x and y."""
+    nx = max(1, int(lx / diameter))
+    ny = max(1, int(ly / diameter))
+    hx, hy = lx / nx, ly / ny
+    capacity = int((hx + diameter) * (hy + diameter) / (0.78 * diameter * diameter)) + 4
+    members = np.empty((nx * ny, capacity), np.int64)
+    count = np.zeros(nx * ny, np.int64)
+    xy = np.empty((int(lx * ly / (0.78 * diameter * diameter)) + 4, 2))
+    n = 0
+    d2 = diameter * diameter
+    for _ in range(attempts):
+        x = uniform(state) * lx
+        y = uniform(state) * ly
+        ix, iy = min(int(x / hx), nx - 1), min(int(y / hy), ny - 1)
+        free = True
+        for a in range(iy - 1, iy + 2):
+            for b in range(ix - 1, ix + 2):
+                c = (a % ny) * nx + b % nx
+                for s in range(count[c]):
+                    j = members[c, s]
+                    dx = periodic(xy[j, 0] - x, lx)
+                    dy = periodic(xy[j, 1] - y, ly)
+                    if dx * dx + dy * dy < d2:
+                        free = False
+            if not free:
+                break
+        if free:
+            c = iy * nx + ix
+            members[c, count[c]] = n
+            count[c] += 1
+            xy[n, 0] = x
+            xy[n, 1] = y
+            n += 1
+    return xy[:n].copy()

@@ -1,0 +1,187 @@
+"""Pure NumPy reference of :mod:`bridges.shaking._kernels`, for the tests (small N only).
+
+Same cycle, same random stream (SplitMix64 in Python integers), but written independently of
+the kernels' machinery: every neighbour search is brute force over all grains, and the cone
+projection of a grain's contact normals is scipy's non-negative least squares instead of the
+kernels' enumeration of contact subsets. Too slow for anything but a few dozen grains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import nnls
+
+from bridges.shaking import _kernels as k
+
+_MASK = (1 << 64) - 1
+# nnls residuals of stable grains are rounding noise; an unstable grain's is far larger
+# except in marginal configurations, which the two implementations may then decide apart.
+_RESIDUAL_TOL = 1e-10
+
+
+class SplitMix64:
+    """The kernels' generator on a Python integer."""
+
+    def __init__(self, state: int):
+        self.state = int(state) & _MASK
+
+    def next_u64(self) -> int:
+        self.state = (self.state + int(k._GOLDEN)) & _MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * int(k._MIX1)) & _MASK
+        z = ((z ^ (z >> 27)) * int(k._MIX2)) & _MASK
+        return z ^ (z >> 31)
+
+    def uniform(self) -> float:
+        return float(self.next_u64() >> 11) * k._TO_UNIT
+
+    def shuffle(self, items: list) -> None:
+        for top in range(len(items) - 1, 0, -1):
+            j = int(self.uniform() * (top + 1))
+            items[top], items[j] = items[j], items[top]
+
+
+def _offsets(pos: np.ndarray, point, lx: float, ly: float) -> np.ndarray:
+    """Minimum-image vectors from ``point`` to every grain, as the kernels compute them."""
+    rel = pos - np.asarray(point)
+    for axis, length in ((0, lx), (1, ly)):
+        column = rel[:, axis]
+        column[column > 0.5 * length] -= length
+        column[column < -0.5 * length] += length
+    return rel
+
+
+def _square_norm(rel: np.ndarray) -> np.ndarray:
+    # Written out (not einsum or a BLAS product) to round exactly as the kernels do.
+    return rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1] + rel[:, 2] * rel[:, 2]
+
+
+def _wrap(x: float, length: float) -> float:
+    if x < 0.0:
+        return x + length
+    if x >= length:
+        return x - length
+    return x
+
+
+def _first_hit(rel, reach, offset, u, smax, z, r) -> float:
+    t_min = smax
+    if u[2] < 0.0:
+        t_min = min(t_min, max((z - r) / -u[2], 0.0))
+    c = rel - offset
+    b = c[:, 0] * u[0] + c[:, 1] * u[1] + c[:, 2] * u[2]
+    q = _square_norm(c) - reach * reach
+    disc = b * b - q
+    hit = (b > k.APPROACH_TOL) & (disc >= 0.0)
+    if hit.any():
+        t = np.maximum(b[hit] - np.sqrt(disc[hit]), 0.0)
+        t_min = min(t_min, float(t.min()))
+    return t_min
+
+
+def cone_residual(normals: np.ndarray) -> tuple[np.ndarray, bool]:
+    """z minus its projection onto the cone of the normals (rows), and whether it is ~0."""
+    z_hat = np.array([0.0, 0.0, 1.0])
+    if len(normals) == 0:
+        return z_hat, False
+    weights, _ = nnls(normals.T, z_hat)
+    g = z_hat - normals.T @ weights
+    return g, bool(np.linalg.norm(g) < _RESIDUAL_TOL)
+
+
+def lift(i, pos, radii, absent, lx, ly) -> None:
+    """Reference of ``_kernels.lift``."""
+    others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
+    reach = radii[i] + radii[others]
+    while True:
+        rel = _offsets(pos[others], pos[i], lx, ly)
+        overlapping = _square_norm(rel) < reach * reach * (1.0 - 1e-12)
+        if not overlapping.any():
+            return
+        lateral = rel[overlapping, 0] * rel[overlapping, 0] + rel[overlapping, 1] * rel[
+            overlapping, 1]
+        clear = pos[others[overlapping], 2] + np.sqrt(reach[overlapping] ** 2 - lateral)
+        pos[i, 2] = max(pos[i, 2], float(clear.max()))
+
+
+def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirty) -> int:
+    """Reference of ``_kernels.visit``."""
+    ri = radii[i]
+    x = pos[i].copy()
+    if x[2] - ri <= eps * 2.0 * ri:
+        return k.VISIT_STABLE
+    others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
+    rel = _offsets(pos[others], x, lx, ly)
+    reach = ri + radii[others]
+    dist2 = _square_norm(rel)
+    touching = dist2 < (reach * (1.0 + eps)) ** 2
+    normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
+    g, stable = cone_residual(normals)
+    if stable:
+        return k.VISIT_STABLE
+    u = -g / np.sqrt(g @ g)
+    step = roll_step if touching.any() else fall_step
+    offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
+    if touching.any():
+        drop = _first_hit(rel, reach, offset, np.array([0.0, 0.0, -1.0]), roll_step,
+                          x[2] + offset[2], ri)
+        offset[2] -= drop
+    if not offset.any():
+        return k.VISIT_STUCK
+    pos[i] = [_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly), x[2] + offset[2]]
+    dirty[others[touching & mobile[others]]] = True
+    return k.VISIT_MOVED
+
+
+def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                fall_step, roll_step, eps, sequential, max_sweeps, rng: SplitMix64) -> dict:
+    """Reference of ``_kernels.shake_cycle``: changes ``pos`` in place, returns its stats."""
+    n = len(radii)
+    pos[mobile, 2] *= 1.0 + amplitude
+    ceiling = pos[:, 2].max() + mc_sweeps * mc_step + 2.0 * radii.max()
+    accepted = 0
+    for _ in range(mc_sweeps):
+        order = list(np.flatnonzero(mobile))
+        rng.shuffle(order)
+        for i in order:
+            trial = [pos[i, 0] + mc_step * (2.0 * rng.uniform() - 1.0),
+                     pos[i, 1] + mc_step * (2.0 * rng.uniform() - 1.0),
+                     pos[i, 2] + mc_step * (2.0 * rng.uniform() - 1.0 - mc_bias)]
+            if trial[2] < radii[i] or trial[2] > ceiling:
+                continue
+            trial[0], trial[1] = _wrap(trial[0], lx), _wrap(trial[1], ly)
+            others = np.arange(n) != i
+            rel = _offsets(pos[others], trial, lx, ly)
+            reach = radii[i] + radii[others]
+            if np.all(_square_norm(rel) >= reach * reach):
+                pos[i] = trial
+                accepted += 1
+    dirty = mobile.copy()
+    absent = np.zeros(n, dtype=bool)
+    sweeps = visits = moves = stuck = 0
+    while dirty.any() and sweeps < max_sweeps:
+        sweeps += 1
+        queue = list(np.flatnonzero(dirty))
+        if sequential:
+            queue = [queue[r] for r in np.argsort(pos[queue, 2], kind="mergesort")]
+            absent[queue] = True
+        else:
+            rng.shuffle(queue)
+        for i in queue:
+            if sequential:
+                absent[i] = False
+                lift(i, pos, radii, absent, lx, ly)
+            while True:
+                dirty[i] = False
+                visits += 1
+                outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
+                                eps, dirty)
+                stuck += outcome == k.VISIT_STUCK
+                if outcome != k.VISIT_MOVED:
+                    break
+                moves += 1
+                dirty[i] = True
+                if not sequential or visits >= max_sweeps * n:
+                    break
+    return {"mc_accepted": accepted, "sweeps": sweeps, "visits": visits, "moves": moves,
+            "stuck": stuck, "left": int(dirty.sum())}

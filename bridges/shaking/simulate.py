@@ -1,0 +1,441 @@
+"""Hybrid Monte Carlo shaking of hard spheres on a hard disordered base (algorithms.md §1).
+
+One cycle (all micro-parameters are a reconstruction, hence :class:`ShakeSettings`):
+
+1. **Dilation**: every mobile centre's height above the floor is multiplied by
+   ``1 + amplitude`` (vertical stretching never creates an overlap).
+2. **Random MC phase**: ``mc_sweeps`` sweeps, each visiting the mobile grains in random
+   order; a trial move ``mc_step * (u_x, u_y, u_z - mc_bias)``, ``u ~ U(-1, 1)^3``, is accepted
+   when it overlaps no grain and keeps the grain above the floor.
+3. **Drop-and-roll settling**: a grain with contacts (gap below ``contact_eps`` times the sum
+   of radii) whose normals' cone holds the vertical, or touching the floor, is stable.
+   Otherwise it moves along the constrained steepest descent, minus the residual of the
+   non-negative least squares of z-hat on its contact normals (free fall, rolling on one
+   grain, rolling in a groove), by at most ``fall_step`` when free and ``roll_step`` when
+   touching, stopped at the first collision; after a roll it drops vertically back onto its
+   supports. In ``"collective"`` settling (default) every unstable grain takes one step per
+   sweep, in random order, so that grains come to rest together and can hold one another
+   (mutual stabilisation, bridges). In ``"sequential"`` settling unstable grains settle one
+   at a time, lowest first, each to rest before the next moves: the control that makes
+   (almost) no bridges. Settling ends when no grain moved in a sweep, so at the end of every
+   cycle every mobile grain is stable.
+
+Lengths are in grain diameters (mean diameter 1 for polydisperse runs), the floor is at
+``z = 0`` and the box is periodic in x and y.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from bridges._io import atomic_write
+from bridges.packing import Packing
+from bridges.shaking import _kernels
+
+__all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
+           "simulate"]
+
+SETTLING_MODES = ("collective", "sequential")
+# Keys of a saved run's resumable state inside its .npz (beside the Packing's own arrays).
+_STATE_PREFIX = "shake_"
+# Spawn keys of the streams derived from the user's seed.
+_KEY_CYCLE, _KEY_BASE, _KEY_GAS, _KEY_DIAMETERS, _KEY_DEPOSIT = 0, 1, 2, 3, 4
+
+
+@dataclass(frozen=True)
+class ShakeSettings:
+    """Micro-parameters of the shaking algorithm (a reconstruction; algorithms.md §1, §1.3).
+
+    Attributes
+    ----------
+    box : (float, float)
+        Lateral periodic box ``(Lx, Ly)`` of a new simulation, in diameters. Default
+        ``(10, 10)``, which gives a bed about 14 d high for 1630 grains.
+    mc_sweeps : int
+        Sweeps of the random MC phase per cycle. Default 20.
+    mc_step : float
+        MC trial step ``delta``. Default 0.1.
+    mc_bias : float
+        Downward bias ``beta`` of the MC trial moves, in ``[0, 1]``. Default 0.3.
+    fall_step : float
+        Longest settling step of a grain without contacts. Default 0.3.
+    roll_step : float
+        Longest settling step of a grain with contacts, and of its drop back onto its
+        supports. Default 0.05. At most ``fall_step``.
+    contact_eps : float
+        Relative gap below which two grains touch while settling (gap < eps * (r_i + r_j));
+        a grain touches the floor when its gap to it is below ``eps * 2 r``. Default 1e-3.
+    settling : {"collective", "sequential"}
+        Settling schedule, see the module docstring. Default ``"collective"``.
+    max_settle_sweeps : int
+        Safety bound on settling sweeps per cycle; reaching it raises ``RuntimeError``.
+    base_diameter : float
+        Diameter of the fixed base grains. Default 1.
+    base_attempts : float
+        Random sequential addition attempts per unit area when building the base monolayer
+        (the default 200 comes close to the 2D saturation coverage of about 0.547).
+    gas_spacing : float
+        Lattice spacing, in largest diameters, of the dilute start before the first deposit.
+    """
+
+    box: tuple[float, float] = (10.0, 10.0)
+    mc_sweeps: int = 20
+    mc_step: float = 0.1
+    mc_bias: float = 0.3
+    fall_step: float = 0.3
+    roll_step: float = 0.05
+    contact_eps: float = 1e-3
+    settling: str = "collective"
+    max_settle_sweeps: int = 100_000
+    base_diameter: float = 1.0
+    base_attempts: float = 200.0
+    gas_spacing: float = 1.2
+
+    def __post_init__(self):
+        box = tuple(float(length) for length in np.ravel(self.box))
+        if len(box) != 2 or not all(np.isfinite(box)) or min(box) <= 0:
+            raise ValueError(f"box must be two positive lengths, got {self.box!r}")
+        object.__setattr__(self, "box", box)
+        for name in ("mc_sweeps", "max_settle_sweeps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+        for name in ("mc_step", "fall_step", "roll_step", "contact_eps", "base_diameter",
+                     "base_attempts"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        if not 0.0 <= self.mc_bias <= 1.0:
+            raise ValueError(f"mc_bias must lie in [0, 1], got {self.mc_bias!r}")
+        if self.roll_step > self.fall_step:
+            raise ValueError(f"roll_step ({self.roll_step}) must not exceed fall_step "
+                             f"({self.fall_step})")
+        if self.contact_eps >= 0.1:
+            raise ValueError(f"contact_eps must be well below 0.1, got {self.contact_eps}")
+        if not np.isfinite(self.gas_spacing) or self.gas_spacing <= 1.0:
+            raise ValueError(f"gas_spacing must exceed 1, got {self.gas_spacing!r}")
+        if self.settling not in SETTLING_MODES:
+            raise ValueError(f"settling must be one of {SETTLING_MODES}, got {self.settling!r}")
+
+
+# ------------------------------------------------------------------------------ randomness
+def _entropy(seed) -> int:
+    """The integer every stream of a run derives from."""
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(0, 2**63))
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer or a numpy Generator, "
+                         f"got {seed!r}")
+    return int(seed)
+
+
+def _kernel_state(entropy: int, *key: int) -> np.ndarray:
+    """A SplitMix64 state for one stream of the run (one per cycle, base, gas...)."""
+    sequence = np.random.SeedSequence(entropy, spawn_key=key)
+    return sequence.generate_state(1, dtype=np.uint64)
+
+
+# ----------------------------------------------------------------------------- the engine
+class _Engine:
+    """Arrays of a running simulation and one call per cycle into the kernel."""
+
+    def __init__(self, packing: Packing, settings: ShakeSettings):
+        self.settings = settings
+        self.box = packing.box
+        self.pos = np.ascontiguousarray(packing.centres, dtype=np.float64).copy()
+        self.radii = np.ascontiguousarray(packing.radii, dtype=np.float64)
+        self.fixed = packing.fixed.copy()
+        self.mobile = np.ascontiguousarray(~packing.fixed)
+        self.stats = np.zeros(_kernels.N_STATS)
+        rmax, rmin = float(self.radii.max()), float(self.radii.min())
+        cell = 2.0 * rmax * (1.0 + settings.contact_eps)
+        # Sphere centres at least 2 rmin apart in a cube of side `cell`: a packing-density
+        # bound on how many fit, with room to spare.
+        self.capacity = int(0.7405 * (cell + 2 * rmin) ** 3 / (math.pi / 6 * (2 * rmin) ** 3)) + 2
+
+    def cycle(self, amplitude: float, state: np.ndarray, mc_sweeps: int | None = None) -> None:
+        s = self.settings
+        _kernels.shake_cycle(
+            self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
+            s.mc_sweeps if mc_sweeps is None else mc_sweeps, s.mc_step, s.mc_bias,
+            s.fall_step, s.roll_step, s.contact_eps, s.settling == "sequential",
+            s.max_settle_sweeps, self.capacity, state, self.stats)
+        if self.stats[_kernels.STAT_OVERFLOW]:
+            raise RuntimeError("internal error: cell list capacity exceeded")
+        if self.stats[_kernels.STAT_LEFT]:
+            raise RuntimeError(
+                f"settling did not finish within max_settle_sweeps={s.max_settle_sweeps} "
+                f"({int(self.stats[_kernels.STAT_LEFT])} grains still unstable)")
+
+    def packing(self) -> Packing:
+        return Packing(self.pos, self.radii, box=self.box, floor=0.0, fixed=self.fixed)
+
+
+def _check_packing(packing: Packing) -> None:
+    if not isinstance(packing, Packing):
+        raise ValueError(f"packing must be a bridges.Packing, got {type(packing).__name__}")
+    if packing.box is None or packing.floor != 0.0:
+        raise ValueError("shaking needs a laterally periodic packing (box) with its floor at 0")
+    if not (~packing.fixed).any():
+        raise ValueError("the packing has no mobile grain")
+    if np.any(packing.centres[:, 2] - packing.radii < 0):
+        raise ValueError("a grain reaches below the floor")
+    deepest = packing.overlaps().max_depth
+    if deepest > 1e-9:
+        raise ValueError(f"the packing has overlaps (deepest {deepest:.3g})")
+
+
+def _check_amplitude(amplitude) -> float:
+    try:
+        value = float(amplitude)
+    except (TypeError, ValueError):
+        raise ValueError(f"amplitude must be a number, got {amplitude!r}") from None
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"amplitude must be non-negative and finite, got {amplitude!r}")
+    return value
+
+
+def _check_count(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    return int(value)
+
+
+# ----------------------------------------------------------------------------- public API
+def _diameters(n: int, diameters, entropy: int) -> np.ndarray:
+    if diameters is None:
+        return np.ones(n)
+    if callable(diameters):
+        rng = np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(_KEY_DIAMETERS,)))
+        diameters = diameters(rng, n)
+    values = np.asarray(diameters, dtype=float)
+    if values.shape != (n,):
+        raise ValueError(f"diameters must have shape ({n},), got {values.shape}")
+    if not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError("diameters must be positive and finite")
+    return values
+
+
+def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None) -> Packing:
+    """A first collective (or sequential) deposit of ``n`` grains on a fresh random base.
+
+    The base is a monolayer of fixed grains at ``z = base_diameter / 2`` placed by random
+    sequential addition (periodic in x and y); the ``n`` mobile grains start on a jittered
+    dilute lattice above it and settle once, without dilation or MC phase.
+
+    Parameters
+    ----------
+    n : int
+        Number of mobile grains.
+    seed : int or numpy.random.Generator
+    settings : ShakeSettings, optional
+    diameters : array_like (n,) or callable, optional
+        Mobile grain diameters, or ``f(rng, n)`` drawing them from a distribution with the
+        run's generator (e.g. ``lambda rng, n: rng.normal(1, 1 / 6, n)`` for the paper's
+        300 +- 50 um beads). Default: all 1.
+
+    Returns
+    -------
+    Packing
+        Base grains first (``fixed``), then the mobile grains; every mobile grain stable.
+    """
+    settings = settings or ShakeSettings()
+    n = _check_count(n, "n")
+    if n == 0:
+        raise ValueError("n must be at least 1")
+    entropy = _entropy(seed)
+    radii = 0.5 * _diameters(n, diameters, entropy)
+    lx, ly = settings.box
+    d_base = settings.base_diameter
+    attempts = int(settings.base_attempts * lx * ly)
+    base = _kernels.random_base(lx, ly, d_base, attempts, _kernel_state(entropy, _KEY_BASE))
+
+    d_max = 2.0 * float(radii.max())
+    spacing = settings.gas_spacing * d_max
+    nx, ny = int(lx / spacing), int(ly / spacing)
+    if nx < 1 or ny < 1:
+        raise ValueError(f"box {settings.box} is narrower than one grain spacing {spacing:g}")
+    layers = -(-n // (nx * ny))
+    jitter = 0.45 * (spacing - d_max)
+    z0 = d_base + 0.5 * d_max + 0.5 * (spacing - d_max)
+    ix, iy, iz = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(layers), indexing="ij")
+    sites = np.column_stack([(ix.ravel(order="F") + 0.5) * lx / nx,
+                             (iy.ravel(order="F") + 0.5) * ly / ny,
+                             z0 + iz.ravel(order="F") * spacing])[:n]
+    rng = np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(_KEY_GAS,)))
+    gas = sites + rng.uniform(-jitter, jitter, sites.shape)
+
+    centres = np.vstack([np.column_stack([base, np.full(len(base), 0.5 * d_base)]), gas])
+    all_radii = np.concatenate([np.full(len(base), 0.5 * d_base), radii])
+    fixed = np.arange(len(all_radii)) < len(base)
+    engine = _Engine(Packing(centres, all_radii, box=(lx, ly), floor=0.0, fixed=fixed),
+                     settings)
+    engine.cycle(0.0, _kernel_state(entropy, _KEY_DEPOSIT), mc_sweeps=0)
+    return engine.packing()
+
+
+def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
+               settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 1,
+               progress: bool = False) -> Iterator[tuple[int, Packing]]:
+    """Shake a packing, yielding ``(cycles done, Packing)`` after every ``every`` cycles.
+
+    Parameters are those of :func:`shake`; the last cycle is always yielded.
+    """
+    settings = settings or ShakeSettings()
+    _check_packing(packing)
+    amplitude = _check_amplitude(amplitude)
+    cycles = _check_count(cycles, "cycles")
+    start_cycle = _check_count(start_cycle, "start_cycle")
+    every = _check_count(every, "every")
+    if every == 0:
+        raise ValueError("every must be at least 1")
+    entropy = _entropy(seed)
+    engine = _Engine(packing, settings)
+    with tqdm(total=cycles, disable=not progress, unit="cycle") as bar:
+        for k in range(1, cycles + 1):
+            cycle = start_cycle + k
+            engine.cycle(amplitude, _kernel_state(entropy, _KEY_CYCLE, cycle))
+            bar.update()
+            if k % every == 0 or k == cycles:
+                yield cycle, engine.packing()
+
+
+def shake(packing: Packing, amplitude: float, cycles: int, seed,
+          settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 0,
+          callback: Callable[[int, Packing], None] | None = None,
+          progress: bool = False) -> Packing:
+    """Go on shaking a packing for ``cycles`` cycles of the hybrid MC algorithm.
+
+    Parameters
+    ----------
+    packing : Packing
+        Laterally periodic, floor at 0, fixed grains are the base; no overlaps.
+        Its box is used (``settings.box`` only sizes new simulations).
+    amplitude : float
+        Dilation amplitude ``A >= 0``: heights above the floor grow by ``1 + A``.
+    cycles : int
+    seed : int or numpy.random.Generator
+        Cycle ``c`` (counted from the start of the run) draws from a stream keyed by
+        ``(seed, c)``, so shaking 10 cycles and then 10 more with ``start_cycle=10`` is
+        bit-for-bit the same as shaking 20 at once.
+    settings : ShakeSettings, optional
+    start_cycle : int, optional
+        Cycles already done in this run (for resuming).
+    every : int, optional
+        Call ``callback(cycles done, Packing)`` every ``every`` cycles (0: never).
+    callback : callable, optional
+    progress : bool, optional
+        Show a tqdm progress bar. Default off.
+
+    Returns
+    -------
+    Packing
+        The state after the last cycle, every mobile grain stable.
+
+    Raises
+    ------
+    ValueError
+        On bad input.
+    RuntimeError
+        If settling does not end within ``settings.max_settle_sweeps``.
+    """
+    every = _check_count(every, "every")
+    result = packing
+    for cycle, state in shake_iter(packing, amplitude, cycles, seed, settings, start_cycle,
+                                   every or max(cycles, 1), progress):
+        if callback is not None and every and (cycle - start_cycle) % every == 0:
+            callback(cycle, state)
+        result = state
+    return result
+
+
+def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
+             settings: ShakeSettings | None = None, diameters=None, every: int = 0,
+             callback: Callable[[int, Packing], None] | None = None,
+             progress: bool = False) -> Packing:
+    """A shaken packing: :func:`deposit` of ``n`` grains, then :func:`shake`.
+
+    Parameters
+    ----------
+    n : int
+        Mobile grains (default 1630, as in the paper); base grains come on top of these.
+    amplitude, cycles, seed, settings, every, callback, progress
+        As in :func:`shake`. The amplitude that gives a target packing fraction comes from
+        :func:`bridges.amplitude_for_phi`.
+    diameters : array_like or callable, optional
+        As in :func:`deposit`; default monodisperse, diameter 1.
+
+    Returns
+    -------
+    Packing
+        Base grains (``fixed``) and mobile grains, box ``settings.box``, floor 0.
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> settings = br.ShakeSettings(box=(4.0, 4.0))
+    >>> p = br.simulate(n=40, amplitude=0.1, cycles=2, seed=1, settings=settings)
+    >>> int((~p.fixed).sum())
+    40
+    """
+    settings = settings or ShakeSettings()
+    entropy = _entropy(seed)
+    start = deposit(n, entropy, settings, diameters)
+    return shake(start, amplitude, cycles, entropy, settings, every=every, callback=callback,
+                 progress=progress)
+
+
+# ------------------------------------------------------------------------ resumable files
+def save_state(path: str | os.PathLike, packing: Packing, *, cycle: int, seed: int,
+               amplitude: float, settings: ShakeSettings) -> None:
+    """Write a packing and what resuming its run needs to one ``.npz`` (atomic, no pickle).
+
+    :func:`bridges.load` reads the file as a plain packing; :func:`load_state` also returns
+    the run's state.
+    """
+    extra = {f"{_STATE_PREFIX}cycle": np.array(_check_count(cycle, "cycle")),
+             f"{_STATE_PREFIX}seed": np.array(_entropy(seed), dtype=np.uint64),
+             f"{_STATE_PREFIX}amplitude": np.array(_check_amplitude(amplitude))}
+    for name, value in asdict(settings).items():
+        extra[f"{_STATE_PREFIX}setting_{name}"] = np.array(value)
+    if Path(path).suffix.lower() != ".npz":
+        raise ValueError(f"a simulation state is saved as .npz, got {path}")
+    packing.save(path, extra=extra)
+
+
+def load_state(path: str | os.PathLike) -> tuple[Packing, dict]:
+    """Read a file written by :func:`save_state`.
+
+    Returns
+    -------
+    packing : Packing
+    state : dict
+        ``cycle`` (int), ``seed`` (int), ``amplitude`` (float), ``settings``
+        (:class:`ShakeSettings`).
+    """
+    from bridges.packing import load
+
+    packing = load(path)
+    with np.load(path, allow_pickle=False) as archive:
+        names = set(archive.files)
+        required = {f"{_STATE_PREFIX}{key}" for key in ("cycle", "seed", "amplitude")}
+        if not required <= names:
+            raise ValueError(f"{path}: not a saved simulation (missing {sorted(required - names)})")
+        values = {}
+        for field in fields(ShakeSettings):
+            key = f"{_STATE_PREFIX}setting_{field.name}"
+            if key in names:
+                value = archive[key]
+                values[field.name] = (tuple(value.tolist()) if value.ndim else value.item())
+        state = {"cycle": int(archive[f"{_STATE_PREFIX}cycle"]),
+                 "seed": int(archive[f"{_STATE_PREFIX}seed"]),
+                 "amplitude": float(archive[f"{_STATE_PREFIX}amplitude"]),
+                 "settings": ShakeSettings(**values)}
+    return packing, state
