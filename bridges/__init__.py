@@ -9,6 +9,8 @@ from bridges import datasets, paths
 from bridges._io import save_figure
 from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
 from bridges.packing import Overlaps, Packing, load
+from bridges.shaking import ShakeSettings, shake, simulate
+from bridges.shaking.calibration import amplitude_for_phi, settings_for_phi
 
 try:
     __version__ = version("bridges")
@@ -18,7 +20,9 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 __all__ = [
     "Overlaps",
     "Packing",
+    "ShakeSettings",
     "__version__",
+    "amplitude_for_phi",
     "contacts",
     "contacts_with_distances",
     "datasets",
@@ -26,5 +30,8 @@ __all__ = [
     "pair_distances",
     "paths",
     "save_figure",
+    "settings_for_phi",
+    "shake",
+    "simulate",
     "touches_floor",
 ]

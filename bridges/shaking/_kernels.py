@@ -27,11 +27,14 @@ LAMBDA_TOL = 1e-12
 # Determinants of contact-normal triplets below this are coplanar: no unique multipliers.
 DET_TOL = 1e-12
 # A contact whose normal velocity is below this is moving tangentially or apart: rounding
-# must not let it block a move.
-APPROACH_TOL = 1e-12
+# must not let it block a move. The multipliers of a grain pinched between two nearly
+# opposite contacts reach ~100, and the rounding of its direction then ~1e-12; a tangential
+# step of 0.05 d into such a contact would overlap it by < 1e-10 d.
+APPROACH_TOL = 1e-9
 MAX_CONTACTS = 32
 
-# Layout of the stats array filled by shake_cycle.
+# Layout of the stats array filled by shake_cycle (STUCK: unstable grains that could not
+# move at their last visit; LEFT: grains still to settle when max_sweeps ran out).
 STAT_MC_ACCEPTED, STAT_SWEEPS, STAT_VISITS, STAT_MOVES, STAT_STUCK, STAT_LEFT, STAT_OVERFLOW = (
     range(7)
 )
@@ -132,6 +135,16 @@ def periodic_range(x, w, h, n):
 
 
 @njit(cache=True)
+def unwrap_cell(a, n):
+    # a lies within one period of [0, n): cheaper than an integer modulo in the inner loop.
+    if a < 0:
+        return a + n
+    if a >= n:
+        return a - n
+    return a
+
+
+@njit(cache=True)
 def gather(x, y, z, w, nx, ny, nz, hx, hy, hz, members, count, out):
     """Grains in the cells overlapping the cube of half-width w about (x, y, z)."""
     ix0, ix1 = periodic_range(x, w, hx, nx)
@@ -142,9 +155,9 @@ def gather(x, y, z, w, nx, ny, nz, hx, hy, hz, members, count, out):
     k = 0
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
-            iy = a % ny
+            iy = unwrap_cell(a, ny)
             for b in range(ix0, ix1 + 1):
-                c = (iz * ny + iy) * nx + b % nx
+                c = (iz * ny + iy) * nx + unwrap_cell(b, nx)
                 for s in range(count[c]):
                     out[k] = members[c, s]
                     k += 1
@@ -162,9 +175,9 @@ def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, 
     ri = radii[i]
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
-            iy = a % ny
+            iy = unwrap_cell(a, ny)
             for b in range(ix0, ix1 + 1):
-                c = (iz * ny + iy) * nx + b % nx
+                c = (iz * ny + iy) * nx + unwrap_cell(b, nx)
                 for s in range(count[c]):
                     j = members[c, s]
                     if j == i:
@@ -276,8 +289,9 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, travel,
                nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, normals):
     """Grains that grain i at (x, y, z) could hit within ``travel``, and its contacts.
 
-    Grains flagged ``absent`` are ignored. Fills rel/reach (m candidates: vector to them, sum of radii) and contact/normals (k
-    contacts: index, unit normal from them to i); returns (m, k).
+    Grains flagged ``absent`` are ignored. Fills rel/reach (m candidates: vector to them,
+    sum of radii) and contact/normals (k contacts: index, unit normal from them to i);
+    returns (m, k).
     """
     ri = radii[i]
     m_all = gather(x, y, z, ri + rmax + 2.0 * eps * rmax + travel,
@@ -339,11 +353,10 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
         # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
         drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
         oz -= drop
-    if ox == 0.0 and oy == 0.0 and oz == 0.0:
+    new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), z + oz
+    if new_x == x and new_y == y and new_z == z:  # blocked, or a step below rounding
         return VISIT_STUCK
-    pos[i, 0] = wrap(x + ox, lx)
-    pos[i, 1] = wrap(y + oy, ly)
-    pos[i, 2] = z + oz
+    pos[i, 0], pos[i, 1], pos[i, 2] = new_x, new_y, new_z
     # Settling only goes down, into cells emptied by the dilation: no overflow.
     move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of)
     for s in range(k):
@@ -428,7 +441,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
 
     # Random MC phase.
     accepted = 0
-    for sweep in range(mc_sweeps):
+    for _ in range(mc_sweeps):
         m = 0
         for i in range(n):
             if mobile[i]:
@@ -464,10 +477,10 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     dirty = mobile.copy()
     # Sequential settling: grains still waiting for their turn are not there yet.
     absent = np.zeros(n, np.bool_)
+    stuck = np.zeros(n, np.bool_)
     sweeps = 0
     visits = 0
     moves = 0
-    stuck = 0
     while True:
         m = 0
         for i in range(n):
@@ -504,23 +517,18 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
                                 roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members, count,
                                 cell_of, slot_of, buf, rel, reach, contact, normals, g)
-                if outcome == VISIT_STUCK:
-                    stuck += 1
+                stuck[i] = outcome == VISIT_STUCK
                 if outcome != VISIT_MOVED:
                     break
                 moves += 1
                 dirty[i] = True
                 if not sequential or visits >= max_sweeps * n:
                     break
-    left = 0
-    for i in range(n):
-        if dirty[i]:
-            left += 1
     stats[STAT_SWEEPS] = sweeps
     stats[STAT_VISITS] = visits
     stats[STAT_MOVES] = moves
-    stats[STAT_STUCK] = stuck
-    stats[STAT_LEFT] = left
+    stats[STAT_STUCK] = stuck.sum()
+    stats[STAT_LEFT] = dirty.sum()
 
 
 # ------------------------------------------------------------------------------ base layer

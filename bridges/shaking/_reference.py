@@ -126,9 +126,11 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
         drop = _first_hit(rel, reach, offset, np.array([0.0, 0.0, -1.0]), roll_step,
                           x[2] + offset[2], ri)
         offset[2] -= drop
-    if not offset.any():
+    moved = np.array([_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly),
+                      x[2] + offset[2]])
+    if np.array_equal(moved, x):
         return k.VISIT_STUCK
-    pos[i] = [_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly), x[2] + offset[2]]
+    pos[i] = moved
     dirty[others[touching & mobile[others]]] = True
     return k.VISIT_MOVED
 
@@ -158,7 +160,8 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 accepted += 1
     dirty = mobile.copy()
     absent = np.zeros(n, dtype=bool)
-    sweeps = visits = moves = stuck = 0
+    stuck = np.zeros(n, dtype=bool)
+    sweeps = visits = moves = 0
     while dirty.any() and sweeps < max_sweeps:
         sweeps += 1
         queue = list(np.flatnonzero(dirty))
@@ -176,7 +179,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 visits += 1
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
                                 eps, dirty)
-                stuck += outcome == k.VISIT_STUCK
+                stuck[i] = outcome == k.VISIT_STUCK
                 if outcome != k.VISIT_MOVED:
                     break
                 moves += 1
@@ -184,4 +187,20 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 if not sequential or visits >= max_sweeps * n:
                     break
     return {"mc_accepted": accepted, "sweeps": sweeps, "visits": visits, "moves": moves,
-            "stuck": stuck, "left": int(dirty.sum())}
+            "stuck": int(stuck.sum()), "left": int(dirty.sum())}
+
+
+def random_base(lx: float, ly: float, diameter: float, attempts: int,
+                rng: SplitMix64) -> np.ndarray:
+    """Reference of ``_kernels.random_base``: every accepted disc tested against all others."""
+    xy = np.empty((0, 2))
+    for _ in range(attempts):
+        point = np.array([rng.uniform() * lx, rng.uniform() * ly])
+        delta = xy - point
+        for axis, length in ((0, lx), (1, ly)):
+            column = delta[:, axis]
+            column[column > 0.5 * length] -= length
+            column[column < -0.5 * length] += length
+        if np.all(delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1] >= diameter * diameter):
+            xy = np.vstack([xy, point])
+    return xy

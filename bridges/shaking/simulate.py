@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from bridges._io import atomic_write
 from bridges.packing import Packing
 from bridges.shaking import _kernels
 
@@ -169,6 +168,10 @@ class _Engine:
             s.max_settle_sweeps, self.capacity, state, self.stats)
         if self.stats[_kernels.STAT_OVERFLOW]:
             raise RuntimeError("internal error: cell list capacity exceeded")
+        if self.stats[_kernels.STAT_STUCK]:
+            raise RuntimeError(
+                f"{int(self.stats[_kernels.STAT_STUCK])} unstable grains could not move "
+                f"(blocked by rounding); try another seed or roll_step")
         if self.stats[_kernels.STAT_LEFT]:
             raise RuntimeError(
                 f"settling did not finish within max_settle_sweeps={s.max_settle_sweeps} "

@@ -1,0 +1,127 @@
+"""Calibrate the shaking amplitude against the steady-state packing fraction.
+
+    python scripts/calibrate.py [--n 1630] [--cycles 600] [--burn 300] [--every 20]
+        [--seed 1] [--rows default] [-o bridges/data/shaking_calibration.csv]
+
+For each row (amplitude and MC phase settings) the run shakes for ``--cycles`` cycles,
+discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing fraction
+(margin 3 d), Steinhardt q6 (global, local, solid-like fraction) and, on the last three
+samples, the fraction of mobile grains in mutually stabilising pairs (the test reference in
+tests/shaking_reference.py, until ``bridges.find_bridges`` replaces it). Rows run in the
+order given, each from the previous row's final state (the first from a fresh deposit), so
+high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
+which the columns phi_early/phi_late (first and second half of the samples) check.
+
+The amplitude is calibrated against phi only: never against bridge statistics.
+The table is written atomically with its scale and settings in '#' header lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))  # the test reference of mutual stabilisation
+
+from shaking_reference import mutual_pair_members  # noqa: E402
+
+from bridges._io import atomic_write  # noqa: E402
+from bridges.shaking import ShakeSettings, deposit, shake_iter  # noqa: E402
+from bridges.shaking.order import bond_order  # noqa: E402
+
+# (amplitude, mc_sweeps, mc_step, mc_bias): default MC phase at high amplitude; stronger MC
+# compaction (more, smaller, more biased moves) at the lowest ones, where dilation alone no
+# longer lets the bed rearrange (algorithms.md §1.3).
+ROWS = {
+    "default": [
+        (0.3, 20, 0.1, 0.3),
+        (0.1, 20, 0.1, 0.3),
+        (0.03, 20, 0.1, 0.3),
+        (0.01, 20, 0.1, 0.3),
+        (0.003, 20, 0.1, 0.3),
+        (0.01, 100, 0.05, 0.6),
+        (0.003, 100, 0.05, 0.6),
+        (0.001, 100, 0.03, 0.6),
+    ],
+    "smoke": [(0.3, 20, 0.1, 0.3), (0.03, 20, 0.1, 0.3)],
+}
+COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "phi", "phi_sem", "phi_early",
+           "phi_late", "q6_global", "q6_local", "solid_fraction", "mutual_fraction", "samples",
+           "ms_per_cycle"]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1630)
+    parser.add_argument("--cycles", type=int, default=600)
+    parser.add_argument("--burn", type=int, default=300)
+    parser.add_argument("--every", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--rows", choices=sorted(ROWS), default="default")
+    parser.add_argument("-o", "--output", type=Path,
+                        default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
+    args = parser.parse_args(argv)
+    if not 0 <= args.burn < args.cycles:
+        parser.error("need 0 <= --burn < --cycles")
+
+    base = ShakeSettings()
+    packing = deposit(args.n, args.seed, base)
+    print(f"deposit: {args.n} grains", flush=True)
+    table = []
+    for row, (amplitude, sweeps, step, bias) in enumerate(ROWS[args.rows]):
+        settings = replace(base, mc_sweeps=sweeps, mc_step=step, mc_bias=bias)
+        phis, orders, mutual = [], [], []
+        start = time.perf_counter()
+        seed = args.seed * 1000 + row
+        for cycle, state in shake_iter(packing, amplitude, args.cycles, seed, settings,
+                                       every=args.every):
+            packing = state
+            if cycle <= args.burn:
+                continue
+            phis.append(state.packing_fraction(margin=3))
+            orders.append(bond_order(state))
+            if cycle > args.cycles - 3 * args.every:
+                mobile = ~state.fixed
+                mutual.append(float(mutual_pair_members(state)[mobile].mean()))
+        seconds = time.perf_counter() - start
+        phis = np.array(phis)
+        half = len(phis) // 2
+        record = [amplitude, sweeps, step, bias, phis.mean(),
+                  phis.std(ddof=1) / np.sqrt(len(phis)) if len(phis) > 1 else np.nan,
+                  phis[:half].mean() if half else np.nan, phis[half:].mean(),
+                  np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),
+                  np.mean([o.solid_fraction for o in orders]), np.mean(mutual), len(phis),
+                  1e3 * seconds / args.cycles]
+        table.append(record)
+        print("  ".join(f"{name}={value:.4g}" for name, value in zip(COLUMNS, record,
+                                                                          strict=True)),
+              flush=True)
+
+    settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
+                              if k not in ("mc_sweeps", "mc_step", "mc_bias"))
+    lines = [
+        "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction",
+        f"# produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
+        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows}",
+        f"# scale: n={args.n} mobile grains, {args.cycles} cycles per row (first {args.burn} "
+        f"discarded), sampled every {args.every}; rows chained in order from one deposit",
+        f"# other settings: {settings_text}",
+        "# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
+        "mobile grains in mutually stabilising pairs (contact tol 1e-3, lowest centroid)",
+        ",".join(COLUMNS),
+    ]
+    lines += [",".join(f"{value:.6g}" for value in record) for record in table]
+    with atomic_write(args.output, "w") as handle:
+        handle.write("\n".join(lines) + "\n")
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,226 @@
+"""The shaking simulation: kernels against their reference, stability, determinism, control."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import nnls
+from shaking_reference import mutual_pair_members, unstable_grains
+
+import bridges as br
+from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
+from bridges.shaking import _kernels as kernels
+from bridges.shaking import _reference as reference
+
+SMALL = ShakeSettings(box=(4.0, 4.0))
+MEDIUM = ShakeSettings(box=(5.0, 5.0))
+
+
+@pytest.fixture(scope="module")
+def small_bed():
+    return deposit(50, 3, SMALL)
+
+
+@pytest.fixture(scope="module")
+def medium_bed():
+    return deposit(300, 7, MEDIUM)
+
+
+# ------------------------------------------------------------------ kernels vs reference
+def test_random_stream_matches_reference():
+    state = np.array([2**64 - 5], dtype=np.uint64)
+    python = reference.SplitMix64(2**64 - 5)
+    for _ in range(100):
+        assert int(kernels.next_u64(state)) == python.next_u64()
+    assert kernels.uniform(state) == python.uniform()
+
+
+def test_random_base_matches_reference():
+    xy = kernels.random_base(4.0, 3.0, 1.0, 2000, np.array([9], dtype=np.uint64))
+    expected = reference.random_base(4.0, 3.0, 1.0, 2000, reference.SplitMix64(9))
+    np.testing.assert_array_equal(xy, expected)
+    assert len(xy) >= 6
+
+
+@given(st.integers(0, 7), st.integers(0, 2**32))
+def test_cone_residual_matches_nnls(k, seed):
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(k, 3))
+    normals[:, 2] += rng.uniform(-0.5, 1.5)  # mostly pointing up, as supports do
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    g = np.empty(3)
+    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g)
+    expected, _ = reference.cone_residual(normals)
+    np.testing.assert_allclose(g, expected, atol=1e-9)
+    if held:
+        assert np.linalg.norm(expected) < 1e-9
+    if k:
+        residual = nnls(normals.T, np.array([0.0, 0.0, 1.0]))[1]
+        assert held or residual > 1e-9
+
+
+@pytest.mark.parametrize("sequential", [False, True])
+@pytest.mark.parametrize("amplitude", [0.0, 0.1])
+def test_cycle_matches_reference(small_bed, sequential, amplitude):
+    pos = np.ascontiguousarray(small_bed.centres).copy()
+    expected = pos.copy()
+    radii = np.ascontiguousarray(small_bed.radii)
+    mobile = ~small_bed.fixed
+    stats = np.zeros(kernels.N_STATS)
+    args = (4.0, 4.0, amplitude, 5, 0.1, 0.3, 0.3, 0.05, 1e-3, sequential, 1000)
+    kernels.shake_cycle(pos, radii, mobile, *args, 16, np.array([77], dtype=np.uint64), stats)
+    counts = reference.shake_cycle(expected, radii, mobile, *args, reference.SplitMix64(77))
+    assert counts == {"mc_accepted": stats[kernels.STAT_MC_ACCEPTED],
+                      "sweeps": stats[kernels.STAT_SWEEPS],
+                      "visits": stats[kernels.STAT_VISITS],
+                      "moves": stats[kernels.STAT_MOVES], "stuck": 0, "left": 0}
+    assert counts["moves"] > 20
+    np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------- guarantees
+def _check_state(packing):
+    assert packing.overlaps().max_depth <= 1e-9
+    assert len(unstable_grains(packing)) == 0
+
+
+def test_every_cycle_ends_stable_without_overlaps(medium_bed):
+    _check_state(medium_bed)
+    seen = []
+    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=MEDIUM):
+        _check_state(state)
+        seen.append(cycle)
+    assert seen == [1, 2, 3, 4]
+    assert np.array_equal(state.fixed, medium_bed.fixed)
+    np.testing.assert_array_equal(state.centres[state.fixed], medium_bed.centres[state.fixed])
+
+
+def test_sequential_settling_is_stable_too(medium_bed):
+    settings = ShakeSettings(box=(5.0, 5.0), settling="sequential")
+    _check_state(shake(medium_bed, 0.1, 2, seed=5, settings=settings))
+
+
+def test_polydisperse_grains_are_stable():
+    def diameters(rng, n):  # 300 +- 50 um beads, in units of the mean diameter
+        return np.clip(rng.normal(1.0, 50 / 300, n), 0.6, 1.4)
+
+    packing = br.simulate(n=250, amplitude=0.1, cycles=3, seed=2, settings=MEDIUM,
+                          diameters=diameters)
+    mobile = ~packing.fixed
+    assert packing.radii[mobile].std() > 0.05
+    _check_state(packing)
+
+
+def test_the_mc_phase_moves_grains(medium_bed):
+    before = medium_bed.centres
+    after = shake(medium_bed, 0.0, 1, seed=1, settings=MEDIUM).centres
+    assert np.abs(after - before).max() > 0.01
+
+
+# --------------------------------------------------------------------------- determinism
+def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed):
+    once = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+    again = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+    assert once == again
+    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=MEDIUM)
+    half = shake(medium_bed, 0.1, 2, seed=11, settings=MEDIUM)
+    assert shake(half, 0.1, 2, seed=11, settings=MEDIUM, start_cycle=2) == once
+
+
+def test_simulate_is_reproducible_and_takes_a_generator():
+    a = br.simulate(n=60, amplitude=0.2, cycles=2, seed=3, settings=SMALL)
+    b = br.simulate(n=60, amplitude=0.2, cycles=2, seed=3, settings=SMALL)
+    assert a == b
+    c = br.simulate(n=60, amplitude=0.2, cycles=2, seed=np.random.default_rng(3),
+                    settings=SMALL)
+    d = br.simulate(n=60, amplitude=0.2, cycles=2, seed=np.random.default_rng(3),
+                    settings=SMALL)
+    assert c == d
+    assert int((~a.fixed).sum()) == 60 and a.fixed.sum() > 5
+
+
+def test_callback_every_k_cycles(small_bed):
+    calls = []
+    shake(small_bed, 0.1, 5, seed=1, settings=SMALL, every=2,
+          callback=lambda cycle, p: calls.append((cycle, len(p))))
+    assert calls == [(2, len(small_bed)), (4, len(small_bed))]
+
+
+# ----------------------------------------------------------------------------- physics
+@pytest.fixture(scope="module")
+def phi_by_amplitude():
+    settings = ShakeSettings(box=(6.0, 6.0))
+    start = deposit(450, 4, settings)
+    result = {}
+    for amplitude in (0.3, 0.02):
+        phis = [p.packing_fraction(margin=2)
+                for _, p in shake_iter(start, amplitude, 40, seed=8, settings=settings)][20:]
+        result[amplitude] = np.mean(phis)
+    return result
+
+
+def test_steady_state_phi_decreases_with_amplitude(phi_by_amplitude):
+    assert phi_by_amplitude[0.3] < phi_by_amplitude[0.02] - 0.01
+
+
+def test_bridges_with_collective_settling_and_almost_none_with_sequential(medium_bed):
+    fractions = {}
+    for mode in ("collective", "sequential"):
+        settings = ShakeSettings(box=(5.0, 5.0), settling=mode)
+        packing = shake(medium_bed, 0.1, 3, seed=2, settings=settings)
+        fractions[mode] = mutual_pair_members(packing)[~packing.fixed].mean()
+    assert fractions["collective"] > 0.5
+    assert fractions["sequential"] < 0.08
+
+
+# ------------------------------------------------------------------------- state files
+def test_saved_state_resumes_and_loads_as_a_packing(tmp_path, small_bed):
+    path = tmp_path / "run.npz"
+    settings = ShakeSettings(box=(4.0, 4.0), mc_sweeps=7, settling="sequential")
+    save_state(path, small_bed, cycle=12, seed=2**63 + 5, amplitude=0.25, settings=settings)
+    packing, state = load_state(path)
+    assert packing == small_bed == br.load(path)
+    assert state == {"cycle": 12, "seed": 2**63 + 5, "amplitude": 0.25, "settings": settings}
+    with pytest.raises(ValueError, match="not a saved simulation"):
+        small_bed.save(tmp_path / "plain.npz")
+        load_state(tmp_path / "plain.npz")
+
+
+def test_packing_save_extra_arrays(tmp_path, small_bed):
+    path = tmp_path / "extra.npz"
+    small_bed.save(path, extra={"note": np.arange(3)})
+    assert br.load(path) == small_bed
+    with np.load(path) as archive:
+        np.testing.assert_array_equal(archive["note"], np.arange(3))
+    with pytest.raises(ValueError, match="free string key"):
+        small_bed.save(path, extra={"radii": np.arange(3)})
+    with pytest.raises(ValueError, match=r"only be saved to \.npz"):
+        small_bed.save(tmp_path / "x.csv", extra={"note": 1})
+    with pytest.raises(ValueError, match="objects"):
+        small_bed.save(path, extra={"note": np.array([None])})
+
+
+# ---------------------------------------------------------------------------- validation
+@pytest.mark.parametrize("change", [
+    {"mc_sweeps": -1}, {"mc_step": 0.0}, {"mc_bias": 1.5}, {"roll_step": 0.5},
+    {"settling": "both"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
+])
+def test_bad_settings_are_refused(change):
+    with pytest.raises(ValueError):
+        ShakeSettings(**change)
+
+
+def test_bad_calls_are_refused(small_bed):
+    with pytest.raises(ValueError, match="amplitude"):
+        shake(small_bed, -0.1, 1, seed=1)
+    with pytest.raises(ValueError, match="seed"):
+        shake(small_bed, 0.1, 1, seed=-1)
+    with pytest.raises(ValueError, match="cycles"):
+        shake(small_bed, 0.1, 1.5, seed=1)
+    with pytest.raises(ValueError, match="periodic"):
+        shake(br.Packing(small_bed.centres, small_bed.radii, floor=0.0), 0.1, 1, seed=1)
+    overlapping = br.Packing([[1, 1, 1], [1, 1, 1.5]], 0.5, box=(4, 4), floor=0.0)
+    with pytest.raises(ValueError, match="overlaps"):
+        shake(overlapping, 0.1, 1, seed=1)
+    with pytest.raises(ValueError, match="diameters"):
+        deposit(10, 1, SMALL, diameters=np.ones(3))

@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges.shaking.calibration import calibration_table, settings_for_phi
+from bridges.shaking.order import bond_order
+
+TABLE = """# test table
+amplitude,mc_sweeps,mc_step,mc_bias,phi
+0.1,20,0.1,0.3,0.57
+0.01,20,0.1,0.3,0.59
+0.01,100,0.05,0.6,0.60
+0.001,100,0.05,0.6,0.62
+"""
+
+
+@pytest.fixture
+def table_path(tmp_path):
+    path = tmp_path / "table.csv"
+    path.write_text(TABLE)
+    return path
+
+
+def test_interpolates_log_amplitude_within_a_branch(table_path):
+    amplitude, settings = settings_for_phi(0.58, path=table_path)
+    assert amplitude == pytest.approx(np.sqrt(0.1 * 0.01))
+    assert (settings.mc_sweeps, settings.mc_step, settings.mc_bias) == (20, 0.1, 0.3)
+    amplitude, settings = settings_for_phi(0.61, br.ShakeSettings(box=(5, 5)), path=table_path)
+    assert amplitude == pytest.approx(np.sqrt(0.01 * 0.001))
+    assert settings.mc_sweeps == 100 and settings.box == (5.0, 5.0)
+    assert br.amplitude_for_phi(0.59, path=table_path) == pytest.approx(0.01)
+
+
+def test_phi_outside_the_table_is_refused(table_path):
+    with pytest.raises(ValueError, match="outside the calibrated range"):
+        settings_for_phi(0.65, path=table_path)
+    with pytest.raises(ValueError, match="outside"):
+        settings_for_phi(0.595, path=table_path)  # between branches: no branch brackets it
+
+
+def test_stored_table_was_made_by_the_script_and_phi_falls_with_amplitude():
+    table = calibration_table()
+    header = "\n".join(table["header"])
+    assert "python scripts/calibrate.py" in header and "scale: n=" in header
+    default = (table["mc_sweeps"] == table["mc_sweeps"][0]) & (
+        table["mc_step"] == table["mc_step"][0])
+    order = np.argsort(table["amplitude"][default])
+    phis = table["phi"][default][order]
+    assert np.all(np.diff(phis) < 0), "steady-state phi must fall as the amplitude grows"
+    assert np.all((table["phi"] > 0.5) & (table["phi"] < 0.7))
+
+
+def test_bond_order_of_fcc_and_of_a_shaken_bed():
+    cells = 6
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    grid = np.stack(np.meshgrid(*[np.arange(cells)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    a = np.sqrt(2.0)  # nearest neighbours at distance 1
+    centres = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3) + [0, 0, 0.5]
+    fcc = br.Packing(centres, 0.5, box=(cells * a, cells * a), floor=0.0)
+    order = bond_order(fcc, margin=1)
+    assert order.q_local == pytest.approx(0.5745, abs=1e-3)
+    assert order.q_global == pytest.approx(0.5745, abs=1e-3)
+    assert order.solid_fraction == 1.0
+    bed = br.simulate(n=450, amplitude=0.1, cycles=3, seed=1,
+                      settings=br.ShakeSettings(box=(6.0, 6.0)))
+    disordered = bond_order(bed, margin=2)
+    assert disordered.q_global < 0.15 and disordered.solid_fraction < 0.2
+    with pytest.raises(ValueError, match="ell"):
+        bond_order(bed, ell=0)
