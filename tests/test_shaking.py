@@ -224,3 +224,24 @@ def test_bad_calls_are_refused(small_bed):
         shake(overlapping, 0.1, 1, seed=1)
     with pytest.raises(ValueError, match="diameters"):
         deposit(10, 1, SMALL, diameters=np.ones(3))
+
+
+# ---------------------------------------------------------------------------- regression
+def test_seeded_run_regression(num_regression, medium_bed):
+    packing = shake(medium_bed, 0.1, 3, seed=21, settings=MEDIUM)
+    mobile = ~packing.fixed
+    num_regression.check(
+        {"phi": packing.packing_fraction(margin=2),
+         "mean_height": packing.centres[mobile, 2].mean(),
+         "mutual_members": int(mutual_pair_members(packing)[mobile].sum()),
+         "base_grains": int(packing.fixed.sum())},
+        default_tolerance={"rtol": 1e-9, "atol": 1e-12})
+
+
+@pytest.mark.slow
+def test_paper_size_cycles_are_stable():
+    start = deposit(1630, 3)
+    _check_state(start)
+    packing = shake(start, 0.03, 5, seed=3)
+    _check_state(packing)
+    assert start.packing_fraction() < packing.packing_fraction() < 0.64

@@ -55,7 +55,7 @@ def test_bond_order_of_fcc_and_of_a_shaken_bed():
     basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
     grid = np.stack(np.meshgrid(*[np.arange(cells)] * 3, indexing="ij"), -1).reshape(-1, 3)
     a = np.sqrt(2.0)  # nearest neighbours at distance 1
-    centres = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3) + [0, 0, 0.5]
+    centres = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3) + np.array([0, 0, 0.5])
     fcc = br.Packing(centres, 0.5, box=(cells * a, cells * a), floor=0.0)
     order = bond_order(fcc, margin=1)
     assert order.q_local == pytest.approx(0.5745, abs=1e-3)

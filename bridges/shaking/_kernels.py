@@ -353,7 +353,8 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
         # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
         drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
         oz -= drop
-    new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), z + oz
+    # A landing on the floor rounds to either side of it: land exactly on it.
+    new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), max(z + oz, ri)
     if new_x == x and new_y == y and new_z == z:  # blocked, or a step below rounding
         return VISIT_STUCK
     pos[i, 0], pos[i, 1], pos[i, 2] = new_x, new_y, new_z

@@ -127,7 +127,7 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
                           x[2] + offset[2], ri)
         offset[2] -= drop
     moved = np.array([_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly),
-                      x[2] + offset[2]])
+                      max(x[2] + offset[2], ri)])
     if np.array_equal(moved, x):
         return k.VISIT_STUCK
     pos[i] = moved

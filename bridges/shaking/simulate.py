@@ -16,9 +16,11 @@ One cycle (all micro-parameters are a reconstruction, hence :class:`ShakeSetting
    supports. In ``"collective"`` settling (default) every unstable grain takes one step per
    sweep, in random order, so that grains come to rest together and can hold one another
    (mutual stabilisation, bridges). In ``"sequential"`` settling unstable grains settle one
-   at a time, lowest first, each to rest before the next moves: the control that makes
-   (almost) no bridges. Settling ends when no grain moved in a sweep, so at the end of every
-   cycle every mobile grain is stable.
+   at a time, lowest first, each to rest before the next moves, and grains still waiting for
+   their turn are absent meanwhile (one that overlaps a settled grain when its turn comes is
+   first lifted vertically clear of it): a deposition one grain at a time, the control that
+   makes (almost) no bridges. Settling ends when no grain is left to move, so at the end of
+   every cycle every mobile grain is stable.
 
 Lengths are in grain diameters (mean diameter 1 for polydisperse runs), the floor is at
 ``z = 0`` and the box is periodic in x and y.
@@ -188,11 +190,10 @@ def _check_packing(packing: Packing) -> None:
         raise ValueError("shaking needs a laterally periodic packing (box) with its floor at 0")
     if not (~packing.fixed).any():
         raise ValueError("the packing has no mobile grain")
-    if np.any(packing.centres[:, 2] - packing.radii < 0):
-        raise ValueError("a grain reaches below the floor")
     deepest = packing.overlaps().max_depth
     if deepest > 1e-9:
-        raise ValueError(f"the packing has overlaps (deepest {deepest:.3g})")
+        raise ValueError(f"the packing has overlaps or grains below the floor (deepest "
+                         f"{deepest:.3g})")
 
 
 def _check_amplitude(amplitude) -> float:
