@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -32,18 +33,20 @@ else:
 AMPLITUDE = 0.03
 SIZES = (500, 1630, 5000, 15000, 50000)
 PAPER_N = 1630
+COMPACTION = {"mc_sweeps": 400, "mc_step": 0.02, "mc_bias": 0.5}
 
 
-def timed_cycles(n: int, warm: int, timed: int) -> dict:
+def timed_cycles(n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
+                 mc: dict | None = None) -> dict:
     side = 10.0 * np.sqrt(n / PAPER_N)
-    settings = ShakeSettings(box=(side, side))
-    start = shake(deposit(n, 1, settings), AMPLITUDE, warm, seed=2, settings=settings)
+    settings = replace(ShakeSettings(box=(side, side)), **(mc or {}))
+    start = shake(deposit(n, 1, settings), amplitude, warm, seed=2, settings=settings)
     engine = _Engine(start, settings)
     seconds, visits, sweeps = 0.0, 0.0, 0.0
     for cycle in range(timed):
         state = _kernel_state(3, 0, cycle)
         begin = time.perf_counter()
-        engine.cycle(AMPLITUDE, state)
+        engine.cycle(amplitude, state)
         seconds += time.perf_counter() - begin
         visits += engine.stats[kernels.STAT_VISITS]
         sweeps += engine.stats[kernels.STAT_SWEEPS]
@@ -95,11 +98,17 @@ def main() -> None:
     print(f"NumPy reference vs numba kernel, same cycle, N = 40 (+ base), box 4 x 4: "
           f"{python_s * 1e3:.0f} ms vs {kernel_s * 1e3:.3f} ms ({python_s / kernel_s:.0f}x)")
     paper = next(row for row in rows if row["n"] == PAPER_N)
+    dense = timed_cycles(PAPER_N, warm=10, timed=10, amplitude=0.02, mc=COMPACTION)
+    print(f"N = 1630, calibration's compaction branch (A = 0.02, {COMPACTION}): "
+          f"{dense['ms']:.1f} ms/cycle, {1e3 / dense['ms']:.1f} cycles/s")
+    # phi = 0.58 and 0.59 come from the default MC phase, 0.60 and 0.62 from the compaction
+    # branch (bridges/data/shaking_calibration.csv).
+    per_cycle_ms = 2 * paper["ms"] + 2 * dense["ms"]
     for label, cycles in (("100 runs x 1e5 cycles", 100 * 10**5),
                           ("100 runs x 2000 cycles", 100 * 2000)):
-        hours = 4 * cycles * paper["ms"] / 3.6e6
-        print(f"paper-scale ensemble at N = 1630, 4 amplitudes, {label} each: "
-              f"{hours:.1f} core-hours ({hours / 24:.1f} core-days)")
+        hours = cycles * per_cycle_ms / 3.6e6
+        print(f"paper-scale ensemble at N = 1630, 4 amplitudes (2 default, 2 compaction), "
+              f"{label} each: {hours:.0f} core-hours ({hours / 24:.1f} core-days)")
 
 
 if __name__ == "__main__":

@@ -145,13 +145,13 @@ def unwrap_cell(a, n):
 
 
 @njit(cache=True)
-def gather(x, y, z, w, nx, ny, nz, hx, hy, hz, members, count, out):
-    """Grains in the cells overlapping the cube of half-width w about (x, y, z)."""
+def gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, out):
+    """Grains in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi]."""
     ix0, ix1 = periodic_range(x, w, hx, nx)
     iy0, iy1 = periodic_range(y, w, hy, ny)
     # Grains above the grid sit in its top layer of cells.
-    iz0 = min(max(int(np.floor((z - w) / hz)), 0), nz - 1)
-    iz1 = min(max(int(np.floor((z + w) / hz)), 0), nz - 1)
+    iz0 = min(max(int(np.floor(z_lo / hz)), 0), nz - 1)
+    iz1 = min(max(int(np.floor(z_hi / hz)), 0), nz - 1)
     k = 0
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
@@ -285,17 +285,17 @@ def first_hit(rel, reach, m, ox, oy, oz, ux, uy, uz, smax, z, r):
 
 # --------------------------------------------------------------------------- one grain move
 @njit(cache=True)
-def neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, travel,
+def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_hi,
                nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, normals):
     """Grains that grain i at (x, y, z) could hit within ``travel``, and its contacts.
 
-    Grains flagged ``absent`` are ignored. Fills rel/reach (m candidates: vector to them,
-    sum of radii) and contact/normals (k contacts: index, unit normal from them to i);
-    returns (m, k).
+    Looks in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi], which the
+    caller makes wide enough; grains flagged ``absent`` are ignored. Fills rel/reach (m
+    candidates: vector to them, sum of radii) and contact/normals (k contacts: index, unit
+    normal from them to i); returns (m, k).
     """
     ri = radii[i]
-    m_all = gather(x, y, z, ri + rmax + 2.0 * eps * rmax + travel,
-                   nx, ny, nz, hx, hy, hz, members, count, buf)
+    m_all = gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, buf)
     m = 0
     k = 0
     for s in range(m_all):
@@ -335,13 +335,16 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
     if z - ri <= eps * 2.0 * ri:
         return VISIT_STABLE
     # A rolling grain moves at most 2 roll_step (step and drop): look that far first.
-    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, 2.0 * roll_step,
-                      nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
-                      normals)
+    touch = ri + rmax + 2.0 * eps * rmax
+    w = touch + 2.0 * roll_step
+    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, 2.0 * roll_step, w, z - w,
+                      z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                      contact, normals)
     if k == 0:
-        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, rmax, eps, fall_step,
-                          nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
-                          normals)
+        # Free fall, straight down: only grains below can be in the way.
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
+                          z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members, count,
+                          buf, rel, reach, contact, normals)
     if cone_residual(normals, k, g):
         return VISIT_STABLE
     norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
@@ -383,7 +386,8 @@ def lift(i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, c
     ri = radii[i]
     while True:
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
-        m_all = gather(x, y, z, ri + rmax, nx, ny, nz, hx, hy, hz, members, count, buf)
+        w = ri + rmax
+        m_all = gather(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz, members, count, buf)
         z_free = z
         for s in range(m_all):
             j = buf[s]
