@@ -11,6 +11,7 @@ import bridges as br
 from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
 from bridges.shaking import _kernels as kernels
 from bridges.shaking import _reference as reference
+from bridges.shaking.simulate import _Engine
 
 SMALL = ShakeSettings(box=(4.0, 4.0))
 MEDIUM = ShakeSettings(box=(5.0, 5.0))
@@ -59,16 +60,26 @@ def test_cone_residual_matches_nnls(k, seed):
         assert held or residual > 1e-9
 
 
+@pytest.fixture(scope="module")
+def small_polydisperse_bed():
+    return deposit(40, 5, SMALL, diameters=lambda rng, n: rng.uniform(0.7, 1.3, n))
+
+
 @pytest.mark.parametrize("sequential", [False, True])
 @pytest.mark.parametrize("amplitude", [0.0, 0.1])
-def test_cycle_matches_reference(small_bed, sequential, amplitude):
-    pos = np.ascontiguousarray(small_bed.centres).copy()
+@pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
+def test_cycle_matches_reference(request, bed, sequential, amplitude):
+    bed = request.getfixturevalue(bed)
+    pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
-    radii = np.ascontiguousarray(small_bed.radii)
-    mobile = ~small_bed.fixed
+    radii = np.ascontiguousarray(bed.radii)
+    mobile = ~bed.fixed
     stats = np.zeros(kernels.N_STATS)
     args = (4.0, 4.0, amplitude, 5, 0.1, 0.3, 0.3, 0.05, 1e-3, sequential, 1000)
-    kernels.shake_cycle(pos, radii, mobile, *args, 16, np.array([77], dtype=np.uint64), stats)
+    capacity = _Engine(bed, SMALL).capacity
+    kernels.shake_cycle(pos, radii, mobile, *args, capacity, np.array([77], dtype=np.uint64),
+                        stats)
+    assert stats[kernels.STAT_OVERFLOW] == 0
     counts = reference.shake_cycle(expected, radii, mobile, *args, reference.SplitMix64(77))
     assert counts == {"mc_accepted": stats[kernels.STAT_MC_ACCEPTED],
                       "sweeps": stats[kernels.STAT_SWEEPS],
