@@ -45,6 +45,8 @@ ROWS = {
         (0.1, 20, 0.1, 0.3),
         (0.03, 20, 0.1, 0.3),
         (0.01, 20, 0.1, 0.3),
+        (0.15, 400, 0.02, 0.5),
+        (0.1, 400, 0.02, 0.5),
         (0.06, 400, 0.02, 0.5),
         (0.04, 400, 0.02, 0.5),
         (0.03, 400, 0.02, 0.5),
@@ -55,6 +57,27 @@ ROWS = {
 }
 COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "phi", "phi_sem", "phi_early",
            "phi_late", "q6_global", "q6_local", "solid_fraction", "mutual_fraction", "samples"]
+
+
+def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None:
+    """(Re)write the table atomically with the rows done so far."""
+    settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
+                              if k not in ("mc_sweeps", "mc_step", "mc_bias"))
+    lines = [
+        "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction",
+        f"# produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
+        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows}",
+        f"# scale: n={args.n} mobile grains, {args.cycles} cycles per row (first {args.burn} "
+        f"discarded), sampled every {args.every}; rows chained in order from one deposit; "
+        f"{len(table)} of {rows_total} rows done",
+        f"# other settings: {settings_text}",
+        "# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
+        "mobile grains in mutually stabilising pairs (contact tol 1e-3, lowest centroid)",
+        ",".join(COLUMNS),
+    ]
+    lines += [",".join(f"{value:.6g}" for value in record) for record in table]
+    with atomic_write(args.output, "w") as handle:
+        handle.write("\n".join(lines) + "\n")
 
 
 def main(argv=None) -> int:
@@ -99,26 +122,11 @@ def main(argv=None) -> int:
                   np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),
                   np.mean([o.solid_fraction for o in orders]), np.mean(mutual), len(phis)]
         table.append(record)
+        write_table(args, base, table, len(ROWS[args.rows]))
         print("  ".join(f"{name}={value:.4g}" for name, value in zip(COLUMNS, record,
                                                                           strict=True)),
               flush=True)
 
-    settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
-                              if k not in ("mc_sweeps", "mc_step", "mc_bias"))
-    lines = [
-        "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction",
-        f"# produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
-        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows}",
-        f"# scale: n={args.n} mobile grains, {args.cycles} cycles per row (first {args.burn} "
-        f"discarded), sampled every {args.every}; rows chained in order from one deposit",
-        f"# other settings: {settings_text}",
-        "# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
-        "mobile grains in mutually stabilising pairs (contact tol 1e-3, lowest centroid)",
-        ",".join(COLUMNS),
-    ]
-    lines += [",".join(f"{value:.6g}" for value in record) for record in table]
-    with atomic_write(args.output, "w") as handle:
-        handle.write("\n".join(lines) + "\n")
     print(f"wrote {args.output}")
     return 0
 

@@ -347,8 +347,19 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
                           buf, rel, reach, contact, normals)
     if cone_residual(normals, k, g):
         return VISIT_STABLE
-    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-    ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
+    ux, uy, uz = -g[0], -g[1], -g[2]
+    # The projection never points into a contact, but its rounding can (by ~1e-12 for a
+    # grain pinched between two nearly opposite contacts): take such components out.
+    for s in range(k):
+        un = ux * normals[s, 0] + uy * normals[s, 1] + uz * normals[s, 2]
+        if un < 0.0:
+            ux -= un * normals[s, 0]
+            uy -= un * normals[s, 1]
+            uz -= un * normals[s, 2]
+    norm = np.sqrt(ux * ux + uy * uy + uz * uz)
+    if norm < DET_TOL or uz >= 0.0:
+        return VISIT_STUCK
+    ux, uy, uz = ux / norm, uy / norm, uz / norm
     step = fall_step if k == 0 else roll_step
     t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
     ox, oy, oz = t * ux, t * uy, t * uz

@@ -119,7 +119,15 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
     g, stable = cone_residual(normals)
     if stable:
         return k.VISIT_STABLE
-    u = -g / np.sqrt(g @ g)
+    u = -g
+    for normal in normals:
+        un = u[0] * normal[0] + u[1] * normal[1] + u[2] * normal[2]
+        if un < 0.0:
+            u = u - un * normal
+    norm = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    if norm < k.DET_TOL or u[2] >= 0.0:
+        return k.VISIT_STUCK
+    u = u / norm
     step = roll_step if touching.any() else fall_step
     offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
     if touching.any():
