@@ -1,5 +1,7 @@
 """The shaking simulation: kernels against their reference, stability, determinism, control."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -256,3 +258,15 @@ def test_paper_size_cycles_are_stable():
     packing = shake(start, 0.03, 5, seed=3)
     _check_state(packing)
     assert start.packing_fraction() < packing.packing_fraction() < 0.64
+
+
+def test_state_that_once_stalled_settles():
+    # A state (and the cycle's random state) on which settling once looped for ever: a grain
+    # pinched between two nearly opposite contacts made zero-length moves.
+    path = Path(__file__).with_name("test_shaking") / "stalled_state.npz"
+    packing = br.load(path)
+    with np.load(path) as archive:
+        state = archive["kernel_state"].copy()
+    engine = _Engine(packing, ShakeSettings(max_settle_sweeps=2000))
+    engine.cycle(0.3, state)
+    _check_state(engine.packing())
