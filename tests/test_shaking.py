@@ -71,13 +71,22 @@ def small_polydisperse_bed():
 @pytest.mark.parametrize("amplitude", [0.0, 0.1])
 @pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
 def test_cycle_matches_reference(request, bed, sequential, amplitude):
-    bed = request.getfixturevalue(bed)
+    _check_cycle_against_reference(request.getfixturevalue(bed), sequential, amplitude,
+                                   mc=(5, 0.1, 0.3))
+
+
+def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
+    # Many small MC moves: the kernel tests overlaps on Verlet rows and rebuilds them.
+    _check_cycle_against_reference(small_bed, False, 0.05, mc=(60, 0.03, 0.5))
+
+
+def _check_cycle_against_reference(bed, sequential, amplitude, mc):
     pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
     stats = np.zeros(kernels.N_STATS)
-    args = (4.0, 4.0, amplitude, 5, 0.1, 0.3, 0.3, 0.05, 1e-3, sequential, 1000)
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000)
     capacity = _Engine(bed, SMALL).capacity
     kernels.shake_cycle(pos, radii, mobile, *args, capacity, np.array([77], dtype=np.uint64),
                         stats)

@@ -32,6 +32,9 @@ DET_TOL = 1e-12
 # step of 0.05 d into such a contact would overlap it by < 1e-10 d.
 APPROACH_TOL = 1e-9
 MAX_CONTACTS = 32
+# Verlet skin of the MC phase beyond the longest trial move, in largest diameters: a wider
+# one means fewer rebuilds but longer rows.
+MC_SKIN = 0.25
 
 # Layout of the stats array filled by shake_cycle (STUCK: unstable grains that could not
 # move at their last visit; LEFT: grains still to settle when max_sweeps ran out).
@@ -188,6 +191,52 @@ def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, 
                     rsum = ri + radii[j]
                     if cx * cx + cy * cy + cz * cz < rsum * rsum:
                         return False
+    return True
+
+
+@njit(cache=True)
+def build_rows(pos, radii, mobile, lx, ly, rmax, skin, nx, ny, nz, hx, hy, hz, members, count,
+               buf, rows, row_count, anchor):
+    """Verlet rows: grains within r_i + r_j + skin of each mobile grain; False on overflow.
+
+    ``anchor`` keeps the positions the rows were built at.
+    """
+    for i in range(len(radii)):
+        row_count[i] = 0
+        anchor[i, 0], anchor[i, 1], anchor[i, 2] = pos[i, 0], pos[i, 1], pos[i, 2]
+        if not mobile[i]:
+            continue
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        w = radii[i] + rmax + skin
+        m_all = gather(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz, members, count, buf)
+        for s in range(m_all):
+            j = buf[s]
+            if j == i:
+                continue
+            cx = periodic(pos[j, 0] - x, lx)
+            cy = periodic(pos[j, 1] - y, ly)
+            cz = pos[j, 2] - z
+            reach_j = radii[i] + radii[j] + skin
+            if cx * cx + cy * cy + cz * cz < reach_j * reach_j:
+                if row_count[i] == rows.shape[1]:
+                    return False
+                rows[i, row_count[i]] = j
+                row_count[i] += 1
+    return True
+
+
+@njit(cache=True)
+def is_free_in_row(i, x, y, z, pos, radii, lx, ly, row, k):
+    """Whether grain i placed at (x, y, z) overlaps none of the grains row[:k]."""
+    ri = radii[i]
+    for s in range(k):
+        j = row[s]
+        cx = periodic(pos[j, 0] - x, lx)
+        cy = periodic(pos[j, 1] - y, ly)
+        cz = pos[j, 2] - z
+        rsum = ri + radii[j]
+        if cx * cx + cy * cy + cz * cz < rsum * rsum:
+            return False
     return True
 
 
@@ -455,7 +504,20 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int64)
     order = np.empty(n_mobile, np.int64)
 
-    # Random MC phase.
+    # Random MC phase, overlaps tested against Verlet rows: a grain whose trial position
+    # overlaps j has j in its row as long as no grain has moved `limit` from where the rows
+    # were built (a trial move is at most `trial_length` long).
+    trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
+    skin = trial_length + MC_SKIN * 2.0 * rmax
+    limit = 0.5 * (skin - trial_length)
+    rmin = radii.min()
+    width = int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
+    rows = np.empty((n if mc_sweeps > 0 else 0, width), np.int64)
+    row_count = np.zeros(n, np.int64)
+    anchor = np.empty((n, 3))
+    farthest = limit + 1.0  # build before the first trial
+    use_rows = mc_sweeps > 0
+    since_build = n_mobile * 2
     accepted = 0
     for _ in range(mc_sweeps):
         m = 0
@@ -474,14 +536,36 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 continue
             tx = wrap(tx, lx)
             ty = wrap(ty, ly)
-            if is_free(i, tx, ty, tz, pos, radii, lx, ly, ri + rmax,
-                       nx, ny, nz, hx, hy, hz, members, count):
+            if use_rows and farthest > limit:
+                if since_build < 2 * n_mobile:
+                    # Rows gone stale within two sweeps (large, mostly accepted moves): the
+                    # cell test is cheaper than rebuilding them.
+                    use_rows = False
+                else:
+                    if not build_rows(pos, radii, mobile, lx, ly, rmax, skin, nx, ny, nz, hx,
+                                      hy, hz, members, count, buf, rows, row_count, anchor):
+                        stats[STAT_OVERFLOW] = 1.0
+                        return
+                    farthest = 0.0
+                    since_build = 0
+            since_build += 1
+            if use_rows:
+                free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, rows[i],
+                                      row_count[i])
+            else:
+                free = is_free(i, tx, ty, tz, pos, radii, lx, ly, ri + rmax,
+                               nx, ny, nz, hx, hy, hz, members, count)
+            if free:
                 accepted += 1
                 pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
                 if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count,
                                     cell_of, slot_of):
                     stats[STAT_OVERFLOW] = 1.0
                     return
+                dx = periodic(tx - anchor[i, 0], lx)
+                dy = periodic(ty - anchor[i, 1], ly)
+                dz = tz - anchor[i, 2]
+                farthest = max(farthest, np.sqrt(dx * dx + dy * dy + dz * dz))
     stats[STAT_MC_ACCEPTED] = accepted
 
     # Drop-and-roll settling.
