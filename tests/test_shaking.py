@@ -269,13 +269,19 @@ def test_paper_size_cycles_are_stable():
     assert start.packing_fraction() < packing.packing_fraction() < 0.64
 
 
-def test_state_that_once_stalled_settles():
-    # A state (and the cycle's random state) on which settling once looped for ever: a grain
-    # pinched between two nearly opposite contacts made zero-length moves.
-    path = Path(__file__).with_name("test_shaking") / "stalled_state.npz"
+@pytest.mark.parametrize("name", ["stalled_state", "stuck_state"])
+def test_states_that_once_failed_settle(name):
+    # States (with the cycle's random state) on which settling once failed: a grain pinched
+    # between two nearly opposite contacts made zero-length moves for ever (stalled), or
+    # was blocked by the rounding of its direction into one of them (stuck).
+    path = Path(__file__).with_name("test_shaking") / f"{name}.npz"
     packing = br.load(path)
     with np.load(path) as archive:
         state = archive["kernel_state"].copy()
-    engine = _Engine(packing, ShakeSettings(max_settle_sweeps=2000))
-    engine.cycle(0.3, state)
+        amplitude = float(archive["amplitude"]) if "amplitude" in archive else 0.3
+        sweeps, step, bias = archive["mc"] if "mc" in archive else (20, 0.1, 0.3)
+    settings = ShakeSettings(max_settle_sweeps=2000, mc_sweeps=int(sweeps),
+                             mc_step=float(step), mc_bias=float(bias))
+    engine = _Engine(packing, settings)
+    engine.cycle(amplitude, state)
     _check_state(engine.packing())

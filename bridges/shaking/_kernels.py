@@ -26,11 +26,14 @@ _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 LAMBDA_TOL = 1e-12
 # Determinants of contact-normal triplets below this are coplanar: no unique multipliers.
 DET_TOL = 1e-12
-# A contact whose normal velocity is below this is moving tangentially or apart: rounding
-# must not let it block a move. The multipliers of a grain pinched between two nearly
-# opposite contacts reach ~100, and the rounding of its direction then ~1e-12; a tangential
-# step of 0.05 d into such a contact would overlap it by < 1e-10 d.
-APPROACH_TOL = 1e-9
+# A grain approaching another at a rate b (per unit of a straight move) below this is
+# moving tangentially or apart: rounding must not let it block a move. Along the straight
+# step the two then overlap by at most b^2 / (2 (r_i + r_j)) ~ 1e-12 d. The rounding of a
+# descent direction reaches ~1e-9 for a grain pinched between two nearly opposite contacts.
+APPROACH_TOL = 1e-6
+# A grain whose descent direction (the residual of z-hat on the cone of its normals) is this
+# short is held up to rounding, as the nnls test of the same cone would say.
+RESIDUAL_TOL = 1e-9
 MAX_CONTACTS = 32
 # Verlet skin of the MC phase beyond the longest trial move, in largest diameters: a wider
 # one means fewer rebuilds but longer rows.
@@ -396,19 +399,10 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
                           buf, rel, reach, contact, normals)
     if cone_residual(normals, k, g):
         return VISIT_STABLE
-    ux, uy, uz = -g[0], -g[1], -g[2]
-    # The projection never points into a contact, but its rounding can (by ~1e-12 for a
-    # grain pinched between two nearly opposite contacts): take such components out.
-    for s in range(k):
-        un = ux * normals[s, 0] + uy * normals[s, 1] + uz * normals[s, 2]
-        if un < 0.0:
-            ux -= un * normals[s, 0]
-            uy -= un * normals[s, 1]
-            uz -= un * normals[s, 2]
-    norm = np.sqrt(ux * ux + uy * uy + uz * uz)
-    if norm < DET_TOL or uz >= 0.0:
-        return VISIT_STUCK
-    ux, uy, uz = ux / norm, uy / norm, uz / norm
+    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    if norm <= RESIDUAL_TOL:
+        return VISIT_STABLE
+    ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
     step = fall_step if k == 0 else roll_step
     t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
     ox, oy, oz = t * ux, t * uy, t * uz

@@ -16,7 +16,7 @@ from bridges.shaking import _kernels as k
 _MASK = (1 << 64) - 1
 # nnls residuals of stable grains are rounding noise; an unstable grain's is far larger
 # except in marginal configurations, which the two implementations may then decide apart.
-_RESIDUAL_TOL = 1e-10
+_RESIDUAL_TOL = k.RESIDUAL_TOL
 
 
 class SplitMix64:
@@ -86,7 +86,7 @@ def cone_residual(normals: np.ndarray) -> tuple[np.ndarray, bool]:
         return z_hat, False
     weights, _ = nnls(normals.T, z_hat)
     g = z_hat - normals.T @ weights
-    return g, bool(np.linalg.norm(g) < _RESIDUAL_TOL)
+    return g, bool(np.linalg.norm(g) <= _RESIDUAL_TOL)
 
 
 def lift(i, pos, radii, absent, lx, ly) -> None:
@@ -119,15 +119,7 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
     g, stable = cone_residual(normals)
     if stable:
         return k.VISIT_STABLE
-    u = -g
-    for normal in normals:
-        un = u[0] * normal[0] + u[1] * normal[1] + u[2] * normal[2]
-        if un < 0.0:
-            u = u - un * normal
-    norm = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-    if norm < k.DET_TOL or u[2] >= 0.0:
-        return k.VISIT_STUCK
-    u = u / norm
+    u = -g / np.sqrt(g @ g)
     step = roll_step if touching.any() else fall_step
     offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
     if touching.any():
