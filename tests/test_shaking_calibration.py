@@ -42,12 +42,15 @@ def test_stored_table_was_made_by_the_script_and_phi_falls_with_amplitude():
     table = calibration_table()
     header = "\n".join(table["header"])
     assert "python scripts/calibrate.py" in header and "scale: n=" in header
-    default = (table["mc_sweeps"] == table["mc_sweeps"][0]) & (
-        table["mc_step"] == table["mc_step"][0])
-    order = np.argsort(table["amplitude"][default])
-    phis = table["phi"][default][order]
-    assert np.all(np.diff(phis) < 0), "steady-state phi must fall as the amplitude grows"
+    keys = np.column_stack([table["mc_sweeps"], table["mc_step"], table["mc_bias"]])
+    for key in np.unique(keys, axis=0):  # each MC setting is one branch of the table
+        branch = np.all(keys == key, axis=1)
+        phis = table["phi"][branch][np.argsort(table["amplitude"][branch])]
+        assert len(phis) >= 2
+        assert np.all(np.diff(phis) < 0), "steady-state phi must fall as the amplitude grows"
     assert np.all((table["phi"] > 0.5) & (table["phi"] < 0.7))
+    for phi in (0.58, 0.59, 0.60, 0.62):  # the paper's packing fractions are reachable
+        settings_for_phi(phi)
 
 
 def test_bond_order_of_fcc_and_of_a_shaken_bed():
