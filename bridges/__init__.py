@@ -13,6 +13,8 @@ from bridges.contacts import contacts, contacts_with_distances, pair_distances, 
 from bridges.descriptors import DescriptorOptions
 from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.packing import Overlaps, Packing, load
+from bridges.shaking import ShakeSettings, shake, simulate
+from bridges.shaking.calibration import amplitude_for_phi, settings_for_phi
 from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
 from bridges.table import BridgeTable, read_table
 
@@ -31,8 +33,10 @@ __all__ = [
     "Overlaps",
     "Packing",
     "Scene",
+    "ShakeSettings",
     "Supports",
     "__version__",
+    "amplitude_for_phi",
     "bridge_agreement",
     "contacts",
     "contacts_with_distances",
@@ -50,6 +54,9 @@ __all__ = [
     "save_figure",
     "segment",
     "segment_grains",
+    "settings_for_phi",
+    "shake",
+    "simulate",
     "stats",
     "support_details",
     "supports",

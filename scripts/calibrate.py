@@ -1,0 +1,136 @@
+"""Calibrate the shaking amplitude against the steady-state packing fraction.
+
+    python scripts/calibrate.py [--n 1630] [--cycles 600] [--burn 300] [--every 20]
+        [--seed 1] [--rows default] [-o bridges/data/shaking_calibration.csv]
+
+For each row (amplitude and MC phase settings) the run shakes for ``--cycles`` cycles,
+discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing fraction
+(margin 3 d), Steinhardt q6 (global, local, solid-like fraction) and, on the last three
+samples, the fraction of mobile grains in bridges (``bridges.find_bridges`` at the settling's
+contact tolerance; the stored table was made with the independent test reference in
+tests/shaking_reference.py, which agrees with it grain for grain). Rows run in the
+order given, each from the previous row's final state (the first from a fresh deposit), so
+high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
+which the columns phi_early/phi_late (first and second half of the samples) check.
+
+The amplitude is calibrated against phi only: never against bridge statistics.
+The table is written atomically with its scale and settings in '#' header lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+import bridges as br
+from bridges._io import atomic_write
+from bridges.shaking import ShakeSettings, deposit, shake_iter
+from bridges.shaking.order import bond_order
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (amplitude, mc_sweeps, mc_step, mc_bias): the default MC phase saturates near phi = 0.595
+# below A = 0.01; a second branch with a stronger MC phase (400 sweeps of small moves) lets
+# the dilated bed rearrange further and reaches the paper's phi = 0.60-0.62 (algorithms.md
+# §1.3 allows stronger MC compaction at low amplitude). Found by short trial runs, judged
+# on phi only.
+ROWS = {
+    "default": [
+        (0.3, 20, 0.1, 0.3),
+        (0.1, 20, 0.1, 0.3),
+        (0.03, 20, 0.1, 0.3),
+        (0.01, 20, 0.1, 0.3),
+        (0.15, 400, 0.02, 0.5),
+        (0.1, 400, 0.02, 0.5),
+        (0.06, 400, 0.02, 0.5),
+        (0.04, 400, 0.02, 0.5),
+        (0.03, 400, 0.02, 0.5),
+        (0.02, 400, 0.02, 0.5),
+        (0.012, 400, 0.02, 0.5),
+    ],
+    "smoke": [(0.3, 20, 0.1, 0.3), (0.03, 20, 0.1, 0.3)],
+}
+COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "phi", "phi_sem", "phi_early",
+           "phi_late", "q6_global", "q6_local", "solid_fraction", "mutual_fraction", "samples"]
+
+
+def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None:
+    """(Re)write the table atomically with the rows done so far."""
+    settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
+                              if k not in ("mc_sweeps", "mc_step", "mc_bias"))
+    lines = [
+        "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction",
+        f"# produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
+        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows}",
+        f"# scale: n={args.n} mobile grains, {args.cycles} cycles per row (first {args.burn} "
+        f"discarded), sampled every {args.every}; rows chained in order from one deposit; "
+        f"{len(table)} of {rows_total} rows done",
+        f"# other settings: {settings_text}",
+        "# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
+        "mobile grains in bridges (mutually stabilising; contact tol = contact_eps, lowest "
+        "centroid)",
+        ",".join(COLUMNS),
+    ]
+    lines += [",".join(f"{value:.6g}" for value in record) for record in table]
+    with atomic_write(args.output, "w") as handle:
+        handle.write("\n".join(lines) + "\n")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1630)
+    parser.add_argument("--cycles", type=int, default=600)
+    parser.add_argument("--burn", type=int, default=300)
+    parser.add_argument("--every", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--rows", choices=sorted(ROWS), default="default")
+    parser.add_argument("-o", "--output", type=Path,
+                        default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
+    args = parser.parse_args(argv)
+    if not 0 <= args.burn < args.cycles:
+        parser.error("need 0 <= --burn < --cycles")
+
+    base = ShakeSettings()
+    packing = deposit(args.n, args.seed, base)
+    print(f"deposit: {args.n} grains", flush=True)
+    table = []
+    for row, (amplitude, sweeps, step, bias) in enumerate(ROWS[args.rows]):
+        settings = replace(base, mc_sweeps=sweeps, mc_step=step, mc_bias=bias)
+        phis, orders, mutual = [], [], []
+        seed = args.seed * 1000 + row
+        for cycle, state in shake_iter(packing, amplitude, args.cycles, seed, settings,
+                                       every=args.every):
+            packing = state
+            if cycle <= args.burn:
+                continue
+            phis.append(state.packing_fraction(margin=3))
+            orders.append(bond_order(state))
+            if cycle > args.cycles - 3 * args.every:
+                mobile = ~state.fixed
+                members = br.find_bridges(state, tol=settings.contact_eps).label >= 0
+                mutual.append(float(members[mobile].mean()))
+                print(f"  cycle {cycle}: phi {phis[-1]:.4f}, in mutual pairs {mutual[-1]:.4f}",
+                      flush=True)
+        phis = np.array(phis)
+        half = len(phis) // 2
+        record = [amplitude, sweeps, step, bias, phis.mean(),
+                  phis.std(ddof=1) / np.sqrt(len(phis)) if len(phis) > 1 else np.nan,
+                  phis[:half].mean() if half else np.nan, phis[half:].mean(),
+                  np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),
+                  np.mean([o.solid_fraction for o in orders]), np.mean(mutual), len(phis)]
+        table.append(record)
+        write_table(args, base, table, len(ROWS[args.rows]))
+        print("  ".join(f"{name}={value:.4g}" for name, value in zip(COLUMNS, record,
+                                                                          strict=True)),
+              flush=True)
+
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

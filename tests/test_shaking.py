@@ -1,0 +1,299 @@
+"""The shaking simulation: kernels against their reference, stability, determinism, control."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import nnls
+from shaking_reference import mutual_pair_members, unstable_grains
+
+import bridges as br
+from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
+from bridges.shaking import _kernels as kernels
+from bridges.shaking import _reference as reference
+from bridges.shaking.simulate import _Engine
+
+SMALL = ShakeSettings(box=(4.0, 4.0))
+MEDIUM = ShakeSettings(box=(5.0, 5.0))
+
+
+@pytest.fixture(scope="module")
+def small_bed():
+    return deposit(50, 3, SMALL)
+
+
+@pytest.fixture(scope="module")
+def medium_bed():
+    return deposit(300, 7, MEDIUM)
+
+
+# ------------------------------------------------------------------ kernels vs reference
+def test_random_stream_matches_reference():
+    state = np.array([2**64 - 5], dtype=np.uint64)
+    python = reference.SplitMix64(2**64 - 5)
+    for _ in range(100):
+        assert int(kernels.next_u64(state)) == python.next_u64()
+    assert kernels.uniform(state) == python.uniform()
+
+
+def test_random_base_matches_reference():
+    xy = kernels.random_base(4.0, 3.0, 1.0, 2000, np.array([9], dtype=np.uint64))
+    expected = reference.random_base(4.0, 3.0, 1.0, 2000, reference.SplitMix64(9))
+    np.testing.assert_array_equal(xy, expected)
+    assert len(xy) >= 6
+
+
+@given(st.integers(0, 7), st.integers(0, 2**32))
+def test_cone_residual_matches_nnls(k, seed):
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(k, 3))
+    normals[:, 2] += rng.uniform(-0.5, 1.5)  # mostly pointing up, as supports do
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    g = np.empty(3)
+    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g)
+    expected, _ = reference.cone_residual(normals)
+    np.testing.assert_allclose(g, expected, atol=1e-9)
+    if held:
+        assert np.linalg.norm(expected) < 1e-9
+    if k:
+        residual = nnls(normals.T, np.array([0.0, 0.0, 1.0]))[1]
+        assert held or residual > 1e-9
+
+
+@pytest.fixture(scope="module")
+def small_polydisperse_bed():
+    return deposit(40, 5, SMALL, diameters=lambda rng, n: rng.uniform(0.7, 1.3, n))
+
+
+@pytest.mark.parametrize("sequential", [False, True])
+@pytest.mark.parametrize("amplitude", [0.0, 0.1])
+@pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
+def test_cycle_matches_reference(request, bed, sequential, amplitude):
+    _check_cycle_against_reference(request.getfixturevalue(bed), sequential, amplitude,
+                                   mc=(5, 0.1, 0.3))
+
+
+def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
+    # Many small MC moves: the kernel tests overlaps on Verlet rows and rebuilds them.
+    _check_cycle_against_reference(small_bed, False, 0.05, mc=(60, 0.03, 0.5))
+
+
+def _check_cycle_against_reference(bed, sequential, amplitude, mc):
+    pos = np.ascontiguousarray(bed.centres).copy()
+    expected = pos.copy()
+    radii = np.ascontiguousarray(bed.radii)
+    mobile = ~bed.fixed
+    stats = np.zeros(kernels.N_STATS)
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000)
+    capacity = _Engine(bed, SMALL).capacity
+    kernels.shake_cycle(pos, radii, mobile, *args, capacity, np.array([77], dtype=np.uint64),
+                        stats)
+    assert stats[kernels.STAT_OVERFLOW] == 0
+    counts = reference.shake_cycle(expected, radii, mobile, *args, reference.SplitMix64(77))
+    assert counts == {"mc_accepted": stats[kernels.STAT_MC_ACCEPTED],
+                      "sweeps": stats[kernels.STAT_SWEEPS],
+                      "visits": stats[kernels.STAT_VISITS],
+                      "moves": stats[kernels.STAT_MOVES], "stuck": 0, "left": 0}
+    assert counts["moves"] > 20
+    np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------- guarantees
+def _check_state(packing):
+    assert packing.overlaps().max_depth <= 1e-9
+    assert len(unstable_grains(packing)) == 0
+
+
+def test_every_cycle_ends_stable_without_overlaps(medium_bed):
+    _check_state(medium_bed)
+    seen = []
+    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=MEDIUM):
+        _check_state(state)
+        seen.append(cycle)
+    assert seen == [1, 2, 3, 4]
+    assert np.array_equal(state.fixed, medium_bed.fixed)
+    np.testing.assert_array_equal(state.centres[state.fixed], medium_bed.centres[state.fixed])
+
+
+def test_sequential_settling_is_stable_too(medium_bed):
+    settings = ShakeSettings(box=(5.0, 5.0), settling="sequential")
+    _check_state(shake(medium_bed, 0.1, 2, seed=5, settings=settings))
+
+
+def test_polydisperse_grains_are_stable():
+    def diameters(rng, n):  # 300 +- 50 um beads, in units of the mean diameter
+        return np.clip(rng.normal(1.0, 50 / 300, n), 0.6, 1.4)
+
+    packing = br.simulate(n=250, amplitude=0.1, cycles=3, seed=2, settings=MEDIUM,
+                          diameters=diameters)
+    mobile = ~packing.fixed
+    assert packing.radii[mobile].std() > 0.05
+    _check_state(packing)
+
+
+def test_the_mc_phase_moves_grains(medium_bed):
+    before = medium_bed.centres
+    after = shake(medium_bed, 0.0, 1, seed=1, settings=MEDIUM).centres
+    assert np.abs(after - before).max() > 0.01
+
+
+# --------------------------------------------------------------------------- determinism
+def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed):
+    once = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+    again = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+    assert once == again
+    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=MEDIUM)
+    half = shake(medium_bed, 0.1, 2, seed=11, settings=MEDIUM)
+    assert shake(half, 0.1, 2, seed=11, settings=MEDIUM, start_cycle=2) == once
+
+
+def test_simulate_is_reproducible_and_takes_a_generator():
+    a = br.simulate(n=60, amplitude=0.2, cycles=2, seed=3, settings=SMALL)
+    b = br.simulate(n=60, amplitude=0.2, cycles=2, seed=3, settings=SMALL)
+    assert a == b
+    c = br.simulate(n=60, amplitude=0.2, cycles=2, seed=np.random.default_rng(3),
+                    settings=SMALL)
+    d = br.simulate(n=60, amplitude=0.2, cycles=2, seed=np.random.default_rng(3),
+                    settings=SMALL)
+    assert c == d
+    assert int((~a.fixed).sum()) == 60 and a.fixed.sum() > 5
+
+
+def test_callback_every_k_cycles(small_bed):
+    calls = []
+    shake(small_bed, 0.1, 5, seed=1, settings=SMALL, every=2,
+          callback=lambda cycle, p: calls.append((cycle, len(p))))
+    assert calls == [(2, len(small_bed)), (4, len(small_bed))]
+
+
+# ----------------------------------------------------------------------------- physics
+@pytest.fixture(scope="module")
+def phi_by_amplitude():
+    settings = ShakeSettings(box=(6.0, 6.0))
+    start = deposit(450, 4, settings)
+    result = {}
+    for amplitude in (0.3, 0.02):
+        phis = [p.packing_fraction(margin=2)
+                for _, p in shake_iter(start, amplitude, 40, seed=8, settings=settings)][20:]
+        result[amplitude] = np.mean(phis)
+    return result
+
+
+def test_steady_state_phi_decreases_with_amplitude(phi_by_amplitude):
+    assert phi_by_amplitude[0.3] < phi_by_amplitude[0.02] - 0.01
+
+
+def _bridge_members(packing):
+    """Grains in bridges (mutually stabilising), at the settling's contact tolerance."""
+    return br.find_bridges(packing, tol=MEDIUM.contact_eps).label >= 0
+
+
+def test_library_bridges_agree_with_the_independent_reference(medium_bed):
+    # two implementations of the same rules, written apart: bridges.find_bridges and the
+    # plain-NumPy reference of the shaking tests
+    packing = shake(medium_bed, 0.1, 3, seed=5, settings=MEDIUM)
+    np.testing.assert_array_equal(_bridge_members(packing), mutual_pair_members(packing))
+
+
+def test_bridges_with_collective_settling_and_almost_none_with_sequential(medium_bed):
+    fractions = {}
+    for mode in ("collective", "sequential"):
+        settings = ShakeSettings(box=(5.0, 5.0), settling=mode)
+        packing = shake(medium_bed, 0.1, 3, seed=2, settings=settings)
+        fractions[mode] = _bridge_members(packing)[~packing.fixed].mean()
+    assert fractions["collective"] > 0.5
+    assert fractions["sequential"] < 0.08
+
+
+# ------------------------------------------------------------------------- state files
+def test_saved_state_resumes_and_loads_as_a_packing(tmp_path, small_bed):
+    path = tmp_path / "run.npz"
+    settings = ShakeSettings(box=(4.0, 4.0), mc_sweeps=7, settling="sequential")
+    save_state(path, small_bed, cycle=12, seed=2**63 + 5, amplitude=0.25, settings=settings)
+    packing, state = load_state(path)
+    assert packing == small_bed == br.load(path)
+    assert state == {"cycle": 12, "seed": 2**63 + 5, "amplitude": 0.25, "settings": settings}
+    with pytest.raises(ValueError, match="not a saved simulation"):
+        small_bed.save(tmp_path / "plain.npz")
+        load_state(tmp_path / "plain.npz")
+
+
+def test_packing_save_extra_arrays(tmp_path, small_bed):
+    path = tmp_path / "extra.npz"
+    small_bed.save(path, extra={"note": np.arange(3)})
+    assert br.load(path) == small_bed
+    with np.load(path) as archive:
+        np.testing.assert_array_equal(archive["note"], np.arange(3))
+    with pytest.raises(ValueError, match="free string key"):
+        small_bed.save(path, extra={"radii": np.arange(3)})
+    with pytest.raises(ValueError, match=r"only be saved to \.npz"):
+        small_bed.save(tmp_path / "x.csv", extra={"note": 1})
+    with pytest.raises(ValueError, match="objects"):
+        small_bed.save(path, extra={"note": np.array([None])})
+
+
+# ---------------------------------------------------------------------------- validation
+@pytest.mark.parametrize("change", [
+    {"mc_sweeps": -1}, {"mc_step": 0.0}, {"mc_bias": 1.5}, {"roll_step": 0.5},
+    {"settling": "both"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
+])
+def test_bad_settings_are_refused(change):
+    with pytest.raises(ValueError):
+        ShakeSettings(**change)
+
+
+def test_bad_calls_are_refused(small_bed):
+    with pytest.raises(ValueError, match="amplitude"):
+        shake(small_bed, -0.1, 1, seed=1)
+    with pytest.raises(ValueError, match="seed"):
+        shake(small_bed, 0.1, 1, seed=-1)
+    with pytest.raises(ValueError, match="cycles"):
+        shake(small_bed, 0.1, 1.5, seed=1)
+    with pytest.raises(ValueError, match="periodic"):
+        shake(br.Packing(small_bed.centres, small_bed.radii, floor=0.0), 0.1, 1, seed=1)
+    overlapping = br.Packing([[1, 1, 1], [1, 1, 1.5]], 0.5, box=(4, 4), floor=0.0)
+    with pytest.raises(ValueError, match="overlaps"):
+        shake(overlapping, 0.1, 1, seed=1)
+    with pytest.raises(ValueError, match="diameters"):
+        deposit(10, 1, SMALL, diameters=np.ones(3))
+
+
+# ---------------------------------------------------------------------------- regression
+def test_seeded_run_regression(num_regression, medium_bed):
+    packing = shake(medium_bed, 0.1, 3, seed=21, settings=MEDIUM)
+    mobile = ~packing.fixed
+    num_regression.check(
+        {"phi": packing.packing_fraction(margin=2),
+         "mean_height": packing.centres[mobile, 2].mean(),
+         "mutual_members": int(_bridge_members(packing)[mobile].sum()),
+         "base_grains": int(packing.fixed.sum())},
+        default_tolerance={"rtol": 1e-9, "atol": 1e-12})
+
+
+@pytest.mark.slow
+def test_paper_size_cycles_are_stable():
+    start = deposit(1630, 3)
+    _check_state(start)
+    packing = shake(start, 0.03, 5, seed=3)
+    _check_state(packing)
+    assert start.packing_fraction() < packing.packing_fraction() < 0.64
+
+
+@pytest.mark.parametrize("name", ["stalled_state", "stuck_state"])
+def test_states_that_once_failed_settle(name):
+    # States (with the cycle's random state) on which settling once failed: a grain pinched
+    # between two nearly opposite contacts made zero-length moves for ever (stalled), or
+    # was blocked by the rounding of its direction into one of them (stuck).
+    path = Path(__file__).with_name("test_shaking") / f"{name}.npz"
+    packing = br.load(path)
+    with np.load(path) as archive:
+        state = archive["kernel_state"].copy()
+        amplitude = float(archive["amplitude"]) if "amplitude" in archive else 0.3
+        sweeps, step, bias = archive["mc"] if "mc" in archive else (20, 0.1, 0.3)
+    settings = ShakeSettings(max_settle_sweeps=2000, mc_sweeps=int(sweeps),
+                             mc_step=float(step), mc_bias=float(bias))
+    engine = _Engine(packing, settings)
+    engine.cycle(amplitude, state)
+    _check_state(engine.packing())
