@@ -59,6 +59,9 @@ class Overlaps:
 
 
 def _finite_float(value, name: str) -> float:
+    """A finite float from a user value; a bool is refused (True is not a length)."""
+    if isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):

@@ -14,7 +14,6 @@ int, a :class:`numpy.random.Generator` or None); the same int seed gives the sam
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -23,6 +22,8 @@ from typing import ClassVar
 
 import numpy as np
 from scipy import ndimage
+
+from bridges.packing import _finite_float
 
 __all__ = [
     "EFFECTS",
@@ -41,21 +42,9 @@ _AXES = {"x": 2, "y": 1, "z": 0}
 
 
 def _positive(value, name: str) -> float:
-    number = _real(value, name)
+    number = _finite_float(value, name)
     if number <= 0:
         raise ValueError(f"{name} must be positive, got {number}")
-    return number
-
-
-def _real(value, name: str) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {number}")
     return number
 
 
@@ -182,7 +171,7 @@ class Drift:
     kind: ClassVar[str] = "drift"
 
     def __post_init__(self):
-        _real(self.amplitude, "drift amplitude")
+        _finite_float(self.amplitude, "drift amplitude")
         if self.axis not in _AXES:
             raise ValueError(f"drift axis must be one of 'x', 'y', 'z', got {self.axis!r}")
 
@@ -209,7 +198,7 @@ class Cupping:
     kind: ClassVar[str] = "cupping"
 
     def __post_init__(self):
-        amplitude = _real(self.amplitude, "cupping amplitude")
+        amplitude = _finite_float(self.amplitude, "cupping amplitude")
         if not 0 <= amplitude < 1:
             raise ValueError(f"cupping amplitude must be in [0, 1), got {amplitude}")
 
@@ -303,11 +292,11 @@ class Scene:
     def __post_init__(self):
         set_ = object.__setattr__
         set_(self, "voxel_size", _positive(self.voxel_size, "voxel_size"))
-        set_(self, "padding", _real(self.padding, "padding"))
+        set_(self, "padding", _finite_float(self.padding, "padding"))
         if self.padding < 0:
             raise ValueError(f"padding must be >= 0, got {self.padding}")
-        set_(self, "grain_value", _real(self.grain_value, "grain_value"))
-        set_(self, "void_value", _real(self.void_value, "void_value"))
+        set_(self, "grain_value", _finite_float(self.grain_value, "grain_value"))
+        set_(self, "void_value", _finite_float(self.void_value, "void_value"))
         if self.grain_value == self.void_value:
             raise ValueError("grain_value and void_value must differ")
         if self.shape is not None:
@@ -321,7 +310,7 @@ class Scene:
             origin = tuple(self.origin)
             if len(origin) != 3:
                 raise ValueError(f"origin must be (x, y, z), got {self.origin!r}")
-            set_(self, "origin", tuple(_real(v, "origin") for v in origin))
+            set_(self, "origin", tuple(_finite_float(v, "origin") for v in origin))
         effects = tuple(self.effects)
         for position, effect in enumerate(effects):
             if type(effect) not in EFFECTS.values():
