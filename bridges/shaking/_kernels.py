@@ -171,6 +171,15 @@ def gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, out):
 
 
 @njit(cache=True)
+def squared_distance(pos, j, x, y, z, lx, ly):
+    """Squared minimum-image distance from grain j to the point (x, y, z)."""
+    cx = periodic(pos[j, 0] - x, lx)
+    cy = periodic(pos[j, 1] - y, ly)
+    cz = pos[j, 2] - z
+    return cx * cx + cy * cy + cz * cz
+
+
+@njit(cache=True)
 def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, count):
     """Whether grain i placed at (x, y, z) overlaps no other grain (w: largest reach)."""
     ix0, ix1 = periodic_range(x, w, hx, nx)
@@ -188,11 +197,8 @@ def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, 
                     j = members[c, s]
                     if j == i:
                         continue
-                    cx = periodic(pos[j, 0] - x, lx)
-                    cy = periodic(pos[j, 1] - y, ly)
-                    cz = pos[j, 2] - z
                     rsum = ri + radii[j]
-                    if cx * cx + cy * cy + cz * cz < rsum * rsum:
+                    if squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
                         return False
     return True
 
@@ -216,11 +222,8 @@ def build_rows(pos, radii, mobile, lx, ly, rmax, skin, nx, ny, nz, hx, hy, hz, m
             j = buf[s]
             if j == i:
                 continue
-            cx = periodic(pos[j, 0] - x, lx)
-            cy = periodic(pos[j, 1] - y, ly)
-            cz = pos[j, 2] - z
             reach_j = radii[i] + radii[j] + skin
-            if cx * cx + cy * cy + cz * cz < reach_j * reach_j:
+            if squared_distance(pos, j, x, y, z, lx, ly) < reach_j * reach_j:
                 if row_count[i] == rows.shape[1]:
                     return False
                 rows[i, row_count[i]] = j
@@ -234,11 +237,8 @@ def is_free_in_row(i, x, y, z, pos, radii, lx, ly, row, k):
     ri = radii[i]
     for s in range(k):
         j = row[s]
-        cx = periodic(pos[j, 0] - x, lx)
-        cy = periodic(pos[j, 1] - y, ly)
-        cz = pos[j, 2] - z
         rsum = ri + radii[j]
-        if cx * cx + cy * cy + cz * cz < rsum * rsum:
+        if squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
             return False
     return True
 
