@@ -85,15 +85,24 @@ def _render(args: argparse.Namespace) -> int:
     volume = bridges.render(packing, scene)
     bridges.imaging.write_volume(args.output, volume)
     origin, _ = scene.grid(packing.centres, packing.radii)
+    sidecar = bridges.imaging.write_geometry(args.output, scene.voxel_size, origin)
     print(f"wrote {args.output}: {len(packing)} grains, volume (z, y, x) {volume.shape}, "
-          f"voxel {scene.voxel_size:g}, origin (x, y, z) {tuple(float(v) for v in origin)}")
+          f"voxel {scene.voxel_size:g}, origin (x, y, z) {tuple(float(v) for v in origin)} "
+          f"(in {sidecar.name})")
     return 0
 
 
 def _segment(args: argparse.Namespace) -> int:
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
-    result = bridges.segment_grains(volume, args.voxel_size, args.radius, origin=args.origin,
+    # the command line wins over the geometry stored beside the scan
+    stored = bridges.imaging.read_geometry(args.scan) or {}
+    voxel_size = args.voxel_size if args.voxel_size is not None else stored.get("voxel_size")
+    origin = args.origin if args.origin is not None else stored.get("origin", (0.0, 0.0, 0.0))
+    if voxel_size is None:
+        raise ValueError(f"{args.scan}: give --voxel-size (no "
+                         f"{bridges.imaging.geometry_path(args.scan).name} beside the scan)")
+    result = bridges.segment_grains(volume, voxel_size, args.radius, origin=origin,
                                     denoise=args.denoise, markers=args.markers,
                                     refine=args.refine)
     result.packing.save(args.output)
@@ -184,13 +193,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     segment = verbs.add_parser("segment", help="grain centres and radii from a tomogram")
     segment.add_argument("scan", help="TIFF stack, directory of TIFF slices, .npy or raw file")
-    segment.add_argument("--voxel-size", type=float, required=True, help="voxel edge length")
+    segment.add_argument("--voxel-size", type=float, default=None,
+                         help="voxel edge length (default: from SCAN.geometry.json, which "
+                              "`bridges render` writes)")
     segment.add_argument("-o", "--output", required=True,
                          help="packing to write, .csv (x, y, z, r) or .npz")
     segment.add_argument("--radius", type=float, default=None,
                          help="expected grain radius (default: estimated from the image)")
-    segment.add_argument("--origin", type=float, nargs=3, default=(0.0, 0.0, 0.0),
-                         metavar=("X", "Y", "Z"), help="position of voxel (0, 0, 0)")
+    segment.add_argument("--origin", type=float, nargs=3, default=None,
+                         metavar=("X", "Y", "Z"),
+                         help="position of voxel (0, 0, 0) (default: from SCAN.geometry.json, "
+                              "else 0 0 0)")
     segment.add_argument("--dtype", default=None, help="raw files: voxel type, e.g. '<u2'")
     segment.add_argument("--shape", type=int, nargs=3, default=None,
                          metavar=("NZ", "NY", "NX"), help="raw files: volume shape")

@@ -130,6 +130,37 @@ def test_render_then_segment_from_the_command_line(tmp_path, capsys):
     np.testing.assert_allclose(found.centres[order], truth.centres, atol=0.05)
 
 
+def test_segment_takes_voxel_size_and_origin_from_the_render_sidecar(tmp_path, capsys):
+    truth = br.Packing([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]], 5.0)
+    truth.save(tmp_path / "pair.npz")
+    (tmp_path / "scene.toml").write_text(SCENE.replace("voxel_size = 1.0", "voxel_size = 0.5")
+                                         .replace("[17, 17, 29]", "[34, 34, 58]"))
+    assert main(["render", str(tmp_path / "pair.npz"), "--scene", str(tmp_path / "scene.toml"),
+                 "-o", str(tmp_path / "scan.tif")]) == 0
+    assert br.imaging.read_geometry(tmp_path / "scan.tif") == {
+        "voxel_size": 0.5, "origin": (-8.0, -8.0, -8.0)}
+    assert main(["segment", str(tmp_path / "scan.tif"), "-o", str(tmp_path / "found.csv")]) == 0
+    found = br.load(tmp_path / "found.csv")
+    order = np.argsort(found.centres[:, 0])
+    np.testing.assert_allclose(found.centres[order], truth.centres, atol=0.05)
+    # without the sidecar the voxel size must be given
+    br.imaging.geometry_path(tmp_path / "scan.tif").unlink()
+    capsys.readouterr()
+    assert main(["segment", str(tmp_path / "scan.tif"), "-o", str(tmp_path / "again.csv")]) == 2
+    assert "--voxel-size" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text", ['{"voxel_size": -1, "origin": [0, 0, 0]}',
+                                  '{"voxel_size": 1, "origin": [0, 0]}', "not json",
+                                  '{"origin": [0, 0, 0]}'])
+def test_bad_geometry_sidecars_are_refused(tmp_path, text):
+    br.imaging.geometry_path(tmp_path / "scan.tif").write_text(text)
+    with pytest.raises(ValueError, match="geometry"):
+        br.imaging.read_geometry(tmp_path / "scan.tif")
+    with pytest.raises(ValueError, match="voxel_size"):
+        br.imaging.write_geometry(tmp_path / "scan.tif", 0.0, (0, 0, 0))
+
+
 def test_segment_reads_raw_volumes(tmp_path):
     scene = br.Scene(voxel_size=1.0, effects=[br.imaging.Blur(1.0)])
     truth = br.Packing([[0.0, 0.0, 0.0]], 5.0)

@@ -6,7 +6,13 @@ reads real scans (TIFF stacks, raw volumes).
 """
 
 from bridges.imaging.evaluate import Comparison, compare, pair_scores
-from bridges.imaging.io import read_volume, write_volume
+from bridges.imaging.io import (
+    geometry_path,
+    read_geometry,
+    read_volume,
+    write_geometry,
+    write_volume,
+)
 from bridges.imaging.render import occupancy, render
 from bridges.imaging.scene import (
     EFFECTS,
@@ -34,11 +40,14 @@ __all__ = [
     "Scene",
     "Segmentation",
     "compare",
+    "geometry_path",
     "occupancy",
     "pair_scores",
+    "read_geometry",
     "read_volume",
     "render",
     "segment",
     "segment_grains",
+    "write_geometry",
     "write_volume",
 ]

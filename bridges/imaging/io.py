@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import os
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import tifffile
 
 from bridges._io import atomic_write
 
-__all__ = ["read_volume", "write_volume"]
+__all__ = ["geometry_path", "read_geometry", "read_volume", "write_geometry", "write_volume"]
 
 _TIFF = (".tif", ".tiff")
 
@@ -112,3 +113,57 @@ def write_volume(path: str | os.PathLike, volume) -> None:
             buffer = io.BytesIO()
             tifffile.imwrite(buffer, volume, photometric="minisblack")
             handle.write(buffer.getbuffer())
+
+
+def geometry_path(path: str | os.PathLike) -> Path:
+    """The sidecar file that holds a scan's voxel size and origin: ``<scan>.geometry.json``."""
+    path = Path(path)
+    return path.with_name(path.name + ".geometry.json")
+
+
+def write_geometry(path: str | os.PathLike, voxel_size: float, origin) -> Path:
+    """Write the voxel size and the origin (x, y, z of voxel (0, 0, 0)) beside a scan.
+
+    TIFF and raw files do not carry where their voxels sit; ``bridges render`` writes this
+    sidecar so that ``bridges segment`` puts the grains back where they were. Atomic.
+
+    Returns
+    -------
+    Path
+        The sidecar written.
+    """
+    voxel_size = float(voxel_size)
+    origin = [float(v) for v in np.ravel(origin)]
+    if not np.isfinite(voxel_size) or voxel_size <= 0:
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size}")
+    if len(origin) != 3 or not np.all(np.isfinite(origin)):
+        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin}")
+    target = geometry_path(path)
+    with atomic_write(target, "w") as handle:
+        json.dump({"voxel_size": voxel_size, "origin": origin}, handle)
+        handle.write("\n")
+    return target
+
+
+def read_geometry(path: str | os.PathLike) -> dict | None:
+    """The voxel size and origin stored beside a scan, or None if there is no sidecar.
+
+    Raises
+    ------
+    ValueError
+        A sidecar that is not the JSON object ``{"voxel_size": h, "origin": [x, y, z]}``.
+    """
+    target = geometry_path(path)
+    if not target.exists():
+        return None
+    try:
+        data = json.loads(target.read_text(encoding="utf-8"))
+        voxel_size = float(data["voxel_size"])
+        origin = tuple(float(v) for v in data["origin"])
+    except (ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"{target}: not a scan geometry file ({error})") from None
+    if not np.isfinite(voxel_size) or voxel_size <= 0 or len(origin) != 3 \
+            or not np.all(np.isfinite(origin)):
+        raise ValueError(f"{target}: voxel_size must be positive and origin three finite "
+                         f"numbers, got {data}")
+    return {"voxel_size": voxel_size, "origin": origin}
