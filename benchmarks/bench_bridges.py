@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 
 import bridges as br
-from bridges import _bridge_reference as reference
+from bridges._reference import bridges as reference
 from bridges.clusters import bridges_from_supports
 from bridges.supports import RULES, _contact_csr
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from bridges.shaking import ShakeSettings, deposit, shake
 from bridges.shaking import _kernels as kernels
-from bridges.shaking import _reference as reference
+from bridges._reference import shaking as reference
 from bridges.shaking.simulate import _Engine, _kernel_state
 
 if __package__ in (None, ""):

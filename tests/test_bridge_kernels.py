@@ -5,7 +5,7 @@ import pytest
 
 import bridges as br
 from bridges import _bridge_kernels as kernels
-from bridges import _bridge_reference as reference
+from bridges._reference import bridges as reference
 from bridges.clusters import bridges_from_supports
 from bridges.datasets import jittered_fcc
 from bridges.descriptors import DescriptorOptions

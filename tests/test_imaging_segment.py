@@ -335,6 +335,7 @@ def test_pair_scores():
 
 
 def test_normal_equations_kernel_matches_its_numpy_reference(rng):
+    from bridges._reference import imaging as imaging_reference
     from bridges.imaging import _fit_kernels
 
     points = rng.uniform(0.0, 12.0, (300, 3))
@@ -344,13 +345,13 @@ def test_normal_equations_kernel_matches_its_numpy_reference(rng):
     others = rng.random(300) * 0.3
     local = (points - centre) / 4.3
     kernel = _fit_kernels.normal_equations(points, values, others, local, params, 0.3)
-    reference = _fit_kernels.normal_equations_reference(points, values, others, local, params,
-                                                        0.3)
+    reference = imaging_reference.normal_equations(points, values, others, local, params, 0.3)
     for got, expected in zip(kernel, reference, strict=True):
         np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 
 
 def test_the_kernel_and_the_reference_give_the_same_segmentation(monkeypatch):
+    from bridges._reference import imaging as imaging_reference
     from bridges.imaging import _fit_kernels
 
     pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
@@ -358,9 +359,9 @@ def test_the_kernel_and_the_reference_give_the_same_segmentation(monkeypatch):
     volume = render(pair, scene)
     with_kernel = segment_grains(volume)
     monkeypatch.setattr(_fit_kernels, "normal_equations",
-                        _fit_kernels.normal_equations_reference)
+                        imaging_reference.normal_equations)
     monkeypatch.setattr(sys.modules["bridges.imaging.segment"]._EdgeFit.__init__,
-                        "__defaults__", (_fit_kernels.normal_equations_reference,))
+                        "__defaults__", (imaging_reference.normal_equations,))
     with_reference = segment_grains(volume)
     np.testing.assert_allclose(with_reference.centres, with_kernel.centres, atol=1e-9)
     np.testing.assert_allclose(with_reference.radii, with_kernel.radii, atol=1e-9)

@@ -12,7 +12,7 @@ from shaking_reference import mutual_pair_members, unstable_grains
 import bridges as br
 from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
 from bridges.shaking import _kernels as kernels
-from bridges.shaking import _reference as reference
+from bridges._reference import shaking as reference
 from bridges.shaking.simulate import _Engine
 
 SMALL = ShakeSettings(box=(4.0, 4.0))

@@ -1,4 +1,6 @@
-"""Normal equations of the per-grain edge fit: a numba kernel and its NumPy reference.
+"""Normal equations of the per-grain edge fit: the numba kernel.
+
+Its NumPy reference is :func:`bridges._reference.imaging.normal_equations`.
 
 Private module. Inputs are plain C-contiguous float64 arrays, validated by the caller:
 ``points`` (M, 3) voxel positions (x, y, z), ``values`` (M,) grey levels, ``others`` (M,)
@@ -8,7 +10,7 @@ a, offset b, offset trend g (3), contrast trend q (3), and the robust scale.
 
 The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
 ``_occupancy.ball_profile``; the loss is the Cauchy loss sum log(1 + (residual / scale)^2).
-Both functions return that loss and the reweighted Gauss-Newton normal matrix J^T W J and
+It returns that loss and the reweighted Gauss-Newton normal matrix J^T W J and
 gradient J^T W r, W = 1 / (1 + (r / scale)^2).
 """
 
@@ -24,25 +26,6 @@ from bridges.imaging import _occupancy
 N_PARAMS = 13
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)
-
-
-def normal_equations_reference(points, values, others, local, params, scale):
-    """NumPy reference of :func:`normal_equations`."""
-    delta = points - params[:3]
-    r = np.maximum(np.sqrt(np.einsum("ij,ij->i", delta, delta)), 1e-9)
-    f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, params[3], params[4])
-    a, b, offset_trend, contrast_trend = params[5], params[6], params[7:10], params[10:13]
-    gain = a * (1.0 + local @ contrast_trend)
-    total = f + others
-    jacobian = np.hstack([(-gain * d_rho / r)[:, None] * delta, (gain * d_radius)[:, None],
-                          (gain * d_sigma)[:, None], (gain / a * total)[:, None],
-                          np.ones((len(r), 1)), local, (a * total)[:, None] * local])
-    residual = b + local @ offset_trend + gain * total - values
-    ratio2 = (residual / scale) ** 2
-    weight = 1.0 / (1.0 + ratio2)
-    normal = jacobian.T @ (weight[:, None] * jacobian)
-    gradient = jacobian.T @ (weight * residual)
-    return float(np.sum(np.log1p(ratio2))), normal, gradient
 
 
 @numba.njit(cache=True, fastmath=False)

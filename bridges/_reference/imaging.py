@@ -1,0 +1,29 @@
+"""NumPy reference of :mod:`bridges.imaging._fit_kernels` (the edge fit's normal equations)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bridges.imaging import _occupancy
+from bridges.imaging._fit_kernels import N_PARAMS
+
+__all__ = ["N_PARAMS", "normal_equations"]
+
+
+def normal_equations(points, values, others, local, params, scale):
+    """NumPy reference of :func:`bridges.imaging._fit_kernels.normal_equations`."""
+    delta = points - params[:3]
+    r = np.maximum(np.sqrt(np.einsum("ij,ij->i", delta, delta)), 1e-9)
+    f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, params[3], params[4])
+    a, b, offset_trend, contrast_trend = params[5], params[6], params[7:10], params[10:13]
+    gain = a * (1.0 + local @ contrast_trend)
+    total = f + others
+    jacobian = np.hstack([(-gain * d_rho / r)[:, None] * delta, (gain * d_radius)[:, None],
+                          (gain * d_sigma)[:, None], (gain / a * total)[:, None],
+                          np.ones((len(r), 1)), local, (a * total)[:, None] * local])
+    residual = b + local @ offset_trend + gain * total - values
+    ratio2 = (residual / scale) ** 2
+    weight = 1.0 / (1.0 + ratio2)
+    normal = jacobian.T @ (weight[:, None] * jacobian)
+    gradient = jacobian.T @ (weight * residual)
+    return float(np.sum(np.log1p(ratio2))), normal, gradient
