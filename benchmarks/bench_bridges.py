@@ -2,7 +2,7 @@
 
 ``bridges.find_bridges`` (cKDTree contacts, numba cone-test and descriptor kernels, scipy
 connected components) beside the straightforward plain-Python implementation of the same
-rules (``bridges._bridge_reference``: itertools triplets, numpy.linalg.solve, a BFS per
+rules (``bridges._reference.bridges``: itertools triplets, numpy.linalg.solve, a BFS per
 bridge), on jittered fcc packings (``bridges.datasets.jittered_fcc``, jitter 0.06 d, contact
 tolerance 0.02) of about 1630 grains (the paper's simulation) and 18 000 (its experiment).
 Times are the best of several runs after JIT warm-up; the reference runs once.

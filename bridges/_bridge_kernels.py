@@ -1,7 +1,7 @@
 """Numba kernels of bridge identification: stabilising triplets and bridge descriptors.
 
 Plain C-contiguous arrays in and out, no user-facing errors: ``bridges.supports`` and
-``bridges.find_bridges`` validate their input and call these. ``bridges._bridge_reference``
+``bridges.find_bridges`` validate their input and call these. ``bridges._reference.bridges``
 holds a plain-Python implementation of the same rules that the tests compare against.
 
 Conventions shared with the reference:

@@ -2,7 +2,7 @@
 
 Every kernel takes plain C-contiguous arrays of fixed dtype: positions (N, 3) float64 (changed
 in place), radii (N,) float64, mobile (N,) bool, a random state (1,) uint64 (changed in place)
-and a stats (N_STATS,) float64 output. :mod:`bridges.shaking._reference` implements the same
+and a stats (N_STATS,) float64 output. :mod:`bridges._reference.shaking` implements the same
 operations in plain NumPy without cell lists; the tests check one against the other.
 
 Random numbers come from SplitMix64 on the state array, so a kernel and its reference draw
