@@ -15,9 +15,7 @@ from __future__ import annotations
 import time
 
 import bridges as br
-from bridges._reference import bridges as reference
-from bridges.clusters import bridges_from_supports
-from bridges.supports import RULES, _contact_csr
+from bridges._clusters import bridges_from_supports
 
 if __package__ in (None, ""):
     from common import best_time, header
@@ -29,15 +27,7 @@ CASES = (("paper simulation", (9, 9, 5)), ("paper experiment", (21, 21, 10)))
 
 
 def plain_python_chain(packing):
-    pairs = br.contacts(packing, TOL)
-    indptr, neighbours = _contact_csr(len(packing), pairs)
-    grounded = packing.fixed | br.touches_floor(packing, TOL)
-    lx, ly = packing.box
-    triplets, low, count = reference.stabilising_triplets(
-        packing.centres, packing.radii, lx, ly, indptr, neighbours, grounded,
-        RULES["lowest-centroid"], 1e-9, 1e-9, 1e-12 * 0.5)
-    details = br.Supports(triplets, low, count, grounded, "lowest-centroid")
-    return bridges_from_supports(packing, details, kernel=reference.bridge_descriptors)
+    return br.find_bridges(packing, tol=TOL, engine="python")
 
 
 def main():
@@ -49,9 +39,9 @@ def main():
     for name, cells in CASES:
         packing = br.datasets.jittered_fcc(cells, 0.06, 1)
         repeats = 20 if len(packing) < 5000 else 5
-        pairs = br.contacts(packing, TOL)
+        pairs = br.contacts(packing, tol=TOL)
         details = br.support_details(packing, pairs, tol=TOL)
-        t_contacts = best_time(lambda p=packing: br.contacts(p, TOL), repeats)
+        t_contacts = best_time(lambda p=packing: br.contacts(p, tol=TOL), repeats)
         t_supports = best_time(lambda p=packing, c=pairs: br.support_details(p, c, tol=TOL),
                                repeats)
         t_bridges = best_time(lambda p=packing, d=details: bridges_from_supports(p, d), repeats)

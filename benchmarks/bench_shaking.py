@@ -23,7 +23,7 @@ import numpy as np
 from bridges.shaking import ShakeSettings, deposit, shake
 from bridges.shaking import _kernels as kernels
 from bridges._reference import shaking as reference
-from bridges.shaking.simulate import _Engine, _kernel_state
+from bridges.shaking._simulate import _Run, _kernel_state
 
 if __package__ in (None, ""):
     from common import header
@@ -41,7 +41,7 @@ def timed_cycles(n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
     side = 10.0 * np.sqrt(n / PAPER_N)
     settings = replace(ShakeSettings(box=(side, side)), **(mc or {}))
     start = shake(deposit(n, 1, settings), amplitude, warm, seed=2, settings=settings)
-    engine = _Engine(start, settings)
+    engine = _Run(start, settings)
     seconds, visits, sweeps = 0.0, 0.0, 0.0
     for cycle in range(timed):
         state = _kernel_state(3, 0, cycle)
@@ -63,9 +63,10 @@ def reference_against_kernel(n: int = 40) -> tuple[float, float]:
             s.contact_eps, False, s.max_settle_sweeps)
     pos = np.ascontiguousarray(bed.centres).copy()
     begin = time.perf_counter()
-    reference.shake_cycle(pos, radii, mobile, *args, reference.SplitMix64(5))
+    reference.shake_cycle(pos, radii, mobile, *args, 0, np.array([5], dtype=np.uint64),
+                          np.zeros(kernels.N_STATS))
     python_seconds = time.perf_counter() - begin
-    engine = _Engine(bed, settings)
+    engine = _Run(bed, settings)
     repeats = 200
     begin = time.perf_counter()
     for _ in range(repeats):

@@ -7,16 +7,24 @@ from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, fits, paths, stats
 from bridges._io import save_figure
-from bridges.clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
-from bridges.compare import bridge_agreement, match_grains
-from bridges.contacts import contacts, contacts_with_distances, pair_distances, touches_floor
-from bridges.descriptors import DescriptorOptions
+from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
+from bridges._compare import bridge_agreement, match_grains
+from bridges._contacts import (
+    ContactNetwork,
+    Overlaps,
+    contact_network,
+    contacts,
+    overlaps,
+    pair_distances,
+    touches_floor,
+)
+from bridges._descriptors import DescriptorOptions
 from bridges.imaging import Scene, read_volume, render, segment, segment_grains
-from bridges.packing import Overlaps, Packing, load
+from bridges._packing import Packing, load
 from bridges.shaking import ShakeSettings, shake, simulate
-from bridges.shaking.calibration import amplitude_for_phi, settings_for_phi
-from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
-from bridges.table import BridgeTable, read_table
+from bridges.shaking import amplitude_for_phi, settings_for_phi
+from bridges._supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
+from bridges._table import BridgeTable, read_table
 
 try:
     __version__ = version("bridges")
@@ -29,6 +37,7 @@ __all__ = [
     "Bridge",
     "BridgeSet",
     "BridgeTable",
+    "ContactNetwork",
     "DescriptorOptions",
     "Overlaps",
     "Packing",
@@ -38,14 +47,15 @@ __all__ = [
     "__version__",
     "amplitude_for_phi",
     "bridge_agreement",
+    "contact_network",
     "contacts",
-    "contacts_with_distances",
     "datasets",
     "find_bridges",
     "fits",
     "load",
     "match_grains",
     "mutual_pairs",
+    "overlaps",
     "pair_distances",
     "paths",
     "read_table",

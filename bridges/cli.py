@@ -16,8 +16,8 @@ import sys
 import numpy as np
 
 import bridges
-from bridges.descriptors import AXES
-from bridges.supports import RULES
+from bridges._descriptors import AXES
+from bridges._supports import RULES
 
 DEFAULT_INFO_TOL = 0.01
 
@@ -41,7 +41,7 @@ def _info(args: argparse.Namespace) -> int:
     except ValueError as error:
         region, fraction = None, f"n/a ({error})"
     print(f"phi            {fraction}  (bulk region, margin {args.margin} mean diameters)")
-    coordination = packing.coordination(tol=args.tol)
+    coordination = bridges.contact_network(packing, tol=args.tol).coordination()
     print(f"coordination   mean {coordination.mean():.3f} at tol {args.tol} "
           f"(gap < tol * (r_i + r_j)); grains with < 3 contacts: "
           f"{int(np.sum(coordination < 3))}")
@@ -51,7 +51,7 @@ def _info(args: argparse.Namespace) -> int:
         if inner.any():
             print(f"               mean {coordination[inner].mean():.3f} over the "
                   f"{int(inner.sum())} grains inside the bulk region")
-    overlaps = packing.overlaps()
+    overlaps = bridges.overlaps(packing)
     print(f"overlaps       {len(overlaps.pairs)} pairs, {len(overlaps.floor_grains)} into the "
           f"floor; deepest {overlaps.max_depth:.3g}")
     return 0
@@ -243,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.run(args)
-    except (ValueError, FileNotFoundError) as error:
+    except (TypeError, ValueError, FileNotFoundError) as error:
         print(f"bridges: error: {error}", file=sys.stderr)
         return 2
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bridges.packing import Packing, load
+from bridges import _validate as check
+from bridges._packing import Packing, load
 from bridges.paths import DATA
 
 __all__ = ["finney", "jittered_fcc"]
@@ -40,7 +41,7 @@ def jittered_fcc(cells: tuple[int, int, int], jitter: float, seed, periodic: boo
         Unit cells along x, y, z (4 grains each).
     jitter : float
         Standard deviation of the displacement of each coordinate, in diameters.
-    seed : int or numpy.random.Generator
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
     periodic : bool
         Lateral periodic box of the lattice's size, or no box.
 
@@ -51,7 +52,7 @@ def jittered_fcc(cells: tuple[int, int, int], jitter: float, seed, periodic: boo
     """
     if len(cells) != 3 or min(cells) < 1:
         raise ValueError(f"cells must be three positive integers, got {cells}")
-    rng = np.random.default_rng(seed)
+    rng = check.generator(seed)
     spacing = np.sqrt(2.0)
     basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * spacing
     grid = np.stack(np.meshgrid(*(np.arange(c) for c in cells), indexing="ij"), -1)

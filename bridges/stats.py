@@ -10,15 +10,19 @@ Error bars are the multinomial (counting) standard errors of the pooled sample; 
 bridges as independent. Bridges of one configuration are correlated, so for fitted exponents
 use :func:`bridges.fits.bootstrap` over configurations (with :func:`by_configuration`).
 
-Angles are whatever the table holds (radians in ``bridges``).
+Angles are whatever the table holds (radians in ``bridges``). Every function takes ``kind``
+(``"linear"``, the default everywhere, ``"complex"`` or ``"all"``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from bridges import _validate as check
+from bridges._table import KINDS
 
 __all__ = [
     "Ccdf",
@@ -36,26 +40,10 @@ __all__ = [
     "size_distribution",
 ]
 
-KINDS = ("linear", "complex")
-
-
-class _Frozen:
-    """Mixin: make every array field read-only after construction."""
-
-    def __post_init__(self) -> None:
-        for item in fields(self):
-            value = getattr(self, item.name)
-            if isinstance(value, np.ndarray):
-                value = value.copy()
-                value.setflags(write=False)
-                object.__setattr__(self, item.name, value)
-
-
 # ------------------------------------------------------------------------------- tables
 def _is_table(obj) -> bool:
     return (isinstance(obj, Mapping) or hasattr(obj, "columns") or hasattr(obj, "table")
             or (isinstance(obj, np.ndarray) and obj.dtype.names is not None))
-
 
 def _configurations(tables) -> list:
     """The list of per-configuration tables, or ValueError."""
@@ -76,14 +64,12 @@ def _configurations(tables) -> list:
         raise ValueError("no configurations given")
     return configurations
 
-
 def _read(table, name: str, k: int) -> np.ndarray:
     try:
         values = table[name]
     except (KeyError, ValueError, IndexError):
         raise ValueError(f"configuration {k} has no column {name!r}") from None
     return np.asarray(values)
-
 
 def _numeric(table, name: str, k: int) -> np.ndarray:
     values = _read(table, name, k)
@@ -95,11 +81,9 @@ def _numeric(table, name: str, k: int) -> np.ndarray:
                          f"got dtype {values.dtype}")
     return values.astype(np.float64)
 
-
 def _check_kind(kind: str) -> None:
     if kind not in (*KINDS, "all"):
         raise ValueError(f"kind must be 'linear', 'complex' or 'all', got {kind!r}")
-
 
 def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray], np.ndarray]:
     """Columns ``names`` pooled over configurations, rows of ``kind`` only, validated
@@ -150,8 +134,7 @@ def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray]
                              f"{kind} bridges (row {row - first} of them)")
     return pooled, configuration
 
-
-def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
+def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray]:
     """Column ``name`` of the bridges of ``kind``, one array per configuration.
 
     The input of :func:`bridges.fits.bootstrap`, e.g.
@@ -163,11 +146,9 @@ def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
     ends = np.cumsum(np.bincount(configuration, minlength=len(configurations)))
     return np.split(pooled, ends[:-1])
 
-
-def column(tables, name: str, kind: str = "all") -> np.ndarray:
+def column(tables, name: str, kind: str = "linear") -> np.ndarray:
     """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
     return _gather(tables, (name,), kind)[0][0]
-
 
 def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Pooled integer sizes (validated) and, if asked, the pooled column beside them."""
@@ -180,10 +161,9 @@ def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndar
         raise ValueError("bridge sizes must be non-negative whole numbers")
     return sizes.astype(np.int64), (None if name is None else pooled[1])
 
-
 # ----------------------------------------------------------------------- P(n) and ccdf
 @dataclass(frozen=True, eq=False)
-class SizeDistribution(_Frozen):
+class SizeDistribution(check.FrozenArrays):
     """P(n) over n = n_min .. max size (zeros included), with multinomial error bars.
 
     ``p = counts / total``, ``p_err = sqrt(p (1 - p) / total)``; ``ccdf`` is P(size >= n)
@@ -198,7 +178,6 @@ class SizeDistribution(_Frozen):
     ccdf_err: np.ndarray
     total: int
     kind: str
-
 
 def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistribution:
     """P(n) of the bridges of ``kind`` ('linear', 'complex' or 'all'), normalised over n >= n_min.
@@ -223,16 +202,14 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistr
                             np.sqrt(p * (1 - p) / total), tail,
                             np.sqrt(tail * (1 - tail) / total), total, kind)
 
-
 @dataclass(frozen=True, eq=False)
-class Ccdf(_Frozen):
+class Ccdf(check.FrozenArrays):
     """Complementary CDF: ``ccdf[k]`` = fraction of values >= ``x[k]`` (x sorted, unique)."""
 
     x: np.ndarray
     ccdf: np.ndarray
     ccdf_err: np.ndarray
     total: int
-
 
 def ccdf(values) -> Ccdf:
     """Empirical complementary CDF P(X >= x) at each distinct value, with binomial errors.
@@ -247,7 +224,6 @@ def ccdf(values) -> Ccdf:
     tail = np.cumsum(counts[::-1])[::-1] / len(values)
     return Ccdf(x, tail, np.sqrt(tail * (1 - tail) / len(values)), len(values))
 
-
 # --------------------------------------------------------------------------- histograms
 def _finite(values, what: str) -> np.ndarray:
     array = np.asarray(values)
@@ -259,7 +235,6 @@ def _finite(values, what: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{what} contains NaN or inf")
     return array
-
 
 def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
     if np.ndim(bins) == 0:
@@ -277,9 +252,8 @@ def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
         raise ValueError("bin edges must be at least 2 strictly increasing values")
     return edges
 
-
 @dataclass(frozen=True, eq=False)
-class Histogram(_Frozen):
+class Histogram(check.FrozenArrays):
     """Normalised histogram (a pdf) with multinomial error bars.
 
     ``density = counts / (total * widths)`` so that it integrates to the fraction of values
@@ -298,7 +272,6 @@ class Histogram(_Frozen):
     outside: int
     scale: float
 
-
 def _histogram(values: np.ndarray, edges: np.ndarray, scale: float = 1.0) -> Histogram:
     counts = np.histogram(values, bins=edges)[0]
     total = len(values)
@@ -307,7 +280,6 @@ def _histogram(values: np.ndarray, edges: np.ndarray, scale: float = 1.0) -> His
     error = np.sqrt(counts * (1 - counts / total)) / (total * widths)
     return Histogram(edges, 0.5 * (edges[1:] + edges[:-1]), counts, density, error, total,
                      int(total - counts.sum()), float(scale))
-
 
 def histogram(values, bins=20, range=None) -> Histogram:
     """Normalised histogram of plain values; ``bins`` and ``range`` as in numpy.histogram.
@@ -319,7 +291,6 @@ def histogram(values, bins=20, range=None) -> Histogram:
     """
     values = _finite(values, "values")
     return _histogram(values, _edges(values, bins, range))
-
 
 def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
            scale_by_mean: bool = False) -> Histogram:
@@ -354,9 +325,8 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
         values = values / scale
     return _histogram(values, _edges(values, bins, range), scale)
 
-
 @dataclass(frozen=True, eq=False)
-class ConditionalHistograms(_Frozen):
+class ConditionalHistograms(check.FrozenArrays):
     """p(value | n): one normalised histogram per size, on common edges.
 
     Arrays ``counts``, ``density`` and ``density_err`` have shape (len(n), len(edges) - 1);
@@ -370,7 +340,6 @@ class ConditionalHistograms(_Frozen):
     density: np.ndarray
     density_err: np.ndarray
     total: np.ndarray
-
 
 def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
                 range=None) -> ConditionalHistograms:
@@ -416,10 +385,9 @@ def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
                                  np.array([r.density_err for r in rows]),
                                  np.array([r.total for r in rows]))
 
-
 # -------------------------------------------------------------------- moments against n
 @dataclass(frozen=True, eq=False)
-class SizeMoments(_Frozen):
+class SizeMoments(check.FrozenArrays):
     """<v²> and its root against bridge size, with standard errors.
 
     ``mean_square_err`` = std(v², ddof=1) / sqrt(count); ``rms`` = sqrt(mean_square) and
@@ -437,7 +405,6 @@ class SizeMoments(_Frozen):
     @property
     def links(self) -> np.ndarray:
         return self.n - 1
-
 
 def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> SizeMoments:
     """<v²> of column ``name`` for each bridge size: <Θ²> against n, or R_n = rms end-to-end.

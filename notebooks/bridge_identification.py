@@ -85,7 +85,7 @@ rows = []
 for tol in tolerances:
     for rule in ("lowest-centroid", "lowest-separation"):
         sets = [br.find_bridges(p, tol=tol, rule=rule) for p in collective]
-        mobile_z = np.mean([p.coordination(tol)[~p.fixed].mean() for p in collective])
+        mobile_z = np.mean([br.contact_network(p, tol=tol).coordination()[~p.fixed].mean() for p in collective])
         linear = np.concatenate([bs.sizes[bs.linear] for bs in sets])
         try:
             alpha = br.fits.exponential(linear)

@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt
 
 import bridges as br
 from bridges.paths import FIGURES
-from bridges.shaking.calibration import calibration_table
+from bridges.shaking import calibration_table
 
 table = calibration_table()
 print("\n".join(table["header"]))

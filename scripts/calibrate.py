@@ -28,8 +28,7 @@ import numpy as np
 
 import bridges as br
 from bridges._io import atomic_write
-from bridges.shaking import ShakeSettings, deposit, shake_iter
-from bridges.shaking.order import bond_order
+from bridges.shaking import ShakeSettings, bond_order, deposit, shake_iter
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -62,7 +62,7 @@ class Scene:
 
     def check(self, packing: br.Packing, tol: float = 1e-6):
         """Raise if the packing's mobile-grain contacts are not exactly the intended ones."""
-        pairs = br.contacts(packing, tol)
+        pairs = br.contacts(packing, tol=tol)
         n_mobile = len(self.mobile)
         found = {tuple(p) for p in pairs.tolist() if p[0] < n_mobile}
         if found != self.intended_pairs():

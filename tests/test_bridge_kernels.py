@@ -6,10 +6,10 @@ import pytest
 import bridges as br
 from bridges import _bridge_kernels as kernels
 from bridges._reference import bridges as reference
-from bridges.clusters import bridges_from_supports
+from bridges._clusters import bridges_from_supports
+from bridges._descriptors import DescriptorOptions
+from bridges._supports import RULES
 from bridges.datasets import jittered_fcc
-from bridges.descriptors import DescriptorOptions
-from bridges.supports import RULES, _contact_csr
 
 PACKINGS = [
     (jittered_fcc((4, 4, 3), jitter, seed), tol)
@@ -18,12 +18,12 @@ PACKINGS = [
 
 
 def _kernel_inputs(packing, tol):
-    pairs = br.contacts(packing, tol)
-    indptr, neighbours = _contact_csr(len(packing), pairs)
-    grounded = packing.fixed | br.touches_floor(packing, tol)
+    network = br.contact_network(packing, tol=tol)
+    grounded = packing.fixed | network.touches_floor
     lx, ly = packing.box or (0.0, 0.0)
     return (np.ascontiguousarray(packing.centres), np.ascontiguousarray(packing.radii),
-            float(lx), float(ly), indptr, neighbours, grounded)
+            float(lx), float(ly), np.ascontiguousarray(network.indptr),
+            np.ascontiguousarray(network.neighbours), grounded)
 
 
 @pytest.mark.parametrize("packing, tol", PACKINGS)
@@ -49,8 +49,7 @@ def test_stabilising_triplets_match_reference(packing, tol, rule):
 def test_bridge_descriptors_match_reference(packing, tol, options):
     details = br.support_details(packing, tol=tol)
     fast = bridges_from_supports(packing, details, options)
-    slow = bridges_from_supports(packing, details, options,
-                                 kernel=reference.bridge_descriptors)
+    slow = bridges_from_supports(packing, details, options, engine="python")
     assert len(fast) > 3 and fast.n_linear > 0
     for a, b in zip(fast, slow, strict=True):
         np.testing.assert_array_equal(a.members, b.members)
@@ -59,6 +58,26 @@ def test_bridge_descriptors_match_reference(packing, tol, options):
                                    [b.base_extension, b.theta, b.end_to_end],
                                    rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(a.link_angles, b.link_angles, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("packing, tol", PACKINGS[:1])
+def test_the_python_engine_finds_the_same_bridges(packing, tol):
+    fast = br.find_bridges(packing, tol=tol)
+    slow = br.find_bridges(packing, tol=tol, engine="python")
+    np.testing.assert_array_equal(fast.supports.triplets, slow.supports.triplets)
+    fast_table, slow_table = fast.table(), slow.table()
+    for name in ("size", "kind", "n_base"):
+        np.testing.assert_array_equal(fast_table[name], slow_table[name])
+    for name in ("base_extension", "theta", "end_to_end"):
+        np.testing.assert_allclose(fast_table[name], slow_table[name], rtol=1e-10, atol=1e-12)
+
+
+def test_an_unknown_engine_is_refused():
+    packing = PACKINGS[0][0]
+    with pytest.raises(ValueError, match="engine"):
+        br.find_bridges(packing, tol=0.02, engine="cuda")
+    with pytest.raises(TypeError, match="engine"):
+        br.supports(packing, tol=0.02, engine=None)
 
 
 def test_mutual_pairs_on_a_small_example():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import bridges as br
-from bridges.compare import bridge_agreement, match_grains
+from bridges._compare import bridge_agreement, match_grains
 
 
 def _packing(seed=3):

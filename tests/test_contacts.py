@@ -125,12 +125,14 @@ def test_floor_contact_rule():
     assert not br.touches_floor(br.Packing([[0, 0, 0.5]], 0.5), tol=0.1).any()
 
 
-@pytest.mark.parametrize("tol", [np.nan, np.inf, -1.0, -2.0, "x", None])
-def test_bad_tolerance(tol):
+@pytest.mark.parametrize("tol, error", [(np.nan, ValueError), (np.inf, ValueError),
+                                        (-1.0, ValueError), (-2.0, ValueError),
+                                        ("x", TypeError), (None, TypeError), (True, TypeError)])
+def test_bad_tolerance(tol, error):
     p = br.Packing(np.zeros((2, 3)), 1.0)
-    with pytest.raises(ValueError, match="tol must be"):
+    with pytest.raises(error, match="tol must be"):
         br.contacts(p, tol=tol)
-    with pytest.raises(ValueError, match="tol must be"):
+    with pytest.raises(error, match="tol must be"):
         br.touches_floor(p, tol=tol)
 
 
@@ -151,13 +153,13 @@ def test_tiny_samples():
     # Two coincident grains: distance 0 is a (deep) overlap, not a NaN.
     pair = br.Packing(np.zeros((2, 3)), 1.0)
     np.testing.assert_array_equal(br.contacts(pair, tol=0.0), [[0, 1]])
-    assert pair.overlaps().depth[0] == 2.0
+    assert br.overlaps(pair).depth[0] == 2.0
 
 
 @pytest.mark.parametrize(("tol", "mean_coordination"), [(0.005, 4.2), (0.02, 5.0), (0.05, 5.9)])
 def test_finney_coordination_matches_its_provenance_note(finney, tol, mean_coordination):
     # The data README states 4.2 / 5.0 / 5.9 at gap tolerances of 0.5 %, 2 %, 5 % of d.
-    assert finney.coordination(tol=tol).mean() == pytest.approx(mean_coordination, abs=0.05)
+    assert br.contact_network(finney, tol=tol).coordination().mean() == pytest.approx(mean_coordination, abs=0.05)
 
 
 def test_finney_contact_counts_regression(finney, data_regression):
@@ -199,8 +201,77 @@ def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_e
     assert moved - undecided == reference - undecided
 
 
-def test_contacts_with_distances_agrees_with_pair_distances(rng):
+def test_network_distances_agree_with_pair_distances(rng):
     p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0))
-    pairs, distances = br.contacts_with_distances(p, tol=0.05)
-    np.testing.assert_array_equal(pairs, br.contacts(p, tol=0.05))
-    np.testing.assert_array_equal(distances, br.pair_distances(p, pairs))
+    network = br.contact_network(p, tol=0.05)
+    np.testing.assert_array_equal(network.pairs, br.contacts(p, tol=0.05))
+    np.testing.assert_array_equal(network.distances, br.pair_distances(p, network.pairs))
+
+
+# ---------------------------------------------------------------------- ContactNetwork
+@pytest.mark.parametrize("periodic", [True, False])
+def test_a_filtered_network_is_the_network_searched_at_that_tolerance(periodic):
+    packing = br.datasets.jittered_fcc((4, 4, 3), 0.06, 5, periodic=periodic)
+    wide = br.contact_network(packing, tol=0.1)
+    for tol in (-0.02, 0.0, 1e-6, 0.01, 0.05, 0.1):
+        searched = br.contact_network(packing, tol=tol)
+        filtered = wide.filter(tol=tol)
+        np.testing.assert_array_equal(filtered.pairs, searched.pairs)
+        np.testing.assert_array_equal(filtered.distances, searched.distances)
+        np.testing.assert_array_equal(filtered.touches_floor, br.touches_floor(packing, tol=tol))
+        assert filtered.tol == tol
+
+
+def test_network_rows_coordination_and_gaps():
+    packing = br.datasets.jittered_fcc((3, 3, 3), 0.05, 2)
+    network = br.contact_network(packing, tol=0.03)
+    assert len(network) == len(br.contacts(packing, tol=0.03))
+    for i in range(len(packing)):
+        row = network.neighbours[network.indptr[i]:network.indptr[i + 1]]
+        expected = sorted({int(j) for a, b in network.pairs for j in (a, b)
+                           if i in (a, b) and j != i})
+        assert row.tolist() == expected
+    np.testing.assert_array_equal(network.coordination(include_floor=False),
+                                  np.diff(network.indptr))
+    np.testing.assert_array_equal(network.coordination(),
+                                  np.diff(network.indptr) + network.touches_floor)
+    assert np.all(network.gaps < 0.03)
+    np.testing.assert_allclose(network.gaps * network.sum_radii + network.sum_radii,
+                               br.pair_distances(packing, network.pairs), rtol=1e-14)
+    for array in (network.pairs, network.distances, network.indptr, network.gaps):
+        assert not array.flags.writeable
+
+
+def test_a_network_cannot_be_widened_or_used_for_another_packing():
+    packing = br.datasets.jittered_fcc((3, 3, 3), 0.05, 2)
+    network = br.contact_network(packing, tol=0.01)
+    with pytest.raises(ValueError, match="build it at the largest tolerance"):
+        network.filter(tol=0.02)
+    with pytest.raises(TypeError, match="keyword|positional"):
+        network.filter(0.005)
+    other = br.datasets.jittered_fcc((3, 3, 3), 0.05, 3)
+    with pytest.raises(ValueError, match="another packing"):
+        br.find_bridges(other, tol=0.01, contacts=network)
+
+
+def test_supports_and_bridges_from_a_network_equal_a_fresh_search():
+    packing = br.datasets.jittered_fcc((4, 4, 3), 0.06, 1)
+    network = br.contact_network(packing, tol=0.05)
+    for tol in (0.02, 0.05):
+        np.testing.assert_array_equal(br.supports(packing, network, tol=tol),
+                                      br.supports(packing, tol=tol))
+        fresh, reused = br.find_bridges(packing, tol=tol), br.find_bridges(
+            packing, tol=tol, contacts=network)
+        np.testing.assert_array_equal(fresh.sizes, reused.sizes)
+        np.testing.assert_array_equal(fresh.label, reused.label)
+
+
+def test_tol_is_keyword_only_everywhere():
+    packing = br.datasets.jittered_fcc((2, 2, 2), 0.05, 2)
+    for function in (br.contacts, br.contact_network, br.touches_floor):
+        with pytest.raises(TypeError):
+            function(packing, 0.01)
+    with pytest.raises(TypeError, match="tol must be a real number"):
+        br.contacts(packing, tol="0.01")
+    with pytest.raises(ValueError, match="tol must be finite"):
+        br.contacts(packing, tol=float("nan"))

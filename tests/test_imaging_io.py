@@ -6,7 +6,7 @@ import tifffile
 
 import bridges as br
 from bridges.cli import main
-from bridges.imaging import io as imaging_io
+from bridges.imaging import _volume_io as imaging_io
 from bridges.imaging import read_volume, write_volume
 
 

@@ -240,19 +240,21 @@ def test_bad_scenes_are_refused(kwargs, message):
         Scene(**kwargs)
 
 
-@pytest.mark.parametrize("make, message", [
-    (lambda: Blur(-1.0), "sigma"),
-    (lambda: GaussianNoise(0.1, seed=-3), "seed"),
-    (lambda: GaussianNoise(0.1, seed="x"), "seed"),
-    (lambda: PartialVolume("cubic"), "method"),
-    (lambda: PartialVolume("supersampled", 0), "samples"),
-    (lambda: Drift(0.1, axis="w"), "axis"),
-    (lambda: Cupping(1.5), "cupping"),
-    (lambda: Rings(0.1, count=0), "count"),
-    (lambda: PoissonNoise(0.0), "photons"),
+@pytest.mark.parametrize("make, message, error", [
+    (lambda: Blur(-1.0), "sigma", ValueError),
+    (lambda: Blur("wide"), "sigma", TypeError),
+    (lambda: GaussianNoise(0.1, seed=-3), "seed", ValueError),
+    (lambda: GaussianNoise(0.1, seed="x"), "seed", TypeError),
+    (lambda: PartialVolume("cubic"), "method", ValueError),
+    (lambda: PartialVolume("supersampled", 0), "samples", ValueError),
+    (lambda: PartialVolume("supersampled", 2.5), "samples", ValueError),
+    (lambda: Drift(0.1, axis="w"), "axis", ValueError),
+    (lambda: Cupping(1.5), "cupping", ValueError),
+    (lambda: Rings(0.1, count=0), "count", ValueError),
+    (lambda: PoissonNoise(0.0), "photons", ValueError),
 ])
-def test_bad_effects_are_refused(make, message):
-    with pytest.raises(ValueError, match=message):
+def test_bad_effects_are_refused(make, message, error):
+    with pytest.raises(error, match=message):
         make()
 
 

@@ -136,7 +136,7 @@ def test_segmentation_result_is_consistent(coarse):
     assert result.blur == pytest.approx(np.sqrt(1.0 + 1 / 12), abs=0.05)  # PSF + voxel box
     pairs = result.label_adjacency()
     assert pairs.shape[1] == 2 and np.all(pairs[:, 0] < pairs[:, 1])
-    np.testing.assert_array_equal(result.contacts(0.02), br.contacts(result.packing, 0.02))
+    np.testing.assert_array_equal(result.contacts(0.02), br.contacts(result.packing, tol=0.02))
 
 
 def test_segment_returns_the_packing_of_segment_grains(coarse):
@@ -181,7 +181,8 @@ def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
 
 def test_polydisperse_packing_cut_by_every_face():
     truth = dense_polydisperse_packing()
-    assert truth.overlaps().max_depth == 0 and truth.coordination(0.02).mean() > 4
+    assert br.overlaps(truth).max_depth == 0
+    assert br.contact_network(truth, tol=0.02).coordination().mean() > 4
     assert np.ptp(truth.radii) > 0.25 * truth.radii.mean()
     h, size = 2 * truth.radii.mean() / 10, 48
     origin = tuple(truth.centres.mean(axis=0) - (size - 1) / 2 * h)

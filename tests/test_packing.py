@@ -35,7 +35,6 @@ TWO = dict(centres=np.zeros((2, 3)), radii=[1, 1])
         (dict(ONE, box=(10.0,)), "box must be"),
         (dict(ONE, box=(1, 2, 3)), "box must be"),
         (dict(ONE, floor=np.nan), "floor must be finite"),
-        (dict(ONE, floor="low"), "floor must be a real number"),
         (dict(TWO, fixed=[True]), r"fixed must have shape \(2,\)"),
         (dict(TWO, fixed=[0, 2]), "fixed must be boolean"),
     ],
@@ -43,6 +42,12 @@ TWO = dict(centres=np.zeros((2, 3)), radii=[1, 1])
 def test_bad_input_raises_naming_the_problem(kwargs, message):
     with pytest.raises(ValueError, match=message):
         br.Packing(**kwargs)
+
+
+@pytest.mark.parametrize("floor", ["low", True, [0.0]])
+def test_a_floor_of_the_wrong_type_is_a_type_error(floor):
+    with pytest.raises(TypeError, match="floor must be a real number"):
+        br.Packing(np.zeros((1, 3)), 1.0, floor=floor)
 
 
 def test_scalar_radius_and_fixed_as_integers():
@@ -55,7 +60,7 @@ def test_empty_packing_is_valid():
     p = br.Packing(np.empty((0, 3)), np.empty(0), box=(5, 5), floor=0)
     assert len(p) == 0
     assert br.contacts(p, tol=0.1).shape == (0, 2)
-    assert len(p.overlaps()) == 0
+    assert len(br.overlaps(p)) == 0
     with pytest.raises(ValueError, match="empty packing"):
         p.packing_fraction()
 
@@ -84,7 +89,7 @@ def test_wrapping_a_tiny_negative_coordinate_stays_inside_the_box():
 
 def test_overlaps_reports_pairs_depth_and_floor():
     p = br.Packing([[0, 0, 0.45], [0.9, 0, 0.45], [3, 0, 1.0]], 0.5, floor=0.0)
-    overlaps = p.overlaps()
+    overlaps = br.overlaps(p)
     np.testing.assert_array_equal(overlaps.pairs, [[0, 1]])
     np.testing.assert_allclose(overlaps.depth, [0.1])
     np.testing.assert_array_equal(overlaps.floor_grains, [0, 1])
@@ -95,7 +100,7 @@ def test_overlaps_reports_pairs_depth_and_floor():
 
 def test_touching_grains_do_not_overlap():
     centres, radius = _grid(3)
-    assert len(br.Packing(centres, radius, floor=0.0).overlaps()) == 0
+    assert len(br.overlaps(br.Packing(centres, radius, floor=0.0))) == 0
 
 
 # ----------------------------------------------------------- derived quantities
@@ -145,7 +150,8 @@ def test_packing_fraction_region_errors():
 def test_coordination_counts_contacts_and_floor():
     centres, radius = _grid(3)
     p = br.Packing(centres, radius, floor=0.0)
-    z = p.coordination(tol=1e-6)
+    network = br.contact_network(p, tol=1e-6)
+    z = network.coordination()
     # Simple cubic 3x3x3: a grain has one neighbour per lattice direction that stays inside
     # the grid (corner 3 ... centre 6); the bottom layer also touches the floor.
     interior_counts = np.array(
@@ -154,7 +160,7 @@ def test_coordination_counts_contacts_and_floor():
     )
     bottom = np.array([k[2] == 0 for k in np.ndindex(3, 3, 3)])
     np.testing.assert_array_equal(z, interior_counts + bottom)
-    np.testing.assert_array_equal(p.coordination(tol=1e-6, include_floor=False), interior_counts)
+    np.testing.assert_array_equal(network.coordination(include_floor=False), interior_counts)
 
 
 def test_equality_is_by_value():

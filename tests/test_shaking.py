@@ -13,7 +13,7 @@ import bridges as br
 from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
 from bridges.shaking import _kernels as kernels
 from bridges._reference import shaking as reference
-from bridges.shaking.simulate import _Engine
+from bridges.shaking._simulate import _Run
 
 SMALL = ShakeSettings(box=(4.0, 4.0))
 MEDIUM = ShakeSettings(box=(5.0, 5.0))
@@ -40,7 +40,7 @@ def test_random_stream_matches_reference():
 
 def test_random_base_matches_reference():
     xy = kernels.random_base(4.0, 3.0, 1.0, 2000, np.array([9], dtype=np.uint64))
-    expected = reference.random_base(4.0, 3.0, 1.0, 2000, reference.SplitMix64(9))
+    expected = reference.random_base(4.0, 3.0, 1.0, 2000, np.array([9], dtype=np.uint64))
     np.testing.assert_array_equal(xy, expected)
     assert len(xy) >= 6
 
@@ -85,24 +85,23 @@ def _check_cycle_against_reference(bed, sequential, amplitude, mc):
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
-    stats = np.zeros(kernels.N_STATS)
-    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000)
-    capacity = _Engine(bed, SMALL).capacity
-    kernels.shake_cycle(pos, radii, mobile, *args, capacity, np.array([77], dtype=np.uint64),
-                        stats)
+    stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
+    state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000,
+            _Run(bed, SMALL).capacity)
+    kernels.shake_cycle(pos, radii, mobile, *args, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
-    counts = reference.shake_cycle(expected, radii, mobile, *args, reference.SplitMix64(77))
-    assert counts == {"mc_accepted": stats[kernels.STAT_MC_ACCEPTED],
-                      "sweeps": stats[kernels.STAT_SWEEPS],
-                      "visits": stats[kernels.STAT_VISITS],
-                      "moves": stats[kernels.STAT_MOVES], "stuck": 0, "left": 0}
-    assert counts["moves"] > 20
+    reference.shake_cycle(expected, radii, mobile, *args, expected_state, expected_stats)
+    np.testing.assert_array_equal(stats, expected_stats)
+    assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
+    assert stats[kernels.STAT_MOVES] > 20
+    assert state[0] == expected_state[0]  # both drew the same numbers of the stream
     np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
 
 
 # ---------------------------------------------------------------------------- guarantees
 def _check_state(packing):
-    assert packing.overlaps().max_depth <= 1e-9
+    assert br.overlaps(packing).max_depth <= 1e-9
     assert len(unstable_grains(packing)) == 0
 
 
@@ -294,6 +293,6 @@ def test_states_that_once_failed_settle(name):
         sweeps, step, bias = archive["mc"] if "mc" in archive else (20, 0.1, 0.3)
     settings = ShakeSettings(max_settle_sweeps=2000, mc_sweeps=int(sweeps),
                              mc_step=float(step), mc_bias=float(bias))
-    engine = _Engine(packing, settings)
+    engine = _Run(packing, settings)
     engine.cycle(amplitude, state)
     _check_state(engine.packing())

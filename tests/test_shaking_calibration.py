@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 import bridges as br
-from bridges.shaking.calibration import calibration_table, settings_for_phi
-from bridges.shaking.order import bond_order
+from bridges.shaking._calibration import calibration_table, settings_for_phi
+from bridges.shaking._order import bond_order
 
 TABLE = """# test table
 amplitude,mc_sweeps,mc_step,mc_bias,phi

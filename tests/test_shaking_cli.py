@@ -42,7 +42,7 @@ def test_simulate_needs_exactly_one_of_phi_and_amplitude(tmp_path, capsys, extra
 
 
 def test_simulate_at_a_calibrated_phi(tmp_path):
-    table = br.shaking.calibration.calibration_table()
+    table = br.shaking.calibration_table()
     phi = float(np.median(table["phi"]))
     out = tmp_path / "phi.npz"
     args = ["simulate", "--n", "60", "--phi", str(phi), "--box", "4", "4", "--quiet"]

@@ -136,8 +136,23 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
 
 
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-                fall_step, roll_step, eps, sequential, max_sweeps, rng: SplitMix64) -> dict:
-    """Reference of ``_kernels.shake_cycle``: changes ``pos`` in place, returns its stats."""
+                fall_step, roll_step, eps, sequential, max_sweeps, cell_capacity, state, stats):
+    """Reference of ``_kernels.shake_cycle``, same arguments: changes ``pos`` and the generator
+    ``state`` in place and fills ``stats``. ``cell_capacity`` is unused (no cell lists)."""
+    rng = SplitMix64(int(state[0]))
+    counts = _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                    fall_step, roll_step, eps, sequential, max_sweeps, rng)
+    state[0] = rng.state
+    stats[:] = 0.0
+    for key, column in (("mc_accepted", k.STAT_MC_ACCEPTED), ("sweeps", k.STAT_SWEEPS),
+                        ("visits", k.STAT_VISITS), ("moves", k.STAT_MOVES),
+                        ("stuck", k.STAT_STUCK), ("left", k.STAT_LEFT)):
+        stats[column] = counts[key]
+
+
+def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+           fall_step, roll_step, eps, sequential, max_sweeps, rng: SplitMix64) -> dict:
+    """One cycle on ``pos`` in place; the counts of the kernel's stats."""
     n = len(radii)
     pos[mobile, 2] *= 1.0 + amplitude
     ceiling = pos[:, 2].max() + mc_sweeps * mc_step + 2.0 * radii.max()
@@ -191,8 +206,9 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
 
 
 def random_base(lx: float, ly: float, diameter: float, attempts: int,
-                rng: SplitMix64) -> np.ndarray:
+                state: np.ndarray) -> np.ndarray:
     """Reference of ``_kernels.random_base``: every accepted disc tested against all others."""
+    rng = SplitMix64(int(state[0]))
     xy = np.empty((0, 2))
     for _ in range(attempts):
         point = np.array([rng.uniform() * lx, rng.uniform() * ly])
@@ -203,4 +219,5 @@ def random_base(lx: float, ly: float, diameter: float, attempts: int,
             column[column < -0.5 * length] += length
         if np.all(delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1] >= diameter * diameter):
             xy = np.vstack([xy, point])
+    state[0] = rng.state
     return xy

@@ -5,16 +5,16 @@ draws one; :func:`segment` recovers grain centres and radii from a scan; :func:`
 reads real scans (TIFF stacks, raw volumes).
 """
 
-from bridges.imaging.evaluate import Comparison, compare, pair_scores
-from bridges.imaging.io import (
+from bridges.imaging._evaluate import Comparison, compare, pair_scores
+from bridges.imaging._volume_io import (
     geometry_path,
     read_geometry,
     read_volume,
     write_geometry,
     write_volume,
 )
-from bridges.imaging.render import occupancy, render
-from bridges.imaging.scene import (
+from bridges.imaging._render import occupancy, render
+from bridges.imaging._scene import (
     EFFECTS,
     Blur,
     Cupping,

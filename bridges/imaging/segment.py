@@ -18,10 +18,9 @@ from scipy.spatial import cKDTree
 from skimage import filters, morphology, segmentation
 from skimage.feature import peak_local_max
 
-from bridges.contacts import contacts as _contacts
-from bridges.contacts import contacts_with_distances as _contacts_with_distances
+from bridges._contacts import contact_network
 from bridges.imaging import _fit_kernels, _occupancy
-from bridges.packing import Packing
+from bridges._packing import Packing
 
 __all__ = ["Segmentation", "segment", "segment_grains"]
 
@@ -102,10 +101,7 @@ class Segmentation:
         label volumes miss the ridge lines and the partial voxels) shifts the whole contact
         peak, and this measures by how much, from the scan alone.
         """
-        pairs, distance = _contacts_with_distances(self.packing, window)
-        radii = self.radii
-        total = radii[pairs[:, 0]] + radii[pairs[:, 1]]
-        gaps = (distance - total) / total
+        gaps = contact_network(self.packing, tol=window).gaps
         gaps = gaps[gaps > -window]
         if len(gaps) < 3:
             return 0.0
@@ -124,7 +120,7 @@ class Segmentation:
         packing = self.packing
         if calibrate:
             packing = Packing(packing.centres, packing.radii * (1.0 + self.contact_offset()))
-        return _contacts(packing, tol)
+        return contact_network(packing, tol=tol).pairs
 
     def label_adjacency(self) -> np.ndarray:
         """Grain pairs (i < j) whose watershed regions touch across a ridge line.

@@ -1,6 +1,15 @@
-"""The hybrid Monte Carlo shaking simulation (algorithms.md §1): see :mod:`.simulate`."""
+"""The hybrid Monte Carlo shaking simulation (algorithms.md §1).
 
-from bridges.shaking.simulate import (
+:func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it; the
+calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
+:func:`amplitude_for_phi`) maps a target packing fraction to its settings; :func:`bond_order`
+flags crystallisation. Implementations live in private modules.
+"""
+
+from bridges.shaking._calibration import amplitude_for_phi, calibration_table, settings_for_phi
+from bridges.shaking._order import BondOrder, bond_order
+from bridges.shaking._simulate import (
+    SETTLING_MODES,
     ShakeSettings,
     deposit,
     load_state,
@@ -10,5 +19,6 @@ from bridges.shaking.simulate import (
     simulate,
 )
 
-__all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
-           "simulate"]
+__all__ = ["SETTLING_MODES", "BondOrder", "ShakeSettings", "amplitude_for_phi", "bond_order",
+           "calibration_table", "deposit", "load_state", "save_state", "settings_for_phi",
+           "shake", "shake_iter", "simulate"]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridges.shaking.simulate import ShakeSettings
+from bridges.shaking._simulate import ShakeSettings
 
 __all__ = ["amplitude_for_phi", "calibration_table", "settings_for_phi"]
 

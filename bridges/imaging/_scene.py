@@ -1,14 +1,15 @@
 """Scenes: the voxel grid of a synthetic tomogram and the imaging effects it calls for.
 
 A :class:`Scene` holds the grid (voxel size, extent, origin), the grey levels of grain and
-void, and an ordered tuple of effects. Rendering (:func:`bridges.imaging.render`) first builds
+void, and an ordered tuple of effects. Rendering (:func:`bridges.render`) first builds
 the partial-volume occupancy of the grains, then runs each listed effect, in order, on the
 grey-level volume. An effect that is not listed never runs: a scene without effects is the
 ideal partial-volume image.
 
 Every effect is a small frozen dataclass with an ``apply(volume, scene)`` method that takes
 and returns a float32 (z, y, x) volume. Effects that draw random numbers take ``seed`` (an
-int, a :class:`numpy.random.Generator` or None); the same int seed gives the same image.
+int, a :class:`numpy.random.SeedSequence`, a :class:`numpy.random.Generator` or None); the
+same int seed gives the same image.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 from scipy import ndimage
 
-from bridges.packing import _finite_float
+from bridges import _validate as check
 
 __all__ = [
     "EFFECTS",
@@ -39,21 +40,6 @@ __all__ = [
 
 _PARTIAL_VOLUME_METHODS = ("analytic", "supersampled", "exact")
 _AXES = {"x": 2, "y": 1, "z": 0}
-
-
-def _positive(value, name: str) -> float:
-    number = _finite_float(value, name)
-    if number <= 0:
-        raise ValueError(f"{name} must be positive, got {number}")
-    return number
-
-
-def _seed(value):
-    if value is None or isinstance(value, np.random.Generator):
-        return value
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0:
-        return int(value)
-    raise ValueError(f"seed must be a non-negative int, a numpy Generator or None, got {value!r}")
 
 
 def _radial(shape: tuple[int, int, int]) -> np.ndarray:
@@ -91,12 +77,8 @@ class PartialVolume:
     kind: ClassVar[str] = "partial_volume"
 
     def __post_init__(self):
-        if self.method not in _PARTIAL_VOLUME_METHODS:
-            raise ValueError(f"partial volume method must be one of {_PARTIAL_VOLUME_METHODS}, "
-                             f"got {self.method!r}")
-        if isinstance(self.samples, bool) or not isinstance(self.samples, int) \
-                or self.samples < 1:
-            raise ValueError(f"samples must be a positive int, got {self.samples!r}")
+        check.choice(self.method, _PARTIAL_VOLUME_METHODS, "partial volume method")
+        check.count(self.samples, "samples", minimum=1)
 
 
 @dataclass(frozen=True)
@@ -107,7 +89,7 @@ class Blur:
     kind: ClassVar[str] = "blur"
 
     def __post_init__(self):
-        _positive(self.sigma, "blur sigma")
+        check.positive(self.sigma, "blur sigma")
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
         return ndimage.gaussian_filter(volume, sigma=float(self.sigma), mode="nearest",
@@ -123,11 +105,11 @@ class GaussianNoise:
     kind: ClassVar[str] = "gaussian_noise"
 
     def __post_init__(self):
-        _positive(self.sigma, "noise sigma")
-        _seed(self.seed)
+        check.positive(self.sigma, "noise sigma")
+        check.seed(self.seed)
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
-        rng = np.random.default_rng(self.seed)
+        rng = check.generator(self.seed)
         noise = rng.standard_normal(volume.shape, dtype=np.float32)
         noise *= np.float32(self.sigma * scene.contrast)
         volume += noise
@@ -147,11 +129,11 @@ class PoissonNoise:
     kind: ClassVar[str] = "poisson_noise"
 
     def __post_init__(self):
-        _positive(self.photons, "photons")
-        _seed(self.seed)
+        check.positive(self.photons, "photons")
+        check.seed(self.seed)
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
-        rng = np.random.default_rng(self.seed)
+        rng = check.generator(self.seed)
         scale = self.photons / scene.contrast
         expected = np.clip((volume - scene.void_value) * scale, 0.0, None)
         counts = rng.poisson(expected).astype(np.float32)
@@ -171,9 +153,8 @@ class Drift:
     kind: ClassVar[str] = "drift"
 
     def __post_init__(self):
-        _finite_float(self.amplitude, "drift amplitude")
-        if self.axis not in _AXES:
-            raise ValueError(f"drift axis must be one of 'x', 'y', 'z', got {self.axis!r}")
+        check.real(self.amplitude, "drift amplitude")
+        check.choice(self.axis, _AXES, "drift axis")
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
         axis = _AXES[self.axis]
@@ -198,7 +179,7 @@ class Cupping:
     kind: ClassVar[str] = "cupping"
 
     def __post_init__(self):
-        amplitude = _finite_float(self.amplitude, "cupping amplitude")
+        amplitude = check.real(self.amplitude, "cupping amplitude")
         if not 0 <= amplitude < 1:
             raise ValueError(f"cupping amplitude must be in [0, 1), got {amplitude}")
 
@@ -227,14 +208,13 @@ class Rings:
     kind: ClassVar[str] = "rings"
 
     def __post_init__(self):
-        _positive(self.amplitude, "ring amplitude")
-        _positive(self.width, "ring width")
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
-            raise ValueError(f"ring count must be a positive int, got {self.count!r}")
-        _seed(self.seed)
+        check.positive(self.amplitude, "ring amplitude")
+        check.positive(self.width, "ring width")
+        check.count(self.count, "ring count", minimum=1)
+        check.seed(self.seed)
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
-        rng = np.random.default_rng(self.seed)
+        rng = check.generator(self.seed)
         radial = _radial(volume.shape)
         radii = rng.uniform(0.0, radial.max(), self.count)
         heights = rng.normal(0.0, self.amplitude * scene.contrast, self.count)
@@ -291,12 +271,10 @@ class Scene:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, "voxel_size", _positive(self.voxel_size, "voxel_size"))
-        set_(self, "padding", _finite_float(self.padding, "padding"))
-        if self.padding < 0:
-            raise ValueError(f"padding must be >= 0, got {self.padding}")
-        set_(self, "grain_value", _finite_float(self.grain_value, "grain_value"))
-        set_(self, "void_value", _finite_float(self.void_value, "void_value"))
+        set_(self, "voxel_size", check.positive(self.voxel_size, "voxel_size"))
+        set_(self, "padding", check.non_negative(self.padding, "padding"))
+        set_(self, "grain_value", check.real(self.grain_value, "grain_value"))
+        set_(self, "void_value", check.real(self.void_value, "void_value"))
         if self.grain_value == self.void_value:
             raise ValueError("grain_value and void_value must differ")
         if self.shape is not None:
@@ -310,7 +288,7 @@ class Scene:
             origin = tuple(self.origin)
             if len(origin) != 3:
                 raise ValueError(f"origin must be (x, y, z), got {self.origin!r}")
-            set_(self, "origin", tuple(_finite_float(v, "origin") for v in origin))
+            set_(self, "origin", tuple(check.real(v, "origin") for v in origin))
         effects = tuple(self.effects)
         for position, effect in enumerate(effects):
             if type(effect) not in EFFECTS.values():

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bridges.clusters import BridgeSet
-from bridges.packing import Packing
+from bridges._clusters import BridgeSet
+from bridges._packing import Packing
 
 __all__ = ["BridgeAgreement", "bridge_agreement", "match_grains"]
 

@@ -34,9 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridges import _bridge_kernels as kernels
-from bridges.contacts import _check_packing, _check_tol, touches_floor
-from bridges.contacts import contacts as _find_contacts
-from bridges.packing import Packing
+from bridges import _validate as check
+from bridges._contacts import ContactNetwork, contact_network
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._packing import Packing, check_packing
+from bridges._reference import bridges as reference
 
 __all__ = ["FLOOR", "NO_SUPPORT", "RULES", "Supports", "support_details", "supports"]
 
@@ -53,7 +55,7 @@ MARGINAL_MULTIPLIER = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
-class Supports:
+class Supports(check.FrozenArrays):
     """Stabilising triplets of every grain, with the diagnostics of their choice.
 
     Attributes
@@ -94,24 +96,20 @@ class Supports:
         return int(np.sum(self.n_stabilising > 1))
 
 
-def _contact_csr(n: int, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Both directions of every contact pair as CSR (indptr, neighbours)."""
-    heads = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    tails = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.argsort(heads * n + tails)  # one integer key sorts faster than lexsort
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(heads, minlength=n), out=indptr[1:])
-    return indptr, np.ascontiguousarray(tails[order], dtype=np.int64)
-
-
-def _check_contacts(packing: Packing, pairs) -> np.ndarray:
-    pairs = np.asarray(pairs)
+def _network(packing: Packing, contacts, tol: float) -> ContactNetwork:
+    """The contact network at ``tol``: searched, filtered from a given network, or built from
+    given pairs."""
+    if contacts is None:
+        return contact_network(packing, tol=tol)
+    if isinstance(contacts, ContactNetwork):
+        return contacts.at(packing, tol)
+    pairs = np.asarray(contacts)
     if pairs.size == 0:
-        return np.empty((0, 2), dtype=np.int64)
+        pairs = np.empty((0, 2), dtype=np.int64)
     if pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.dtype.kind not in "iu":
-        raise ValueError(f"contacts must be an (M, 2) integer array, got {pairs.dtype} "
-                         f"{pairs.shape}")
-    if pairs.min() < 0 or pairs.max() >= len(packing):
+        raise ValueError(f"contacts must be a ContactNetwork or an (M, 2) integer array, got "
+                         f"{pairs.dtype} {pairs.shape}")
+    if len(pairs) and (pairs.min() < 0 or pairs.max() >= len(packing)):
         raise ValueError(f"contacts hold grain indices outside 0..{len(packing) - 1}")
     if np.any(pairs[:, 0] == pairs[:, 1]):
         raise ValueError("contacts pair a grain with itself")
@@ -119,52 +117,46 @@ def _check_contacts(packing: Packing, pairs) -> np.ndarray:
     keys = np.sort(pairs[:, 0] * len(packing) + pairs[:, 1])
     if np.any(keys[1:] == keys[:-1]):
         raise ValueError("contacts list a pair more than once")
-    return pairs
-
-
-def _check_eps(value, name: str) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be finite and >= 0, got {value}")
-    return value
+    # Given pairs are taken as they are, whatever their gaps.
+    return ContactNetwork(packing, tol, pairs, np.full(len(pairs), np.nan))
 
 
 def support_details(packing: Packing, contacts=None, *, tol: float,
                     rule: str = "lowest-centroid", eps_det: float = DEFAULT_EPS_DET,
-                    eps_lam: float = DEFAULT_EPS_LAM) -> Supports:
+                    eps_lam: float = DEFAULT_EPS_LAM, engine: str = DEFAULT_ENGINE) -> Supports:
     """Stabilising triplets with their diagnostics; see :func:`supports`."""
-    packing = _check_packing(packing)
-    tol = _check_tol(tol)
-    if rule not in RULES:
-        raise ValueError(f"rule must be one of {sorted(RULES)}, got {rule!r}")
-    eps_det = _check_eps(eps_det, "eps_det")
-    eps_lam = _check_eps(eps_lam, "eps_lam")
-    pairs = (_find_contacts(packing, tol) if contacts is None
-             else _check_contacts(packing, contacts))
+    packing = check_packing(packing)
+    tol = check.tol(tol)
+    check.choice(rule, RULES, "rule")
+    eps_det = check.non_negative(eps_det, "eps_det")
+    eps_lam = check.non_negative(eps_lam, "eps_lam")
+    run = implementation(engine, kernels, reference)
+    network = _network(packing, contacts, tol)
     n = len(packing)
-    grounded = packing.fixed.copy()
-    if packing.floor is not None:
-        grounded |= touches_floor(packing, tol)
-    indptr, neighbours = _contact_csr(n, pairs)
+    grounded = packing.fixed | network.touches_floor
     scale = float(packing.radii.mean()) if n else 1.0
     tie_tol = 1e-12 * (scale if rule == "lowest-centroid" else scale ** 2)
     lx, ly = packing.box if packing.box is not None else (0.0, 0.0)
-    triplets, min_multiplier, n_stabilising = kernels.stabilising_triplets(
+    triplets, min_multiplier, n_stabilising = run.stabilising_triplets(
         np.ascontiguousarray(packing.centres), np.ascontiguousarray(packing.radii),
-        float(lx), float(ly), indptr, neighbours, grounded, RULES[rule],
+        float(lx), float(ly), np.ascontiguousarray(network.indptr),
+        np.ascontiguousarray(network.neighbours), grounded, RULES[rule],
         eps_det, eps_lam, tie_tol)
     return Supports(triplets, min_multiplier, n_stabilising, grounded, rule)
 
 
 def supports(packing: Packing, contacts=None, *, tol: float, rule: str = "lowest-centroid",
-             eps_det: float = DEFAULT_EPS_DET, eps_lam: float = DEFAULT_EPS_LAM) -> np.ndarray:
+             eps_det: float = DEFAULT_EPS_DET, eps_lam: float = DEFAULT_EPS_LAM,
+             engine: str = DEFAULT_ENGINE) -> np.ndarray:
     """Each grain's stabilising triplet.
 
     Parameters
     ----------
     packing : Packing
-    contacts : ndarray of int, shape (M, 2), optional
-        Contact pairs; by default ``bridges.contacts(packing, tol)``.
+    contacts : ContactNetwork or ndarray of int, shape (M, 2), optional
+        By default the network is searched (:func:`bridges.contact_network`). A network built
+        at a tolerance ``>= tol`` is filtered to ``tol`` (build it once for a sweep); pairs are
+        used as they are, with floor contacts still decided at ``tol``.
     tol : float
         Relative contact gap tolerance, also used for floor contacts (see
         :func:`bridges.contacts` and :func:`bridges.touches_floor`). Required: it sets the
@@ -176,6 +168,8 @@ def supports(packing: Packing, contacts=None, *, tol: float, rule: str = "lowest
     eps_lam : float
         A triplet stabilises when every cone multiplier is ``>= -eps_lam``: a centre exactly
         above an edge of the triangle (multiplier 0) is held, and round-off cannot flip it.
+    engine : {"numba", "python"}
+        The compiled kernel (default) or its plain-Python reference (:mod:`bridges._engine`).
 
     Returns
     -------
@@ -195,4 +189,4 @@ def supports(packing: Packing, contacts=None, *, tol: float, rule: str = "lowest
     array([0, 1, 2])
     """
     return support_details(packing, contacts, tol=tol, rule=rule, eps_det=eps_det,
-                           eps_lam=eps_lam).triplets
+                           eps_lam=eps_lam, engine=engine).triplets

@@ -45,6 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridges import _bridge_kernels as kernels
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._reference import bridges as reference
 
 __all__ = ["AXES", "EXTENSION_AXES", "WEIGHTINGS", "DescriptorOptions"]
 
@@ -88,12 +90,12 @@ class DescriptorOptions:
 
 
 def compute(centres, box, triplets, label, bridge_indptr, bridge_members, adj_indptr, adj,
-            linear, options: DescriptorOptions, kernel=kernels.bridge_descriptors) -> dict:
-    """Run the descriptor kernel (or its reference) on validated arrays; a dict of arrays."""
+            linear, options: DescriptorOptions, engine: str = DEFAULT_ENGINE) -> dict:
+    """Run the descriptor kernel of ``engine`` on validated arrays; a dict of arrays."""
     lx, ly = box if box is not None else (0.0, 0.0)
     names = ("ordered_members", "base_indptr", "base", "base_extension", "theta",
              "end_to_end", "link_indptr", "link_angles")
-    results = kernel(
+    results = implementation(engine, kernels, reference).bridge_descriptors(
         np.ascontiguousarray(centres, dtype=np.float64), float(lx), float(ly),
         np.ascontiguousarray(triplets, dtype=np.int64),
         np.ascontiguousarray(label, dtype=np.int64),

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from bridges.imaging import _occupancy
-from bridges.imaging.scene import Scene
-from bridges.packing import Packing
+from bridges.imaging._scene import Scene
+from bridges._packing import Packing
 
 __all__ = ["occupancy", "render"]
 

@@ -7,68 +7,17 @@ once, on construction, so that later stages can trust its arrays.
 
 from __future__ import annotations
 
-import io
 import os
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from bridges import _packing_io
+from bridges import _validate as check
 from bridges._geometry import sphere_box_volume
-from bridges._io import atomic_write
 
-__all__ = ["Overlaps", "Packing", "load"]
+__all__ = ["Packing", "check_packing", "load"]
 
-_NPZ_FORMAT = "bridges-packing-1"
-_CSV_META_PREFIX = "# bridges:"
 _MIN_REGION_DIAMETERS = 2.0
-
-
-@dataclass(frozen=True)
-class Overlaps:
-    """Overlapping grains of a packing (see :meth:`Packing.overlaps`).
-
-    ``len(overlaps)`` counts overlaps of both kinds, so ``bool(overlaps)`` says whether there
-    are any.
-
-    Attributes
-    ----------
-    pairs : ndarray of int, shape (K, 2)
-        Overlapping grain pairs ``i < j``, sorted.
-    depth : ndarray of float, shape (K,)
-        Overlap depth ``r_i + r_j - |x_i - x_j|`` (minimum image), in length units.
-    floor_grains : ndarray of int, shape (F,)
-        Grains reaching below the floor (empty when the packing has no floor).
-    floor_depth : ndarray of float, shape (F,)
-        How far each of those reaches below the floor, ``floor - (z_i - r_i)``.
-    """
-
-    pairs: np.ndarray
-    depth: np.ndarray
-    floor_grains: np.ndarray
-    floor_depth: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.depth) + len(self.floor_depth)
-
-    @property
-    def max_depth(self) -> float:
-        """Largest overlap depth of any kind, 0.0 when there is none."""
-        depths = np.concatenate([self.depth, self.floor_depth])
-        return float(depths.max()) if len(depths) else 0.0
-
-
-def _finite_float(value, name: str) -> float:
-    """A finite float from a user value; a bool is refused (True is not a length)."""
-    if isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not np.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {number}")
-    return number
 
 
 def _span(lo: np.ndarray, hi: np.ndarray) -> str:
@@ -171,7 +120,7 @@ class Packing:
                 centres[:, axis] = wrapped
 
         if floor is not None:
-            floor = _finite_float(floor, "floor")
+            floor = check.real(floor, "floor")
 
         if fixed is None:
             fixed = np.zeros(n, dtype=bool)
@@ -185,7 +134,7 @@ class Packing:
             fixed = fixed_in.astype(bool)
 
         for array in (centres, radii, fixed):
-            array.setflags(write=False)
+            check.readonly(array)
         self._centres, self._radii, self._fixed = centres, radii, fixed
         self._box, self._floor = box, floor
 
@@ -238,49 +187,6 @@ class Packing:
     __hash__ = None  # equal by value; hashing whole arrays would be costly and is never needed
 
     # ------------------------------------------------------- derived quantities
-    def overlaps(self) -> Overlaps:
-        """Report overlapping pairs and grains reaching below the floor.
-
-        Returns
-        -------
-        Overlaps
-            Pairs with ``|x_i - x_j| < r_i + r_j`` (minimum image where periodic), their
-            depths, and grains with ``z_i - r_i < floor``.
-        """
-        from bridges.contacts import contacts_with_distances
-
-        pairs, distances = contacts_with_distances(self, tol=0.0)
-        depth = self._radii[pairs].sum(axis=1) - distances
-        bottoms = self._centres[:, 2] - self._radii
-        if self._floor is None:
-            floor_grains = np.empty(0, dtype=np.int64)
-        else:
-            floor_grains = np.flatnonzero(bottoms < self._floor)
-        floor_depth = (self._floor or 0.0) - bottoms[floor_grains]
-        return Overlaps(pairs, depth, floor_grains, floor_depth)
-
-    def coordination(self, tol: float, include_floor: bool = True) -> np.ndarray:
-        """Number of contacts of each grain at gap tolerance ``tol``.
-
-        Parameters
-        ----------
-        tol : float
-            Relative gap tolerance, as in :func:`bridges.contacts`.
-        include_floor : bool, optional
-            Count a floor contact (see :func:`bridges.touches_floor`) as one contact.
-
-        Returns
-        -------
-        ndarray of int, shape (N,)
-        """
-        from bridges.contacts import contacts, touches_floor
-
-        pairs = contacts(self, tol=tol)
-        counts = np.bincount(pairs.ravel(), minlength=len(self))
-        if include_floor and self._floor is not None:
-            counts = counts + touches_floor(self, tol=tol)
-        return counts
-
     def analysis_region(self, margin: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
         """Box ``(lo, hi)`` away from the boundaries, used for bulk averages.
 
@@ -295,7 +201,7 @@ class Packing:
             If the packing is empty or the margin leaves a region narrower than two mean
             diameters in some direction.
         """
-        margin = _finite_float(margin, "margin")
+        margin = check.real(margin, "margin")
         if margin < 0:
             raise ValueError(f"margin must be non-negative, got {margin}")
         if len(self) == 0:
@@ -379,58 +285,15 @@ class Packing:
             If the suffix is neither ``.npz`` nor ``.csv``, or ``extra`` is given for a CSV,
             names one of the packing's own arrays, or holds an object array.
         """
-        path = Path(path)
-        suffix = path.suffix.lower()
-        extra_arrays = _extra_arrays(extra, suffix)
-        if suffix == ".npz":
-            with atomic_write(path, "wb") as handle:
-                np.savez(
-                    handle,
-                    **extra_arrays,
-                    format=np.array(_NPZ_FORMAT),
-                    centres=self._centres,
-                    radii=self._radii,
-                    box=np.array(self._box if self._box is not None else [], dtype=float),
-                    floor=np.array([] if self._floor is None else [self._floor], dtype=float),
-                    fixed=self._fixed,
-                )
-        elif suffix == ".csv":
-            text = io.StringIO()
-            box = "none" if self._box is None else f"{self._box[0]!r},{self._box[1]!r}"
-            floor = "none" if self._floor is None else repr(self._floor)
-            text.write(f"{_CSV_META_PREFIX} box={box} floor={floor}\n")
-            columns = [self._centres, self._radii[:, None]]
-            header = "x,y,z,r"
-            if self._fixed.any():
-                columns.append(self._fixed[:, None].astype(float))
-                header += ",fixed"
-            text.write(header + "\n")
-            if len(self):
-                np.savetxt(text, np.hstack(columns), delimiter=",", fmt="%.17g")
-            with atomic_write(path, "w") as handle:
-                handle.write(text.getvalue())
-        else:
-            raise ValueError(f"unsupported file type {path.suffix!r}: use .npz or .csv")
+        _packing_io.write(path, self._centres, self._radii, self._box, self._floor,
+                          self._fixed, extra)
 
 
-_NPZ_KEYS = ("format", "centres", "radii", "box", "floor", "fixed")
-
-
-def _extra_arrays(extra: dict | None, suffix: str) -> dict:
-    """Validated extra arrays for :meth:`Packing.save`."""
-    if not extra:
-        return {}
-    if suffix != ".npz":
-        raise ValueError("extra arrays can only be saved to .npz")
-    arrays = {}
-    for name, value in extra.items():
-        if not isinstance(name, str) or name in _NPZ_KEYS:
-            raise ValueError(f"extra array name {name!r} is not a free string key")
-        array = np.asarray(value)
-        if array.dtype.hasobject:
-            raise ValueError(f"extra array {name!r} holds Python objects (would need pickle)")
-        arrays[name] = array
-    return arrays
+def check_packing(packing) -> Packing:
+    """``packing`` itself if it is a :class:`Packing`, TypeError otherwise."""
+    if not isinstance(packing, Packing):
+        raise TypeError(f"expected a bridges.Packing, got {type(packing).__name__}")
+    return packing
 
 
 def load(path: str | os.PathLike) -> Packing:
@@ -457,108 +320,20 @@ def load(path: str | os.PathLike) -> Packing:
         :class:`Packing` rejects; the message names the file.
     FileNotFoundError
         If the file does not exist.
+
+    Examples
+    --------
+    Finney's measured ball-bearing packing ships with the package, as a CSV of diameters:
+
+    >>> import bridges as br
+    >>> p = br.load(br.paths.DATA / "finney176.csv")
+    >>> p.box is None, p.floor is None, len(p)
+    (True, True, 176)
+    >>> p == br.datasets.finney()
+    True
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in (".npz", ".csv"):
-        raise ValueError(f"unsupported file type {path.suffix!r} for {path}: use .npz or .csv")
-    if not path.is_file():
-        raise FileNotFoundError(f"no such file: {path}")
+    fields = _packing_io.read(path)
     try:
-        return _load_npz(path) if suffix == ".npz" else _load_csv(path)
-    except ValueError as error:
+        return Packing(**fields)
+    except (TypeError, ValueError) as error:
         raise ValueError(f"{path}: {error}") from None
-
-
-def _load_npz(path: Path) -> Packing:
-    try:
-        archive = np.load(path, allow_pickle=False)
-    except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"
-        raise ValueError(f"not a readable .npz archive ({error})") from None
-    if not isinstance(archive, np.lib.npyio.NpzFile):
-        raise ValueError("holds a single array (.npy), not an .npz archive of named arrays")
-    with archive:
-        missing = {"centres", "radii"} - set(archive.files)
-        if missing:
-            raise ValueError(
-                f"missing arrays {sorted(missing)} (found {sorted(archive.files)})"
-            )
-        try:
-            fields = {name: archive[name] for name in archive.files}
-        except ValueError as error:  # object arrays would need pickle
-            raise ValueError(f"unreadable array ({error})") from None
-    box = fields.get("box", np.array([]))
-    floor = fields.get("floor", np.array([]))
-    if np.size(floor) > 1:
-        raise ValueError(f"floor must hold at most one value, got {np.size(floor)}")
-    return Packing(
-        fields["centres"],
-        fields["radii"],
-        box=None if np.size(box) == 0 else box,
-        floor=None if np.size(floor) == 0 else np.ravel(floor)[0],
-        fixed=fields.get("fixed"),
-    )
-
-
-def _parse_meta(line: str) -> dict:
-    meta = {}
-    for token in line[len(_CSV_META_PREFIX) :].split():
-        key, _, value = token.partition("=")
-        if key not in ("box", "floor"):
-            continue
-        if value.lower() == "none":
-            meta[key] = None
-        else:
-            try:
-                numbers = [float(part) for part in value.split(",")]
-            except ValueError:
-                raise ValueError(f"cannot read {key}={value!r} in the metadata line") from None
-            meta[key] = numbers if key == "box" else numbers[0]
-    return meta
-
-
-def _load_csv(path: Path) -> Packing:
-    meta, lines = {}, []
-    with open(path, encoding="utf-8") as handle:
-        for line in handle:
-            stripped = line.strip()
-            if stripped.startswith(_CSV_META_PREFIX):
-                meta.update(_parse_meta(stripped))
-            elif stripped and not stripped.startswith("#"):
-                lines.append(stripped)
-    if not lines:
-        raise ValueError("no header and no data")
-    delimiter = "," if "," in lines[0] else None
-    first = lines[0].split(delimiter)
-    try:
-        [float(token) for token in first]
-        names = ["x", "y", "z", "r"]
-    except ValueError:
-        names = [token.strip().lower() for token in first]
-        lines = lines[1:]
-    if lines:
-        try:
-            table = np.loadtxt(lines, delimiter=delimiter, ndmin=2, dtype=np.float64)
-        except ValueError as error:
-            raise ValueError(f"cannot read the data rows ({error})") from None
-    else:
-        table = np.empty((0, len(names)))
-    if table.shape[1] != len(names):
-        raise ValueError(f"rows have {table.shape[1]} columns, header names {len(names)}")
-    column = {name: table[:, k] for k, name in enumerate(names)}
-    if not {"x", "y", "z"} <= column.keys():
-        raise ValueError(f"columns x, y, z are required (found {names})")
-    if "r" in column or "radius" in column:
-        radii = column.get("r", column.get("radius"))
-    elif "d" in column or "diameter" in column:
-        radii = 0.5 * column.get("d", column.get("diameter"))
-    else:
-        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
-                         f"(found {names})")
-    return Packing(
-        np.column_stack([column["x"], column["y"], column["z"]]),
-        radii,
-        box=meta.get("box"),
-        floor=meta.get("floor"),
-        fixed=column.get("fixed"),
-    )

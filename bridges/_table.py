@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from bridges import _validate as check
 from bridges._io import atomic_write
 
-__all__ = ["COLUMNS", "BridgeTable", "read_table"]
+__all__ = ["COLUMNS", "KINDS", "BridgeTable", "read_table"]
 
 COLUMNS = ("size", "kind", "base_extension", "theta", "end_to_end", "n_base", "members", "base")
 _INTEGER = ("size", "n_base")
@@ -70,7 +71,7 @@ class BridgeTable:
         if any(len(m) != s for m, s in zip(data["members"], data["size"], strict=True)):
             raise ValueError("members do not match size")
         for array in data.values():
-            array.setflags(write=False)
+            check.readonly(array)
         self._data = data
 
     @property

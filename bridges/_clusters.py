@@ -21,16 +21,18 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from bridges import descriptors as _descriptors
-from bridges.descriptors import DescriptorOptions
-from bridges.packing import Packing
-from bridges.supports import (
+from bridges import _descriptors
+from bridges._descriptors import DescriptorOptions
+from bridges import _validate as check
+from bridges._engine import DEFAULT_ENGINE
+from bridges._packing import Packing
+from bridges._supports import (
     DEFAULT_EPS_DET,
     DEFAULT_EPS_LAM,
     Supports,
     support_details,
 )
-from bridges.table import BridgeTable
+from bridges._table import BridgeTable
 
 __all__ = ["Bridge", "BridgeSet", "find_bridges", "mutual_pairs"]
 
@@ -65,7 +67,7 @@ def mutual_pairs(triplets: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Bridge:
-    """One bridge and its descriptors (see :mod:`bridges.descriptors` for the definitions).
+    """One bridge and its descriptors (see :mod:`bridges._descriptors` for the definitions).
 
     Attributes
     ----------
@@ -125,7 +127,7 @@ class BridgeSet:
         self._backbone = backbone
         self._d = described
         for array in (edges, label, *described.values()):
-            array.setflags(write=False)
+            check.readonly(array)
 
     def __len__(self) -> int:
         return len(self._indptr) - 1
@@ -233,7 +235,7 @@ class BridgeSet:
         }
 
     def table(self) -> BridgeTable:
-        """One row per bridge, columns of :data:`bridges.table.COLUMNS`."""
+        """One row per bridge, columns of :data:`bridges._table.COLUMNS`."""
         d = self._d
         members = [d["ordered_members"][a:b] for a, b in pairwise(self._indptr)]
         base = [d["base"][a:b] for a, b in pairwise(d["base_indptr"])]
@@ -260,7 +262,7 @@ def _group(n: int, pairs: np.ndarray, key: np.ndarray):
 def bridges_from_supports(packing: Packing, details: Supports,
                           options: DescriptorOptions | None = None,
                           tol: float = float("nan"),
-                          kernel=None) -> BridgeSet:
+                          engine: str = DEFAULT_ENGINE) -> BridgeSet:
     """Bridges of a packing given its supports; the second half of :func:`find_bridges`."""
     options = DescriptorOptions() if options is None else options
     n = len(packing)
@@ -293,8 +295,7 @@ def bridges_from_supports(packing: Packing, details: Supports,
     adj_indptr, adjacency = _group(n, both[:, 1], both[:, 0])
     described = _descriptors.compute(
         packing.centres, packing.box, details.triplets, label, member_indptr, members,
-        adj_indptr, adjacency, linear, options,
-        **({} if kernel is None else {"kernel": kernel}))
+        adj_indptr, adjacency, linear, options, engine)
     return BridgeSet(packing, details, edges, label, member_indptr, linear, backbone_indptr,
                      backbone, described, options, tol)
 
@@ -302,7 +303,7 @@ def bridges_from_supports(packing: Packing, details: Supports,
 def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
                  contacts=None, axis: str = "chain", weighting: str = "unit",
                  extension_axis: str = "vertical", eps_det: float = DEFAULT_EPS_DET,
-                 eps_lam: float = DEFAULT_EPS_LAM) -> BridgeSet:
+                 eps_lam: float = DEFAULT_EPS_LAM, engine: str = DEFAULT_ENGINE) -> BridgeSet:
     """Find the bridges of a packing and measure them.
 
     Parameters
@@ -311,13 +312,16 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     tol : float
         Relative contact gap tolerance (see :func:`bridges.contacts`); required.
     rule : {"lowest-centroid", "lowest-separation"}
-        Choice of the stabilising triplet (see :mod:`bridges.supports`).
-    contacts : ndarray of int, shape (M, 2), optional
-        Contact pairs to use instead of ``bridges.contacts(packing, tol)``.
+        Choice of the stabilising triplet (see :mod:`bridges._supports`).
+    contacts : ContactNetwork or ndarray of int, shape (M, 2), optional
+        A contact network to filter to ``tol`` (build it once for a tolerance sweep), or pairs
+        to use as they are; see :func:`bridges.supports`.
     axis, weighting, extension_axis : str
-        Readings of the main axis and of the base extension (:mod:`bridges.descriptors`).
+        Readings of the main axis and of the base extension (:mod:`bridges._descriptors`).
     eps_det, eps_lam : float
         Tolerances of the cone test (see :func:`bridges.supports`).
+    engine : {"numba", "python"}
+        The compiled kernels (default) or their plain-Python references (:mod:`bridges._engine`).
 
     Returns
     -------
@@ -338,5 +342,5 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     """
     options = DescriptorOptions(axis=axis, weighting=weighting, extension_axis=extension_axis)
     details = support_details(packing, contacts, tol=tol, rule=rule, eps_det=eps_det,
-                              eps_lam=eps_lam)
-    return bridges_from_supports(packing, details, options, tol=float(tol))
+                              eps_lam=eps_lam, engine=engine)
+    return bridges_from_supports(packing, details, options, tol=float(tol), engine=engine)

@@ -8,8 +8,8 @@ import numpy as np
 from scipy.special import sph_harm_y
 
 from bridges._geometry import minimum_image
-from bridges.contacts import contacts_with_distances
-from bridges.packing import Packing
+from bridges._contacts import contact_network
+from bridges._packing import Packing
 
 __all__ = ["BondOrder", "bond_order"]
 
@@ -74,7 +74,7 @@ def bond_order(packing: Packing, ell: int = 6, cutoff: float = 1.4, margin: floa
     inside = np.all((packing.centres > lo) & (packing.centres < hi), axis=1)
     if not inside.any():
         raise ValueError("no grain inside the analysis region")
-    pairs, _ = contacts_with_distances(packing, tol=cutoff - 1.0)
+    pairs = contact_network(packing, tol=cutoff - 1.0).pairs
     bonds = np.vstack([pairs, pairs[:, ::-1]])
     delta = minimum_image(packing.centres[bonds[:, 1]] - packing.centres[bonds[:, 0]],
                           packing.box)

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bridges.compare import match_grains
-from bridges.contacts import contacts as _contacts
+from bridges._compare import match_grains
+from bridges._contacts import contacts as _contacts
 from bridges.imaging.segment import Segmentation
-from bridges.packing import Packing
+from bridges._packing import Packing
 
 __all__ = ["Comparison", "compare", "pair_scores"]
 
@@ -122,7 +122,7 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
         return pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
 
     identity = np.arange(len(truth))
-    true_pairs = restricted(_contacts(truth, tol), identity)
+    true_pairs = restricted(_contacts(truth, tol=tol), identity)
     found_pairs = restricted(segmentation.contacts(tol, calibrate=calibrate), to_truth)
     adjacent = restricted(segmentation.label_adjacency(), to_truth)
     return Comparison(

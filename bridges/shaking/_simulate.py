@@ -37,7 +37,11 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from bridges.packing import Packing
+from bridges import _validate as check
+from bridges._contacts import overlaps
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._packing import Packing, check_packing, load
+from bridges._reference import shaking as reference
 from bridges.shaking import _kernels
 
 __all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
@@ -127,16 +131,6 @@ class ShakeSettings:
 
 
 # ------------------------------------------------------------------------------ randomness
-def _entropy(seed) -> int:
-    """The integer every stream of a run derives from."""
-    if isinstance(seed, np.random.Generator):
-        return int(seed.integers(0, 2**63))
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer or a numpy Generator, "
-                         f"got {seed!r}")
-    return int(seed)
-
-
 def _kernel_state(entropy: int, *key: int) -> np.ndarray:
     """A SplitMix64 state for one stream of the run (one per cycle, base, gas...)."""
     sequence = np.random.SeedSequence(entropy, spawn_key=key)
@@ -144,11 +138,13 @@ def _kernel_state(entropy: int, *key: int) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the engine
-class _Engine:
-    """Arrays of a running simulation and one call per cycle into the kernel."""
+class _Run:
+    """Arrays of a running simulation and one call per cycle into the kernel of its engine."""
 
-    def __init__(self, packing: Packing, settings: ShakeSettings):
+    def __init__(self, packing: Packing, settings: ShakeSettings,
+                 engine: str = DEFAULT_ENGINE):
         self.settings = settings
+        self.run = implementation(engine, _kernels, reference)
         self.box = packing.box
         self.pos = np.ascontiguousarray(packing.centres, dtype=np.float64).copy()
         self.radii = np.ascontiguousarray(packing.radii, dtype=np.float64)
@@ -163,7 +159,7 @@ class _Engine:
 
     def cycle(self, amplitude: float, state: np.ndarray, mc_sweeps: int | None = None) -> None:
         s = self.settings
-        _kernels.shake_cycle(
+        self.run.shake_cycle(
             self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
             s.mc_sweeps if mc_sweeps is None else mc_sweeps, s.mc_step, s.mc_bias,
             s.fall_step, s.roll_step, s.contact_eps, s.settling == "sequential",
@@ -184,32 +180,15 @@ class _Engine:
 
 
 def _check_packing(packing: Packing) -> None:
-    if not isinstance(packing, Packing):
-        raise ValueError(f"packing must be a bridges.Packing, got {type(packing).__name__}")
+    check_packing(packing)
     if packing.box is None or packing.floor != 0.0:
         raise ValueError("shaking needs a laterally periodic packing (box) with its floor at 0")
     if not (~packing.fixed).any():
         raise ValueError("the packing has no mobile grain")
-    deepest = packing.overlaps().max_depth
+    deepest = overlaps(packing).max_depth
     if deepest > 1e-9:
         raise ValueError(f"the packing has overlaps or grains below the floor (deepest "
                          f"{deepest:.3g})")
-
-
-def _check_amplitude(amplitude) -> float:
-    try:
-        value = float(amplitude)
-    except (TypeError, ValueError):
-        raise ValueError(f"amplitude must be a number, got {amplitude!r}") from None
-    if not np.isfinite(value) or value < 0:
-        raise ValueError(f"amplitude must be non-negative and finite, got {amplitude!r}")
-    return value
-
-
-def _check_count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
-        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    return int(value)
 
 
 # ----------------------------------------------------------------------------- public API
@@ -227,7 +206,8 @@ def _diameters(n: int, diameters, entropy: int) -> np.ndarray:
     return values
 
 
-def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None) -> Packing:
+def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None, *,
+            engine: str = DEFAULT_ENGINE) -> Packing:
     """A first collective (or sequential) deposit of ``n`` grains on a fresh random base.
 
     The base is a monolayer of fixed grains at ``z = base_diameter / 2`` placed by random
@@ -238,7 +218,7 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None)
     ----------
     n : int
         Number of mobile grains.
-    seed : int or numpy.random.Generator
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
     settings : ShakeSettings, optional
     diameters : array_like (n,) or callable, optional
         Mobile grain diameters, or ``f(rng, n)`` drawing them from a distribution with the
@@ -251,15 +231,16 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None)
         Base grains first (``fixed``), then the mobile grains; every mobile grain stable.
     """
     settings = settings or ShakeSettings()
-    n = _check_count(n, "n")
+    n = check.count(n, "n")
     if n == 0:
         raise ValueError("n must be at least 1")
-    entropy = _entropy(seed)
+    entropy = check.entropy(seed)
     radii = 0.5 * _diameters(n, diameters, entropy)
     lx, ly = settings.box
     d_base = settings.base_diameter
     attempts = int(settings.base_attempts * lx * ly)
-    base = _kernels.random_base(lx, ly, d_base, attempts, _kernel_state(entropy, _KEY_BASE))
+    run = implementation(engine, _kernels, reference)
+    base = run.random_base(lx, ly, d_base, attempts, _kernel_state(entropy, _KEY_BASE))
 
     d_max = 2.0 * float(radii.max())
     spacing = settings.gas_spacing * d_max
@@ -279,42 +260,43 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None)
     centres = np.vstack([np.column_stack([base, np.full(len(base), 0.5 * d_base)]), gas])
     all_radii = np.concatenate([np.full(len(base), 0.5 * d_base), radii])
     fixed = np.arange(len(all_radii)) < len(base)
-    engine = _Engine(Packing(centres, all_radii, box=(lx, ly), floor=0.0, fixed=fixed),
-                     settings)
-    engine.cycle(0.0, _kernel_state(entropy, _KEY_DEPOSIT), mc_sweeps=0)
-    return engine.packing()
+    state = _Run(Packing(centres, all_radii, box=(lx, ly), floor=0.0, fixed=fixed),
+                    settings, engine)
+    state.cycle(0.0, _kernel_state(entropy, _KEY_DEPOSIT), mc_sweeps=0)
+    return state.packing()
 
 
 def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
                settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 1,
-               progress: bool = False) -> Iterator[tuple[int, Packing]]:
+               progress: bool = False, *, engine: str = DEFAULT_ENGINE
+               ) -> Iterator[tuple[int, Packing]]:
     """Shake a packing, yielding ``(cycles done, Packing)`` after every ``every`` cycles.
 
     Parameters are those of :func:`shake`; the last cycle is always yielded.
     """
     settings = settings or ShakeSettings()
     _check_packing(packing)
-    amplitude = _check_amplitude(amplitude)
-    cycles = _check_count(cycles, "cycles")
-    start_cycle = _check_count(start_cycle, "start_cycle")
-    every = _check_count(every, "every")
+    amplitude = check.non_negative(amplitude, "amplitude")
+    cycles = check.count(cycles, "cycles")
+    start_cycle = check.count(start_cycle, "start_cycle")
+    every = check.count(every, "every")
     if every == 0:
         raise ValueError("every must be at least 1")
-    entropy = _entropy(seed)
-    engine = _Engine(packing, settings)
+    entropy = check.entropy(seed)
+    state = _Run(packing, settings, engine)
     with tqdm(total=cycles, disable=not progress, unit="cycle") as bar:
         for k in range(1, cycles + 1):
             cycle = start_cycle + k
-            engine.cycle(amplitude, _kernel_state(entropy, _KEY_CYCLE, cycle))
+            state.cycle(amplitude, _kernel_state(entropy, _KEY_CYCLE, cycle))
             bar.update()
             if k % every == 0 or k == cycles:
-                yield cycle, engine.packing()
+                yield cycle, state.packing()
 
 
 def shake(packing: Packing, amplitude: float, cycles: int, seed,
           settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 0,
           callback: Callable[[int, Packing], None] | None = None,
-          progress: bool = False) -> Packing:
+          progress: bool = False, *, engine: str = DEFAULT_ENGINE) -> Packing:
     """Go on shaking a packing for ``cycles`` cycles of the hybrid MC algorithm.
 
     Parameters
@@ -325,7 +307,7 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     amplitude : float
         Dilation amplitude ``A >= 0``: heights above the floor grow by ``1 + A``.
     cycles : int
-    seed : int or numpy.random.Generator
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
         Cycle ``c`` (counted from the start of the run) draws from a stream keyed by
         ``(seed, c)``, so shaking 10 cycles and then 10 more with ``start_cycle=10`` is
         bit-for-bit the same as shaking 20 at once.
@@ -337,6 +319,9 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     callback : callable, optional
     progress : bool, optional
         Show a tqdm progress bar. Default off.
+    engine : {"numba", "python"}
+        The compiled kernels (default) or their plain-Python reference, for a few dozen
+        grains at most (:mod:`bridges._engine`).
 
     Returns
     -------
@@ -350,10 +335,10 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     RuntimeError
         If settling does not end within ``settings.max_settle_sweeps``.
     """
-    every = _check_count(every, "every")
+    every = check.count(every, "every")
     result = packing
     for cycle, state in shake_iter(packing, amplitude, cycles, seed, settings, start_cycle,
-                                   every or max(cycles, 1), progress):
+                                   every or max(cycles, 1), progress, engine=engine):
         if callback is not None and every and (cycle - start_cycle) % every == 0:
             callback(cycle, state)
         result = state
@@ -363,14 +348,14 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
 def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
              settings: ShakeSettings | None = None, diameters=None, every: int = 0,
              callback: Callable[[int, Packing], None] | None = None,
-             progress: bool = False) -> Packing:
+             progress: bool = False, *, engine: str = DEFAULT_ENGINE) -> Packing:
     """A shaken packing: :func:`deposit` of ``n`` grains, then :func:`shake`.
 
     Parameters
     ----------
     n : int
         Mobile grains (default 1630, as in the paper); base grains come on top of these.
-    amplitude, cycles, seed, settings, every, callback, progress
+    amplitude, cycles, seed, settings, every, callback, progress, engine
         As in :func:`shake`. The amplitude that gives a target packing fraction comes from
         :func:`bridges.amplitude_for_phi`.
     diameters : array_like or callable, optional
@@ -390,10 +375,10 @@ def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
     40
     """
     settings = settings or ShakeSettings()
-    entropy = _entropy(seed)
-    start = deposit(n, entropy, settings, diameters)
+    entropy = check.entropy(seed)
+    start = deposit(n, entropy, settings, diameters, engine=engine)
     return shake(start, amplitude, cycles, entropy, settings, every=every, callback=callback,
-                 progress=progress)
+                 progress=progress, engine=engine)
 
 
 # ------------------------------------------------------------------------ resumable files
@@ -404,9 +389,9 @@ def save_state(path: str | os.PathLike, packing: Packing, *, cycle: int, seed: i
     :func:`bridges.load` reads the file as a plain packing; :func:`load_state` also returns
     the run's state.
     """
-    extra = {f"{_STATE_PREFIX}cycle": np.array(_check_count(cycle, "cycle")),
-             f"{_STATE_PREFIX}seed": np.array(_entropy(seed), dtype=np.uint64),
-             f"{_STATE_PREFIX}amplitude": np.array(_check_amplitude(amplitude))}
+    extra = {f"{_STATE_PREFIX}cycle": np.array(check.count(cycle, "cycle")),
+             f"{_STATE_PREFIX}seed": np.array(check.entropy(seed), dtype=np.uint64),
+             f"{_STATE_PREFIX}amplitude": np.array(check.non_negative(amplitude, "amplitude"))}
     for name, value in asdict(settings).items():
         extra[f"{_STATE_PREFIX}setting_{name}"] = np.array(value)
     if Path(path).suffix.lower() != ".npz":
@@ -424,8 +409,6 @@ def load_state(path: str | os.PathLike) -> tuple[Packing, dict]:
         ``cycle`` (int), ``seed`` (int), ``amplitude`` (float), ``settings``
         (:class:`ShakeSettings`).
     """
-    from bridges.packing import load
-
     packing = load(path)
     with np.load(path, allow_pickle=False) as archive:
         names = set(archive.files)

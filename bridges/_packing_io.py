@@ -1,0 +1,201 @@
+"""Packing files: ``.npz`` and ``.csv`` to and from plain fields.
+
+This module knows the file formats and nothing of :class:`bridges.Packing`: it reads a file
+into a dict of plain fields (``centres``, ``radii``, ``box``, ``floor``, ``fixed``) that the
+Packing then validates, and writes such fields out. User files are data, never code: archives
+are read with ``allow_pickle=False``, and every write is atomic.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from bridges._io import atomic_write
+
+SUFFIXES = (".npz", ".csv")
+_NPZ_FORMAT = "bridges-packing-1"
+_NPZ_KEYS = ("format", "centres", "radii", "box", "floor", "fixed")
+_CSV_META_PREFIX = "# bridges:"
+
+
+def _suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ValueError(f"unsupported file type {path.suffix!r} for {path}: use .npz or .csv")
+    return suffix
+
+
+def _extra_arrays(extra: dict | None, suffix: str) -> dict:
+    """Validated extra arrays for :func:`write`."""
+    if not extra:
+        return {}
+    if suffix != ".npz":
+        raise ValueError("extra arrays can only be saved to .npz")
+    arrays = {}
+    for name, value in extra.items():
+        if not isinstance(name, str) or name in _NPZ_KEYS:
+            raise ValueError(f"extra array name {name!r} is not a free string key")
+        array = np.asarray(value)
+        if array.dtype.hasobject:
+            raise ValueError(f"extra array {name!r} holds Python objects (would need pickle)")
+        arrays[name] = array
+    return arrays
+
+
+def write(path: str | os.PathLike, centres: np.ndarray, radii: np.ndarray, box, floor,
+          fixed: np.ndarray, extra: dict | None = None) -> None:
+    """Write validated packing fields to ``.npz`` (lossless) or ``.csv``, atomically.
+
+    The CSV holds columns ``x, y, z, r`` (and ``fixed`` when any grain is fixed) with 17
+    significant digits, so float64 values survive a round trip; box and floor go in a
+    ``# bridges:`` comment line. ``extra`` arrays go only into an ``.npz``.
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    extra_arrays = _extra_arrays(extra, suffix)
+    if suffix == ".npz":
+        with atomic_write(path, "wb") as handle:
+            np.savez(
+                handle,
+                **extra_arrays,
+                format=np.array(_NPZ_FORMAT),
+                centres=centres,
+                radii=radii,
+                box=np.array(box if box is not None else [], dtype=float),
+                floor=np.array([] if floor is None else [floor], dtype=float),
+                fixed=fixed,
+            )
+        return
+    text = io.StringIO()
+    box_text = "none" if box is None else f"{box[0]!r},{box[1]!r}"
+    floor_text = "none" if floor is None else repr(floor)
+    text.write(f"{_CSV_META_PREFIX} box={box_text} floor={floor_text}\n")
+    columns = [centres, radii[:, None]]
+    header = "x,y,z,r"
+    if fixed.any():
+        columns.append(fixed[:, None].astype(float))
+        header += ",fixed"
+    text.write(header + "\n")
+    if len(radii):
+        np.savetxt(text, np.hstack(columns), delimiter=",", fmt="%.17g")
+    with atomic_write(path, "w") as handle:
+        handle.write(text.getvalue())
+
+
+def read(path: str | os.PathLike) -> dict:
+    """The fields of a packing file, unvalidated: a dict of the Packing's arguments.
+
+    Raises
+    ------
+    ValueError
+        For an unknown suffix, missing fields or columns, or unparsable numbers; the message
+        names the file.
+    FileNotFoundError
+        If the file does not exist.
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such file: {path}")
+    try:
+        return _read_npz(path) if suffix == ".npz" else _read_csv(path)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+
+
+def _read_npz(path: Path) -> dict:
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"
+        raise ValueError(f"not a readable .npz archive ({error})") from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise ValueError("holds a single array (.npy), not an .npz archive of named arrays")
+    with archive:
+        missing = {"centres", "radii"} - set(archive.files)
+        if missing:
+            raise ValueError(
+                f"missing arrays {sorted(missing)} (found {sorted(archive.files)})"
+            )
+        try:
+            fields = {name: archive[name] for name in archive.files}
+        except ValueError as error:  # object arrays would need pickle
+            raise ValueError(f"unreadable array ({error})") from None
+    box = fields.get("box", np.array([]))
+    floor = fields.get("floor", np.array([]))
+    if np.size(floor) > 1:
+        raise ValueError(f"floor must hold at most one value, got {np.size(floor)}")
+    return {
+        "centres": fields["centres"],
+        "radii": fields["radii"],
+        "box": None if np.size(box) == 0 else box,
+        "floor": None if np.size(floor) == 0 else np.ravel(floor)[0],
+        "fixed": fields.get("fixed"),
+    }
+
+
+def _parse_meta(line: str) -> dict:
+    meta = {}
+    for token in line[len(_CSV_META_PREFIX) :].split():
+        key, _, value = token.partition("=")
+        if key not in ("box", "floor"):
+            continue
+        if value.lower() == "none":
+            meta[key] = None
+        else:
+            try:
+                numbers = [float(part) for part in value.split(",")]
+            except ValueError:
+                raise ValueError(f"cannot read {key}={value!r} in the metadata line") from None
+            meta[key] = numbers if key == "box" else numbers[0]
+    return meta
+
+
+def _read_csv(path: Path) -> dict:
+    meta, lines = {}, []
+    with open(path, encoding="utf-8") as handle:
+        for line in handle:
+            stripped = line.strip()
+            if stripped.startswith(_CSV_META_PREFIX):
+                meta.update(_parse_meta(stripped))
+            elif stripped and not stripped.startswith("#"):
+                lines.append(stripped)
+    if not lines:
+        raise ValueError("no header and no data")
+    delimiter = "," if "," in lines[0] else None
+    first = lines[0].split(delimiter)
+    try:
+        [float(token) for token in first]
+        names = ["x", "y", "z", "r"]
+    except ValueError:
+        names = [token.strip().lower() for token in first]
+        lines = lines[1:]
+    if lines:
+        try:
+            table = np.loadtxt(lines, delimiter=delimiter, ndmin=2, dtype=np.float64)
+        except ValueError as error:
+            raise ValueError(f"cannot read the data rows ({error})") from None
+    else:
+        table = np.empty((0, len(names)))
+    if table.shape[1] != len(names):
+        raise ValueError(f"rows have {table.shape[1]} columns, header names {len(names)}")
+    column = {name: table[:, k] for k, name in enumerate(names)}
+    if not {"x", "y", "z"} <= column.keys():
+        raise ValueError(f"columns x, y, z are required (found {names})")
+    if "r" in column or "radius" in column:
+        radii = column.get("r", column.get("radius"))
+    elif "d" in column or "diameter" in column:
+        radii = 0.5 * column.get("d", column.get("diameter"))
+    else:
+        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
+                         f"(found {names})")
+    return {
+        "centres": np.column_stack([column["x"], column["y"], column["z"]]),
+        "radii": radii,
+        "box": meta.get("box"),
+        "floor": meta.get("floor"),
+        "fixed": column.get("fixed"),
+    }
