@@ -40,6 +40,17 @@ def _image(delta, lx, ly):
 
 
 @njit(cache=True)
+def _place(grain, anchor, k, stamp, position, centres, lx, ly):
+    """Unwrap ``grain`` next to the placed ``anchor`` unless bridge ``k`` placed it already;
+    True when it was placed now."""
+    if stamp[grain] == k:
+        return False
+    stamp[grain] = k
+    position[grain] = position[anchor] + _image(centres[grain] - centres[anchor], lx, ly)
+    return True
+
+
+@njit(cache=True)
 def _triple(a, b, c):
     """a . (b x c)."""
     return (a[0] * (b[1] * c[2] - b[2] * c[1])
@@ -231,10 +242,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             head += 1
             for e in range(adj_indptr[current], adj_indptr[current + 1]):
                 other = adj[e]
-                if stamp[other] != k:
-                    stamp[other] = k
-                    position[other] = position[current] + _image(
-                        centres[other] - centres[current], lx, ly)
+                if _place(other, current, k, stamp, position, centres, lx, ly):
                     queue[tail] = other
                     tail += 1
         # member order: along the path for linear bridges
@@ -275,10 +283,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             for t in range(3):
                 support = triplets[member, t]
                 if support >= 0 and label[support] != k:
-                    if stamp[support] != k:
-                        stamp[support] = k
-                        position[support] = position[member] + _image(
-                            centres[support] - centres[member], lx, ly)
+                    _place(support, member, k, stamp, position, centres, lx, ly)
                     chosen[n_chosen] = support
                     n_chosen += 1
             if n_chosen == 2 and linear[k]:

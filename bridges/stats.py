@@ -45,6 +45,7 @@ def _is_table(obj) -> bool:
     return (isinstance(obj, Mapping) or hasattr(obj, "columns") or hasattr(obj, "table")
             or (isinstance(obj, np.ndarray) and obj.dtype.names is not None))
 
+
 def _configurations(tables) -> list:
     """The list of per-configuration tables, or ValueError."""
     if _is_table(tables):
@@ -64,12 +65,14 @@ def _configurations(tables) -> list:
         raise ValueError("no configurations given")
     return configurations
 
+
 def _read(table, name: str, k: int) -> np.ndarray:
     try:
         values = table[name]
     except (KeyError, ValueError, IndexError):
         raise ValueError(f"configuration {k} has no column {name!r}") from None
     return np.asarray(values)
+
 
 def _numeric(table, name: str, k: int) -> np.ndarray:
     values = _read(table, name, k)
@@ -81,9 +84,11 @@ def _numeric(table, name: str, k: int) -> np.ndarray:
                          f"got dtype {values.dtype}")
     return values.astype(np.float64)
 
+
 def _check_kind(kind: str) -> None:
     if kind not in (*KINDS, "all"):
         raise ValueError(f"kind must be 'linear', 'complex' or 'all', got {kind!r}")
+
 
 def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray], np.ndarray]:
     """Columns ``names`` pooled over configurations, rows of ``kind`` only, validated
@@ -134,6 +139,7 @@ def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray]
                              f"{kind} bridges (row {row - first} of them)")
     return pooled, configuration
 
+
 def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray]:
     """Column ``name`` of the bridges of ``kind``, one array per configuration.
 
@@ -146,9 +152,11 @@ def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray
     ends = np.cumsum(np.bincount(configuration, minlength=len(configurations)))
     return np.split(pooled, ends[:-1])
 
+
 def column(tables, name: str, kind: str = "linear") -> np.ndarray:
     """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
     return _gather(tables, (name,), kind)[0][0]
+
 
 def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Pooled integer sizes (validated) and, if asked, the pooled column beside them."""
@@ -160,6 +168,7 @@ def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndar
     if np.any(sizes < 0) or np.any(sizes != np.round(sizes)):
         raise ValueError("bridge sizes must be non-negative whole numbers")
     return sizes.astype(np.int64), (None if name is None else pooled[1])
+
 
 # ----------------------------------------------------------------------- P(n) and ccdf
 @dataclass(frozen=True, eq=False)
@@ -178,6 +187,7 @@ class SizeDistribution(check.FrozenArrays):
     ccdf_err: np.ndarray
     total: int
     kind: str
+
 
 def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistribution:
     """P(n) of the bridges of ``kind`` ('linear', 'complex' or 'all'), normalised over n >= n_min.
@@ -202,6 +212,7 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistr
                             np.sqrt(p * (1 - p) / total), tail,
                             np.sqrt(tail * (1 - tail) / total), total, kind)
 
+
 @dataclass(frozen=True, eq=False)
 class Ccdf(check.FrozenArrays):
     """Complementary CDF: ``ccdf[k]`` = fraction of values >= ``x[k]`` (x sorted, unique)."""
@@ -210,6 +221,7 @@ class Ccdf(check.FrozenArrays):
     ccdf: np.ndarray
     ccdf_err: np.ndarray
     total: int
+
 
 def ccdf(values) -> Ccdf:
     """Empirical complementary CDF P(X >= x) at each distinct value, with binomial errors.
@@ -224,6 +236,7 @@ def ccdf(values) -> Ccdf:
     tail = np.cumsum(counts[::-1])[::-1] / len(values)
     return Ccdf(x, tail, np.sqrt(tail * (1 - tail) / len(values)), len(values))
 
+
 # --------------------------------------------------------------------------- histograms
 def _finite(values, what: str) -> np.ndarray:
     array = np.asarray(values)
@@ -235,6 +248,7 @@ def _finite(values, what: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{what} contains NaN or inf")
     return array
+
 
 def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
     if np.ndim(bins) == 0:
@@ -251,6 +265,7 @@ def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
     if len(edges) < 2 or np.any(np.diff(edges) <= 0):
         raise ValueError("bin edges must be at least 2 strictly increasing values")
     return edges
+
 
 @dataclass(frozen=True, eq=False)
 class Histogram(check.FrozenArrays):
@@ -272,6 +287,7 @@ class Histogram(check.FrozenArrays):
     outside: int
     scale: float
 
+
 def _histogram(values: np.ndarray, edges: np.ndarray, scale: float = 1.0) -> Histogram:
     counts = np.histogram(values, bins=edges)[0]
     total = len(values)
@@ -280,6 +296,7 @@ def _histogram(values: np.ndarray, edges: np.ndarray, scale: float = 1.0) -> His
     error = np.sqrt(counts * (1 - counts / total)) / (total * widths)
     return Histogram(edges, 0.5 * (edges[1:] + edges[:-1]), counts, density, error, total,
                      int(total - counts.sum()), float(scale))
+
 
 def histogram(values, bins=20, range=None) -> Histogram:
     """Normalised histogram of plain values; ``bins`` and ``range`` as in numpy.histogram.
@@ -291,6 +308,7 @@ def histogram(values, bins=20, range=None) -> Histogram:
     """
     values = _finite(values, "values")
     return _histogram(values, _edges(values, bins, range))
+
 
 def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
            scale_by_mean: bool = False) -> Histogram:
@@ -312,6 +330,18 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
 
     The paper's "cumulative" p(b), p(Θ) are read as this pooled pdf (algorithms.md §3); the
     complementary CDF of the same values is :func:`ccdf` of :func:`column`.
+
+    Examples
+    --------
+    p(b) against b/<b> pooled over two configurations (the complex bridge is left out):
+
+    >>> first = {"size": [2, 3, 5], "kind": ["linear", "linear", "complex"],
+    ...          "base_extension": [1.0, 2.0, 9.0]}
+    >>> second = {"size": [2], "kind": ["linear"], "base_extension": [3.0]}
+    >>> h = pooled([first, second], "base_extension", bins=2, range=(0, 2),
+    ...            scale_by_mean=True)
+    >>> h.scale, h.counts
+    (2.0, array([1, 2]))
     """
     _check_kind(kind)
     values = column(tables, name, kind)
@@ -324,6 +354,7 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
             raise ValueError(f"the mean of {name!r} is {scale:g}: cannot scale by it")
         values = values / scale
     return _histogram(values, _edges(values, bins, range), scale)
+
 
 @dataclass(frozen=True, eq=False)
 class ConditionalHistograms(check.FrozenArrays):
@@ -340,6 +371,7 @@ class ConditionalHistograms(check.FrozenArrays):
     density: np.ndarray
     density_err: np.ndarray
     total: np.ndarray
+
 
 def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
                 range=None) -> ConditionalHistograms:
@@ -385,6 +417,7 @@ def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
                                  np.array([r.density_err for r in rows]),
                                  np.array([r.total for r in rows]))
 
+
 # -------------------------------------------------------------------- moments against n
 @dataclass(frozen=True, eq=False)
 class SizeMoments(check.FrozenArrays):
@@ -405,6 +438,7 @@ class SizeMoments(check.FrozenArrays):
     @property
     def links(self) -> np.ndarray:
         return self.n - 1
+
 
 def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> SizeMoments:
     """<v²> of column ``name`` for each bridge size: <Θ²> against n, or R_n = rms end-to-end.

@@ -1,10 +1,16 @@
 import os
+from pathlib import Path
 
-import numpy as np
-import pytest
-from hypothesis import HealthCheck, settings
+# Before numba is imported (by bridges): compiled kernels go to the project's cache, as under
+# make, and not into bridges/__pycache__ of whatever checkout a bare `pytest` runs in.
+os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(__file__).resolve().parent.parent
+                                             / ".numba_cache"))
 
-import bridges as br
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+import bridges as br  # noqa: E402
 
 # CI runs derandomized so that a submission's result does not depend on the draw; local runs
 # keep exploring new examples.
@@ -23,3 +29,15 @@ def finney():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def warm_kernels():
+    """Load (or compile) every numba kernel once, before the first test: a test's duration is
+    then its own work, and a kernel that fails to compile fails here, once."""
+    packing = br.datasets.jittered_fcc((2, 2, 2), 0.05, 0)
+    br.find_bridges(packing, tol=0.05)
+    settings = br.ShakeSettings(box=(4.0, 4.0))
+    br.simulate(n=8, amplitude=0.05, cycles=1, seed=0, settings=settings)
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
+    br.segment_grains(br.render(pair, br.Scene(voxel_size=1.0)))

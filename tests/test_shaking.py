@@ -296,3 +296,27 @@ def test_states_that_once_failed_settle(name):
     engine = _Run(packing, settings)
     engine.cycle(amplitude, state)
     _check_state(engine.packing())
+
+
+def test_the_python_engine_runs_the_same_simulation():
+    settings = ShakeSettings(box=(4.0, 4.0), mc_sweeps=3)
+    fast = br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings)
+    slow = br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings,
+                       engine="python")
+    np.testing.assert_allclose(slow.centres, fast.centres, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(slow.fixed, fast.fixed)
+    with pytest.raises(ValueError, match="engine"):
+        br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings, engine="gpu")
+
+
+@pytest.mark.parametrize("seed", [np.random.SeedSequence(4), np.random.default_rng(4), None])
+def test_every_kind_of_seed_runs(seed):
+    packing = deposit(10, seed, SMALL)
+    assert int((~packing.fixed).sum()) == 10
+
+
+@pytest.mark.parametrize("seed, error", [(-1, ValueError), (1.5, TypeError), ("1", TypeError),
+                                         (True, TypeError)])
+def test_bad_seeds_are_refused(seed, error):
+    with pytest.raises(error, match="seed"):
+        deposit(10, seed, SMALL)

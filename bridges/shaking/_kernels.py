@@ -171,11 +171,15 @@ def gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, out):
 
 
 @njit(cache=True)
+def offset(pos, j, x, y, z, lx, ly):
+    """Minimum-image vector from the point (x, y, z) to grain j."""
+    return periodic(pos[j, 0] - x, lx), periodic(pos[j, 1] - y, ly), pos[j, 2] - z
+
+
+@njit(cache=True)
 def squared_distance(pos, j, x, y, z, lx, ly):
     """Squared minimum-image distance from grain j to the point (x, y, z)."""
-    cx = periodic(pos[j, 0] - x, lx)
-    cy = periodic(pos[j, 1] - y, ly)
-    cz = pos[j, 2] - z
+    cx, cy, cz = offset(pos, j, x, y, z, lx, ly)
     return cx * cx + cy * cy + cz * cz
 
 
@@ -354,9 +358,7 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_h
         j = buf[s]
         if j == i or absent[j]:
             continue
-        cx = periodic(pos[j, 0] - x, lx)
-        cy = periodic(pos[j, 1] - y, ly)
-        cz = pos[j, 2] - z
+        cx, cy, cz = offset(pos, j, x, y, z, lx, ly)
         rsum = ri + radii[j]
         d2 = cx * cx + cy * cy + cz * cz
         near = rsum * (1.0 + eps)
@@ -447,9 +449,7 @@ def lift(i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, c
             j = buf[s]
             if j == i or absent[j]:
                 continue
-            cx = periodic(pos[j, 0] - x, lx)
-            cy = periodic(pos[j, 1] - y, ly)
-            cz = pos[j, 2] - z
+            cx, cy, cz = offset(pos, j, x, y, z, lx, ly)
             rsum = ri + radii[j]
             # Rounding leaves touching grains overlapping by ~1e-16: not an overlap here.
             if cx * cx + cy * cy + cz * cz < rsum * rsum * (1.0 - 1e-12):

@@ -334,6 +334,19 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
         On bad input.
     RuntimeError
         If settling does not end within ``settings.max_settle_sweeps``.
+
+    Examples
+    --------
+    Ten more cycles of a run, in two halves: resuming with ``start_cycle`` continues the
+    random streams where they stopped, so the result is that of one call of ten cycles.
+
+    >>> import bridges as br
+    >>> settings = br.ShakeSettings(box=(4.0, 4.0))
+    >>> start = br.shaking.deposit(30, seed=2, settings=settings)
+    >>> half = br.shake(start, 0.05, 5, seed=2, settings=settings)
+    >>> resumed = br.shake(half, 0.05, 5, seed=2, settings=settings, start_cycle=5)
+    >>> resumed == br.shake(start, 0.05, 10, seed=2, settings=settings)
+    True
     """
     every = check.count(every, "every")
     result = packing

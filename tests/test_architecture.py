@@ -1,0 +1,116 @@
+"""The package's shape: no import cycle, no public function hiding its module, one engine switch."""
+
+import ast
+import importlib
+import inspect
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import bridges as br
+
+PACKAGE = Path(br.__file__).resolve().parent
+PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
+                     "bridges.shaking", "bridges.datasets", "bridges.paths")
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {_module_name(path): path for path in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _imports(name: str) -> set[str]:
+    """Modules of the package that ``name`` imports anywhere in its source (also inside
+    functions): ``from a import b`` counts as ``a.b`` when that is a module, else as ``a``."""
+    path = MODULES[name]
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{anchor}.{base}" if base else anchor
+            for alias in node.names:
+                target = f"{base}.{alias.name}"
+                found.add(target if target in MODULES else base)
+    return {target for target in found if target in MODULES and target != name}
+
+
+GRAPH = {name: _imports(name) for name in MODULES}
+
+
+def _reaches(start: str, goal: str) -> bool:
+    seen, stack = set(), list(GRAPH[start])
+    while stack:
+        name = stack.pop()
+        if name == goal:
+            return True
+        if name not in seen:
+            seen.add(name)
+            stack.extend(GRAPH[name])
+    return False
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_no_module_imports_one_that_imports_it_back(name):
+    back = sorted(target for target in GRAPH[name] if _reaches(target, name))
+    assert not back, f"{name} imports {back}, which import {name} back"
+
+
+def test_the_import_graph_sees_the_edges_it_should():
+    # A check of the check: known edges are found, including a package's own submodules.
+    assert "bridges._packing" in GRAPH["bridges._contacts"]
+    assert "bridges._contacts" in GRAPH["bridges._supports"]
+    assert "bridges.shaking._simulate" in GRAPH["bridges.shaking"]
+    assert "bridges._contacts" not in GRAPH["bridges._packing"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_every_module_imports_on_its_own(name):
+    # A fresh interpreter per module (about a second each, hence slow): an order-dependent
+    # import, one that works only because another module was imported first, fails here.
+    result = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+
+
+def _public_functions():
+    for namespace in PUBLIC_NAMESPACES:
+        module = importlib.import_module(namespace)
+        for attribute in getattr(module, "__all__", ()):
+            value = getattr(module, attribute)
+            if inspect.isfunction(value) or inspect.isclass(value):
+                yield namespace, attribute, value
+
+
+@pytest.mark.parametrize("namespace, name, value", list(_public_functions()),
+                         ids=lambda item: item if isinstance(item, str) else "")
+def test_no_public_function_hides_its_module(namespace, name, value):
+    home = value.__module__
+    assert home.rpartition(".")[2] != name, f"{namespace}.{name} lives in a module of its name"
+    # Implementations live in private modules; the public namespace only re-exports them.
+    assert any(part.startswith("_") for part in home.split(".")[1:]) or home == namespace
+
+
+def test_no_public_name_is_both_a_module_and_a_function():
+    for namespace in PUBLIC_NAMESPACES:
+        module = importlib.import_module(namespace)
+        for attribute in getattr(module, "__all__", ()):
+            child = f"{namespace}.{attribute}"
+            if child in MODULES:
+                assert inspect.ismodule(getattr(module, attribute)), child
+
+
+def test_kernel_modules_have_their_reference_beside_the_others():
+    references = {path.stem for path in (PACKAGE / "_reference").glob("*.py")}
+    assert {"bridges", "shaking", "imaging"} <= references
+    assert not [path for path in PACKAGE.rglob("*reference*.py") if "_reference" not in path.parts]
