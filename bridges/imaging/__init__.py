@@ -5,6 +5,7 @@ draws one; :func:`segment` recovers grain centres and radii from a scan; :func:`
 reads real scans (TIFF stacks, raw volumes).
 """
 
+from bridges.imaging._segment import Segmentation, segment, segment_grains
 from bridges.imaging.evaluate import Comparison, compare, pair_scores
 from bridges.imaging.io import (
     geometry_path,
@@ -25,7 +26,6 @@ from bridges.imaging.scene import (
     Rings,
     Scene,
 )
-from bridges.imaging.segment import Segmentation, segment, segment_grains
 
 __all__ = [
     "EFFECTS",

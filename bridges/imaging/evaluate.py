@@ -8,7 +8,7 @@ import numpy as np
 
 from bridges.compare import match_grains
 from bridges.contacts import contacts as _contacts
-from bridges.imaging.segment import Segmentation
+from bridges.imaging._segment import Segmentation
 from bridges.packing import Packing
 
 __all__ = ["Comparison", "compare", "pair_scores"]

@@ -1,0 +1,306 @@
+"""Edge-fit stage of the segmentation: sub-voxel spheres from a robust fit of the grey levels.
+
+:class:`EdgeFit` refines the first spheres of the watershed labels of a scan (or of one block
+of it, whose faces then cut grains like the scan's own). Lengths in voxels; centres (x, y, z).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+from skimage import morphology
+
+from bridges.imaging import _occupancy
+
+__all__ = ["EdgeFit", "cut_by_faces"]
+
+# Parameters of the fit, in the order of the normal equations' kernel.
+_CENTRE, _RADIUS, _SIGMA, _CONTRAST = slice(0, 3), 3, 4, 5
+
+# --- the fitted region and the neighbours' tails
+# The shell fitted around each sphere: 3 edge widths each side of the surface hold all but
+# 0.3 % of the edge's grey-level change, and 1.5 voxels more keep some void and grain plateau
+# in it to pin the offset and contrast even for a sharp edge.
+_SHELL_SIGMAS = 3.0
+_SHELL_MARGIN = 1.5
+# Fewer shell voxels than this (a grain nearly outside the volume) leave 13 parameters
+# poorly determined: the grain keeps its previous estimate.
+_MIN_SHELL_VOXELS = 50
+# A blurred ball differs from 0 by less than 1e-9 beyond 6 edge widths from its surface.
+_TAIL_SIGMAS = 6
+# Neighbours that matter to a grain's fit: their blurred ball (3 edge widths beyond their
+# surface) meets its shell (3 edge widths and 1.5 voxels beyond its surface), so centres
+# closer than twice the largest radius, 6 edge widths and the margin, rounded up to 2 voxels.
+_REACH_MARGIN = 2
+
+# --- one grain's fit: reweighted Gauss-Newton with Levenberg damping
+# Gauss-Newton iterations at most, and the centre step (voxels) that counts as converged.
+_MAX_ITERATIONS = 12
+_CONVERGED_STEP = 1e-4
+# Levenberg damping of the normal matrix's diagonal: starting value, the factor by which a
+# rejected step raises it and an accepted one lowers it, its floor (plain Gauss-Newton near
+# the minimum) and the ceiling at which no step lowers the cost and the fit stops.
+_DAMPING_START = 1e-3
+_DAMPING_FACTOR = 10
+_DAMPING_FLOOR = 1e-6
+_DAMPING_CEILING = 1e6
+# Scale of the fit's robust loss, as a fraction of the grain/void contrast.
+_ROBUST_SCALE = 0.3
+# A trial step is refused, not evaluated, if it leaves the plausible region: a radius within
+# (0, 3) times the starting one; an edge width above 0.05 voxel (the voxel's own averaging
+# alone gives 0.29, so a narrower edge is a diverging step, and the profile's derivatives grow
+# as 1 / width) and below the radius; a centre within two starting radii of its start.
+_MAX_RADIUS_RATIO = 3
+_MIN_SIGMA = 0.05
+_MAX_TRIAL_SHIFT = 2
+# A converged fit is not trusted if the centre moved more than 3/4 of the radius off its
+# watershed region's centroid, or its contrast fell below a fifth of the global one: it
+# locked onto a neighbour or onto the void.
+_MAX_SHIFT = 0.75
+_MIN_CONTRAST_RATIO = 0.2
+
+# --- the passes over all grains
+# Passes at most of the edge-width estimate, and the relative change of the median edge width
+# at which it counts as settled.
+_BLUR_PASSES = 3
+_BLUR_SETTLED = 0.05
+# Spread of the prior on cut grains' radii, as a fraction of the median radius; the prior needs
+# at least this many whole fitted grains for a median.
+_CUT_RADIUS_SPREAD = 0.1
+_MIN_PRIOR_GRAINS = 3
+# Unexplained grey level above this (half the contrast) is a grain that no fitted sphere
+# explains, kept if its region holds this fraction of a grain's volume.
+_RESIDUAL_LEVEL = 0.5
+_MIN_RESIDUAL_FRACTION = 0.05
+
+
+def _norm(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row of an (M, 3) array."""
+    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
+
+
+def _box_distance(dz: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """Distance of every voxel of a box to the centre, from the offsets along each axis."""
+    return np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
+
+
+def cut_by_faces(centres: np.ndarray, radii: np.ndarray, shape) -> np.ndarray:
+    """Spheres (voxel units) reaching past the outer faces of the volume's voxels."""
+    upper = np.array(shape[::-1], dtype=float) - 0.5
+    return np.any((centres - radii[:, None] < -0.5) | (centres + radii[:, None] > upper), axis=1)
+
+
+class EdgeFit:
+    """Least-squares fit of u = b + g.s + a (1 + q.s) (f_i + sum_j f_j) around each grain.
+
+    f is the blurred ball (centre, radius, edge width), s the position relative to the grain
+    in units of its radius; the local offset b and contrast a with their linear trends g, q
+    absorb what the global grey-level fields leave of drift and cupping.
+
+    Grains are swept in turn (Gauss-Seidel): each fit holds its neighbours' current spheres
+    fixed, so that their blurred tails near contacts are part of the model, not a bias.
+
+    Parameters
+    ----------
+    image, void, contrast : ndarray, shape (nz, ny, nx)
+        Unfiltered grey levels, and the void level and grain - void contrast fields.
+    labels : ndarray of int32, shape (nz, ny, nx)
+        Watershed labels; grains added by :meth:`add_missed` are labelled in place.
+    label_ids, centres, radii : ndarray
+        The grains' labels and first spheres (voxels, centres (x, y, z)).
+    sigma : float
+        Starting edge width (voxels).
+    cut_radius : {'prior', 'fit'}
+        Whether cut grains' radii have a prior about the median radius.
+    normal_equations : callable
+        ``normal_equations`` of :mod:`bridges.imaging._fit_kernels` or of its reference
+        :mod:`bridges._reference.imaging` (the engine).
+    """
+
+    def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
+                 cut_radius, normal_equations):
+        self.image, self.labels, self.label_ids = image, labels, label_ids
+        self.cut_radius = cut_radius
+        self.normal_equations = normal_equations
+        self.void, self.contrast = void, contrast
+        self.centres, self.radii = centres.copy(), radii.copy()
+        self.sigma = np.full(len(radii), sigma)
+        self.fitted = np.zeros(len(radii), dtype=bool)
+        self.shape = image.shape
+
+    def sweep(self, fix_sigma: bool) -> None:
+        """One pass of the fit over every grain, each against its neighbours' current spheres."""
+        # A cap seen through a face pins its radius poorly: optionally pull it towards the
+        # median radius of the whole grains.
+        self.cut = cut_by_faces(self.centres, self.radii, self.shape)
+        inner = self.fitted & ~self.cut
+        self.prior = float(np.median(self.radii[inner])) \
+            if self.cut_radius == "prior" and inner.sum() >= _MIN_PRIOR_GRAINS else None
+        tree = cKDTree(self.centres)
+        reach = 2 * self.radii.max() + _TAIL_SIGMAS * self.sigma.max() + _REACH_MARGIN
+        for i in range(len(self.radii)):
+            neighbours = [j for j in tree.query_ball_point(self.centres[i], reach) if j != i]
+            self.fitted[i] = self._fit_one(i, np.array(neighbours, dtype=int), fix_sigma)
+
+    def run(self, normalised: np.ndarray, estimate_blur: bool, sweeps: int) -> float:
+        """The whole refinement; returns the edge width used."""
+        if estimate_blur:
+            # The edge width is fitted per grain once the neighbours are roughly in place,
+            # then fixed at its median: one point-spread function for the whole scan. The fit
+            # region's width follows the edge width, so this repeats until the median settles.
+            self.sweep(fix_sigma=True)
+            for _ in range(_BLUR_PASSES):
+                before = float(np.median(self.sigma))
+                self.sweep(fix_sigma=False)
+                good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
+                if good.any():
+                    self.sigma[:] = np.median(self.sigma[good])
+                if abs(self.sigma[0] - before) < _BLUR_SETTLED * before:
+                    break
+        self.sweep(fix_sigma=True)
+        found = len(self.radii)
+        if self.fitted.any() and self.add_missed(normalised, np.median(self.radii[self.fitted])):
+            self.sweep(fix_sigma=True)
+            # Added grains whose fit failed were not grains.
+            keep = self.fitted | (np.arange(len(self.radii)) < found)
+            self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
+            for name in ("centres", "radii", "sigma", "fitted", "label_ids"):
+                setattr(self, name, getattr(self, name)[keep])
+        for _ in range(sweeps - 1):
+            self.sweep(fix_sigma=True)
+        return float(self.sigma[0])
+
+    def model_image(self) -> np.ndarray:
+        """The fitted spheres' blurred occupancy, summed (void 0, grain 1)."""
+        model = np.zeros(self.shape, dtype=np.float32)
+        for centre, radius, sigma in zip(self.centres, self.radii, self.sigma, strict=True):
+            box = _occupancy.voxel_box(centre, radius + _TAIL_SIGMAS * sigma, self.shape)
+            if box is None:
+                continue
+            slices, (dz, dy, dx) = box
+            rho = _box_distance(dz, dy, dx)
+            model[slices] += _occupancy.blurred_ball(rho, radius, sigma).astype(np.float32)
+        return model
+
+    def add_missed(self, normalised: np.ndarray, radius: float) -> int:
+        """Add grains where the image is bright but no fitted sphere explains it.
+
+        Typically caps of grains cut by a face, whose distance-map maximum merged into a
+        neighbour's basin. Each connected region of residual above 1/2 (after an opening by a
+        unit ball) larger than a twentieth of a grain becomes a grain at its centroid, with the
+        typical radius, and a label of its own. Returns how many were added.
+        """
+        residual = normalised - self.model_image()
+        candidates = ndimage.binary_opening(residual > _RESIDUAL_LEVEL,
+                                            structure=morphology.ball(1))
+        regions, count = ndimage.label(candidates)
+        if count == 0:
+            return 0
+        index = np.arange(1, count + 1)
+        sizes = ndimage.sum_labels(np.ones_like(regions), regions, index)
+        index = index[sizes >= _MIN_RESIDUAL_FRACTION * 4 / 3 * np.pi * radius**3]
+        if len(index) == 0:
+            return 0
+        zyx = np.array(ndimage.center_of_mass(candidates, regions, index)).reshape(-1, 3)
+        new_ids = int(self.labels.max()) + np.arange(1, len(index) + 1)
+        relabel = np.zeros(count + 1, dtype=np.int32)
+        relabel[index] = new_ids
+        claimed = relabel[regions]
+        self.labels[claimed > 0] = claimed[claimed > 0]
+        self.label_ids = np.concatenate([self.label_ids, new_ids])
+        self.centres = np.vstack([self.centres, zyx[:, ::-1]])
+        self.radii = np.concatenate([self.radii, np.full(len(index), radius)])
+        self.sigma = np.concatenate([self.sigma, np.full(len(index), np.median(self.sigma))])
+        self.fitted = np.concatenate([self.fitted, np.zeros(len(index), dtype=bool)])
+        return len(index)
+
+    def _fit_one(self, i, neighbours, fix_sigma) -> bool:
+        """Fit grain ``i`` against its neighbours' spheres; False leaves it unchanged."""
+        centre, radius, sigma = self.centres[i], self.radii[i], self.sigma[i]
+        shell = _SHELL_SIGMAS * sigma + _SHELL_MARGIN
+        box = _occupancy.voxel_box(centre, radius + shell, self.shape)
+        if box is None:
+            return False
+        # Every voxel of the shell around the sphere: the sum model holds in the void and in
+        # the neighbours alike, and a selection by watershed label would depend on the noise.
+        slices, (dz, dy, dx) = box
+        rho = _box_distance(dz, dy, dx)
+        keep = np.abs(rho - radius) < shell
+        if keep.sum() < _MIN_SHELL_VOXELS:
+            return False
+        k, j, l_ = np.nonzero(keep)
+        points = np.column_stack([dx[l_], dy[j], dz[k]]) + centre
+        values = self.image[slices][keep].astype(np.float64)
+        others = np.zeros(len(points))
+        for n in neighbours:
+            others += _occupancy.blurred_ball(_norm(points - self.centres[n]), self.radii[n],
+                                              self.sigma[n])
+
+        # Local coordinates for the linear trends of offset and contrast.
+        local = np.ascontiguousarray((points - centre) / radius)
+        points = np.ascontiguousarray(points)
+
+        # Start from the global grey-level fields at the grain's centre.
+        at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))
+        level, gain0 = float(self.void[at]), float(self.contrast[at])
+        params = np.array([*centre, radius, sigma, gain0, level, *np.zeros(6)])
+        free = np.ones(len(params), dtype=bool)
+        free[_SIGMA] = not fix_sigma
+        # Robust (Cauchy) loss, scale a fraction of the contrast: noise stays in its quadratic
+        # part, while grey levels the model cannot explain (a grain the watershed missed, a
+        # ring) are down-weighted instead of pulling the sphere. Solved by reweighted
+        # Gauss-Newton with Levenberg damping.
+        scale = _ROBUST_SCALE * abs(gain0)
+
+        # Prior on the radius of a cut grain: normal about the median radius with a spread of
+        # _CUT_RADIUS_SPREAD of it, in the loss's units (the kernel's equations omit the
+        # loss's common factor 2 / scale^2).
+        prior = self.prior if self.prior is not None and self.cut[i] else None
+        stiffness = (scale / (_CUT_RADIUS_SPREAD * prior)) ** 2 if prior else 0.0
+
+        def equations(p):
+            cost, normal, gradient = self.normal_equations(points, values, others, local, p,
+                                                           scale)
+            if prior:
+                cost += stiffness * (p[_RADIUS] - prior) ** 2 / scale**2
+                normal[_RADIUS, _RADIUS] += stiffness
+                gradient[_RADIUS] += stiffness * (p[_RADIUS] - prior)
+            return cost, normal, gradient
+
+        def plausible(trial):
+            return (np.all(np.isfinite(trial)) and 0 < trial[_RADIUS] < _MAX_RADIUS_RATIO * radius
+                    and _MIN_SIGMA < trial[_SIGMA] < radius
+                    and np.linalg.norm(trial[_CENTRE] - centre) < _MAX_TRIAL_SHIFT * radius)
+
+        cost, normal, gradient = equations(params)
+        damping = _DAMPING_START
+        for _ in range(_MAX_ITERATIONS):
+            system = normal[np.ix_(free, free)]
+            try:
+                step = -np.linalg.solve(system + damping * np.diag(np.diag(system)),
+                                        gradient[free])
+            except np.linalg.LinAlgError:
+                return False
+            trial = params.copy()
+            trial[free] += step
+            if not plausible(trial):
+                damping *= _DAMPING_FACTOR
+                continue
+            trial_cost, trial_normal, trial_gradient = equations(trial)
+            if trial_cost < cost:
+                params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
+                damping = max(damping / _DAMPING_FACTOR, _DAMPING_FLOOR)
+                if np.max(np.abs(step[_CENTRE])) < _CONVERGED_STEP:  # always free, first
+                    break
+            else:
+                damping *= _DAMPING_FACTOR
+                if damping > _DAMPING_CEILING:
+                    break
+        # A fit that wandered off its watershed region is not trusted.
+        if (np.linalg.norm(params[_CENTRE] - centre) > _MAX_SHIFT * radius
+                or params[_CONTRAST] <= _MIN_CONTRAST_RATIO * gain0):
+            return False
+        self.centres[i], self.radii[i], self.sigma[i] = \
+            params[_CENTRE], params[_RADIUS], params[_SIGMA]
+        return True

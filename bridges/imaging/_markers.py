@@ -1,0 +1,80 @@
+"""Markers and labels stage of the segmentation: distance map, markers, watershed, first spheres.
+
+Input is the binary grain phase (and, for the first spheres, the normalised image) of a scan or
+of one block of it; lengths in voxels, centres (x, y, z).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from skimage import morphology, segmentation
+from skimage.feature import peak_local_max
+
+__all__ = ["MARKERS", "estimate_radius", "label_spheres", "place_markers", "watershed_labels"]
+
+MARKERS = ("h-maxima", "peaks")
+# Labels smaller than this fraction of the expected grain volume are noise, not grains.
+_MIN_VOLUME_FRACTION = 0.1
+# Default marker depth (h-maxima) and spacing (peaks), as fractions of the expected radius:
+# deep and wide enough that a grain's plateau gives one marker, below the dip between two
+# touching grains' maxima.
+_MARKER_DEPTH = 0.2
+_MARKER_SPACING = 0.6
+# Peaks lower than this fraction of the radius are necks between grains, not grain centres.
+_PEAK_HEIGHT = 0.3
+
+
+def estimate_radius(distance: np.ndarray) -> float:
+    """Typical grain radius (voxels): the median height of the distance-map peaks."""
+    top = float(distance.max())
+    peaks = (distance == ndimage.maximum_filter(distance, size=5)) & (distance >= 0.5 * top)
+    return float(np.median(distance[peaks]))
+
+
+def place_markers(distance, binary, method, radius, depth, min_distance) -> np.ndarray:
+    """Labelled markers (int32, 0 elsewhere) at the maxima of the distance map."""
+    if method == "h-maxima":
+        maxima = morphology.h_maxima(distance, depth)
+        markers, _ = ndimage.label(maxima & binary, structure=np.ones((3, 3, 3)))
+        return markers
+    points = peak_local_max(distance, min_distance=max(1, round(min_distance)),
+                            threshold_abs=_PEAK_HEIGHT * radius, labels=binary.astype(np.int32),
+                            exclude_border=False)
+    markers = np.zeros(distance.shape, dtype=np.int32)
+    markers[tuple(points.T)] = np.arange(1, len(points) + 1)
+    return markers
+
+
+def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
+                     marker_depth: float | None, min_distance: float | None):
+    """Watershed of the negated distance map inside ``binary``, with ridge lines.
+
+    ``radius`` (voxels) is the expected grain radius, None to estimate it from the distance
+    map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it. Returns the
+    labels (int32, 0 for void and ridges) and the radius used.
+    """
+    distance = ndimage.distance_transform_edt(binary).astype(np.float32)
+    r_voxels = estimate_radius(distance) if radius is None else radius
+    depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
+    spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)
+    seeds = place_markers(distance, binary, method, r_voxels, depth, spacing)
+    labels = segmentation.watershed(-distance, seeds, mask=binary, watershed_line=True)
+    return labels.astype(np.int32), r_voxels
+
+
+def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float):
+    """The grains among the labels and a first sphere for each.
+
+    Labels below a tenth of the volume of a ball of ``radius`` are dropped. Each grain's
+    centre is its grey-weighted centroid and its radius that of a ball of its integrated grey
+    level (``normalised`` clipped to [0, 1]). Returns ``(label_ids, centres, radii)``.
+    """
+    ids = np.arange(1, int(labels.max()) + 1)
+    sizes = ndimage.sum_labels(np.ones_like(labels), labels, ids)
+    ids = ids[sizes >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * radius**3]
+    weight = np.clip(normalised, 0.0, 1.0)
+    zyx = np.array(ndimage.center_of_mass(weight, labels, ids)).reshape(-1, 3)
+    centres = zyx[:, ::-1].copy()
+    radii = np.cbrt(3 * ndimage.sum_labels(weight, labels, ids) / (4 * np.pi))
+    return ids, centres, radii

@@ -1,0 +1,325 @@
+"""Marker-based watershed segmentation of a tomogram into spheres: the orchestrator.
+
+The pipeline follows the paper's description (Cao et al. 2013, after Fu et al. and
+Tsukahara et al.): noise removal, binarisation, distance transform (``bwdist``), markers,
+watershed with ridge lines. Then each grain gets a sub-voxel centre and radius from a
+least-squares fit of a blurred-sphere edge model to its grey levels, which the watershed
+labels alone cannot give, and a flag when the volume's faces cut it.
+
+The stages live in their own modules, each taking and returning plain arrays so that a
+block-wise driver can run them block by block: :mod:`bridges.imaging._grey` (noise removal,
+grey levels, normalisation), :mod:`bridges.imaging._markers` (distance map, markers,
+watershed labels, first spheres) and :mod:`bridges.imaging._edge_fit` (the edge fit). This
+module validates the input, runs the stages in turn and assembles the result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._reference import imaging as _reference
+from bridges.contacts import contacts as _contacts
+from bridges.contacts import contacts_with_distances as _contacts_with_distances
+from bridges.imaging import _fit_kernels
+from bridges.imaging._edge_fit import EdgeFit, cut_by_faces
+from bridges.imaging._grey import BACKGROUND, DENOISE, normalise
+from bridges.imaging._markers import MARKERS, label_spheres, watershed_labels
+from bridges.packing import Packing
+
+__all__ = ["Segmentation", "segment", "segment_grains"]
+
+_REFINE = ("fit", "centroid")
+_CUT_RADIUS = ("prior", "fit")
+# Edge width (voxels) the fit starts from when it estimates it: a PSF of about a voxel.
+_START_BLUR = 1.0
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Grains found in a tomogram by :func:`segment_grains`.
+
+    Attributes
+    ----------
+    packing : Packing
+        Centres and radii of all grains found (in the caller's length units, ``box=None``,
+        ``floor=None``), including those cut by the volume's faces.
+    cut : ndarray of bool, shape (N,)
+        The fitted sphere reaches beyond a face of the volume: its centre and radius come
+        from the visible part only (less reliable), and it may have neighbours outside.
+    fitted : ndarray of bool, shape (N,)
+        The last pass of the edge fit converged (``refine='fit'``); where False the grain
+        keeps its last accepted estimate (its grey-weighted centroid and volume radius if no
+        pass converged).
+    label_ids : ndarray of int, shape (N,)
+        Watershed label of each grain in ``labels``.
+    labels : ndarray of int32, shape (nz, ny, nx)
+        Watershed labels; 0 is void and ridge lines.
+    voxel_size : float
+    origin : ndarray, shape (3,)
+        Position (x, y, z) of the centre of voxel (0, 0, 0).
+    blur : float
+        Edge width (standard deviation of the Gaussian edge, in voxels) used by the fit.
+    radius_estimate : float
+        Expected radius, in voxels, that set the marker and filter scales.
+    """
+
+    packing: Packing
+    cut: np.ndarray
+    fitted: np.ndarray
+    label_ids: np.ndarray
+    labels: np.ndarray
+    voxel_size: float
+    origin: np.ndarray
+    blur: float
+    radius_estimate: float
+
+    @property
+    def centres(self) -> np.ndarray:
+        return self.packing.centres
+
+    @property
+    def radii(self) -> np.ndarray:
+        return self.packing.radii
+
+    def __len__(self) -> int:
+        return len(self.packing)
+
+    def contact_offset(self, window: float = 0.15) -> float:
+        """Systematic offset of the relative gap (d - r_i - r_j) / (r_i + r_j) of touching
+        grains: the densest value among pairs closer than ``window``.
+
+        Touching grains should give 0; a bias of the radii (e.g. ``refine='centroid'``, whose
+        label volumes miss the ridge lines and the partial voxels) shifts the whole contact
+        peak, and this measures by how much, from the scan alone.
+        """
+        pairs, distance = _contacts_with_distances(self.packing, window)
+        radii = self.radii
+        total = radii[pairs[:, 0]] + radii[pairs[:, 1]]
+        gaps = (distance - total) / total
+        gaps = gaps[gaps > -window]
+        if len(gaps) < 3:
+            return 0.0
+        counts, edges = np.histogram(gaps, bins=np.arange(-window, window + 1e-12, 0.0025))
+        peak = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
+        return float(np.median(gaps[np.abs(gaps - peak) < 0.005]))
+
+    def contacts(self, tol: float, calibrate: bool = False) -> np.ndarray:
+        """Contacts by the centre-distance rule of :func:`bridges.contacts` on the spheres.
+
+        The rule is gap < tol (r_i + r_j). The edge fit removes the blur bias of the radii,
+        so by default the rule is applied as it is. With ``calibrate=True`` the radii are
+        first scaled by 1 + :meth:`contact_offset`, which puts the contact peak of the
+        relative gaps at 0 whatever the radius bias.
+        """
+        packing = self.packing
+        if calibrate:
+            packing = Packing(packing.centres, packing.radii * (1.0 + self.contact_offset()))
+        return _contacts(packing, tol)
+
+    def label_adjacency(self) -> np.ndarray:
+        """Grain pairs (i < j) whose watershed regions touch across a ridge line.
+
+        This is contact by label adjacency, the common shortcut: every pair whose binarised
+        images merge (gaps up to about the blur width) counts, so it over-counts contacts.
+        """
+        labels = self.labels
+        big = np.iinfo(np.int32).max
+        lowest = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=3)
+        highest = ndimage.maximum_filter(labels, size=3)
+        touching = (lowest < highest) & (lowest < big)
+        pairs = np.unique(np.column_stack([lowest[touching], highest[touching]]), axis=0)
+        index = np.full(int(labels.max()) + 1, -1)
+        index[self.label_ids] = np.arange(len(self.label_ids))
+        pairs = index[pairs]
+        pairs = pairs[np.all(pairs >= 0, axis=1)]
+        pairs.sort(axis=1)
+        return np.unique(pairs, axis=0).reshape(-1, 2)
+
+
+def _check_volume(volume) -> np.ndarray:
+    array = np.asanyarray(volume)
+    if array.dtype.kind not in "iuf":
+        raise ValueError(f"volume must hold real numbers (integer or float), got dtype "
+                         f"{array.dtype}")
+    if array.ndim != 3:
+        raise ValueError(f"volume must be 3-D (z, y, x), got {array.ndim}-D shape {array.shape}")
+    if min(array.shape) < 3:
+        raise ValueError(f"volume must be at least 3 voxels along each axis, got {array.shape}")
+    array = np.ascontiguousarray(array, dtype=np.float32)
+    if not np.all(np.isfinite(array)):
+        raise ValueError("volume contains NaN or infinite values")
+    if array.max() == array.min():
+        raise ValueError("volume is constant: there is nothing to segment")
+    return array
+
+
+def _choice(value, allowed, name):
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+    return value
+
+
+def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None, *,
+                   origin=(0.0, 0.0, 0.0), denoise: str = "reconstruction",
+                   background: str = "quadratic", markers: str = "h-maxima",
+                   marker_depth: float | None = None, min_distance: float | None = None,
+                   refine: str = "fit", blur: float | None = None,
+                   sweeps: int = 2, cut_radius: str = "prior",
+                   engine: str = DEFAULT_ENGINE) -> Segmentation:
+    """Find spherical grains in a tomogram: marker-based watershed, then sub-voxel spheres.
+
+    Steps: (1) noise removal for binarisation (``denoise``); (2) grain and void grey levels as
+    smooth fields (``background``), which takes out slow drift and cupping, and the image
+    normalised to void 0, grain 1; (3) binarisation at 1/2; (4) Euclidean distance transform;
+    (5) markers from its maxima, with depth or spacing scaled to the expected radius;
+    (6) watershed of the negated distance map inside the grain phase, with ridge lines;
+    (7) per label, the grey-weighted centroid and the radius of a ball of the label's
+    integrated grey level; (8) with ``refine='fit'``, a robust least-squares fit of a
+    blurred-ball edge model (centre, radius, edge width, local contrast and offset with their
+    linear trends) to the unfiltered grey levels of each grain and the void around it,
+    neighbours' edges included, swept over all grains in turn; (9) grains the watershed
+    missed (mostly caps cut by a face, merged into a neighbour's basin) are added where the
+    image is bright but no fitted sphere explains it, and the fit is swept again.
+
+    Parameters
+    ----------
+    volume : array_like, shape (nz, ny, nx)
+        Grey levels (integer or float), grains brighter than void. Voxel (k, j, i) is
+        centred on ``origin + (i, j, k) * voxel_size``.
+    voxel_size : float
+        Edge of a voxel in the caller's length units.
+    radius : float or None
+        Expected grain radius, in length units. None: estimated from the distance map
+        (median height of its peaks).
+    origin : sequence of 3 float
+        Position (x, y, z) of the centre of voxel (0, 0, 0).
+    denoise : {'median', 'gaussian', 'opening', 'reconstruction', 'none'}
+        Filter for the binarisation: 3^3 median; Gaussian of one voxel; grey opening then
+        closing with a unit ball (the paper's "erosion and dilation"); or opening and closing
+        by reconstruction (the paper's erosion/dilation plus "reconstruction", the MATLAB
+        marker-controlled watershed recipe; the default, and the slowest). The paper does
+        not say which structuring element; the median is the fast choice that keeps edges.
+    background : {'quadratic', 'linear', 'none'}
+        Degree of the polynomial fields fitted to the void and grain grey levels ('none':
+        one global level each, as a global threshold assumes).
+    markers : {'h-maxima', 'peaks'}
+        'h-maxima': regional maxima of the distance map deeper than ``marker_depth`` (default
+        0.2 * radius, at least one voxel); 'peaks': ``skimage.feature.peak_local_max`` with
+        ``min_distance`` (default 0.6 * radius voxels).
+    marker_depth, min_distance : float or None
+        In voxels; see ``markers``.
+    refine : {'fit', 'centroid'}
+        Sub-voxel centres and radii from the edge fit, or stop at step (7).
+    blur : float or None
+        Edge width (Gaussian standard deviation, voxels) of the fit's edge model: the
+        point-spread function and the voxel's own averaging together. None: two extra passes
+        over the grains, the second fitting it per grain; its median is then used.
+    sweeps : int
+        Passes of the edge fit over all grains with the edge width fixed, after the one
+        that precedes step (9) (and the one after it when grains were added).
+    cut_radius : {'prior', 'fit'}
+        Radius of grains cut by the faces: fitted with a normal prior about the median radius
+        of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
+        and so their neighbours'), or fitted like the others.
+    engine : {'numba', 'python'}
+        Implementation of the edge fit's normal equations: the compiled kernel
+        (:mod:`bridges.imaging._fit_kernels`, the default) or its plain-NumPy reference
+        (:mod:`bridges._reference.imaging`), several times slower, for checking the kernel.
+        Both give the same spheres to rounding.
+
+    Returns
+    -------
+    Segmentation
+        ``.packing`` is the Packing of the grains; ``.cut`` flags grains cut by the faces.
+
+    Raises
+    ------
+    ValueError
+        Not a 3-D volume of real numbers; empty, constant or non-finite; bad options.
+    TypeError
+        ``engine`` is not a string.
+
+    See Also
+    --------
+    segment : the same, returning the Packing only.
+
+    Examples
+    --------
+    Two touching grains of radius 1, rendered at ten voxels per diameter with a blur of one
+    voxel, are found at their centres to a fraction of a voxel:
+
+    >>> import bridges as br
+    >>> from bridges.imaging import Blur, Scene
+    >>> truth = br.Packing([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]], 1.0)
+    >>> scene = Scene(voxel_size=0.2, effects=[Blur(1.0)])
+    >>> origin, _ = scene.grid(truth.centres, truth.radii)
+    >>> result = segment_grains(br.render(truth, scene), voxel_size=0.2, origin=origin)
+    >>> print(np.round(result.centres, 2))
+    [[0. 0. 0.]
+     [2. 0. 0.]]
+    >>> result.cut.any(), result.fitted.all()
+    (False, True)
+    """
+    image = _check_volume(volume)
+    h = float(voxel_size)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    origin = np.asarray(origin, dtype=float)
+    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
+    _choice(denoise, DENOISE, "denoise")
+    _choice(background, BACKGROUND, "background")
+    _choice(markers, MARKERS, "markers")
+    _choice(refine, _REFINE, "refine")
+    _choice(cut_radius, _CUT_RADIUS, "cut_radius")
+    if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
+        raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    if blur is not None and not (math.isfinite(blur) and blur > 0):
+        raise ValueError(f"blur must be positive and finite, got {blur!r}")
+    normal_equations = implementation(engine, _fit_kernels, _reference).normal_equations
+
+    void, contrast, normalised, binary = normalise(image, denoise, background)
+    labels, r_voxels = watershed_labels(binary, markers, None if radius is None else radius / h,
+                                        marker_depth, min_distance)
+    del binary
+    ids, centres, radii = label_spheres(normalised, labels, r_voxels)
+    fitted = np.zeros(len(ids), dtype=bool)
+    sigma = _START_BLUR if blur is None else float(blur)
+    if refine == "fit" and len(ids):
+        fit = EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma, cut_radius,
+                      normal_equations)
+        sigma = fit.run(normalised, estimate_blur=blur is None, sweeps=sweeps)
+        centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
+    packing = Packing(origin + centres * h, radii * h)
+    return Segmentation(packing=packing, cut=cut_by_faces(centres, radii, image.shape),
+                        fitted=fitted, label_ids=ids, labels=labels, voxel_size=h,
+                        origin=origin, blur=sigma, radius_estimate=r_voxels)
+
+
+def segment(volume, voxel_size: float = 1.0, radius: float | None = None, *,
+            engine: str = DEFAULT_ENGINE, **options) -> Packing:
+    """Grain centres and radii of a tomogram, as a Packing (see :func:`segment_grains`).
+
+    Takes the same arguments as :func:`segment_grains` and returns its ``.packing``; use
+    :func:`segment_grains` for the labels, the cut-by-face flags and label adjacency.
+    ``engine`` ({'numba', 'python'}) selects the edge fit's kernel or its plain-NumPy
+    reference, as in :func:`segment_grains`.
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> from bridges.imaging import Scene, Blur
+    >>> truth = br.Packing([[0.0, 0.0, 0.0], [2.0, 0.2, 0.0]], 1.0)
+    >>> vol = br.render(truth, Scene(voxel_size=0.1, effects=[Blur(1.0)]))
+    >>> found = br.segment(vol, voxel_size=0.1, origin=(-1.3, -1.3, -1.3))
+    >>> len(found)
+    2
+    """
+    return segment_grains(volume, voxel_size, radius, engine=engine, **options).packing
