@@ -4,15 +4,20 @@ Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real co
 rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
 of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
 the image model differs from the segmentation's edge model. A second truth is a dense
-random polydisperse packing grown here (radii within +-15 %).
+random polydisperse packing grown here (radii within +-15 %), stored so that the fast tests
+do not grow it again.
+
+The scans several tests share are rendered and segmented once per session, by the fixtures
+of ``segmentation_fixtures``; the scans are those of ``scans``.
 """
 
-import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scans import ISSUE_EFFECTS, finney_scan
 from scipy.spatial import cKDTree
 
 import bridges as br
@@ -33,16 +38,9 @@ from bridges.imaging import (
     segment_grains,
 )
 
-ISSUE_EFFECTS = (PartialVolume("supersampled", 4), Blur(1.0), GaussianNoise(0.08, seed=11),
-                 Drift(0.1, axis="z"))
+pytest_plugins = ["segmentation_fixtures"]
 
-
-def finney_scan(voxels_per_diameter, size, effects=ISSUE_EFFECTS, shift=(0.0, 0.0, 0.0)):
-    """Finney's packing in a cube of ``size`` voxels about its middle: outer grains are cut."""
-    h = 2.0 / voxels_per_diameter
-    origin = tuple(-(size - 1) / 2 * h + np.asarray(shift) * h)
-    scene = Scene(voxel_size=h, shape=(size, size, size), origin=origin, effects=effects)
-    return render(br.datasets.finney(), scene), h, origin
+POLYDISPERSE = Path(__file__).parent / "data" / "dense_polydisperse_packing.npz"
 
 
 def _relax(centres, radii, side, iterations):
@@ -90,14 +88,21 @@ def dense_polydisperse_packing(n=150, spread=0.15, seed=1):
 
 
 @pytest.fixture(scope="module")
-def coarse():
-    """10 voxels per diameter, 56^3: the fast acceptance case."""
-    volume, h, origin = finney_scan(10, 56)
-    return volume, h, origin, segment_grains(volume, h, origin=origin)
+def polydisperse():
+    """The packing of :func:`dense_polydisperse_packing` (default arguments), as stored."""
+    with np.load(POLYDISPERSE) as stored:
+        return br.Packing(stored["centres"], stored["radii"])
 
 
-def test_coarse_scan_finds_every_grain_within_the_issue_targets(coarse):
-    *_, result = coarse
+@pytest.mark.slow
+def test_the_stored_polydisperse_packing_is_the_generators(polydisperse):
+    grown = dense_polydisperse_packing()
+    np.testing.assert_array_equal(grown.centres, polydisperse.centres)
+    np.testing.assert_array_equal(grown.radii, polydisperse.radii)
+
+
+def test_coarse_scan_finds_every_grain_within_the_issue_targets(coarse_scan):
+    *_, result = coarse_scan
     score = compare(br.datasets.finney(), result, tol=0.02)
     assert score.recovered == score.n_true == 176  # every grain with its centre inside
     assert score.recovered_interior == score.n_interior > 100
@@ -107,16 +112,16 @@ def test_coarse_scan_finds_every_grain_within_the_issue_targets(coarse):
     assert abs(score.radius_bias) <= 0.05 and score.radius_sd <= 0.05
 
 
-def test_label_adjacency_over_counts_contacts(coarse):
-    *_, result = coarse
+def test_label_adjacency_over_counts_contacts(coarse_scan):
+    *_, result = coarse_scan
     score = compare(br.datasets.finney(), result, tol=0.02)
     assert score.adjacency[1] == 1.0  # it misses nothing...
     assert score.n_adjacent > 1.3 * score.n_true_contacts  # ...but over-counts by > 30 %
     assert score.adjacency[0] < score.contacts[0]
 
 
-def test_cut_flags_mark_the_grains_the_faces_cut(coarse):
-    volume, h, origin, result = coarse
+def test_cut_flags_mark_the_grains_the_faces_cut(coarse_scan):
+    volume, h, origin, result = coarse_scan
     truth = br.datasets.finney()
     lo = np.asarray(origin) - 0.5 * h
     hi = np.asarray(origin) + (np.array(volume.shape[::-1]) - 0.5) * h
@@ -127,8 +132,8 @@ def test_cut_flags_mark_the_grains_the_faces_cut(coarse):
     assert 20 < result.cut.sum() < len(result)
 
 
-def test_segmentation_result_is_consistent(coarse):
-    volume, *_, result = coarse
+def test_segmentation_result_is_consistent(coarse_scan):
+    volume, *_, result = coarse_scan
     assert isinstance(result, Segmentation) and isinstance(result.packing, br.Packing)
     assert result.labels.shape == volume.shape and result.labels.dtype == np.int32
     assert len(result.label_ids) == len(result) == len(result.cut) == len(result.fitted)
@@ -139,16 +144,16 @@ def test_segmentation_result_is_consistent(coarse):
     np.testing.assert_array_equal(result.contacts(0.02), br.contacts(result.packing, 0.02))
 
 
-def test_segment_returns_the_packing_of_segment_grains(coarse):
-    volume, h, origin, result = coarse
-    packing = segment(volume, h, origin=origin)
+def test_segment_returns_the_packing_of_segment_grains(pair_scan):
+    volume, result = pair_scan
+    packing = segment(volume)
     assert isinstance(packing, br.Packing)
     np.testing.assert_allclose(packing.centres, result.centres)
     np.testing.assert_allclose(packing.radii, result.radii)
 
 
-def test_edge_fit_beats_the_label_centroid(coarse):
-    volume, h, origin, result = coarse
+def test_edge_fit_beats_the_label_centroid(coarse_scan):
+    volume, h, origin, result = coarse_scan
     truth = br.datasets.finney()
     quick = segment_grains(volume, h, origin=origin, refine="centroid")
     fitted, centroid = compare(truth, result), compare(truth, quick)
@@ -162,9 +167,10 @@ def test_edge_fit_beats_the_label_centroid(coarse):
     assert compare(truth, quick, calibrate=True).contacts[2] > 0.9
 
 
-def test_physical_units_follow_voxel_size_and_origin(coarse):
-    volume, h, origin, result = coarse
-    in_voxels = segment_grains(volume, 1.0, radius=1.0 / h)
+def test_physical_units_follow_voxel_size_and_origin(pair_scan):
+    volume, in_voxels = pair_scan
+    h, origin = 0.2, (1.0, -2.0, 0.5)
+    result = segment_grains(volume, h, origin=origin, radius=in_voxels.radius_estimate * h)
     np.testing.assert_allclose(result.centres, np.asarray(origin) + in_voxels.centres * h,
                                atol=1e-6)
     np.testing.assert_allclose(result.radii, in_voxels.radii * h, atol=1e-6)
@@ -179,8 +185,8 @@ def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
     assert score.centre_rms < 0.1 and score.contacts[2] > 0.9
 
 
-def test_polydisperse_packing_cut_by_every_face():
-    truth = dense_polydisperse_packing()
+def test_polydisperse_packing_cut_by_every_face(polydisperse):
+    truth = polydisperse
     assert truth.overlaps().max_depth == 0 and truth.coordination(0.02).mean() > 4
     assert np.ptp(truth.radii) > 0.25 * truth.radii.mean()
     h, size = 2 * truth.radii.mean() / 10, 48
@@ -350,25 +356,23 @@ def test_normal_equations_kernel_matches_its_numpy_reference(rng):
         np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 
 
-def test_the_kernel_and_the_reference_give_the_same_segmentation(monkeypatch):
-    from bridges._reference import imaging as imaging_reference
-    from bridges.imaging import _fit_kernels
-
-    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
-    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=6)])
-    volume = render(pair, scene)
-    with_kernel = segment_grains(volume)
-    monkeypatch.setattr(_fit_kernels, "normal_equations",
-                        imaging_reference.normal_equations)
-    monkeypatch.setattr(sys.modules["bridges.imaging.segment"]._EdgeFit.__init__,
-                        "__defaults__", (imaging_reference.normal_equations,))
-    with_reference = segment_grains(volume)
+def test_the_kernel_and_the_reference_give_the_same_segmentation(pair_scan):
+    volume, with_kernel = pair_scan
+    with_reference = segment_grains(volume, engine="python")
     np.testing.assert_allclose(with_reference.centres, with_kernel.centres, atol=1e-9)
     np.testing.assert_allclose(with_reference.radii, with_kernel.radii, atol=1e-9)
 
 
-def test_coarse_scan_regression(coarse, data_regression, num_regression):
-    *_, result = coarse
+@pytest.mark.parametrize("engine, error", [("cuda", ValueError), ("Numba", ValueError),
+                                           (None, TypeError), (1, TypeError)])
+def test_unknown_engines_are_refused(pair_scan, engine, error):
+    volume, _ = pair_scan
+    with pytest.raises(error, match="engine"):
+        segment(volume, engine=engine)
+
+
+def test_coarse_scan_regression(coarse_scan, data_regression, num_regression):
+    *_, result = coarse_scan
     score = compare(br.datasets.finney(), result, tol=0.02)
     data_regression.check({"found": score.n_found, "recovered": score.recovered,
                            "contacts": score.n_found_contacts, "adjacent": score.n_adjacent,
