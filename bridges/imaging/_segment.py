@@ -255,15 +255,15 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
 
     >>> import bridges as br
     >>> from bridges.imaging import Blur, Scene
-    >>> truth = br.Packing([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]], 1.0)
+    >>> truth = br.Packing([[1.0, 1.0, 1.0], [3.0, 1.0, 1.0]], 1.0)
     >>> scene = Scene(voxel_size=0.2, effects=[Blur(1.0)])
     >>> origin, _ = scene.grid(truth.centres, truth.radii)
     >>> result = segment_grains(br.render(truth, scene), voxel_size=0.2, origin=origin)
     >>> print(np.round(result.centres, 2))
-    [[0. 0. 0.]
-     [2. 0. 0.]]
-    >>> result.cut.any(), result.fitted.all()
-    (False, True)
+    [[1. 1. 1.]
+     [3. 1. 1.]]
+    >>> print(np.round(result.radii, 2), bool(result.cut.any()), bool(result.fitted.all()))
+    [1. 1.] False True
     """
     image = _check_volume(volume)
     h = float(voxel_size)
