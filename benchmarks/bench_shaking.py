@@ -20,10 +20,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, shake
 from bridges.shaking import _kernels as kernels
-from bridges._reference import shaking as reference
-from bridges.shaking._simulate import _Run, _kernel_state
+from bridges.shaking._simulate import _kernel_state, _Run
 
 if __package__ in (None, ""):
     from common import header

@@ -6,7 +6,6 @@ The public API is listed in ``__all__``; everything else is internal.
 from importlib.metadata import PackageNotFoundError, version
 
 from bridges import datasets, fits, paths, stats
-from bridges._io import save_figure
 from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges._compare import bridge_agreement, match_grains
 from bridges._contacts import (
@@ -19,12 +18,12 @@ from bridges._contacts import (
     touches_floor,
 )
 from bridges._descriptors import DescriptorOptions
-from bridges.imaging import Scene, read_volume, render, segment, segment_grains
+from bridges._io import save_figure
 from bridges._packing import Packing, load
-from bridges.shaking import ShakeSettings, shake, simulate
-from bridges.shaking import amplitude_for_phi, settings_for_phi
 from bridges._supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
 from bridges._table import BridgeTable, read_table
+from bridges.imaging import Scene, read_volume, render, segment, segment_grains
+from bridges.shaking import ShakeSettings, amplitude_for_phi, settings_for_phi, shake, simulate
 
 try:
     __version__ = version("bridges")

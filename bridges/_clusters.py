@@ -22,8 +22,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from bridges import _descriptors
-from bridges._descriptors import DescriptorOptions
 from bridges import _validate as check
+from bridges._descriptors import DescriptorOptions
 from bridges._engine import DEFAULT_ENGINE
 from bridges._packing import Packing
 from bridges._supports import (

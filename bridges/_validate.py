@@ -19,7 +19,6 @@ from dataclasses import fields
 import numpy as np
 
 
-
 def _is_real(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 

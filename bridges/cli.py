@@ -106,7 +106,7 @@ def _segment(args: argparse.Namespace) -> int:
                                     denoise=args.denoise, markers=args.markers,
                                     refine=args.refine)
     result.packing.save(args.output)
-    n_contacts = len(result.contacts(args.tol))
+    n_contacts = len(result.contacts(tol=args.tol))
     print(f"wrote {args.output}: {len(result)} grains ({int(result.cut.sum())} cut by the "
           f"volume's faces), edge width {result.blur:.3g} voxels")
     print(f"contacts       {n_contacts} at tol {args.tol} (fitted spheres); "

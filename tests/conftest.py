@@ -6,11 +6,14 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(__file__).resolve().parent.parent
                                              / ".numba_cache"))
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from hypothesis import HealthCheck, settings  # noqa: E402
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
 
-import bridges as br  # noqa: E402
+import bridges as br
+
+# Session fixtures of rendered and segmented scans, shared by the tests that need them.
+pytest_plugins = ["segmentation_fixtures"]
 
 # CI runs derandomized so that a submission's result does not depend on the draw; local runs
 # keep exploring new examples.

@@ -5,9 +5,9 @@ import pytest
 
 import bridges as br
 from bridges import _bridge_kernels as kernels
-from bridges._reference import bridges as reference
 from bridges._clusters import bridges_from_supports
 from bridges._descriptors import DescriptorOptions
+from bridges._reference import bridges as reference
 from bridges._supports import RULES
 from bridges.datasets import jittered_fcc
 

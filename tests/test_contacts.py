@@ -159,7 +159,8 @@ def test_tiny_samples():
 @pytest.mark.parametrize(("tol", "mean_coordination"), [(0.005, 4.2), (0.02, 5.0), (0.05, 5.9)])
 def test_finney_coordination_matches_its_provenance_note(finney, tol, mean_coordination):
     # The data README states 4.2 / 5.0 / 5.9 at gap tolerances of 0.5 %, 2 %, 5 % of d.
-    assert br.contact_network(finney, tol=tol).coordination().mean() == pytest.approx(mean_coordination, abs=0.05)
+    coordination = br.contact_network(finney, tol=tol).coordination()
+    assert coordination.mean() == pytest.approx(mean_coordination, abs=0.05)
 
 
 def test_finney_contact_counts_regression(finney, data_regression):
@@ -247,7 +248,7 @@ def test_a_network_cannot_be_widened_or_used_for_another_packing():
     network = br.contact_network(packing, tol=0.01)
     with pytest.raises(ValueError, match="build it at the largest tolerance"):
         network.filter(tol=0.02)
-    with pytest.raises(TypeError, match="keyword|positional"):
+    with pytest.raises(TypeError, match=r"keyword|positional"):
         network.filter(0.005)
     other = br.datasets.jittered_fcc((3, 3, 3), 0.05, 3)
     with pytest.raises(ValueError, match="another packing"):

@@ -22,9 +22,10 @@ def _agreement(truth, found, tol):
                                br.find_bridges(found, tol=tol), mapping)
 
 
-def test_bridges_survive_segmentation_at_10_voxels_per_diameter():
-    truth, found = _segmented_finney(10, 56)
-    agreement = _agreement(truth, found, 0.02)
+def test_bridges_survive_segmentation_at_10_voxels_per_diameter(coarse_scan):
+    # The shared coarse scan (partial volume, blur, noise, drift) at 10 voxels per diameter.
+    *_, result = coarse_scan
+    agreement = _agreement(br.datasets.finney(), result.packing, 0.02)
     assert agreement.n_reference >= 10
     assert agreement.fraction_identical >= 0.85
 

@@ -10,9 +10,9 @@ from scipy.optimize import nnls
 from shaking_reference import mutual_pair_members, unstable_grains
 
 import bridges as br
+from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
 from bridges.shaking import _kernels as kernels
-from bridges._reference import shaking as reference
 from bridges.shaking._simulate import _Run
 
 SMALL = ShakeSettings(box=(4.0, 4.0))

@@ -6,13 +6,6 @@ reads real scans (TIFF stacks, raw volumes).
 """
 
 from bridges.imaging._evaluate import Comparison, compare, pair_scores
-from bridges.imaging._volume_io import (
-    geometry_path,
-    read_geometry,
-    read_volume,
-    write_geometry,
-    write_volume,
-)
 from bridges.imaging._render import occupancy, render
 from bridges.imaging._scene import (
     EFFECTS,
@@ -25,7 +18,14 @@ from bridges.imaging._scene import (
     Rings,
     Scene,
 )
-from bridges.imaging.segment import Segmentation, segment, segment_grains
+from bridges.imaging._segment import Segmentation, segment, segment_grains
+from bridges.imaging._volume_io import (
+    geometry_path,
+    read_geometry,
+    read_volume,
+    write_geometry,
+    write_volume,
+)
 
 __all__ = [
     "EFFECTS",

@@ -8,8 +8,8 @@ import numpy as np
 
 from bridges._compare import match_grains
 from bridges._contacts import contacts as _contacts
-from bridges.imaging.segment import Segmentation
 from bridges._packing import Packing
+from bridges.imaging._segment import Segmentation
 
 __all__ = ["Comparison", "compare", "pair_scores"]
 
@@ -72,7 +72,7 @@ def pair_scores(truth: np.ndarray, found: np.ndarray) -> tuple[float, float, flo
     return precision, recall, f1
 
 
-def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
+def compare(truth: Packing, segmentation: Segmentation, *, tol: float,
             calibrate: bool = False) -> Comparison:
     """Score ``segmentation`` against the packing ``truth`` it was rendered from.
 
@@ -123,7 +123,7 @@ def compare(truth: Packing, segmentation: Segmentation, tol: float = 0.02,
 
     identity = np.arange(len(truth))
     true_pairs = restricted(_contacts(truth, tol=tol), identity)
-    found_pairs = restricted(segmentation.contacts(tol, calibrate=calibrate), to_truth)
+    found_pairs = restricted(segmentation.contacts(tol=tol, calibrate=calibrate), to_truth)
     adjacent = restricted(segmentation.label_adjacency(), to_truth)
     return Comparison(
         n_true=int(visible.sum()), n_interior=int(interior.sum()), n_found=len(found),

@@ -21,8 +21,6 @@ import math
 import numba
 import numpy as np
 
-from bridges.imaging import _occupancy
-
 N_PARAMS = 13
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import sph_harm_y
 
-from bridges._geometry import minimum_image
 from bridges._contacts import contact_network
+from bridges._geometry import minimum_image
 from bridges._packing import Packing
 
 __all__ = ["BondOrder", "bond_order"]
