@@ -151,13 +151,21 @@ def unwrap_cell(a, n):
 
 
 @njit(cache=True)
-def gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, out):
-    """Grains in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi]."""
+def cell_ranges(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz):
+    """Cell index ranges (x, y before wrapping) overlapping [x - w, x + w] x [y - w, y + w]
+    x [z_lo, z_hi]."""
     ix0, ix1 = periodic_range(x, w, hx, nx)
     iy0, iy1 = periodic_range(y, w, hy, ny)
     # Grains above the grid sit in its top layer of cells.
     iz0 = min(max(int(np.floor(z_lo / hz)), 0), nz - 1)
     iz1 = min(max(int(np.floor(z_hi / hz)), 0), nz - 1)
+    return ix0, ix1, iy0, iy1, iz0, iz1
+
+
+@njit(cache=True)
+def gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, out):
+    """Grains in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi]."""
+    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz)
     k = 0
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
@@ -186,11 +194,7 @@ def squared_distance(pos, j, x, y, z, lx, ly):
 @njit(cache=True)
 def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, count):
     """Whether grain i placed at (x, y, z) overlaps no other grain (w: largest reach)."""
-    ix0, ix1 = periodic_range(x, w, hx, nx)
-    iy0, iy1 = periodic_range(y, w, hy, ny)
-    # Grains above the grid sit in its top layer of cells.
-    iz0 = min(max(int(np.floor((z - w) / hz)), 0), nz - 1)
-    iz1 = min(max(int(np.floor((z + w) / hz)), 0), nz - 1)
+    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz)
     ri = radii[i]
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
