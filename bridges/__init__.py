@@ -18,6 +18,9 @@ from bridges.shaking.calibration import amplitude_for_phi, settings_for_phi
 from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
 from bridges.table import BridgeTable, read_table
 
+# last: the ensemble module uses the names above through `bridges`
+from bridges import ensemble  # noqa: E402  isort: skip
+
 try:
     __version__ = version("bridges")
 except PackageNotFoundError:  # running from a source tree that was never installed
@@ -41,6 +44,7 @@ __all__ = [
     "contacts",
     "contacts_with_distances",
     "datasets",
+    "ensemble",
     "find_bridges",
     "fits",
     "load",

@@ -1,0 +1,885 @@
+"""Ensembles of shaken packings: many seeded runs, cached, resumable, on any executor.
+
+An ensemble is ``runs`` independent runs per condition (a target packing fraction φ, whose
+amplitude and MC settings come from the calibration table, or an amplitude), each shaken for
+``equilibrate`` cycles and then sampled ``configs`` times, ``every`` cycles apart:
+
+.. code-block:: python
+
+    import bridges as br
+    runs = br.ensemble.run(phi=[0.58, 0.62], runs=100, configs=2, every=500, n=1630)
+    tables = br.ensemble.analyse(runs, tol=1e-3)
+    tables[0.58]            # one entry per configuration, accepted by bridges.stats/fits
+    tables.pooled(0.58)     # one BridgeTable of every bridge at phi = 0.58
+    tables.summary()        # phi, Z, fraction in bridges, alpha, tau, nu with error bars
+
+**Work units.** A run is a chain of segments, each a task: from the state at one checkpoint
+cycle to the next. The checkpoints are every ``every`` cycles during equilibration and the
+sampled configurations after it, so a killed ensemble loses at most the segments in flight.
+The analysis of one configuration at one tolerance and rule is a task too.
+
+**Seeds.** Run ``r`` of a condition draws from ``SeedSequence(seed, spawn_key=(c, r))``,
+``c`` a digest of the condition (so adding a φ leaves the others' runs unchanged). Cycle
+``k`` of a run draws from a stream keyed by ``k`` (:func:`bridges.shake`), so a segment's
+result does not depend on which worker runs it, on how many there are or on where the chain
+was resumed: every executor gives bit-identical tables.
+
+**Executors.** Any :class:`concurrent.futures.Executor` (tasks are module-level functions
+of plain, picklable arguments): :class:`SerialExecutor` (in this process), a local process
+pool (the default, all cores), or a ``dask.distributed.Client(address).get_executor()``
+(:func:`executor` makes each from a worker count or a scheduler address). Only this process
+reads and writes the cache, so dask workers need no shared file system.
+
+**Cache.** A state is stored under the digest of everything that determines it: grains,
+amplitude, every :class:`bridges.ShakeSettings` field, the run's seed, the cycle, the
+package and numpy versions and the source of the simulation; a table under the digest of
+its state, the analysis parameters and the source of the analysis. Files are ``.npz``
+written atomically and read with ``allow_pickle=False``. A state depends on its cycle and
+not on ``every`` or ``equilibrate``, so a longer ensemble extends a shorter one's runs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import hashlib
+import json
+import math
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+import bridges as br
+from bridges._io import atomic_write
+
+__all__ = [
+    "AnalysedConfiguration",
+    "Condition",
+    "Configuration",
+    "Ensemble",
+    "EnsembleTables",
+    "SerialExecutor",
+    "analyse",
+    "default_cache",
+    "executor",
+    "run",
+]
+
+# Bump when the layout of cached files changes: old entries are then never read.
+_CACHE_FORMAT = 1
+# Bulk region margin (mean diameters) of the measured packing fraction, as in the
+# calibration table.
+_PHI_MARGIN = 3.0
+# Lower cut of the power-law fit of all bridge sizes (README, bridges.fits.power_law).
+_TAU_N_MIN = 7
+
+
+def default_cache() -> Path:
+    """The default cache directory, ``bridges.paths.CACHE / "ensemble"``."""
+    return br.paths.CACHE / "ensemble"
+
+
+# ------------------------------------------------------------------------------ executors
+class SerialExecutor(cf.Executor):
+    """Run each task in this process when it is submitted (no parallelism, no pickling).
+
+    Examples
+    --------
+    >>> SerialExecutor().submit(pow, 2, 10).result()
+    1024
+    """
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        future: cf.Future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as error:  # delivered through the future, as other executors do
+            future.set_exception(error)
+        return future
+
+
+@contextlib.contextmanager
+def executor(workers: int | None = None, scheduler: str | None = None) -> Iterator[cf.Executor]:
+    """An executor for :func:`run` and :func:`analyse`, shut down on exit.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local worker processes (default: every core); ``1`` runs the tasks in this process.
+        Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of a running ``dask scheduler`` (e.g. ``"tcp://10.0.0.1:8786"``): the tasks
+        run on its workers. Needs the ``distributed`` extra.
+
+    Yields
+    ------
+    concurrent.futures.Executor
+
+    Raises
+    ------
+    ValueError
+        For a bad worker count, when dask is missing or the scheduler cannot be reached.
+    """
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError("a dask scheduler needs dask.distributed: "
+                             "pip install 'bridges[distributed]'") from None
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as error:
+            raise ValueError(f"cannot reach the dask scheduler at {scheduler!r}: "
+                             f"{str(error).splitlines()[0] if str(error) else error!r}") from None
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+        return
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if workers == 1:
+        yield SerialExecutor()
+        return
+    pool = cf.ProcessPoolExecutor(max_workers=int(workers))
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def _resolve_executor(given) -> Iterator[cf.Executor]:
+    if given is None:
+        with executor() as pool:
+            yield pool
+    elif isinstance(given, cf.Executor):
+        yield given
+    else:
+        raise TypeError(f"executor must be a concurrent.futures.Executor or None, "
+                        f"got {type(given).__name__}")
+
+
+def _drive(pool: cf.Executor, chains: list, progress: bool, description: str) -> int:
+    """Run chains of dependent tasks on ``pool``; returns the number of tasks computed.
+
+    Each chain is an iterator protocol of its own: ``chain.next_task()`` gives
+    ``(fn, args, label)`` or None when the chain is done, ``chain.done(result)`` records
+    the result of the last task (and caches it). One task per chain is in flight at a time.
+    On a failure, tasks not yet started are cancelled, the running ones are awaited (their
+    results are kept) and a RuntimeError names the failed task.
+    """
+    pending: dict[cf.Future, tuple] = {}
+    computed = 0
+    total = sum(chain.remaining() for chain in chains)
+    failure = None
+    with tqdm(total=total, disable=not progress, unit="task", desc=description,
+              smoothing=0.05, file=sys.stderr) as bar:
+        # a serial executor computes at submission: one task at a time, so that each result
+        # is cached before the next starts; other executors get one task per chain
+        window = 1 if isinstance(pool, SerialExecutor) else len(chains)
+        ready = list(chains)
+
+        def fill():
+            while ready and len(pending) < window and failure is None:
+                chain = ready.pop(0)
+                task = chain.next_task()
+                if task is not None:
+                    fn, args, label = task
+                    pending[pool.submit(fn, *args)] = (chain, label)
+
+        fill()
+        while pending:
+            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for future in done:
+                chain, label = pending.pop(future)
+                if future.cancelled():
+                    continue
+                error = future.exception()
+                if error is not None:
+                    if failure is None:
+                        failure = (label, error)
+                        for other in pending:
+                            other.cancel()
+                    continue
+                chain.done(future.result())
+                computed += 1
+                bar.update()
+                ready.append(chain)
+            fill()
+    if failure is not None:
+        label, error = failure
+        raise RuntimeError(f"ensemble task {label} failed ({type(error).__name__}: {error}); "
+                           f"finished tasks are cached, run again to resume") from error
+    return computed
+
+
+# --------------------------------------------------------------------------------- keys
+def _source_digest(modules: Sequence) -> str:
+    """Digest of the .py files in the directories of the given objects' modules."""
+    files = set()
+    for obj in modules:
+        files.update(Path(sys.modules[obj.__module__].__file__).parent.glob("*.py"))
+    digest = hashlib.sha256()
+    for path in sorted(files):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _simulation_source() -> str:
+    # the shaking code is the directory of shake's module (kernels beside it) and Packing's
+    return _source_digest([br.shake, br.Packing])
+
+
+def _analysis_source() -> str:
+    return _source_digest([br.find_bridges, br.supports, br.contacts, br.DescriptorOptions,
+                           br.BridgeTable, br.Packing])
+
+
+def _digest(fields_: dict) -> str:
+    text = json.dumps(fields_, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _versions() -> dict:
+    # numpy is part of the key: random streams are only stable within one numpy version
+    return {"format": _CACHE_FORMAT, "bridges": br.__version__, "numpy": np.__version__}
+
+
+# --------------------------------------------------------------------------- conditions
+@dataclass(frozen=True)
+class Condition:
+    """One state point of an ensemble.
+
+    Attributes
+    ----------
+    label : {"phi", "amplitude"}
+        What the user asked for.
+    value : float
+        The target packing fraction or the amplitude asked for.
+    amplitude : float
+        The dilation amplitude run.
+    settings : bridges.ShakeSettings
+        The settings run (for a φ, with the MC phase of its calibration branch).
+    """
+
+    label: str
+    value: float
+    amplitude: float
+    settings: br.ShakeSettings
+
+    def seed_key(self) -> int:
+        """32-bit digest of the condition: the first spawn key of its runs' seeds."""
+        text = f"{self.label}={self.value!r}".encode()
+        return int.from_bytes(hashlib.sha256(text).digest()[:4], "little")
+
+    def __str__(self) -> str:
+        return f"{self.label} {self.value:g}"
+
+
+def _conditions(phi, amplitude, settings: br.ShakeSettings) -> list[Condition]:
+    if (phi is None) == (amplitude is None):
+        raise ValueError("give exactly one of phi and amplitude")
+    label = "phi" if phi is not None else "amplitude"
+    values = np.atleast_1d(np.asarray(phi if phi is not None else amplitude, dtype=float))
+    if values.ndim != 1 or len(values) == 0:
+        raise ValueError(f"{label} must be a number or a non-empty list of numbers")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{label} values must be finite, got {values.tolist()}")
+    if len(set(values.tolist())) != len(values):
+        raise ValueError(f"{label} values repeat: {values.tolist()}")
+    conditions = []
+    for value in values.tolist():
+        if label == "phi":
+            chosen, chosen_settings = br.settings_for_phi(value, settings)
+        else:
+            if value < 0:
+                raise ValueError(f"amplitude must be >= 0, got {value}")
+            chosen, chosen_settings = value, settings
+        conditions.append(Condition(label, value, float(chosen), chosen_settings))
+    return conditions
+
+
+def _count(value, name: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _cache_dir(cache) -> Path | None:
+    if cache is True:
+        return default_cache()
+    if cache is False or cache is None:
+        return None
+    if isinstance(cache, str | os.PathLike):
+        return Path(cache)
+    raise TypeError(f"cache must be a directory, True (the default cache) or None, "
+                    f"got {type(cache).__name__}")
+
+
+# ------------------------------------------------------------------------------- states
+@dataclass(frozen=True, eq=False)
+class Configuration:
+    """One sampled configuration of an ensemble.
+
+    Attributes
+    ----------
+    condition : Condition
+    run : int
+        Index of the independent run (start) within its condition.
+    index : int
+        Index of the configuration within its run (0 after ``equilibrate`` cycles).
+    cycle : int
+        Shaking cycles done when it was sampled.
+    seed : int
+        The run's seed (passed to :func:`bridges.simulate` / :func:`bridges.shake`).
+    key : str
+        Digest of everything that determines the state (its cache key).
+    """
+
+    condition: Condition
+    run: int
+    index: int
+    cycle: int
+    seed: int
+    key: str
+    _path: Path | None = field(default=None, repr=False)
+    _packing: br.Packing | None = field(default=None, repr=False)
+
+    def packing(self) -> br.Packing:
+        """The configuration's packing (read from the cache when it is stored there)."""
+        return self._packing if self._packing is not None else br.load(self._path)
+
+
+def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str) -> str:
+    return _digest({"what": "state", **_versions(), "source": source, "n": n,
+                    "amplitude": condition.amplitude, "settings": asdict(condition.settings),
+                    "seed": seed, "cycle": cycle})
+
+
+def _segment(n: int, amplitude: float, settings: br.ShakeSettings, seed: int,
+             start: br.Packing | None, start_cycle: int, cycles: int) -> br.Packing:
+    """One task: shake a run from ``start`` (a fresh deposit when None) by ``cycles``."""
+    if start is None:
+        return br.simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
+                           settings=settings)
+    return br.shake(start, amplitude, cycles, seed, settings=settings, start_cycle=start_cycle)
+
+
+class _Store:
+    """Cache files ``<dir>/<kind>/<key>.npz``, or nothing when there is no directory."""
+
+    def __init__(self, directory: Path | None):
+        self.directory = directory
+
+    def path(self, kind: str, key: str) -> Path | None:
+        return None if self.directory is None else self.directory / kind / f"{key}.npz"
+
+    def has(self, kind: str, key: str) -> bool:
+        path = self.path(kind, key)
+        return path is not None and path.is_file()
+
+    def prepare(self, kind: str) -> None:
+        if self.directory is not None:
+            (self.directory / kind).mkdir(parents=True, exist_ok=True)
+
+
+class _RunChain:
+    """The segments of one run still to compute, from its last cached checkpoint."""
+
+    def __init__(self, condition, run, n, seed, checkpoints, sampled, store, source):
+        self.condition, self.run, self.n, self.seed = condition, run, n, seed
+        self.store, self.sampled = store, sampled
+        self.keys = {c: _state_key(condition, n, seed, c, source) for c in checkpoints}
+        self.checkpoints = checkpoints
+        # checkpoints already cached are never recomputed: a chain resumes from them
+        self.todo = [c for c in checkpoints if not store.has("states", self.keys[c])]
+        self.last: tuple[int, br.Packing] | None = None
+
+    def remaining(self) -> int:
+        return len(self.todo)
+
+    def next_task(self):
+        if not self.todo:
+            return None
+        target = self.todo[0]
+        # every checkpoint before the first missing one is cached or was just computed
+        earlier = [c for c in self.checkpoints if c < target]
+        start_cycle = earlier[-1] if earlier else 0
+        if start_cycle == 0:
+            start = None
+        elif self.last is not None and self.last[0] == start_cycle:
+            start = self.last[1]
+        else:
+            start = br.load(self.store.path("states", self.keys[start_cycle]))
+        args = (self.n, self.condition.amplitude, self.condition.settings, self.seed, start,
+                start_cycle, target - start_cycle)
+        return _segment, args, (f"{self.condition}, run {self.run}, cycles "
+                                f"{start_cycle}-{target}")
+
+    def done(self, packing: br.Packing) -> None:
+        target = self.todo.pop(0)
+        path = self.store.path("states", self.keys[target])
+        if path is not None:
+            packing.save(path, extra={"ensemble_key": np.array(self.keys[target])})
+        elif target in self.sampled:  # without a cache the sampled states stay in memory
+            self.sampled[target] = packing
+        self.last = (target, packing)
+
+
+@dataclass(frozen=True, eq=False)
+class Ensemble:
+    """The configurations of :func:`run`, ordered by condition, run and index.
+
+    Attributes
+    ----------
+    conditions : tuple of Condition
+    configurations : tuple of Configuration
+    n, runs, configs, every, equilibrate, seed : int
+        The parameters of :func:`run`.
+    computed, cached : int
+        Segments computed by this call and checkpoints found in the cache.
+    """
+
+    conditions: tuple[Condition, ...]
+    configurations: tuple[Configuration, ...]
+    n: int
+    runs: int
+    configs: int
+    every: int
+    equilibrate: int
+    seed: int
+    computed: int
+    cached: int
+    cache: Path | None
+
+    def __len__(self) -> int:
+        return len(self.configurations)
+
+    def __iter__(self) -> Iterator[Configuration]:
+        return iter(self.configurations)
+
+
+def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
+        equilibrate: int | None = None, n: int = 1630,
+        settings: br.ShakeSettings | None = None, seed: int = 0, executor=None,
+        cache=True, progress: bool = False) -> Ensemble:
+    """Shake ``runs`` independent runs per condition and sample ``configs`` configurations.
+
+    Parameters
+    ----------
+    phi : float or sequence of float, optional
+        Target steady-state packing fractions; amplitude and MC settings come from
+        :func:`bridges.settings_for_phi` (ValueError outside the calibration).
+    amplitude : float or sequence of float, optional
+        Dilation amplitudes instead of ``phi`` (with ``settings`` as given).
+    runs : int
+        Independent runs (starts) per condition.
+    configs : int
+        Configurations sampled per run.
+    every : int
+        Cycles between sampled configurations, and between checkpoints of equilibration.
+    equilibrate : int, optional
+        Cycles before the first configuration (default ``every``).
+    n : int
+        Mobile grains (default 1630, as in the paper).
+    settings : bridges.ShakeSettings, optional
+        Base settings (box, settling...); for ``phi`` its MC phase is the calibration's.
+    seed : int
+        Root seed of the ensemble.
+    executor : concurrent.futures.Executor, optional
+        Where the segments run; default a local process pool on every core (see
+        :func:`executor`).
+    cache : path-like, True or None
+        Cache directory; True (default) for :func:`default_cache`; None stores nothing and
+        keeps the configurations in memory.
+    progress : bool
+        Show a progress bar over the segments, with an ETA.
+
+    Returns
+    -------
+    Ensemble
+
+    Raises
+    ------
+    ValueError
+        On bad parameters.
+    RuntimeError
+        If a task fails; finished tasks are cached and a new call resumes.
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> runs = br.ensemble.run(amplitude=0.05, runs=2, configs=2, every=2, n=40,
+    ...                        settings=br.ShakeSettings(box=(4.0, 4.0)),
+    ...                        executor=br.ensemble.SerialExecutor(), cache=None)
+    >>> [(c.run, c.index, c.cycle) for c in runs]
+    [(0, 0, 2), (0, 1, 4), (1, 0, 2), (1, 1, 4)]
+    """
+    runs = _count(runs, "runs", 1)
+    configs = _count(configs, "configs", 1)
+    every = _count(every, "every", 1)
+    equilibrate = every if equilibrate is None else _count(equilibrate, "equilibrate", 1)
+    n = _count(n, "n", 1)
+    seed = _count(seed, "seed", 0)
+    if settings is None:
+        settings = br.ShakeSettings()
+    elif not isinstance(settings, br.ShakeSettings):
+        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
+                        f"{type(settings).__name__}")
+    conditions = _conditions(phi, amplitude, settings)
+    store = _Store(_cache_dir(cache))
+    store.prepare("states")
+    sampled_cycles = [equilibrate + k * every for k in range(configs)]
+    checkpoints = sorted(set(range(every, equilibrate, every)) | set(sampled_cycles))
+    source = _simulation_source()
+
+    chains = []
+    for condition in conditions:
+        for r in range(runs):
+            sequence = np.random.SeedSequence(seed, spawn_key=(condition.seed_key(), r))
+            run_seed = int(sequence.generate_state(1, dtype=np.uint64)[0])
+            chains.append(_RunChain(condition, r, n, run_seed, checkpoints,
+                                    dict.fromkeys(sampled_cycles), store, source))
+    cached = sum(len(checkpoints) - chain.remaining() for chain in chains)
+    with _resolve_executor(executor) as pool:
+        computed = _drive(pool, chains, progress, "shaking")
+
+    configurations = []
+    for chain in chains:
+        for k, cycle in enumerate(sampled_cycles):
+            key = chain.keys[cycle]
+            configurations.append(Configuration(
+                chain.condition, chain.run, k, cycle, chain.seed, key,
+                store.path("states", key), chain.sampled[cycle]))
+    return Ensemble(tuple(conditions), tuple(configurations), n, runs, configs, every,
+                    equilibrate, seed, computed, cached, store.directory)
+
+
+# ------------------------------------------------------------------------------ analysis
+@dataclass(frozen=True, eq=False)
+class AnalysedConfiguration:
+    """The bridges of one configuration, and where it comes from.
+
+    :mod:`bridges.stats` and :func:`bridges.fits.bootstrap` accept a list of these as a
+    list of per-configuration tables (through :meth:`table`).
+
+    Attributes
+    ----------
+    configuration : Configuration
+    bridge_table : bridges.BridgeTable
+    coordination : float
+        Mean contacts per mobile grain at the analysis tolerance (floor included).
+    fraction_in_bridges : float
+        Fraction of mobile grains in bridges.
+    packing_fraction : float
+        Bulk packing fraction (margin 3 d; NaN for a bed too shallow for a bulk region).
+    """
+
+    configuration: Configuration
+    bridge_table: br.BridgeTable
+    coordination: float
+    fraction_in_bridges: float
+    packing_fraction: float
+
+    def table(self) -> br.BridgeTable:
+        """The bridge table (the protocol of :mod:`bridges.stats`)."""
+        return self.bridge_table
+
+
+def _analyse_one(packing: br.Packing, tol: float, rule: str, axis: str) -> dict:
+    """One task: the bridges of one packing as plain arrays (the layout of the cache)."""
+    bridge_set = br.find_bridges(packing, tol=tol, rule=rule, axis=axis)
+    table = bridge_set.table()
+    mobile = ~packing.fixed
+    try:
+        phi = packing.packing_fraction(margin=_PHI_MARGIN)
+    except ValueError:  # a bed too shallow for a bulk region
+        phi = math.nan
+    arrays = {name: np.asarray(table[name]) for name in ("size", "base_extension", "theta",
+                                                          "end_to_end", "n_base")}
+    arrays["kind"] = np.asarray(table["kind"], dtype=str)
+    for name in ("members", "base"):
+        rows = [np.asarray(ids, dtype=np.int64) for ids in table[name]]
+        arrays[f"{name}_flat"] = (np.concatenate(rows) if rows
+                                  else np.zeros(0, dtype=np.int64))
+        arrays[f"{name}_offsets"] = np.cumsum([0] + [len(ids) for ids in rows],
+                                              dtype=np.int64)
+    arrays["coordination"] = np.array(packing.coordination(tol)[mobile].mean())
+    arrays["fraction_in_bridges"] = np.array(bridge_set.fraction_in_bridges)
+    arrays["packing_fraction"] = np.array(phi)
+    return arrays
+
+
+def _from_arrays(configuration: Configuration, arrays) -> AnalysedConfiguration:
+    def split(name):
+        flat, offsets = arrays[f"{name}_flat"], arrays[f"{name}_offsets"]
+        return [tuple(flat[a:b].tolist()) for a, b in zip(offsets[:-1], offsets[1:],
+                                                             strict=True)]
+
+    columns = {name: arrays[name] for name in ("size", "kind", "base_extension", "theta",
+                                               "end_to_end", "n_base")}
+    columns["members"], columns["base"] = split("members"), split("base")
+    return AnalysedConfiguration(configuration, br.BridgeTable(columns),
+                                 float(arrays["coordination"]),
+                                 float(arrays["fraction_in_bridges"]),
+                                 float(arrays["packing_fraction"]))
+
+
+class _TableChain:
+    """The analysis of one configuration: a chain of zero or one task."""
+
+    def __init__(self, configuration, key, store, parameters):
+        self.configuration, self.key, self.store = configuration, key, store
+        self.parameters = parameters
+        self.arrays = None
+        self.todo = not store.has("tables", key)
+
+    def remaining(self) -> int:
+        return int(self.todo)
+
+    def next_task(self):
+        if not self.todo:
+            return None
+        c = self.configuration
+        return (_analyse_one, (c.packing(), *self.parameters),
+                f"analysis of {c.condition}, run {c.run}, configuration {c.index}")
+
+    def done(self, arrays: dict) -> None:
+        self.todo = False
+        path = self.store.path("tables", self.key)
+        if path is not None:
+            with atomic_write(path, "wb") as handle:
+                np.savez(handle, ensemble_key=np.array(self.key), **arrays)
+        self.arrays = arrays
+
+    def result(self) -> AnalysedConfiguration:
+        if self.arrays is None:
+            path = self.store.path("tables", self.key)
+            with np.load(path, allow_pickle=False) as archive:
+                if str(archive["ensemble_key"]) != self.key:
+                    raise ValueError(f"{path} holds another table than its name says")
+                self.arrays = {name: archive[name] for name in archive.files}
+        return _from_arrays(self.configuration, self.arrays)
+
+
+class EnsembleTables:
+    """Bridge tables of an ensemble at one tolerance, rule and axis (from :func:`analyse`).
+
+    ``tables[value]`` is the list of :class:`AnalysedConfiguration` of the condition whose
+    φ (or amplitude) is ``value``, in run and index order: pass it to :mod:`bridges.stats`
+    and :func:`bridges.fits.bootstrap` as a list of configurations.
+
+    Attributes
+    ----------
+    ensemble : Ensemble
+    tol : float
+    rule, axis : str
+    configurations : tuple of AnalysedConfiguration
+    computed, cached : int
+        Tables computed by this call and found in the cache.
+    """
+
+    def __init__(self, ensemble, tol, rule, axis, configurations, computed, cached):
+        self.ensemble, self.tol, self.rule, self.axis = ensemble, tol, rule, axis
+        self.configurations = tuple(configurations)
+        self.computed, self.cached = computed, cached
+
+    def __repr__(self) -> str:
+        return (f"EnsembleTables({len(self.configurations)} configurations of "
+                f"{len(self.ensemble.conditions)} conditions, tol {self.tol:g}, {self.rule})")
+
+    @property
+    def conditions(self) -> tuple[float, ...]:
+        """The values (φ or amplitude) of the conditions, in the order of the ensemble."""
+        return tuple(c.value for c in self.ensemble.conditions)
+
+    def __getitem__(self, value: float) -> list[AnalysedConfiguration]:
+        chosen = [c for c in self.configurations if c.configuration.condition.value == value]
+        if not chosen:
+            raise KeyError(f"no condition {value!r}; conditions are {self.conditions}")
+        return chosen
+
+    def pooled(self, value: float) -> br.BridgeTable:
+        """Every bridge of one condition in one :class:`bridges.BridgeTable`.
+
+        Rows come configuration by configuration, in the order of ``self[value]``;
+        :meth:`origin` gives the run, configuration and cycle of each row.
+        """
+        chosen = self[value]
+        tables = [c.bridge_table for c in chosen]
+        columns = {}
+        for name in tables[0].columns:
+            parts = [t[name] for t in tables]
+            columns[name] = (np.concatenate(parts) if parts[0].dtype != object
+                             else [row for part in parts for row in part])
+        return br.BridgeTable(columns)
+
+    def origin(self, value: float) -> dict[str, np.ndarray]:
+        """Columns ``run``, ``config`` and ``cycle`` for the rows of :meth:`pooled`."""
+        chosen = self[value]
+        repeat = [len(c.bridge_table) for c in chosen]
+        return {name: np.repeat([getattr(c.configuration, attribute) for c in chosen], repeat)
+                for name, attribute in (("run", "run"), ("config", "index"),
+                                        ("cycle", "cycle"))}
+
+    def to_csv(self, directory: str | os.PathLike) -> list[Path]:
+        """Write each condition's pooled table as CSV; returns the paths written.
+
+        ``<label><value>_tol<tol>_<rule>.csv`` with the columns ``phi`` (or ``amplitude``),
+        ``run``, ``config``, ``cycle`` and those of :meth:`bridges.BridgeTable.to_csv`
+        (which :func:`bridges.read_table` reads back, ignoring the first four). Atomic.
+        """
+        directory = Path(directory)
+        written = []
+        for condition in self.ensemble.conditions:
+            table, origin = self.pooled(condition.value), self.origin(condition.value)
+            header = [condition.label, "run", "config", "cycle", *table.columns]
+            lines = [",".join(header)]
+            for row in range(len(table)):
+                values = [repr(condition.value), *(str(origin[k][row]) for k in origin)]
+                for name in table.columns:
+                    value = table[name][row]
+                    if name in ("members", "base"):
+                        values.append(" ".join(map(str, value)))
+                    elif isinstance(value, np.floating):
+                        values.append(repr(float(value)))
+                    else:
+                        values.append(str(value))
+                lines.append(",".join(values))
+            path = directory / (f"{condition.label}{condition.value:g}_tol{self.tol:g}_"
+                                f"{self.rule}.csv")
+            with atomic_write(path, "w") as handle:
+                handle.write("\n".join(lines) + "\n")
+            written.append(path)
+        return written
+
+    def summary(self, n_boot: int = 1000, seed: int = 0) -> list[dict]:
+        """Per condition: measured φ, Z, fraction in bridges, α, τ and ν with error bars.
+
+        φ, Z and the fraction are means over configurations with their standard error; α
+        (:func:`bridges.fits.exponential` of the linear sizes), τ
+        (:func:`bridges.fits.power_law` of all sizes, ``n_min = 7``) and ν
+        (:func:`bridges.fits.scaling` of R_n of linear bridges, unweighted) carry the bootstrap error
+        over configurations (:func:`bridges.fits.bootstrap`); a fit that the data cannot
+        support is NaN, its reason under ``"<name>_note"``.
+
+        Returns
+        -------
+        list of dict
+            Keys ``label``, ``value``, ``configurations``, ``bridges``, ``phi``,
+            ``phi_err``, ``z``, ``z_err``, ``fraction``, ``fraction_err``, ``alpha``,
+            ``alpha_err``, ``tau``, ``tau_err``, ``nu``, ``nu_err`` (and notes).
+        """
+        rows = []
+        for condition in self.ensemble.conditions:
+            chosen = self[condition.value]
+            row = {"label": condition.label, "value": condition.value,
+                   "configurations": len(chosen),
+                   "bridges": sum(len(c.bridge_table) for c in chosen)}
+            for name, attribute in (("phi", "packing_fraction"), ("z", "coordination"),
+                                    ("fraction", "fraction_in_bridges")):
+                values = np.array([getattr(c, attribute) for c in chosen])
+                row[name] = float(values.mean())
+                row[f"{name}_err"] = (float(values.std(ddof=1) / np.sqrt(len(values)))
+                                      if len(values) > 1 else math.nan)
+            fits_ = {
+                "alpha": (br.fits.exponential, br.stats.by_configuration(chosen, "size",
+                                                                          "linear"), {}),
+                "tau": (br.fits.power_law, br.stats.by_configuration(chosen, "size", "all"),
+                        {"n_min": _TAU_N_MIN}),
+                "nu": (_nu, chosen, {}),
+            }
+            for name, (fit, data, kwargs) in fits_.items():
+                try:
+                    boot = br.fits.bootstrap(fit, data, n_boot=n_boot, seed=seed, **kwargs)
+                    row[name], row[f"{name}_err"] = boot.estimate.value, boot.stderr
+                except ValueError as error:
+                    row[name], row[f"{name}_err"] = math.nan, math.nan
+                    row[f"{name}_note"] = str(error)
+            rows.append(row)
+        return rows
+
+
+def _nu(tables):
+    """ν of R_n ~ (n - 1)^ν for linear bridges: ordinary least squares in log-log.
+
+    Not weighted by the counting errors: R_2 is a contact distance, the same for every
+    dimer to ~1e-4, and its weight would pin the line (and make the covariance singular);
+    the error bar comes from the bootstrap over configurations.
+    """
+    moments = br.stats.mean_square(tables, "end_to_end")
+    return br.fits.scaling(moments.links, moments.rms)
+
+
+def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str = "chain",
+            executor=None, cache=True, progress: bool = False) -> EnsembleTables:
+    """The bridges of every configuration of an ensemble, cached like the states.
+
+    Parameters
+    ----------
+    runs : Ensemble
+        From :func:`run`.
+    tol : float
+        Relative contact gap tolerance (see :func:`bridges.find_bridges`).
+    rule : str
+        Stabilising-triplet rule (``"lowest-centroid"`` or ``"lowest-separation"``).
+    axis : str
+        Main-axis construction for Θ.
+    executor : concurrent.futures.Executor, optional
+        As in :func:`run`.
+    cache : path-like, True or None
+        As in :func:`run` (the tables go beside the states).
+    progress : bool
+        Show a progress bar over the configurations.
+
+    Returns
+    -------
+    EnsembleTables
+
+    Examples
+    --------
+    >>> import bridges as br
+    >>> runs = br.ensemble.run(amplitude=0.05, runs=2, configs=1, every=2, n=40,
+    ...                        settings=br.ShakeSettings(box=(4.0, 4.0)),
+    ...                        executor=br.ensemble.SerialExecutor(), cache=None)
+    >>> tables = br.ensemble.analyse(runs, tol=1e-3, executor=br.ensemble.SerialExecutor(),
+    ...                              cache=None)
+    >>> len(tables[0.05])
+    2
+    """
+    if not isinstance(runs, Ensemble):
+        raise TypeError(f"runs must be the Ensemble of bridges.ensemble.run, "
+                        f"got {type(runs).__name__}")
+    if isinstance(tol, bool) or not isinstance(tol, int | float | np.floating) \
+            or not np.isfinite(tol) or tol < 0:
+        raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
+    for name, value in (("rule", rule), ("axis", axis)):
+        if not isinstance(value, str):
+            raise TypeError(f"{name} must be a string, got {type(value).__name__}")
+    tol = float(tol)
+    # bad analysis parameters should fail here, in one line, and not in every task: the
+    # library validates them on a one-grain packing
+    br.find_bridges(br.Packing([[0.0, 0.0, 0.5]], [0.5], box=(2.0, 2.0), floor=0.0),
+                    tol=tol, rule=rule, axis=axis)
+    store = _Store(_cache_dir(cache))
+    store.prepare("tables")
+    source = _analysis_source()
+    chains = []
+    for configuration in runs:
+        key = _digest({"what": "table", **_versions(), "source": source,
+                       "state": configuration.key, "tol": tol, "rule": rule, "axis": axis})
+        chains.append(_TableChain(configuration, key, store, (tol, rule, axis)))
+    cached = sum(1 - chain.remaining() for chain in chains)
+    with _resolve_executor(executor) as pool:
+        computed = _drive(pool, chains, progress, f"bridges at tol {tol:g}")
+    return EnsembleTables(runs, tol, rule, axis, [chain.result() for chain in chains],
+                          computed, cached)
