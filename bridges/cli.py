@@ -6,6 +6,8 @@
     bridges render PACKING --scene SCENE.toml -o SCAN.tif
     bridges segment SCAN --voxel-size V -o CENTRES.csv [--radius R] [--origin X Y Z]
     bridges simulate [--n N] (--phi PHI | --amplitude A) --cycles C [--seed S] -o OUT.npz
+    bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
+        [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
 """
 
 from __future__ import annotations
@@ -159,6 +161,89 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _format_pm(value: float, error: float, digits: int) -> str:
+    if not np.isfinite(value):
+        return "n/a"
+    shown = f"{value:.{digits}f}"
+    return shown + (f" ± {error:.{digits}f}" if np.isfinite(error) else "")
+
+
+def _ensemble(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from bridges import ensemble
+    from bridges._io import atomic_write
+
+    if (args.phi is None) == (args.amplitude is None):
+        raise ValueError("give exactly one of --phi and --amplitude")
+    output = Path(args.output)
+    # what makes two ensembles the same: a directory holds the outputs of one of them only
+    manifest = {"bridges ensemble": 1, "phi": args.phi, "amplitude": args.amplitude,
+                "runs": args.runs, "configs": args.configs, "every": args.every,
+                "equilibrate": args.equilibrate, "n": args.n, "box": list(args.box),
+                "settling": args.settling, "seed": args.seed, "tol": args.tol,
+                "rule": args.rule, "axis": args.axis}
+    manifest_path = output / "ensemble.json"
+    if manifest_path.is_file():
+        stored = json.loads(manifest_path.read_text(encoding="utf-8"))
+        differing = sorted(key for key in manifest.keys() | stored.keys()
+                           if manifest.get(key) != stored.get(key))
+        if differing:
+            raise ValueError(f"{output} holds another ensemble (different "
+                             f"{', '.join(differing)}): choose another -o or remove it")
+    elif output.is_dir() and any(output.iterdir()):
+        raise ValueError(f"{output} is not empty and holds no ensemble.json: choose another -o")
+    parameters = {"amplitude" if args.phi is None else "phi": args.amplitude or args.phi,
+                  "runs": args.runs, "configs": args.configs, "every": args.every,
+                  "equilibrate": args.equilibrate, "n": args.n, "seed": args.seed,
+                  "settings": bridges.ShakeSettings(box=tuple(args.box),
+                                                    settling=args.settling)}
+    # every parameter is checked (phi within the calibration...) before any output is
+    # written or any worker started
+    ensemble.validate(**parameters)
+    for tol in args.tol:
+        if not np.isfinite(tol) or tol < 0:
+            raise ValueError(f"--tol must be finite and >= 0, got {tol}")
+    cache = args.cache if args.cache is not None else ensemble.default_cache()
+    output.mkdir(parents=True, exist_ok=True)
+    with atomic_write(manifest_path, "w") as handle:
+        json.dump(manifest, handle, indent=1)
+    with ensemble.executor(workers=args.workers, scheduler=args.scheduler) as pool:
+        runs = ensemble.run(**parameters, executor=pool, cache=cache,
+                            progress=not args.quiet)
+        analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
+                                     executor=pool, cache=cache, progress=not args.quiet)
+                    for tol in args.tol]
+    label = runs.conditions[0].label
+    print(f"ensemble       {len(runs.conditions)} {label} x {args.runs} runs x {args.configs} "
+          f"configurations, {args.n} grains, every {args.every} cycles after "
+          f"{runs.equilibrate}; segments: {runs.computed} computed, {runs.cached} cached")
+    for tables in analysed:
+        written = tables.to_csv(output)
+        rows = tables.summary(n_boot=args.boot, seed=args.seed)
+        summary_path = output / f"summary_tol{tables.tol:g}_{tables.rule}.csv"
+        keys = [key for key in rows[0] if not key.endswith("_note")]
+        with atomic_write(summary_path, "w") as handle:
+            handle.write(",".join(keys) + "\n")
+            handle.writelines(",".join(str(row[key]) for key in keys) + "\n" for row in rows)
+        print(f"tol {tables.tol:g}, {tables.rule}: tables {tables.computed} computed, "
+              f"{tables.cached} cached -> {len(written)} CSV files and {summary_path.name}")
+        print(f"{label:>9} {'configs':>7} {'bridges':>7} {'phi (bulk)':>17} {'Z':>15} "
+              f"{'in bridges':>15} {'alpha':>13} {'tau':>13} {'nu':>13}")
+        for row in rows:
+            print(f"{row['value']:>9g} {row['configurations']:>7} {row['bridges']:>7} "
+                  f"{_format_pm(row['phi'], row['phi_err'], 4):>17} "
+                  f"{_format_pm(row['z'], row['z_err'], 3):>15} "
+                  f"{_format_pm(row['fraction'], row['fraction_err'], 3):>15} "
+                  f"{_format_pm(row['alpha'], row['alpha_err'], 3):>13} "
+                  f"{_format_pm(row['tau'], row['tau_err'], 3):>13} "
+                  f"{_format_pm(row['nu'], row['nu_err'], 3):>13}")
+    print(f"errors: standard error of the mean over configurations (phi, Z, fraction), "
+          f"bootstrap over configurations ({args.boot} replicates) for alpha, tau, nu")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``bridges`` command."""
     parser = argparse.ArgumentParser(
@@ -231,6 +316,42 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("-o", "--output", required=True,
                      help="output .npz; if it exists, the run resumes from it")
     sim.set_defaults(run=_simulate)
+    ens = verbs.add_parser("ensemble", help="many seeded runs, cached and resumable, analysed "
+                           "and pooled; on local cores or a dask cluster")
+    target = ens.add_mutually_exclusive_group(required=True)
+    target.add_argument("--phi", type=float, nargs="+", help="target packing fractions "
+                        "(amplitude and MC settings from the calibration table)")
+    target.add_argument("--amplitude", type=float, nargs="+", help="dilation amplitudes")
+    ens.add_argument("--runs", type=int, required=True, help="independent runs per condition")
+    ens.add_argument("--configs", type=int, required=True, help="configurations per run")
+    ens.add_argument("--every", type=int, required=True,
+                     help="cycles between configurations (and equilibration checkpoints)")
+    ens.add_argument("--equilibrate", type=int, default=None,
+                     help="cycles before the first configuration (default --every)")
+    ens.add_argument("--n", type=int, default=1630, help="mobile grains (default 1630)")
+    ens.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0), metavar=("LX", "LY"),
+                     help="lateral periodic box in diameters (default 10 10)")
+    ens.add_argument("--settling", choices=("collective", "sequential"), default="collective")
+    ens.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    ens.add_argument("--tol", type=float, nargs="+", default=[1e-3],
+                     help="relative contact gap tolerances of the analysis (default 0.001)")
+    ens.add_argument("--rule", choices=sorted(RULES), default="lowest-centroid",
+                     help="stabilising-triplet rule")
+    ens.add_argument("--axis", choices=sorted(AXES), default="chain",
+                     help="main-axis construction for theta")
+    where = ens.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="local worker processes (default: every core; 1: this process)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the workers of a dask scheduler, e.g. tcp://host:8786")
+    ens.add_argument("--cache", default=None,
+                     help="cache directory (default build/cache/ensemble of the project)")
+    ens.add_argument("--boot", type=int, default=1000,
+                     help="bootstrap replicates of the summary's error bars (default 1000)")
+    ens.add_argument("--quiet", action="store_true", help="no progress bars")
+    ens.add_argument("-o", "--output", required=True,
+                     help="output directory: pooled tables (CSV), summary; rerun to resume")
+    ens.set_defaults(run=_ensemble)
     return parser
 
 

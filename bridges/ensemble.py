@@ -40,9 +40,11 @@ not on ``every`` or ``equilibrate``, so a longer ensemble extends a shorter one'
 
 from __future__ import annotations
 
+import ast
 import concurrent.futures as cf
 import contextlib
 import hashlib
+import importlib.util
 import json
 import math
 import os
@@ -68,6 +70,7 @@ __all__ = [
     "default_cache",
     "executor",
     "run",
+    "validate",
 ]
 
 # Bump when the layout of cached files changes: old entries are then never read.
@@ -222,21 +225,49 @@ def _drive(pool: cf.Executor, chains: list, progress: bool, description: str) ->
 
 
 # --------------------------------------------------------------------------------- keys
-def _source_digest(modules: Sequence) -> str:
-    """Digest of the .py files in the directories of the given objects' modules."""
-    files = set()
-    for obj in modules:
-        files.update(Path(sys.modules[obj.__module__].__file__).parent.glob("*.py"))
+def _module_file(name: str) -> Path | None:
+    """The source file of module ``name``, None when there is no such module."""
+    try:
+        spec = importlib.util.find_spec(name)
+    except ModuleNotFoundError:  # a name inside a module, not a submodule
+        return None
+    return Path(spec.origin) if spec is not None and spec.origin else None
+
+
+def _imported_sources(names: Sequence[str]) -> list[Path]:
+    """Files of the given ``bridges`` modules and of every ``bridges`` module they import,
+    transitively (read from their source, so the digest follows the code wherever it moves).
+    """
+    seen: dict[str, Path] = {}
+    todo = list(names)
+    while todo:
+        name = todo.pop()
+        if name in seen or (path := _module_file(name)) is None:
+            continue
+        seen[name] = path
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                todo += [a.name for a in node.names if a.name.startswith("bridges.")]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
+                    and node.module.split(".")[0] == "bridges":
+                for alias in node.names:
+                    # `from bridges.x import y`: y is a module or a name of bridges.x
+                    child = f"{node.module}.{alias.name}"
+                    todo.append(child if _module_file(child) else node.module)
+    return sorted(set(seen.values()))
+
+
+def _source_digest(objects: Sequence) -> str:
+    """Digest of the source of the modules defining ``objects`` and of what they import."""
     digest = hashlib.sha256()
-    for path in sorted(files):
+    for path in _imported_sources([obj.__module__ for obj in objects]):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
 def _simulation_source() -> str:
-    # the shaking code is the directory of shake's module (kernels beside it) and Packing's
-    return _source_digest([br.shake, br.Packing])
+    return _source_digest([br.simulate, br.shake])
 
 
 def _analysis_source() -> str:
@@ -468,6 +499,39 @@ class Ensemble:
         return iter(self.configurations)
 
 
+def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
+             equilibrate: int | None = None, n: int = 1630,
+             settings: br.ShakeSettings | None = None, seed: int = 0) -> dict:
+    """Check the parameters of :func:`run` without running anything.
+
+    Returns
+    -------
+    dict
+        ``conditions`` (list of :class:`Condition`, φ resolved through the calibration),
+        ``runs``, ``configs``, ``every``, ``equilibrate`` (default filled in), ``n``, ``seed``.
+
+    Raises
+    ------
+    ValueError
+        Naming the first bad parameter (e.g. a φ outside the calibration table).
+    TypeError
+        If ``settings`` is not a :class:`bridges.ShakeSettings`.
+    """
+    every = _count(every, "every", 1)
+    checked = {"runs": _count(runs, "runs", 1), "configs": _count(configs, "configs", 1),
+               "every": every,
+               "equilibrate": every if equilibrate is None
+               else _count(equilibrate, "equilibrate", 1),
+               "n": _count(n, "n", 1), "seed": _count(seed, "seed", 0)}
+    if settings is None:
+        settings = br.ShakeSettings()
+    elif not isinstance(settings, br.ShakeSettings):
+        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
+                        f"{type(settings).__name__}")
+    checked["conditions"] = _conditions(phi, amplitude, settings)
+    return checked
+
+
 def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         equilibrate: int | None = None, n: int = 1630,
         settings: br.ShakeSettings | None = None, seed: int = 0, executor=None,
@@ -524,18 +588,11 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     >>> [(c.run, c.index, c.cycle) for c in runs]
     [(0, 0, 2), (0, 1, 4), (1, 0, 2), (1, 1, 4)]
     """
-    runs = _count(runs, "runs", 1)
-    configs = _count(configs, "configs", 1)
-    every = _count(every, "every", 1)
-    equilibrate = every if equilibrate is None else _count(equilibrate, "equilibrate", 1)
-    n = _count(n, "n", 1)
-    seed = _count(seed, "seed", 0)
-    if settings is None:
-        settings = br.ShakeSettings()
-    elif not isinstance(settings, br.ShakeSettings):
-        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
-                        f"{type(settings).__name__}")
-    conditions = _conditions(phi, amplitude, settings)
+    checked = validate(phi, amplitude=amplitude, runs=runs, configs=configs, every=every,
+                       equilibrate=equilibrate, n=n, settings=settings, seed=seed)
+    conditions, runs, configs, every, equilibrate, n, seed = (
+        checked[key] for key in ("conditions", "runs", "configs", "every", "equilibrate",
+                                 "n", "seed"))
     store = _Store(_cache_dir(cache))
     store.prepare("states")
     sampled_cycles = [equilibrate + k * every for k in range(configs)]
