@@ -107,7 +107,8 @@ class SerialExecutor(cf.Executor):
 
 
 @contextlib.contextmanager
-def executor(workers: int | None = None, scheduler: str | None = None) -> Iterator[cf.Executor]:
+def executor(workers: int | None = None, scheduler: str | None = None,
+             timeout: float = 10.0) -> Iterator[cf.Executor]:
     """An executor for :func:`run` and :func:`analyse`, shut down on exit.
 
     Parameters
@@ -118,6 +119,8 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Iterat
     scheduler : str, optional
         Address of a running ``dask scheduler`` (e.g. ``"tcp://10.0.0.1:8786"``): the tasks
         run on its workers. Needs the ``distributed`` extra.
+    timeout : float
+        Seconds to wait for the scheduler to answer.
 
     Yields
     ------
@@ -135,7 +138,7 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Iterat
             raise ValueError("a dask scheduler needs dask.distributed: "
                              "pip install 'bridges[distributed]'") from None
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{float(timeout)}s")
         except (OSError, TimeoutError, ValueError) as error:
             raise ValueError(f"cannot reach the dask scheduler at {scheduler!r}: "
                              f"{str(error).splitlines()[0] if str(error) else error!r}") from None
