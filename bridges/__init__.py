@@ -19,7 +19,7 @@ from bridges.supports import FLOOR, NO_SUPPORT, Supports, support_details, suppo
 from bridges.table import BridgeTable, read_table
 
 # last: the ensemble module uses the names above through `bridges`
-from bridges import ensemble  # noqa: E402  isort: skip
+from bridges import ensemble  # isort: skip
 
 try:
     __version__ = version("bridges")

@@ -45,6 +45,7 @@ import concurrent.futures as cf
 import contextlib
 import hashlib
 import importlib.util
+import itertools
 import json
 import math
 import os
@@ -682,8 +683,7 @@ def _analyse_one(packing: br.Packing, tol: float, rule: str, axis: str) -> dict:
 def _from_arrays(configuration: Configuration, arrays) -> AnalysedConfiguration:
     def split(name):
         flat, offsets = arrays[f"{name}_flat"], arrays[f"{name}_offsets"]
-        return [tuple(flat[a:b].tolist()) for a, b in zip(offsets[:-1], offsets[1:],
-                                                             strict=True)]
+        return [tuple(flat[a:b].tolist()) for a, b in itertools.pairwise(offsets)]
 
     columns = {name: arrays[name] for name in ("size", "kind", "base_extension", "theta",
                                                "end_to_end", "n_base")}
@@ -828,9 +828,9 @@ class EnsembleTables:
         φ, Z and the fraction are means over configurations with their standard error; α
         (:func:`bridges.fits.exponential` of the linear sizes), τ
         (:func:`bridges.fits.power_law` of all sizes, ``n_min = 7``) and ν
-        (:func:`bridges.fits.scaling` of R_n of linear bridges, unweighted) carry the bootstrap error
-        over configurations (:func:`bridges.fits.bootstrap`); a fit that the data cannot
-        support is NaN, its reason under ``"<name>_note"``.
+        (:func:`bridges.fits.scaling` of R_n of linear bridges, unweighted) carry the
+        bootstrap error over configurations (:func:`bridges.fits.bootstrap`); a fit that the
+        data cannot support is NaN, its reason under ``"<name>_note"``.
 
         Returns
         -------

@@ -36,38 +36,23 @@ tolerances = [1e-4, 1e-3, 3e-3, 1e-2, 2e-2]
 reference_tol = 1e-3      # tolerance of the rule and axis comparisons
 
 # %%
-import hashlib
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges import shaking
-from bridges.paths import CACHE, FIGURES
-
-CACHE.mkdir(parents=True, exist_ok=True)
-# cached packings are keyed by the simulation's source, so that a changed algorithm never
-# serves stale states
-SOURCE = hashlib.sha256(b"".join(path.read_bytes() for path in sorted(
-    Path(shaking.__file__).parent.glob("*.py")))).hexdigest()[:12]
+from bridges.paths import FIGURES
 
 
-def shaken(seed: int, settling: str) -> br.Packing:
-    """A shaken packing, computed once and reused from the cache."""
-    path = CACHE / (f"shaken_{SOURCE}_n{n_grains}_L{box:g}_A{amplitude:g}_c{cycles}_"
-                    f"{settling}_s{seed}.npz")
-    if path.exists():
-        return br.load(path)
-    settings = br.ShakeSettings(box=(box, box), settling=settling)
-    packing = br.simulate(n=n_grains, amplitude=amplitude, cycles=cycles, seed=seed,
-                          settings=settings)
-    packing.save(path)
-    return packing
+def shaken(settling: str) -> list[br.Packing]:
+    """Independent shaken packings: an ensemble, cached and resumable (bridges.ensemble)."""
+    runs = br.ensemble.run(amplitude=amplitude, runs=configurations, configs=1, every=cycles,
+                           n=n_grains, settings=br.ShakeSettings(box=(box, box),
+                                                                 settling=settling))
+    return [configuration.packing() for configuration in runs]
 
 
-collective = [shaken(seed, "collective") for seed in range(configurations)]
-sequential = [shaken(seed, "sequential") for seed in range(configurations)]
+collective = shaken("collective")
+sequential = shaken("sequential")
 for name, packings in (("collective", collective), ("sequential", sequential)):
     phi = np.mean([p.packing_fraction(margin=2.0) for p in packings])
     print(f"{name:<11} {len(packings)} configurations, bulk phi = {phi:.4f}")
