@@ -206,10 +206,12 @@ def _ensemble(args: argparse.Namespace) -> int:
         if not np.isfinite(tol) or tol < 0:
             raise ValueError(f"--tol must be finite and >= 0, got {tol}")
     cache = args.cache if args.cache is not None else ensemble.default_cache()
-    output.mkdir(parents=True, exist_ok=True)
-    with atomic_write(manifest_path, "w") as handle:
-        json.dump(manifest, handle, indent=1)
+    # the workers (or the scheduler) first: a bad count or an unreachable scheduler leaves
+    # no output behind
     with ensemble.executor(workers=args.workers, scheduler=args.scheduler) as pool:
+        output.mkdir(parents=True, exist_ok=True)
+        with atomic_write(manifest_path, "w") as handle:
+            json.dump(manifest, handle, indent=1)
         runs = ensemble.run(**parameters, executor=pool, cache=cache,
                             progress=not args.quiet)
         analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
@@ -222,7 +224,7 @@ def _ensemble(args: argparse.Namespace) -> int:
     for tables in analysed:
         written = tables.to_csv(output)
         rows = tables.summary(n_boot=args.boot, seed=args.seed)
-        summary_path = output / f"summary_tol{tables.tol:g}_{tables.rule}.csv"
+        summary_path = output / f"summary_tol{tables.tol!r}_{tables.rule}.csv"
         keys = [key for key in rows[0] if not key.endswith("_note")]
         with atomic_write(summary_path, "w") as handle:
             handle.write(",".join(keys) + "\n")

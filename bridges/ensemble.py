@@ -815,7 +815,8 @@ class EnsembleTables:
                     else:
                         values.append(str(value))
                 lines.append(",".join(values))
-            path = directory / (f"{condition.label}{condition.value:g}_tol{self.tol:g}_"
+            # repr: distinct values never share a file name
+            path = directory / (f"{condition.label}{condition.value!r}_tol{self.tol!r}_"
                                 f"{self.rule}.csv")
             with atomic_write(path, "w") as handle:
                 handle.write("\n".join(lines) + "\n")

@@ -202,13 +202,14 @@ def test_cli_prints_the_summary(tmp_path, capsys):
     (["--phi", "0.9"], "outside the calibrated range"),
     (["--runs", "0"], "runs must be"),
     (["--tol", "-1"], "--tol"),
+    (["--workers", "0"], "workers must be"),
 ])
 def test_cli_bad_parameters_give_one_line_and_status_2(tmp_path, capsys, change, message):
     args = list(CLI)
     if change[0] == "--phi":
         args[1:4] = change
-    elif change[0] == "--runs":
-        args[args.index("--runs") + 1] = change[1]
+    elif change[0] in args:
+        args[args.index(change[0]) + 1] = change[1]
     else:
         args += change
     assert main([*args, "-o", str(tmp_path / "o")]) == 2
