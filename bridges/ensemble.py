@@ -674,7 +674,11 @@ def _analyse_one(packing: br.Packing, tol: float, rule: str, axis: str) -> dict:
                                   else np.zeros(0, dtype=np.int64))
         arrays[f"{name}_offsets"] = np.cumsum([0] + [len(ids) for ids in rows],
                                               dtype=np.int64)
-    arrays["coordination"] = np.array(packing.coordination(tol)[mobile].mean())
+    # contacts per grain, the floor counting as one, from the two functions the public API
+    # has always had (the result objects around them are changing)
+    contacts = np.bincount(br.contacts(packing, tol=tol).ravel(), minlength=len(packing))
+    coordination = contacts + np.asarray(br.touches_floor(packing, tol=tol), dtype=np.int64)
+    arrays["coordination"] = np.array(coordination[mobile].mean())
     arrays["fraction_in_bridges"] = np.array(bridge_set.fraction_in_bridges)
     arrays["packing_fraction"] = np.array(phi)
     return arrays
