@@ -195,12 +195,16 @@ def _drive(pool: cf.Executor, chains: list, progress: bool, description: str) ->
         ready = list(chains)
 
         def fill():
+            nonlocal failure
             while ready and len(pending) < window and failure is None:
                 chain = ready.pop(0)
                 task = chain.next_task()
                 if task is not None:
                     fn, args, label = task
-                    pending[pool.submit(fn, *args)] = (chain, label)
+                    try:
+                        pending[pool.submit(fn, *args)] = (chain, label)
+                    except Exception as error:  # e.g. a pool broken by a killed worker
+                        failure = (label, error)
 
         fill()
         while pending:
