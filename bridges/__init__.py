@@ -25,6 +25,9 @@ from bridges._table import BridgeTable, read_table
 from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.shaking import ShakeSettings, amplitude_for_phi, settings_for_phi, shake, simulate
 
+# last: the ensemble module uses the names above through `bridges`
+from bridges import ensemble  # isort: skip
+
 try:
     __version__ = version("bridges")
 except PackageNotFoundError:  # running from a source tree that was never installed
@@ -49,6 +52,7 @@ __all__ = [
     "contact_network",
     "contacts",
     "datasets",
+    "ensemble",
     "find_bridges",
     "fits",
     "load",
