@@ -3,8 +3,6 @@
 The public API is listed in ``__all__``; everything else is internal.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from bridges import datasets, fits, paths, stats
 from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges._compare import bridge_agreement, match_grains
@@ -22,16 +20,12 @@ from bridges._io import save_figure
 from bridges._packing import Packing, load
 from bridges._supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
 from bridges._table import BridgeTable, read_table
+from bridges._version import __version__
 from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.shaking import ShakeSettings, amplitude_for_phi, settings_for_phi, shake, simulate
 
 # last: the ensemble module uses the names above through `bridges`
 from bridges import ensemble  # isort: skip
-
-try:
-    __version__ = version("bridges")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"
 
 __all__ = [
     "FLOOR",

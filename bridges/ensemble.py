@@ -57,8 +57,16 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-import bridges as br
+from bridges import fits, paths, stats
+from bridges._clusters import find_bridges
+from bridges._contacts import contact_network
+from bridges._descriptors import DescriptorOptions
 from bridges._io import atomic_write
+from bridges._packing import Packing, load
+from bridges._supports import supports
+from bridges._table import BridgeTable
+from bridges._version import __version__
+from bridges.shaking import ShakeSettings, settings_for_phi, shake, simulate
 
 __all__ = [
     "AnalysedConfiguration",
@@ -85,7 +93,7 @@ _TAU_N_MIN = 7
 
 def default_cache() -> Path:
     """The default cache directory, ``bridges.paths.CACHE / "ensemble"``."""
-    return br.paths.CACHE / "ensemble"
+    return paths.CACHE / "ensemble"
 
 
 # ------------------------------------------------------------------------------ executors
@@ -275,12 +283,12 @@ def _source_digest(objects: Sequence) -> str:
 
 
 def _simulation_source() -> str:
-    return _source_digest([br.simulate, br.shake])
+    return _source_digest([simulate, shake])
 
 
 def _analysis_source() -> str:
-    return _source_digest([br.find_bridges, br.supports, br.contacts, br.DescriptorOptions,
-                           br.BridgeTable, br.Packing])
+    return _source_digest([find_bridges, supports, contact_network, DescriptorOptions,
+                           BridgeTable, Packing])
 
 
 def _digest(fields_: dict) -> str:
@@ -290,7 +298,7 @@ def _digest(fields_: dict) -> str:
 
 def _versions() -> dict:
     # numpy is part of the key: random streams are only stable within one numpy version
-    return {"format": _CACHE_FORMAT, "bridges": br.__version__, "numpy": np.__version__}
+    return {"format": _CACHE_FORMAT, "bridges": __version__, "numpy": np.__version__}
 
 
 # --------------------------------------------------------------------------- conditions
@@ -313,7 +321,7 @@ class Condition:
     label: str
     value: float
     amplitude: float
-    settings: br.ShakeSettings
+    settings: ShakeSettings
 
     def seed_key(self) -> int:
         """32-bit digest of the condition: the first spawn key of its runs' seeds."""
@@ -324,7 +332,7 @@ class Condition:
         return f"{self.label} {self.value:g}"
 
 
-def _conditions(phi, amplitude, settings: br.ShakeSettings) -> list[Condition]:
+def _conditions(phi, amplitude, settings: ShakeSettings) -> list[Condition]:
     if (phi is None) == (amplitude is None):
         raise ValueError("give exactly one of phi and amplitude")
     label = "phi" if phi is not None else "amplitude"
@@ -338,7 +346,7 @@ def _conditions(phi, amplitude, settings: br.ShakeSettings) -> list[Condition]:
     conditions = []
     for value in values.tolist():
         if label == "phi":
-            chosen, chosen_settings = br.settings_for_phi(value, settings)
+            chosen, chosen_settings = settings_for_phi(value, settings)
         else:
             if value < 0:
                 raise ValueError(f"amplitude must be >= 0, got {value}")
@@ -391,11 +399,11 @@ class Configuration:
     seed: int
     key: str
     _path: Path | None = field(default=None, repr=False)
-    _packing: br.Packing | None = field(default=None, repr=False)
+    _packing: Packing | None = field(default=None, repr=False)
 
-    def packing(self) -> br.Packing:
+    def packing(self) -> Packing:
         """The configuration's packing (read from the cache when it is stored there)."""
-        return self._packing if self._packing is not None else br.load(self._path)
+        return self._packing if self._packing is not None else load(self._path)
 
 
 def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str) -> str:
@@ -404,13 +412,13 @@ def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str)
                     "seed": seed, "cycle": cycle})
 
 
-def _segment(n: int, amplitude: float, settings: br.ShakeSettings, seed: int,
-             start: br.Packing | None, start_cycle: int, cycles: int) -> br.Packing:
+def _segment(n: int, amplitude: float, settings: ShakeSettings, seed: int,
+             start: Packing | None, start_cycle: int, cycles: int) -> Packing:
     """One task: shake a run from ``start`` (a fresh deposit when None) by ``cycles``."""
     if start is None:
-        return br.simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
+        return simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
                            settings=settings)
-    return br.shake(start, amplitude, cycles, seed, settings=settings, start_cycle=start_cycle)
+    return shake(start, amplitude, cycles, seed, settings=settings, start_cycle=start_cycle)
 
 
 class _Store:
@@ -441,7 +449,7 @@ class _RunChain:
         self.checkpoints = checkpoints
         # checkpoints already cached are never recomputed: a chain resumes from them
         self.todo = [c for c in checkpoints if not store.has("states", self.keys[c])]
-        self.last: tuple[int, br.Packing] | None = None
+        self.last: tuple[int, Packing] | None = None
 
     def remaining(self) -> int:
         return len(self.todo)
@@ -458,13 +466,13 @@ class _RunChain:
         elif self.last is not None and self.last[0] == start_cycle:
             start = self.last[1]
         else:
-            start = br.load(self.store.path("states", self.keys[start_cycle]))
+            start = load(self.store.path("states", self.keys[start_cycle]))
         args = (self.n, self.condition.amplitude, self.condition.settings, self.seed, start,
                 start_cycle, target - start_cycle)
         return _segment, args, (f"{self.condition}, run {self.run}, cycles "
                                 f"{start_cycle}-{target}")
 
-    def done(self, packing: br.Packing) -> None:
+    def done(self, packing: Packing) -> None:
         target = self.todo.pop(0)
         path = self.store.path("states", self.keys[target])
         if path is not None:
@@ -509,7 +517,7 @@ class Ensemble:
 
 def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
              equilibrate: int | None = None, n: int = 1630,
-             settings: br.ShakeSettings | None = None, seed: int = 0) -> dict:
+             settings: ShakeSettings | None = None, seed: int = 0) -> dict:
     """Check the parameters of :func:`run` without running anything.
 
     Returns
@@ -532,8 +540,8 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
                else _count(equilibrate, "equilibrate", 1),
                "n": _count(n, "n", 1), "seed": _count(seed, "seed", 0)}
     if settings is None:
-        settings = br.ShakeSettings()
-    elif not isinstance(settings, br.ShakeSettings):
+        settings = ShakeSettings()
+    elif not isinstance(settings, ShakeSettings):
         raise TypeError(f"settings must be a bridges.ShakeSettings, got "
                         f"{type(settings).__name__}")
     checked["conditions"] = _conditions(phi, amplitude, settings)
@@ -542,7 +550,7 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
 
 def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         equilibrate: int | None = None, n: int = 1630,
-        settings: br.ShakeSettings | None = None, seed: int = 0, executor=None,
+        settings: ShakeSettings | None = None, seed: int = 0, executor=None,
         cache=True, progress: bool = False) -> Ensemble:
     """Shake ``runs`` independent runs per condition and sample ``configs`` configurations.
 
@@ -650,19 +658,20 @@ class AnalysedConfiguration:
     """
 
     configuration: Configuration
-    bridge_table: br.BridgeTable
+    bridge_table: BridgeTable
     coordination: float
     fraction_in_bridges: float
     packing_fraction: float
 
-    def table(self) -> br.BridgeTable:
+    def table(self) -> BridgeTable:
         """The bridge table (the protocol of :mod:`bridges.stats`)."""
         return self.bridge_table
 
 
-def _analyse_one(packing: br.Packing, tol: float, rule: str, axis: str) -> dict:
+def _analyse_one(packing: Packing, tol: float, rule: str, axis: str) -> dict:
     """One task: the bridges of one packing as plain arrays (the layout of the cache)."""
-    bridge_set = br.find_bridges(packing, tol=tol, rule=rule, axis=axis)
+    network = contact_network(packing, tol=tol)  # one neighbour search for bridges and Z
+    bridge_set = find_bridges(packing, tol=tol, rule=rule, axis=axis, contacts=network)
     table = bridge_set.table()
     mobile = ~packing.fixed
     try:
@@ -680,8 +689,7 @@ def _analyse_one(packing: br.Packing, tol: float, rule: str, axis: str) -> dict:
                                               dtype=np.int64)
     # contacts per grain, the floor counting as one, from the two functions the public API
     # has always had (the result objects around them are changing)
-    contacts = np.bincount(br.contacts(packing, tol=tol).ravel(), minlength=len(packing))
-    coordination = contacts + np.asarray(br.touches_floor(packing, tol=tol), dtype=np.int64)
+    coordination = network.coordination()
     arrays["coordination"] = np.array(coordination[mobile].mean())
     arrays["fraction_in_bridges"] = np.array(bridge_set.fraction_in_bridges)
     arrays["packing_fraction"] = np.array(phi)
@@ -696,7 +704,7 @@ def _from_arrays(configuration: Configuration, arrays) -> AnalysedConfiguration:
     columns = {name: arrays[name] for name in ("size", "kind", "base_extension", "theta",
                                                "end_to_end", "n_base")}
     columns["members"], columns["base"] = split("members"), split("base")
-    return AnalysedConfiguration(configuration, br.BridgeTable(columns),
+    return AnalysedConfiguration(configuration, BridgeTable(columns),
                                  float(arrays["coordination"]),
                                  float(arrays["fraction_in_bridges"]),
                                  float(arrays["packing_fraction"]))
@@ -776,7 +784,7 @@ class EnsembleTables:
             raise KeyError(f"no condition {value!r}; conditions are {self.conditions}")
         return chosen
 
-    def pooled(self, value: float) -> br.BridgeTable:
+    def pooled(self, value: float) -> BridgeTable:
         """Every bridge of one condition in one :class:`bridges.BridgeTable`.
 
         Rows come configuration by configuration, in the order of ``self[value]``;
@@ -789,7 +797,7 @@ class EnsembleTables:
             parts = [t[name] for t in tables]
             columns[name] = (np.concatenate(parts) if parts[0].dtype != object
                              else [row for part in parts for row in part])
-        return br.BridgeTable(columns)
+        return BridgeTable(columns)
 
     def origin(self, value: float) -> dict[str, np.ndarray]:
         """Columns ``run``, ``config`` and ``cycle`` for the rows of :meth:`pooled`."""
@@ -861,15 +869,15 @@ class EnsembleTables:
                 row[f"{name}_err"] = (float(values.std(ddof=1) / np.sqrt(len(values)))
                                       if len(values) > 1 else math.nan)
             fits_ = {
-                "alpha": (br.fits.exponential, br.stats.by_configuration(chosen, "size",
+                "alpha": (fits.exponential, stats.by_configuration(chosen, "size",
                                                                           "linear"), {}),
-                "tau": (br.fits.power_law, br.stats.by_configuration(chosen, "size", "all"),
+                "tau": (fits.power_law, stats.by_configuration(chosen, "size", "all"),
                         {"n_min": _TAU_N_MIN}),
                 "nu": (_nu, chosen, {}),
             }
             for name, (fit, data, kwargs) in fits_.items():
                 try:
-                    boot = br.fits.bootstrap(fit, data, n_boot=n_boot, seed=seed, **kwargs)
+                    boot = fits.bootstrap(fit, data, n_boot=n_boot, seed=seed, **kwargs)
                     row[name], row[f"{name}_err"] = boot.estimate.value, boot.stderr
                 except ValueError as error:
                     row[name], row[f"{name}_err"] = math.nan, math.nan
@@ -885,8 +893,8 @@ def _nu(tables):
     dimer to ~1e-4, and its weight would pin the line (and make the covariance singular);
     the error bar comes from the bootstrap over configurations.
     """
-    moments = br.stats.mean_square(tables, "end_to_end")
-    return br.fits.scaling(moments.links, moments.rms)
+    moments = stats.mean_square(tables, "end_to_end")
+    return fits.scaling(moments.links, moments.rms)
 
 
 def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str = "chain",
@@ -937,7 +945,7 @@ def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str
     tol = float(tol)
     # bad analysis parameters should fail here, in one line, and not in every task: the
     # library validates them on a one-grain packing
-    br.find_bridges(br.Packing([[0.0, 0.0, 0.5]], [0.5], box=(2.0, 2.0), floor=0.0),
+    find_bridges(Packing([[0.0, 0.0, 0.5]], [0.5], box=(2.0, 2.0), floor=0.0),
                     tol=tol, rule=rule, axis=axis)
     store = _Store(_cache_dir(cache))
     store.prepare("tables")

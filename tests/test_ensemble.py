@@ -269,7 +269,7 @@ def test_tables_feed_stats_and_fits(reference):
     _, tables = reference
     configurations = tables[0.05]
     assert [c.configuration.run for c in configurations] == [0, 0, 1, 1]
-    assert br.stats.column(configurations, "size").tolist() == \
+    assert br.stats.column(configurations, "size", kind="all").tolist() == \
         tables.pooled(0.05)["size"].tolist()
     boot = br.fits.bootstrap(br.fits.exponential,
                              br.stats.by_configuration(configurations, "size", "linear"),
