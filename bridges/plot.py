@@ -1,0 +1,768 @@
+"""The figures' panels: size distributions, conditional distributions, Eq. 1, bridges in 3D,
+segmentation steps.
+
+Every function draws plain data computed elsewhere (:mod:`bridges.stats`,
+:mod:`bridges.fits`, :mod:`bridges.views`, :mod:`bridges.imaging.stages`) on a matplotlib
+Axes, a new one when ``ax`` is None, and returns it. Conventions, so that panels of
+different figures read alike:
+
+- a fit is drawn over its own range only, and its legend entry quotes the value and error
+  bar (the fit's analytic stderr unless the caller passes another, e.g. a bootstrap's);
+- on log axes, points with zero counts are left out, and a lower error bar that would reach
+  zero is drawn down to a tenth of the value instead of off the axis;
+- angles are in degrees on axes (radians inside the library), lengths in the packing's
+  units (``unit``, grain diameters ``d`` for simulations);
+- one colour per packing fraction (:func:`colour`) and per grain role in a bridge
+  (:data:`ROLE_COLOURS`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+from mpl_toolkits.mplot3d import Axes3D
+
+from bridges import fits
+from bridges.clusters import Bridge
+from bridges.imaging.stages import SegmentationStages
+from bridges.packing import Packing
+from bridges.stats import ConditionalHistograms, Histogram, SizeDistribution, SizeMoments
+from bridges.views import unwrapped
+
+__all__ = [
+    "ROLE_COLOURS",
+    "base_extension_top",
+    "bridge_3d",
+    "colour",
+    "conditional",
+    "describe",
+    "label_slice",
+    "segmentation_steps",
+    "size_distribution",
+    "slice_circles",
+    "theta2",
+    "volume_slice",
+]
+
+# The paper's packing fractions and its two "experiment" systems, each a fixed colour
+# (colour-blind safe, from matplotlib's tab10) so that every figure agrees.
+_PHI_COLOURS = {0.58: "#1f77b4", 0.59: "#2ca02c", 0.60: "#ff7f0e", 0.62: "#d62728"}
+_SYSTEM_COLOURS = {"mono": "#9467bd", "poly": "#8c564b"}
+ROLE_COLOURS = {"member": "#d62728", "base": "#1f77b4", "backbone": "#222222",
+                "support": "#7f7f7f"}
+"""Colours of a bridge's members, base particles, backbone bonds and support links."""
+
+# A lower error bar is never drawn below this fraction of its value on a log axis.
+_LOG_FLOOR = 0.1
+
+
+def colour(phi: float | None = None, system: str | None = None) -> str:
+    """The colour of a packing fraction (0.58, 0.59, 0.60, 0.62) or a system ('mono', 'poly').
+
+    Parameters
+    ----------
+    phi : float, optional
+        Matched to the nearest of the paper's packing fractions within 0.005.
+    system : {"mono", "poly"}, optional
+
+    Returns
+    -------
+    str
+        A matplotlib colour.
+
+    Raises
+    ------
+    ValueError
+        Neither or both given, or a value with no colour.
+    """
+    if (phi is None) == (system is None):
+        raise ValueError("give exactly one of phi and system")
+    if system is not None:
+        if system not in _SYSTEM_COLOURS:
+            raise ValueError(f"system must be one of {sorted(_SYSTEM_COLOURS)}, got {system!r}")
+        return _SYSTEM_COLOURS[system]
+    known = np.array(sorted(_PHI_COLOURS))
+    nearest = known[np.argmin(np.abs(known - float(phi)))]
+    if abs(nearest - float(phi)) > 0.005:
+        raise ValueError(f"no colour for phi = {phi}; known: {known.tolist()}")
+    return _PHI_COLOURS[float(nearest)]
+
+
+def _axes(ax: Axes | None, three_d: bool = False) -> Axes:
+    if ax is None:
+        if three_d:
+            return plt.figure(figsize=(5, 5), constrained_layout=True).add_subplot(
+                projection="3d")
+        return plt.subplots(figsize=(5, 4), constrained_layout=True)[1]
+    if not isinstance(ax, Axes):
+        raise TypeError(f"ax must be a matplotlib Axes, got {type(ax).__name__}")
+    if three_d != isinstance(ax, Axes3D):
+        raise ValueError("this panel needs a 3-D Axes (projection='3d')" if three_d
+                         else "this panel needs a 2-D Axes, got a 3-D one")
+    return ax
+
+
+def _quoted(fit: fits.Fit, error) -> str:
+    """``value ± error`` of a fit; ``error`` a number (default: the fit's stderr) or an
+    interval (low, high)."""
+    if error is None:
+        return fits._format_pm(fit.value, fit.stderr)
+    if np.ndim(error) == 1 and len(error) == 2:
+        low, high = (float(e) for e in error)
+        return f"{fit.value:.3g} (68 % interval {low:.3g}–{high:.3g})"
+    return fits._format_pm(fit.value, float(error))
+
+
+def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
+             configurations: int | None = None, where: str = "lower left") -> Axes:
+    """State a panel's contact tolerance, triplet rule and number of configurations on it.
+
+    Parameters
+    ----------
+    ax : Axes
+    tol : float, optional
+    rule : str, optional
+    configurations : int, optional
+    where : {"lower left", "lower right", "upper left", "upper right"}
+
+    Returns
+    -------
+    Axes
+    """
+    corners = {"lower left": (0.02, 0.02, "left", "bottom"),
+               "lower right": (0.98, 0.02, "right", "bottom"),
+               "upper left": (0.02, 0.98, "left", "top"),
+               "upper right": (0.98, 0.98, "right", "top")}
+    if where not in corners:
+        raise ValueError(f"where must be one of {sorted(corners)}, got {where!r}")
+    parts = []
+    if tol is not None:
+        parts.append(f"tol {tol:g}")
+    if rule is not None:
+        parts.append(rule)
+    if configurations is not None:
+        parts.append(f"{configurations} configuration{'s' if configurations != 1 else ''}")
+    if not parts:
+        raise ValueError("nothing to describe: give tol, rule or configurations")
+    x, y, ha, va = corners[where]
+    text = ", ".join(parts)
+    if isinstance(ax, Axes3D):
+        ax.text2D(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=8, color="0.3")
+    else:
+        ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=8, color="0.3")
+    return ax
+
+
+# ------------------------------------------------------------------------ distributions
+_P_LABELS = {"linear": r"$P_{lin}(n)$", "complex": r"$P_{comp}(n)$", "all": r"$P(n)$"}
+
+
+def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = None, *,
+                      ax: Axes | None = None, log_x: bool = False, label: str | None = None,
+                      color=None, marker: str = "o", error=None) -> Axes:
+    """P(n) with counting error bars on log-linear (``log_x=False``) or log-log axes.
+
+    Parameters
+    ----------
+    distribution : bridges.stats.SizeDistribution
+        From :func:`bridges.stats.size_distribution`.
+    fit : Fit, optional
+        An exponential (α, :func:`bridges.fits.exponential`) or power-law (τ,
+        :func:`bridges.fits.power_law`) fit to the same bridges. Its law is normalised over
+        its fit range, so it is drawn scaled by the share of the distribution's bridges it
+        used, over its range (up to the largest size present).
+    ax : Axes, optional
+    log_x : bool
+        Log-log axes (for τ) instead of log-linear (for α).
+    label : str, optional
+        Legend text of the data; default: the kind and number of bridges.
+    color, marker
+        Style of the points and the fit line.
+    error : float or (float, float), optional
+        Error bar quoted in the legend instead of ``fit.stderr`` (e.g. a bootstrap's), or a
+        confidence interval.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``distribution`` is not a SizeDistribution, or ``fit`` not a Fit.
+    ValueError
+        The fit is neither exponential nor power law, or used more bridges than the
+        distribution holds.
+    """
+    if not isinstance(distribution, SizeDistribution):
+        raise TypeError(f"distribution must be a bridges.stats.SizeDistribution, got "
+                        f"{type(distribution).__name__}")
+    if fit is not None:
+        if not isinstance(fit, fits.Fit):
+            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
+        if "alpha" not in fit.params and "tau" not in fit.params:
+            raise ValueError(f"fit must be exponential (α) or power law (τ), got {fit.name}")
+        if fit.n_used > distribution.total:
+            raise ValueError(f"the fit used {fit.n_used} bridges but the distribution holds "
+                             f"{distribution.total}: they are not of the same bridges")
+    ax = _axes(ax)
+    seen = distribution.p > 0
+    n, p, p_err = distribution.n[seen], distribution.p[seen], distribution.p_err[seen]
+    lower = np.minimum(p_err, (1 - _LOG_FLOOR) * p)
+    data_label = label if label is not None else (
+        f"{distribution.kind} bridges ({distribution.total})")
+    points = ax.errorbar(n, p, yerr=(lower, p_err), fmt=marker, color=color, ms=4, capsize=2,
+                         lw=1, label=data_label)
+    if fit is not None:
+        top = min(fit.n_max, float(distribution.n.max()))
+        grid = np.linspace(fit.n_min, top, 200) if log_x else np.arange(fit.n_min, top + 1)
+        share = fit.n_used / distribution.total
+        if "alpha" in fit.params:
+            law = np.exp(fit.params["log_norm"] - fit.params["alpha"] * grid)
+        else:
+            law = np.exp(fit.params["log_norm"] - fit.params["tau"] * np.log(grid))
+        upper = "∞" if math.isinf(fit.n_max) else f"{fit.n_max:g}"
+        ax.plot(grid, share * law, "-", color=points[0].get_color(), lw=1.5,
+                label=f"{fit.name} = {_quoted(fit, error)} ({fit.method}, "
+                      f"n = {fit.n_min:g}..{upper})")
+    ax.set_yscale("log")
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel("bridge size $n$")
+    ax.set_ylabel(_P_LABELS[distribution.kind])
+    ax.legend(fontsize=8)
+    return ax
+
+
+def conditional(histograms: ConditionalHistograms, *, name: str, unit: str = "",
+                ax: Axes | None = None, sizes: Sequence[int] | None = None,
+                pooled: Histogram | None = None, angle: bool = False,
+                cmap: str = "viridis") -> Axes:
+    """A family of conditional distributions p(v|n), one line per size, with error bars.
+
+    Parameters
+    ----------
+    histograms : bridges.stats.ConditionalHistograms
+        From :func:`bridges.stats.conditional`.
+    name : str
+        Symbol of the variable for the axis labels, e.g. ``"b"`` or ``r"\\Theta"`` (TeX).
+    unit : str
+        Unit of the variable (``"d"``...); ignored with ``angle=True`` (degrees).
+    ax : Axes, optional
+    sizes : sequence of int, optional
+        The sizes to draw (default all of ``histograms.n``).
+    pooled : bridges.stats.Histogram, optional
+        The distribution pooled over all sizes, drawn as a thick black line.
+    angle : bool
+        The values are angles in radians: drawn in degrees, densities per degree.
+    cmap : str
+        Colour map of the sizes.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``histograms`` or ``pooled`` of the wrong type.
+    ValueError
+        A size that ``histograms`` does not hold.
+    """
+    if not isinstance(histograms, ConditionalHistograms):
+        raise TypeError(f"histograms must be a bridges.stats.ConditionalHistograms, got "
+                        f"{type(histograms).__name__}")
+    if pooled is not None and not isinstance(pooled, Histogram):
+        raise TypeError(f"pooled must be a bridges.stats.Histogram, got "
+                        f"{type(pooled).__name__}")
+    wanted = histograms.n if sizes is None else np.asarray(sizes, dtype=np.int64)
+    missing = np.setdiff1d(wanted, histograms.n)
+    if missing.size:
+        raise ValueError(f"no histogram for sizes {missing.tolist()}; held: "
+                         f"{histograms.n.tolist()}")
+    ax = _axes(ax)
+    # radians -> degrees on the axis, and densities per degree so that they still integrate
+    x_scale = 180 / np.pi if angle else 1.0
+    colours = plt.get_cmap(cmap)(np.linspace(0.0, 0.9, max(len(wanted), 1)))
+    for c, size in zip(colours, wanted, strict=False):
+        k = int(np.flatnonzero(histograms.n == size)[0])
+        ax.errorbar(histograms.centres * x_scale, histograms.density[k] / x_scale,
+                    yerr=histograms.density_err[k] / x_scale, fmt="o-", ms=3, lw=1,
+                    capsize=1.5, color=c, label=f"n = {size} ({histograms.total[k]})")
+    if pooled is not None:
+        ax.plot(pooled.centres * x_scale, pooled.density / x_scale, "-", color="k", lw=2.5,
+                label=f"all n ({pooled.total})")
+    shown_unit = "deg" if angle else unit
+    ax.set_xlabel(f"${name}$" + (f" ({shown_unit})" if shown_unit else ""))
+    ax.set_ylabel(f"$p({name}|n)$" + (f" (1/{shown_unit})" if shown_unit else ""))
+    ax.legend(fontsize=8)
+    return ax
+
+
+def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None = None,
+           s_offset: int = 1, label: str | None = None, color=None, error=None) -> Axes:
+    """<Θ²> against bridge size n, with the Eq. 1 fit over its range.
+
+    Parameters
+    ----------
+    moments : bridges.stats.SizeMoments
+        ``bridges.stats.mean_square(tables, "theta")`` (radians²).
+    fit : Fit, optional
+        From :func:`bridges.fits.fit_theta2`, fitted against s = n - ``s_offset``.
+    ax : Axes, optional
+    s_offset : int
+        s = n - s_offset: 1 for links (the default reading), 0 for s = n.
+    label : str, optional
+        Legend text of the data.
+    color
+        Colour of points and curve.
+    error : float or (float, float), optional
+        Error bar, or interval, quoted for ``a`` in the legend instead of ``fit.stderr``
+        (Eq. 1's fit can be bimodal in ``a``: quote a bootstrap interval).
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``moments`` is not SizeMoments, or ``fit`` not a Fit.
+    ValueError
+        ``fit`` is not an Eq. 1 fit.
+    """
+    if not isinstance(moments, SizeMoments):
+        raise TypeError(f"moments must be a bridges.stats.SizeMoments, got "
+                        f"{type(moments).__name__}")
+    if fit is not None:
+        if not isinstance(fit, fits.Fit):
+            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
+        if not {"a", "sigma0", "sigma_eq"} <= set(fit.params):
+            raise ValueError(f"fit must be an Eq. 1 fit (bridges.fits.fit_theta2), got "
+                             f"{fit.name}")
+    ax = _axes(ax)
+    points = ax.errorbar(moments.n, moments.mean_square, yerr=moments.mean_square_err,
+                         fmt="o", ms=4, capsize=2, color=color,
+                         label=label if label is not None else "linear bridges")
+    if fit is not None:
+        s = np.linspace(fit.n_min, fit.n_max, 200)
+        curve = fits.theta2(s, fit.params["a"], fit.params["sigma0"], fit.params["sigma_eq"])
+        ax.plot(s + s_offset, curve, "-", color=points[0].get_color(), lw=1.5,
+                label=f"Eq. 1: a = {_quoted(fit, error)}, "
+                      f"σ₀ = {fit.params['sigma0']:.2f}, σ_eq = {fit.params['sigma_eq']:.2f}")
+    ax.set_xlabel("bridge size $n$")
+    ax.set_ylabel(r"$\langle\Theta^2\rangle$ (rad$^2$)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+# ------------------------------------------------------------------------ bridges in 3D
+def _sphere(ax, centre, radius, colour, alpha, resolution=24):
+    u = np.linspace(0, 2 * np.pi, resolution)
+    v = np.linspace(0, np.pi, resolution // 2 + 1)
+    x = centre[0] + radius * np.outer(np.cos(u), np.sin(v))
+    y = centre[1] + radius * np.outer(np.sin(u), np.sin(v))
+    z = centre[2] + radius * np.outer(np.ones_like(u), np.cos(v))
+    # no edges: on a transparent sphere they show as a wire mesh
+    return ax.plot_surface(x, y, z, color=colour, alpha=alpha, shade=True, linewidth=0,
+                           edgecolor="none", antialiased=True)
+
+
+def _base_centroid(coordinates, bridge: Bridge) -> np.ndarray:
+    """Horizontal centroid (x, y) of the base, after checking that the bridge's b is the
+    base's radius of gyration about the vertical axis through it."""
+    base = coordinates.base
+    if len(base) == 0:
+        raise ValueError("the bridge has no base particles")
+    centroid = base[:, :2].mean(axis=0)
+    gyration = float(np.sqrt(np.mean(np.sum((base[:, :2] - centroid) ** 2, axis=1))))
+    if not math.isclose(gyration, bridge.base_extension, rel_tol=1e-6, abs_tol=1e-9):
+        raise ValueError(f"bridge.base_extension = {bridge.base_extension:.6g} is not the "
+                         f"radius of gyration about the vertical axis ({gyration:.6g}): was "
+                         f"it found with extension_axis='main-axis'?")
+    return centroid
+
+
+def bridge_3d(packing: Packing, bridge: Bridge, *, ax: Axes | None = None,
+              spheres: bool = True, triplets: np.ndarray | None = None,
+              vertical_axis: bool = False, unit: str = "d") -> Axes:
+    """A bridge in 3D: members, base particles and backbone drawn apart.
+
+    With ``spheres=True`` members are opaque shaded spheres and base particles transparent
+    spheres of another colour; with ``spheres=False`` (the backbone view) grains are points
+    and the backbone, thick lines between member centres, is what shows. Coordinates are
+    unwrapped across the periodic box (:func:`bridges.views.unwrapped`).
+
+    Parameters
+    ----------
+    packing : Packing
+    bridge : Bridge
+        A bridge of ``packing`` (from :func:`bridges.find_bridges`).
+    ax : Axes, optional
+        A 3-D Axes (``projection="3d"``).
+    spheres : bool
+        Grains as spheres, or as points (backbone view).
+    triplets : ndarray of int, shape (N, 3), optional
+        The packing's stabilising triplets (``BridgeSet.supports.triplets``): each member's
+        links to its base supports are then drawn as thin lines.
+    vertical_axis : bool
+        Draw the base extension b: the vertical axis through the centroid of the base, the
+        base centres dropped onto a plane below the bridge, and the circle of radius b (their
+        radius of gyration about the axis) in that plane. The bridge must have been found
+        with ``extension_axis="vertical"`` (the default).
+    unit : str
+        Length unit of the axis labels.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError, ValueError
+        Bad packing or bridge (see :func:`bridges.views.unwrapped`), a 2-D ``ax``,
+        ``triplets`` of the wrong shape, or (with ``vertical_axis``) a bridge whose b is not
+        about the vertical axis.
+    """
+    coordinates = unwrapped(packing, bridge)
+    if triplets is not None:
+        triplets = np.asarray(triplets)
+        if triplets.shape != (len(packing), 3):
+            raise ValueError(f"triplets must have shape ({len(packing)}, 3), got "
+                             f"{triplets.shape}")
+    ax = _axes(ax, three_d=True)
+    members, base = coordinates.members, coordinates.base
+    radii_m, radii_b = packing.radii[bridge.members], packing.radii[bridge.base]
+    if spheres:
+        for centre, radius in zip(members, radii_m, strict=True):
+            _sphere(ax, centre, radius, ROLE_COLOURS["member"], 1.0)
+        for centre, radius in zip(base, radii_b, strict=True):
+            _sphere(ax, centre, radius, ROLE_COLOURS["base"], 0.25)
+    else:
+        ax.scatter(*members.T, s=60, color=ROLE_COLOURS["member"], depthshade=False)
+        ax.scatter(*base.T, s=30, color=ROLE_COLOURS["base"], alpha=0.5, depthshade=False)
+    for a, b in coordinates.backbone:
+        ax.plot(*np.column_stack([members[a], members[b]]), color=ROLE_COLOURS["backbone"],
+                lw=4 if not spheres else 2.5, solid_capstyle="round")
+    if triplets is not None:
+        where = {int(grain): k for k, grain in enumerate(bridge.base)}
+        for k, member in enumerate(bridge.members):
+            for support in triplets[member]:
+                if int(support) in where:
+                    ax.plot(*np.column_stack([members[k], base[where[int(support)]]]),
+                            color=ROLE_COLOURS["support"], lw=1, ls="--")
+    if vertical_axis:
+        centroid = _base_centroid(coordinates, bridge)
+        b = bridge.base_extension
+        low = float((base[:, 2] - radii_b).min())
+        ax.plot([centroid[0]] * 2, [centroid[1]] * 2, [low, members[:, 2].max() + 1.0],
+                color="k", lw=1.2, ls=":")
+        # the base centres dropped onto a plane below the bridge, where b is their radius
+        # of gyration about the axis
+        for centre in base:
+            ax.plot([centre[0]] * 2, [centre[1]] * 2, [centre[2], low], color="0.5", lw=0.8,
+                    ls=":")
+        ax.scatter(base[:, 0], base[:, 1], np.full(len(base), low), s=15,
+                   color=ROLE_COLOURS["base"], depthshade=False)
+        angle = np.linspace(0, 2 * np.pi, 100)
+        ax.plot(centroid[0] + b * np.cos(angle), centroid[1] + b * np.sin(angle),
+                np.full_like(angle, low), color="k", ls="--", lw=1.2)
+        ax.plot([centroid[0], centroid[0] + b], [centroid[1]] * 2, [low, low], color="k",
+                lw=2)
+        ax.text(centroid[0] + 0.5 * b, centroid[1], low, f"  b = {b:.2f} {unit}", fontsize=9)
+    everything = np.vstack([members, base])
+    reach = np.concatenate([radii_m, radii_b])
+    lo = (everything - reach[:, None]).min(axis=0)
+    hi = (everything + reach[:, None]).max(axis=0)
+    middle, half = 0.5 * (lo + hi), 0.5 * (hi - lo).max()
+    # equal scales on the three axes, or spheres look like eggs
+    ax.set_xlim(middle[0] - half, middle[0] + half)
+    ax.set_ylim(middle[1] - half, middle[1] + half)
+    ax.set_zlim(middle[2] - half, middle[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
+    ax.set_zlabel(f"z ({unit})")
+    handles = [
+        Line2D([], [], marker="o", ls="", color=ROLE_COLOURS["member"],
+               label=f"members ({bridge.size})"),
+        Line2D([], [], marker="o", ls="", color=ROLE_COLOURS["base"], alpha=0.5,
+               label=f"base ({bridge.n_base})"),
+        Line2D([], [], color=ROLE_COLOURS["backbone"], lw=3,
+               label=f"backbone ({len(coordinates.backbone)} bonds)"),
+    ]
+    if triplets is not None:
+        handles.append(Line2D([], [], color=ROLE_COLOURS["support"], lw=1, ls="--",
+                              label="rests on base"))
+    ax.legend(handles=handles, fontsize=8, loc="upper left")
+    return ax
+
+
+def base_extension_top(packing: Packing, bridge: Bridge, *, ax: Axes | None = None,
+                       unit: str = "d") -> Axes:
+    """Top view of a bridge's base and its base extension b.
+
+    Base particles and members are drawn projected on the horizontal plane; b, the radius
+    of gyration of the base particles about the vertical axis through their centroid, is
+    the radius of the dashed circle around that centroid, with the lines from the centroid
+    to each base centre whose mean square it is.
+
+    Parameters
+    ----------
+    packing : Packing
+    bridge : Bridge
+        Found with ``extension_axis="vertical"`` (the default).
+    ax : Axes, optional
+    unit : str
+        Length unit of the axis labels.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    ValueError
+        The bridge has no base, or its ``base_extension`` is not the radius of gyration
+        about the vertical axis (it was found with ``extension_axis="main-axis"``).
+    """
+    coordinates = unwrapped(packing, bridge)
+    base = coordinates.base
+    centroid = _base_centroid(coordinates, bridge)
+    b = bridge.base_extension
+    ax = _axes(ax)
+    for centre, radius in zip(base, packing.radii[bridge.base], strict=True):
+        ax.add_patch(Circle(centre[:2], radius, facecolor=ROLE_COLOURS["base"], alpha=0.3,
+                            edgecolor=ROLE_COLOURS["base"]))
+        ax.plot(*np.column_stack([centroid, centre[:2]]), color="0.35", lw=0.8)
+    for centre, radius in zip(coordinates.members, packing.radii[bridge.members],
+                              strict=True):
+        ax.add_patch(Circle(centre[:2], 0.5 * radius, facecolor="none",
+                            edgecolor=ROLE_COLOURS["member"], lw=1.5))
+    for a, c in coordinates.backbone:
+        ax.plot(*np.column_stack([coordinates.members[a, :2], coordinates.members[c, :2]]),
+                color=ROLE_COLOURS["backbone"], lw=2.5)
+    ax.add_patch(Circle(centroid, b, facecolor="none", edgecolor="k", ls="--", lw=1.5))
+    ax.annotate("", xy=centroid + [b, 0.0], xytext=centroid,
+                arrowprops={"arrowstyle": "->", "color": "k", "lw": 1.5})
+    ax.text(centroid[0] + 0.5 * b, centroid[1] - 0.05 * b, f"b = {b:.2f} {unit}", ha="center",
+            va="top", fontsize=10, bbox={"facecolor": "w", "edgecolor": "none", "alpha": 0.8})
+    ax.plot(*centroid, "k+", ms=12, mew=2)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
+    ax.legend(handles=[
+        Line2D([], [], marker="o", ls="", color=ROLE_COLOURS["base"], alpha=0.5,
+               label=f"base, projected ({bridge.n_base})"),
+        Line2D([], [], marker="o", ls="", mfc="none", color=ROLE_COLOURS["member"],
+               label=f"members ({bridge.size})"),
+        Line2D([], [], color=ROLE_COLOURS["backbone"], lw=2.5, label="backbone"),
+        Line2D([], [], color="k", ls="--", label="radius of gyration b"),
+        Line2D([], [], color="k", marker="+", ls="", label="base centroid"),
+    ], fontsize=8, loc="best")
+    return ax
+
+
+# ----------------------------------------------------------------- segmentation slices
+def _extent(shape2d, voxel_size: float, origin) -> list[float]:
+    """imshow extent (x0, x1, y0, y1) of a (ny, nx) slice: voxel centres at origin + i h."""
+    h = float(voxel_size)
+    ny, nx = shape2d
+    return [origin[0] - 0.5 * h, origin[0] + (nx - 0.5) * h,
+            origin[1] - 0.5 * h, origin[1] + (ny - 0.5) * h]
+
+
+def _slice(volume: np.ndarray, k: int) -> np.ndarray:
+    volume = np.asarray(volume)
+    if volume.ndim != 3:
+        raise ValueError(f"volume must be 3-D (z, y, x), got shape {volume.shape}")
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) \
+            or not 0 <= k < volume.shape[0]:
+        raise ValueError(f"slice index k must be an int in 0..{volume.shape[0] - 1}, got {k!r}")
+    return volume[k]
+
+
+def volume_slice(volume: np.ndarray, k: int, *, ax: Axes | None = None,
+                 voxel_size: float = 1.0, origin=(0.0, 0.0, 0.0), cmap: str = "gray",
+                 colorbar: str | None = None, unit: str = "d", **imshow_kwargs) -> Axes:
+    """Slice ``k`` (along z) of a volume, in the packing's coordinates.
+
+    Parameters
+    ----------
+    volume : ndarray, shape (nz, ny, nx)
+    k : int
+        Slice index along z.
+    ax : Axes, optional
+    voxel_size : float
+    origin : sequence of 3 float
+        Position (x, y, z) of the centre of voxel (0, 0, 0).
+    cmap : str
+    colorbar : str, optional
+        Label of a colour bar; none if None.
+    unit : str
+        Length unit of the axis labels.
+    **imshow_kwargs
+        Passed to :meth:`matplotlib.axes.Axes.imshow` (``vmin``, ``vmax``...).
+
+    Returns
+    -------
+    Axes
+    """
+    image = _slice(volume, k)
+    ax = _axes(ax)
+    shown = ax.imshow(image.astype(float) if image.dtype == bool else image, cmap=cmap,
+                      origin="lower", extent=_extent(image.shape, voxel_size, origin),
+                      interpolation="nearest", **imshow_kwargs)
+    if colorbar is not None:
+        ax.figure.colorbar(shown, ax=ax, shrink=0.8, label=colorbar)
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
+    return ax
+
+
+def label_slice(labels: np.ndarray, k: int, ridges: np.ndarray | None = None, *,
+                ax: Axes | None = None, voxel_size: float = 1.0, origin=(0.0, 0.0, 0.0),
+                unit: str = "d", seed: int = 0) -> Axes:
+    """Slice ``k`` of watershed labels, one random colour per label, ridge lines white.
+
+    Parameters
+    ----------
+    labels : ndarray of int, shape (nz, ny, nx)
+        0 is void.
+    k : int
+    ridges : ndarray of bool, optional
+        Same shape as ``labels``: voxels drawn white (the watershed ridge lines).
+    ax : Axes, optional
+    voxel_size, origin, unit
+        As in :func:`volume_slice`.
+    seed : int
+        Seed of the label colours (neighbours get unrelated colours).
+
+    Returns
+    -------
+    Axes
+    """
+    image = _slice(labels, k)
+    if image.dtype.kind not in "iu":
+        raise ValueError(f"labels must be integers, got {image.dtype}")
+    top = int(np.asarray(labels).max())
+    colours = np.random.default_rng(seed).uniform(0.15, 0.95, size=(top + 1, 3))
+    colours[0] = 0.0  # void black
+    rgb = colours[image]
+    if ridges is not None:
+        ridges = np.asarray(ridges)
+        if ridges.shape != np.shape(labels):
+            raise ValueError(f"ridges has shape {ridges.shape}, labels {np.shape(labels)}")
+        rgb[ridges[k]] = 1.0
+    ax = _axes(ax)
+    ax.imshow(rgb, origin="lower", extent=_extent(image.shape, voxel_size, origin),
+              interpolation="nearest")
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
+    return ax
+
+
+def slice_circles(ax: Axes, packing: Packing, z: float, *, color="w", ls: str = "-",
+                  lw: float = 1.0, marker: str = "+", label: str | None = None,
+                  centre_window: float = 0.5) -> Axes:
+    """Outline where a packing's grains cut the plane at height ``z``, and mark centres.
+
+    Each grain crossing the plane is drawn as its cross-section circle; the centres of those
+    within ``centre_window`` radii of the plane are marked.
+
+    Parameters
+    ----------
+    ax : Axes
+    packing : Packing
+    z : float
+        Height of the plane, in the packing's units.
+    color, ls, lw, marker
+        Style of circles and centre markers.
+    label : str, optional
+        Legend text.
+    centre_window : float
+        Grains with ``|z_i - z| < centre_window * r_i`` get their centre marked.
+
+    Returns
+    -------
+    Axes
+    """
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    ax = _axes(ax)
+    # circles beyond the image must not widen the view
+    limits = ax.get_xlim(), ax.get_ylim()
+    height = packing.centres[:, 2] - float(z)
+    radii = packing.radii
+    cut = np.abs(height) < radii
+    for centre, radius, dz in zip(packing.centres[cut], radii[cut], height[cut], strict=True):
+        ax.add_patch(Circle(centre[:2], math.sqrt(radius**2 - dz**2), fill=False, color=color,
+                            ls=ls, lw=lw))
+    near = np.abs(height) < centre_window * radii
+    ax.plot(packing.centres[near, 0], packing.centres[near, 1], marker, color=color, ls="",
+            ms=9 if marker == "+" else 6, mew=1.5, label=label)
+    ax.set_xlim(limits[0])
+    ax.set_ylim(limits[1])
+    return ax
+
+
+def segmentation_steps(stages: SegmentationStages, k: int, truth: Packing | None = None,
+                       found: Packing | None = None, *, unit: str = "d"):
+    """The segmentation of one slice, step by step: a figure of six panels.
+
+    (a) raw slice; (b) after noise removal; (c) binarised; (d) distance map with the
+    markers near the slice; (e) watershed labels with ridge lines; (f) the raw slice with
+    the true grains (white, ``+``) and the recovered ones (red dashed, ``x``).
+
+    Parameters
+    ----------
+    stages : bridges.imaging.stages.SegmentationStages
+    k : int
+        Slice index along z.
+    truth, found : Packing, optional
+        The packing the scan was rendered from and the one segmentation recovered, both in
+        the scan's coordinates; panel (f) shows whichever are given.
+    unit : str
+        Length unit of the axis labels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(stages, SegmentationStages):
+        raise TypeError(f"stages must be SegmentationStages, got {type(stages).__name__}")
+    figure, axes = plt.subplots(2, 3, figsize=(13, 8.6), constrained_layout=True)
+    axes = axes.ravel()
+    grid = {"voxel_size": stages.voxel_size, "origin": stages.origin, "unit": unit}
+    z = stages.origin[2] + k * stages.voxel_size
+    volume_slice(stages.raw, k, ax=axes[0], colorbar="grey level", **grid)
+    volume_slice(stages.denoised, k, ax=axes[1], colorbar="grey level", **grid)
+    volume_slice(stages.binary, k, ax=axes[2], **grid)
+    volume_slice(stages.distance * stages.voxel_size, k, ax=axes[3], cmap="magma",
+                 colorbar=f"distance to void ({unit})", **grid)
+    near = np.abs(stages.marker_centres[:, 2] - z) < \
+        0.5 * stages.radius_estimate * stages.voxel_size
+    axes[3].plot(*stages.marker_centres[near, :2].T, "o", color="c", ms=4,
+                 label="markers (near the slice)")
+    axes[3].legend(fontsize=8, loc="upper right")
+    label_slice(stages.labels, k, stages.ridges, ax=axes[4], **grid)
+    volume_slice(stages.raw, k, ax=axes[5], **grid)
+    if truth is not None:
+        slice_circles(axes[5], truth, z, color="w", lw=2.5, marker="+", label="true")
+    if found is not None:
+        slice_circles(axes[5], found, z, color="r", ls="--", marker="x", label="recovered")
+    if truth is not None or found is not None:
+        axes[5].legend(fontsize=8, loc="upper right")
+    titles = ("(a) raw slice", "(b) noise removed", "(c) binarised",
+              "(d) distance map and markers", "(e) watershed labels, ridge lines (white)",
+              "(f) centres: recovered on true")
+    for axis, title in zip(axes, titles, strict=True):
+        axis.set_title(title, fontsize=10)
+    return figure

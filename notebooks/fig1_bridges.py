@@ -1,0 +1,93 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Figure 1: a typical linear and a typical complex bridge, and their backbones
+#
+# The paper's Fig. 1 shows (a) a typical linear bridge, (b) its backbone, (c) a typical
+# complex bridge, (d) its backbone. Here both come from one shaken packing (hybrid MC
+# shaking, collective settling, at the amplitude the calibration table gives for `phi`).
+# "Typical" is a fixed rule, `bridges.views.typical_bridge`: among the bridges of that kind
+# with at least `min_size` members, one of median size (the first such in the set).
+#
+# Readings of the paper used here (algorithms.md §2): the stabilising triplet of each grain
+# is chosen by the lowest centroid (`rule`), and the backbone is the graph of
+# mutual-stabilisation bonds among the members (not every contact among them); a bridge is
+# linear when its backbone is a simple path. The effect of the other triplet rule on the
+# counts is printed below.
+
+# %% tags=["parameters"]
+phi = 0.59                # target bulk packing fraction (sets the shaking amplitude)
+n_grains = 400            # mobile grains
+box = 6.0                 # lateral periodic box, diameters
+cycles = 40               # shaking cycles after the first deposit
+seed = 1
+tol = 1e-3                # relative contact gap tolerance
+rule = "lowest-centroid"  # the paper's triplet rule
+min_size = 4              # smallest bridge considered "typical"
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+import bridges as br
+from bridges import plot, views
+from bridges.paths import FIGURES
+
+amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
+packing = br.simulate(n=n_grains, amplitude=amplitude, cycles=cycles, seed=seed,
+                      settings=settings)
+print(f"{len(packing)} grains ({int(packing.fixed.sum())} fixed base), amplitude "
+      f"{amplitude:.4f}, bulk phi {packing.packing_fraction(margin=2.0):.3f} "
+      f"(target {phi}; reached only in the steady state, i.e. at paper scale)")
+
+# %% [markdown]
+# ## Bridges, and the effect of the triplet rule
+
+# %%
+found = {}
+for name in ("lowest-centroid", "lowest-separation"):
+    found[name] = br.find_bridges(packing, tol=tol, rule=name)
+    bs = found[name]
+    big = bs.sizes >= min_size
+    print(f"{name:<18} {bs}; of size >= {min_size}: {int(np.sum(big & bs.linear))} linear, "
+          f"{int(np.sum(big & ~bs.linear))} complex")
+bridges_found = found[rule]
+
+# %%
+typical = {kind: views.typical_bridge(bridges_found, kind, min_size)
+           for kind in ("linear", "complex")}
+for kind, bridge in typical.items():
+    print(f"typical {kind} bridge: n = {bridge.size}, {bridge.n_base} base particles, "
+          f"{len(bridge.backbone)} backbone bonds, Θ = {np.degrees(bridge.theta):.1f}°, "
+          f"b = {bridge.base_extension:.2f} d")
+
+# %% [markdown]
+# ## The figure
+# Members are red spheres, base particles transparent blue spheres; in the backbone views
+# the thick black lines are the mutual-stabilisation bonds and the dashed grey lines the
+# members' links to their base supports. Coordinates are unwrapped across the periodic box.
+
+# %%
+figure = plt.figure(figsize=(11, 10.5), constrained_layout=True)
+panels = [("a", "linear", True), ("b", "linear", False),
+          ("c", "complex", True), ("d", "complex", False)]
+for position, (letter, kind, spheres) in enumerate(panels, start=1):
+    ax = figure.add_subplot(2, 2, position, projection="3d")
+    plot.bridge_3d(packing, typical[kind], ax=ax, spheres=spheres,
+                   triplets=None if spheres else bridges_found.supports.triplets)
+    what = f"a typical {kind} bridge" if spheres else f"the backbone of ({chr(ord(letter) - 1)})"
+    ax.set_title(f"({letter}) {what}, n = {typical[kind].size}")
+    plot.describe(ax, tol=tol, rule=rule, configurations=1, where="upper right")
+br.save_figure(figure, FIGURES / "fig1_bridges.png", dpi=130)
+plt.show()

@@ -1,0 +1,9 @@
+phi: 0.62
+n_grains: 250
+box: 5.0
+cycles: 20
+seed: 2
+scene_file: params/scenes/experiment_mono.toml
+voxels_per_diameter: 11.0
+slice_height: 3.0
+tol: 0.02
