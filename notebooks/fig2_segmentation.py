@@ -20,7 +20,7 @@
 # scan here is synthetic: a shaken monodisperse packing rendered with the "experiment" scene
 # of `params/scenes/experiment_mono.toml` (blur, cupping, drift, noise), then segmented with
 # `br.segment_grains`. The images of each step come from
-# `bridges.imaging.stages.segmentation_stages`, which runs the same steps with the same
+# `bridges.imaging.segmentation_stages`, which runs the same steps with the same
 # defaults; the last panel sets the recovered centres on the true ones.
 #
 # Readings (the paper names the steps, not their parameters): noise removal by opening and
@@ -50,7 +50,7 @@ import numpy as np
 import bridges as br
 from bridges import plot
 from bridges.imaging import Scene, compare
-from bridges.imaging.stages import segmentation_stages
+from bridges.imaging import segmentation_stages
 from bridges.paths import FIGURES, ROOT
 
 amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))

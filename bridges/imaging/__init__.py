@@ -26,6 +26,7 @@ from bridges.imaging.scene import (
     Scene,
 )
 from bridges.imaging.segment import Segmentation, segment, segment_grains
+from bridges.imaging.stages import SegmentationStages, segmentation_stages
 
 __all__ = [
     "EFFECTS",
@@ -39,6 +40,7 @@ __all__ = [
     "Rings",
     "Scene",
     "Segmentation",
+    "SegmentationStages",
     "compare",
     "geometry_path",
     "occupancy",
@@ -48,6 +50,7 @@ __all__ = [
     "render",
     "segment",
     "segment_grains",
+    "segmentation_stages",
     "write_geometry",
     "write_volume",
 ]

@@ -103,7 +103,7 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     --------
     >>> import bridges as br
     >>> from bridges.imaging import Scene, Blur
-    >>> from bridges.imaging.stages import segmentation_stages
+    >>> from bridges.imaging import segmentation_stages
     >>> truth = br.Packing([[0.0, 0.0, 0.0], [2.0, 0.2, 0.0]], 1.0)
     >>> scene = Scene(voxel_size=0.1, effects=[Blur(1.0)])
     >>> stages = segmentation_stages(br.render(truth, scene), 0.1)

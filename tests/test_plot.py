@@ -1,0 +1,269 @@
+"""bridges.plot: each panel draws what it is given, and refuses what it cannot draw."""
+
+import dataclasses
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.patches import Circle
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from scenes import Scene, zigzag_chain
+
+import bridges as br
+from bridges import fits, plot, stats
+from bridges.imaging import Blur, segmentation_stages
+
+TOL = 1e-6
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def sizes():
+    rng = np.random.default_rng(5)
+    return 2 + rng.geometric(1 - np.exp(-0.5), size=3000) - 1
+
+
+@pytest.fixture(scope="module")
+def chain():
+    scene = Scene()
+    zigzag_chain(scene, 5, heading=0.6)
+    packing = scene.packing()
+    bs = br.find_bridges(packing, tol=TOL)
+    return packing, bs
+
+
+def _legend(ax):
+    return [text.get_text() for text in ax.get_legend().get_texts()]
+
+
+def _table(sizes, kind="linear", **columns):
+    return {"size": sizes, "kind": np.full(len(sizes), kind), **columns}
+
+
+# ---------------------------------------------------------------------------- P(n)
+def test_size_distribution_draws_points_and_the_fit_over_its_range(sizes):
+    distribution = stats.size_distribution(_table(sizes))
+    fit = fits.exponential(sizes, n_max=10)
+    ax = plot.size_distribution(distribution, fit)
+    assert ax.get_yscale() == "log" and ax.get_xscale() == "linear"
+    line = ax.lines[-1]
+    assert line.get_xdata().min() == 2 and line.get_xdata().max() == 10
+    # the law, normalised over 2..10, scaled by the share of bridges it used
+    share = fit.n_used / distribution.total
+    np.testing.assert_allclose(
+        line.get_ydata(), share * np.exp(fit.params["log_norm"] - fit.value * np.arange(2, 11)))
+    legend = _legend(ax)
+    assert any(fits._format_pm(fit.value, fit.stderr) in text and "α" in text
+               for text in legend)
+    assert any(f"({distribution.total})" in text for text in legend)
+    assert ax.get_xlabel() == "bridge size $n$" and "lin" in ax.get_ylabel()
+
+
+def test_size_distribution_lower_error_bars_stay_above_zero():
+    # few bridges: the bars of the rare sizes would reach zero
+    distribution = stats.size_distribution(_table([2, 2, 2, 3, 3, 5, 9]))
+    ax = plot.size_distribution(distribution)
+    bars = ax.containers[0].lines[2][0].get_segments()
+    lows = np.array([segment[:, 1].min() for segment in bars])
+    assert np.all(lows > 0)
+    # zero-count sizes are not drawn on the log axis
+    points = ax.containers[0].lines[0]
+    assert sorted(points.get_xdata()) == [2, 3, 5, 9]
+
+
+def test_power_law_on_log_log_axes_with_a_quoted_bootstrap_error(sizes):
+    distribution = stats.size_distribution(_table(sizes), kind="all")
+    fit = fits.power_law(sizes, n_min=4)
+    ax = plot.size_distribution(distribution, fit, log_x=True, error=0.123)
+    assert ax.get_xscale() == "log"
+    assert ax.lines[-1].get_xdata().min() == pytest.approx(4)
+    assert ax.lines[-1].get_xdata().max() == pytest.approx(sizes.max())
+    assert any("τ" in text and "± 0.12" in text for text in _legend(ax))
+    interval = plot.size_distribution(distribution, fit, log_x=True, error=(1.5, 2.5))
+    assert any("interval 1.5–2.5" in text for text in _legend(interval))
+
+
+def test_size_distribution_refuses_what_it_cannot_draw(sizes):
+    distribution = stats.size_distribution(_table(sizes))
+    with pytest.raises(TypeError, match="SizeDistribution"):
+        plot.size_distribution(sizes)
+    with pytest.raises(TypeError, match="Fit"):
+        plot.size_distribution(distribution, 0.5)
+    other = fits.scaling(np.arange(1.0, 5.0), np.arange(1.0, 5.0) ** 0.6)
+    with pytest.raises(ValueError, match="exponential"):
+        plot.size_distribution(distribution, other)
+    more = fits.exponential(np.concatenate([sizes, sizes]))
+    with pytest.raises(ValueError, match="not of the same bridges"):
+        plot.size_distribution(distribution, more)
+    _, ax3d = plt.subplots(subplot_kw={"projection": "3d"})
+    with pytest.raises(ValueError, match="2-D Axes"):
+        plot.size_distribution(distribution, ax=ax3d)
+    with pytest.raises(TypeError, match="Axes"):
+        plot.size_distribution(distribution, ax="left")
+
+
+# ---------------------------------------------------------------------------- p(.|n)
+def test_conditional_draws_one_line_per_size_in_degrees():
+    rng = np.random.default_rng(1)
+    sizes = np.repeat([2, 3, 4], 200)
+    theta = np.abs(rng.normal(0.35, 0.15, size=len(sizes)))
+    table = _table(sizes, theta=theta)
+    histograms = stats.conditional(table, "theta", bins=12, range=(0, np.pi / 2))
+    pooled = stats.pooled(table, "theta", bins=12, range=(0, np.pi / 2))
+    ax = plot.conditional(histograms, name=r"\Theta", pooled=pooled, angle=True,
+                          sizes=[2, 4])
+    assert len(ax.containers) == 2
+    x = ax.containers[0].lines[0].get_xdata()
+    np.testing.assert_allclose(x, np.degrees(histograms.centres))
+    # densities per degree still integrate to one
+    y = ax.containers[0].lines[0].get_ydata()
+    assert np.sum(y) * (x[1] - x[0]) == pytest.approx(1.0, abs=1e-9)
+    legend = _legend(ax)
+    assert sorted(legend) == ["all n (600)", "n = 2 (200)", "n = 4 (200)"]
+    assert "deg" in ax.get_xlabel() and ax.get_ylabel().startswith(r"$p(\Theta|n)$")
+    with pytest.raises(ValueError, match="no histogram for sizes"):
+        plot.conditional(histograms, name="b", sizes=[7])
+    with pytest.raises(TypeError, match="ConditionalHistograms"):
+        plot.conditional(pooled, name="b")
+
+
+# ---------------------------------------------------------------------------- Eq. 1
+def test_theta2_draws_points_and_the_eq1_curve_against_n():
+    rng = np.random.default_rng(2)
+    n = np.repeat(np.arange(2, 11), 400)
+    spread = np.sqrt(fits.theta2(n - 1, 0.4, 0.5, 0.3))
+    table = _table(n, theta=rng.normal(0.0, spread))
+    moments = stats.mean_square(table, "theta")
+    fit = fits.fit_theta2(moments.links, moments.mean_square,
+                          weights=moments.mean_square_err ** -2.0)
+    ax = plot.theta2(moments, fit, error=(0.3, 0.5))
+    curve = ax.lines[-1]
+    assert curve.get_xdata().min() == pytest.approx(2) and curve.get_xdata().max() == \
+        pytest.approx(10)
+    assert any(text.startswith("Eq. 1: a =") and "interval 0.3–0.5" in text
+               for text in _legend(ax))
+    assert "rad" in ax.get_ylabel()
+    with pytest.raises(ValueError, match="Eq. 1 fit"):
+        plot.theta2(moments, fits.exponential([2, 3, 3, 4]))
+    with pytest.raises(TypeError, match="SizeMoments"):
+        plot.theta2(table)
+
+
+# ---------------------------------------------------------------------------- bridges
+def test_bridge_3d_draws_members_base_and_backbone(chain):
+    packing, bs = chain
+    bridge = bs[0]
+    ax = plot.bridge_3d(packing, bridge)
+    spheres = [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+    assert len(spheres) == bridge.size + bridge.n_base == 12
+    assert len(ax.lines) == len(bridge.backbone) == 4
+    legend = _legend(ax)
+    assert legend == ["members (5)", "base (7)", "backbone (4 bonds)"]
+    assert ax.get_zlabel() == "z (d)"
+
+
+def test_backbone_view_links_members_to_their_base(chain):
+    packing, bs = chain
+    bridge = bs[0]
+    ax = plot.bridge_3d(packing, bridge, spheres=False, triplets=bs.supports.triplets)
+    assert not [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+    # two supports under each end member, one under each interior one
+    assert len(ax.lines) == len(bridge.backbone) + bridge.size + 2
+    with pytest.raises(ValueError, match="triplets must have shape"):
+        plot.bridge_3d(packing, bridge, triplets=np.zeros((3, 3), dtype=int))
+    with pytest.raises(ValueError, match="3-D Axes"):
+        plot.bridge_3d(packing, bridge, ax=plt.subplots()[1])
+
+
+def test_bridge_3d_across_the_periodic_boundary_stays_whole():
+    scene = Scene()
+    zigzag_chain(scene, 7, heading=0.6)
+    free = scene.packing()
+    middle = (free.centres[:, :2].min(0) + free.centres[:, :2].max(0)) / 2
+    wrapped = scene.packing(box=(6.0, 6.0), shift=(-middle[0], -middle[1], 0.0))
+    bridge = br.find_bridges(wrapped, tol=TOL)[0]
+    ax = plot.bridge_3d(wrapped, bridge, spheres=False)
+    for line in ax.lines:
+        x, y, z = line.get_data_3d()
+        assert np.hypot(np.diff(x), np.diff(y)) ** 2 + np.diff(z) ** 2 == pytest.approx(1.0)
+
+
+def test_base_extension_drawings_show_b(chain):
+    packing, bs = chain
+    bridge = bs[0]
+    top = plot.base_extension_top(packing, bridge)
+    circles = [p for p in top.patches if isinstance(p, Circle)]
+    assert len(circles) == bridge.n_base + bridge.size + 1
+    assert circles[-1].get_radius() == pytest.approx(bridge.base_extension)
+    assert any(f"b = {bridge.base_extension:.2f} d" == t.get_text() for t in top.texts)
+    side = plot.bridge_3d(packing, bridge, vertical_axis=True)
+    assert any(f"b = {bridge.base_extension:.2f} d" in t.get_text() for t in side.texts)
+    wrong = dataclasses.replace(bridge, base_extension=2 * bridge.base_extension)
+    with pytest.raises(ValueError, match="extension_axis='main-axis'"):
+        plot.base_extension_top(packing, wrong)
+    with pytest.raises(ValueError, match="extension_axis='main-axis'"):
+        plot.bridge_3d(packing, wrong, vertical_axis=True)
+
+
+# ---------------------------------------------------------------------------- slices
+@pytest.fixture(scope="module")
+def stages():
+    truth = br.Packing([[0.0, 0.0, 0.0], [1.0, 0.0, 0.05], [0.5, 0.85, 0.0]], 0.5)
+    scene = br.Scene(voxel_size=0.1, effects=[Blur(1.0)])
+    origin, _ = scene.grid(truth.centres, truth.radii)
+    return truth, segmentation_stages(br.render(truth, scene), 0.1, origin=origin)
+
+
+def test_segmentation_steps_show_six_panels_and_the_centres(stages):
+    truth, images = stages
+    k = int(round((0.0 - images.origin[2]) / images.voxel_size))
+    figure = plot.segmentation_steps(images, k, truth=truth, found=truth)
+    panels = [ax for ax in figure.axes if ax.get_title()]
+    assert len(panels) == 6
+    assert [ax.get_title()[:3] for ax in panels] == ["(a)", "(b)", "(c)", "(d)", "(e)", "(f)"]
+    # three true and three recovered cross-sections in the last panel, view unchanged
+    assert sum(isinstance(p, Circle) for p in panels[5].patches) == 6
+    assert panels[5].get_xlim() == panels[0].get_xlim()
+    assert _legend(panels[5]) == ["true", "recovered"]
+    # the extent is in the packing's coordinates
+    x0, x1 = panels[0].get_xlim()
+    assert x0 == pytest.approx(images.origin[0] - 0.05)
+
+
+def test_slices_refuse_bad_input(stages):
+    truth, images = stages
+    with pytest.raises(ValueError, match="slice index"):
+        plot.volume_slice(images.raw, images.raw.shape[0])
+    with pytest.raises(ValueError, match="3-D"):
+        plot.volume_slice(images.raw[0], 0)
+    with pytest.raises(ValueError, match="integers"):
+        plot.label_slice(images.distance, 0)
+    with pytest.raises(ValueError, match="ridges has shape"):
+        plot.label_slice(images.labels, 0, images.ridges[1:])
+    with pytest.raises(TypeError, match="SegmentationStages"):
+        plot.segmentation_steps(images.raw, 0)
+    with pytest.raises(TypeError, match="Packing"):
+        plot.slice_circles(plt.subplots()[1], truth.centres, 0.0)
+
+
+# ---------------------------------------------------------------------------- style
+def test_colours_and_descriptions():
+    assert plot.colour(phi=0.6) == plot.colour(phi=0.601) != plot.colour(phi=0.62)
+    assert plot.colour(system="mono") != plot.colour(system="poly")
+    with pytest.raises(ValueError, match="no colour for phi"):
+        plot.colour(phi=0.7)
+    with pytest.raises(ValueError, match="exactly one"):
+        plot.colour(phi=0.6, system="mono")
+    ax = plot.describe(plt.subplots()[1], tol=1e-3, rule="lowest-centroid", configurations=20)
+    assert ax.texts[-1].get_text() == "tol 0.001, lowest-centroid, 20 configurations"
+    with pytest.raises(ValueError, match="nothing to describe"):
+        plot.describe(ax)
