@@ -436,6 +436,8 @@ def bridge_3d(packing: Packing, bridge: Bridge, *, ax: Axes | None = None,
         if triplets.shape != (len(packing), 3):
             raise ValueError(f"triplets must have shape ({len(packing)}, 3), got "
                              f"{triplets.shape}")
+    # checked before anything is drawn
+    centroid = _base_centroid(coordinates, bridge) if vertical_axis else None
     ax = _axes(ax, three_d=True)
     members, base = coordinates.members, coordinates.base
     radii_m, radii_b = packing.radii[bridge.members], packing.radii[bridge.base]
@@ -458,10 +460,9 @@ def bridge_3d(packing: Packing, bridge: Bridge, *, ax: Axes | None = None,
                     ax.plot(*np.column_stack([members[k], base[where[int(support)]]]),
                             color=ROLE_COLOURS["support"], lw=1, ls="--")
     if vertical_axis:
-        centroid = _base_centroid(coordinates, bridge)
         b = bridge.base_extension
         low = float((base[:, 2] - radii_b).min())
-        ax.plot([centroid[0]] * 2, [centroid[1]] * 2, [low, members[:, 2].max() + 1.0],
+        ax.plot([centroid[0]] * 2, [centroid[1]] * 2, [low, (members[:, 2] + 2 * radii_m).max()],
                 color="k", lw=1.2, ls=":")
         # the base centres dropped onto a plane below the bridge, where b is their radius
         # of gyration about the axis
@@ -549,7 +550,7 @@ def base_extension_top(packing: Packing, bridge: Bridge, *, ax: Axes | None = No
         ax.plot(*np.column_stack([coordinates.members[a, :2], coordinates.members[c, :2]]),
                 color=ROLE_COLOURS["backbone"], lw=2.5)
     ax.add_patch(Circle(centroid, b, facecolor="none", edgecolor="k", ls="--", lw=1.5))
-    ax.annotate("", xy=centroid + [b, 0.0], xytext=centroid,
+    ax.annotate("", xy=(centroid[0] + b, centroid[1]), xytext=centroid,
                 arrowprops={"arrowstyle": "->", "color": "k", "lw": 1.5})
     ax.text(centroid[0] + 0.5 * b, centroid[1] - 0.05 * b, f"b = {b:.2f} {unit}", ha="center",
             va="top", fontsize=10, bbox={"facecolor": "w", "edgecolor": "none", "alpha": 0.8})

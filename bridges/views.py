@@ -54,10 +54,10 @@ def typical_bridge(bridges: BridgeSet, kind: str, min_size: int = 4) -> Bridge:
     --------
     >>> import bridges as br
     >>> from bridges.views import typical_bridge
-    >>> p = br.datasets.jittered_fcc((3, 3, 3), 0.02, seed=1)
-    >>> bs = br.find_bridges(p, tol=0.05)
-    >>> typical_bridge(bs, "linear", min_size=2).kind
-    'linear'
+    >>> p = br.datasets.jittered_fcc((3, 3, 3), 0.05, seed=1)
+    >>> bs = br.find_bridges(p, tol=0.02)
+    >>> sorted(bs.sizes.tolist()), typical_bridge(bs, "linear", min_size=3).size
+    ([2, 2, 2, 2, 2, 2, 2, 3, 3, 3, 4], 3)
     """
     if not isinstance(bridges, BridgeSet):
         raise TypeError(f"bridges must be a BridgeSet, got {type(bridges).__name__}")

@@ -37,7 +37,7 @@ box = 5.0                 # lateral periodic box, diameters
 cycles = 20               # shaking cycles after the first deposit
 seed = 2
 scene_file = "params/scenes/experiment_mono.toml"
-voxels_per_diameter = 11.0  # coarser than the scene's ~29 at quick scale; null: the scene's
+voxels_per_diameter = 11.0  # quick scale: coarser than the scene's ~29; None: the scene's
 slice_height = 3.0        # height of the slice shown, diameters above the floor
 tol = 0.02                # contact tolerance of the contact scores
 
@@ -49,8 +49,7 @@ import numpy as np
 
 import bridges as br
 from bridges import plot
-from bridges.imaging import Scene, compare
-from bridges.imaging import segmentation_stages
+from bridges.imaging import Scene, compare, segmentation_stages
 from bridges.paths import FIGURES, ROOT
 
 amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))

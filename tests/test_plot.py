@@ -152,7 +152,7 @@ def test_theta2_draws_points_and_the_eq1_curve_against_n():
     assert any(text.startswith("Eq. 1: a =") and "interval 0.3–0.5" in text
                for text in _legend(ax))
     assert "rad" in ax.get_ylabel()
-    with pytest.raises(ValueError, match="Eq. 1 fit"):
+    with pytest.raises(ValueError, match=r"Eq\. 1 fit"):
         plot.theta2(moments, fits.exponential([2, 3, 3, 4]))
     with pytest.raises(TypeError, match="SizeMoments"):
         plot.theta2(table)
@@ -225,7 +225,7 @@ def stages():
 
 def test_segmentation_steps_show_six_panels_and_the_centres(stages):
     truth, images = stages
-    k = int(round((0.0 - images.origin[2]) / images.voxel_size))
+    k = round((0.0 - images.origin[2]) / images.voxel_size)
     figure = plot.segmentation_steps(images, k, truth=truth, found=truth)
     panels = [ax for ax in figure.axes if ax.get_title()]
     assert len(panels) == 6
@@ -235,7 +235,7 @@ def test_segmentation_steps_show_six_panels_and_the_centres(stages):
     assert panels[5].get_xlim() == panels[0].get_xlim()
     assert _legend(panels[5]) == ["true", "recovered"]
     # the extent is in the packing's coordinates
-    x0, x1 = panels[0].get_xlim()
+    x0 = panels[0].get_xlim()[0]
     assert x0 == pytest.approx(images.origin[0] - 0.05)
 
 

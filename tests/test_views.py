@@ -75,7 +75,7 @@ def test_unwrapped_keeps_a_bridge_whole_across_the_periodic_corner():
 
 def test_unwrapped_refuses_a_bridge_of_another_packing():
     bs = _bridges_of([4], with_complex=False)
-    small = br.Packing(np.zeros((2, 3)) + [[0, 0, 0], [0, 0, 2]], 0.5)
+    small = br.Packing([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0]], 0.5)
     with pytest.raises(ValueError, match="not all grains of this packing"):
         unwrapped(small, bs[0])
     with pytest.raises(TypeError, match="Bridge"):
