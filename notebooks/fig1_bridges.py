@@ -80,14 +80,15 @@ for kind, bridge in typical.items():
 
 # %%
 figure = plt.figure(figsize=(11, 10.5), constrained_layout=True)
-panels = [("a", "linear", True), ("b", "linear", False),
-          ("c", "complex", True), ("d", "complex", False)]
-for position, (letter, kind, spheres) in enumerate(panels, start=1):
+panels = [("(a) a typical linear bridge", "linear", True),
+          ("(b) the backbone of (a)", "linear", False),
+          ("(c) a typical complex bridge", "complex", True),
+          ("(d) the backbone of (c)", "complex", False)]
+for position, (title, kind, spheres) in enumerate(panels, start=1):
     ax = figure.add_subplot(2, 2, position, projection="3d")
     plot.bridge_3d(packing, typical[kind], ax=ax, spheres=spheres,
                    triplets=None if spheres else bridges_found.supports.triplets)
-    what = f"a typical {kind} bridge" if spheres else f"the backbone of ({chr(ord(letter) - 1)})"
-    ax.set_title(f"({letter}) {what}, n = {typical[kind].size}")
+    ax.set_title(f"{title}, n = {typical[kind].size}")
     plot.describe(ax, tol=tol, rule=rule, configurations=1, where="upper right")
 br.save_figure(figure, FIGURES / "fig1_bridges.png", dpi=130)
 plt.show()
