@@ -1,7 +1,7 @@
 """Numba kernels of bridge identification: stabilising triplets and bridge descriptors.
 
 Plain C-contiguous arrays in and out, no user-facing errors: ``bridges.supports`` and
-``bridges.find_bridges`` validate their input and call these. ``bridges._bridge_reference``
+``bridges.find_bridges`` validate their input and call these. ``bridges._reference.bridges``
 holds a plain-Python implementation of the same rules that the tests compare against.
 
 Conventions shared with the reference:
@@ -37,6 +37,17 @@ def _image(delta, lx, ly):
         out[0] -= lx * np.round(out[0] / lx)
         out[1] -= ly * np.round(out[1] / ly)
     return out
+
+
+@njit(cache=True)
+def _place(grain, anchor, k, stamp, position, centres, lx, ly):
+    """Unwrap ``grain`` next to the placed ``anchor`` unless bridge ``k`` placed it already;
+    True when it was placed now."""
+    if stamp[grain] == k:
+        return False
+    stamp[grain] = k
+    position[grain] = position[anchor] + _image(centres[grain] - centres[anchor], lx, ly)
+    return True
 
 
 @njit(cache=True)
@@ -231,10 +242,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             head += 1
             for e in range(adj_indptr[current], adj_indptr[current + 1]):
                 other = adj[e]
-                if stamp[other] != k:
-                    stamp[other] = k
-                    position[other] = position[current] + _image(
-                        centres[other] - centres[current], lx, ly)
+                if _place(other, current, k, stamp, position, centres, lx, ly):
                     queue[tail] = other
                     tail += 1
         # member order: along the path for linear bridges
@@ -275,10 +283,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             for t in range(3):
                 support = triplets[member, t]
                 if support >= 0 and label[support] != k:
-                    if stamp[support] != k:
-                        stamp[support] = k
-                        position[support] = position[member] + _image(
-                            centres[support] - centres[member], lx, ly)
+                    _place(support, member, k, stamp, position, centres, lx, ly)
                     chosen[n_chosen] = support
                     n_chosen += 1
             if n_chosen == 2 and linear[k]:

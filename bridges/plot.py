@@ -2,8 +2,8 @@
 segmentation steps.
 
 Every function draws plain data computed elsewhere (:mod:`bridges.stats`,
-:mod:`bridges.fits`, :mod:`bridges.views`, :mod:`bridges.imaging.stages`) on a matplotlib
-Axes, a new one when ``ax`` is None, and returns it. Conventions, so that panels of
+:mod:`bridges.fits`, :mod:`bridges.views`, :func:`bridges.imaging.segmentation_stages`) on a
+matplotlib Axes, a new one when ``ax`` is None, and returns it. Conventions, so that panels of
 different figures read alike:
 
 - a fit is drawn over its own range only, and its legend entry quotes the value and error
@@ -29,9 +29,10 @@ from matplotlib.patches import Circle
 from mpl_toolkits.mplot3d import Axes3D
 
 from bridges import fits
-from bridges.clusters import Bridge
-from bridges.imaging.stages import SegmentationStages
-from bridges.packing import Packing
+from bridges._clusters import Bridge
+from bridges._packing import Packing
+from bridges.fits._fit import _format_pm
+from bridges.imaging import SegmentationStages
 from bridges.stats import ConditionalHistograms, Histogram, SizeDistribution, SizeMoments
 from bridges.views import unwrapped
 
@@ -112,11 +113,11 @@ def _quoted(fit: fits.Fit, error) -> str:
     """``value ± error`` of a fit; ``error`` a number (default: the fit's stderr) or an
     interval (low, high)."""
     if error is None:
-        return fits._format_pm(fit.value, fit.stderr)
+        return _format_pm(fit.value, fit.stderr)
     if np.ndim(error) == 1 and len(error) == 2:
         low, high = (float(e) for e in error)
         return f"{fit.value:.3g} (68 % interval {low:.3g}–{high:.3g})"
-    return fits._format_pm(fit.value, float(error))
+    return _format_pm(fit.value, float(error))
 
 
 def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
@@ -724,7 +725,7 @@ def segmentation_steps(stages: SegmentationStages, k: int, truth: Packing | None
 
     Parameters
     ----------
-    stages : bridges.imaging.stages.SegmentationStages
+    stages : bridges.imaging.SegmentationStages
     k : int
         Slice index along z.
     truth, found : Packing, optional

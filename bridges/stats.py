@@ -10,15 +10,19 @@ Error bars are the multinomial (counting) standard errors of the pooled sample; 
 bridges as independent. Bridges of one configuration are correlated, so for fitted exponents
 use :func:`bridges.fits.bootstrap` over configurations (with :func:`by_configuration`).
 
-Angles are whatever the table holds (radians in ``bridges``).
+Angles are whatever the table holds (radians in ``bridges``). Every function takes ``kind``
+(``"linear"``, the default everywhere, ``"complex"`` or ``"all"``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from bridges import _validate as check
+from bridges._table import KINDS
 
 __all__ = [
     "Ccdf",
@@ -35,21 +39,6 @@ __all__ = [
     "pooled",
     "size_distribution",
 ]
-
-KINDS = ("linear", "complex")
-
-
-class _Frozen:
-    """Mixin: make every array field read-only after construction."""
-
-    def __post_init__(self) -> None:
-        for item in fields(self):
-            value = getattr(self, item.name)
-            if isinstance(value, np.ndarray):
-                value = value.copy()
-                value.setflags(write=False)
-                object.__setattr__(self, item.name, value)
-
 
 # ------------------------------------------------------------------------------- tables
 def _is_table(obj) -> bool:
@@ -151,7 +140,7 @@ def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray]
     return pooled, configuration
 
 
-def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
+def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray]:
     """Column ``name`` of the bridges of ``kind``, one array per configuration.
 
     The input of :func:`bridges.fits.bootstrap`, e.g.
@@ -164,7 +153,7 @@ def by_configuration(tables, name: str, kind: str = "all") -> list[np.ndarray]:
     return np.split(pooled, ends[:-1])
 
 
-def column(tables, name: str, kind: str = "all") -> np.ndarray:
+def column(tables, name: str, kind: str = "linear") -> np.ndarray:
     """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
     return _gather(tables, (name,), kind)[0][0]
 
@@ -183,7 +172,7 @@ def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndar
 
 # ----------------------------------------------------------------------- P(n) and ccdf
 @dataclass(frozen=True, eq=False)
-class SizeDistribution(_Frozen):
+class SizeDistribution(check.FrozenArrays):
     """P(n) over n = n_min .. max size (zeros included), with multinomial error bars.
 
     ``p = counts / total``, ``p_err = sqrt(p (1 - p) / total)``; ``ccdf`` is P(size >= n)
@@ -225,7 +214,7 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistr
 
 
 @dataclass(frozen=True, eq=False)
-class Ccdf(_Frozen):
+class Ccdf(check.FrozenArrays):
     """Complementary CDF: ``ccdf[k]`` = fraction of values >= ``x[k]`` (x sorted, unique)."""
 
     x: np.ndarray
@@ -279,7 +268,7 @@ def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class Histogram(_Frozen):
+class Histogram(check.FrozenArrays):
     """Normalised histogram (a pdf) with multinomial error bars.
 
     ``density = counts / (total * widths)`` so that it integrates to the fraction of values
@@ -341,6 +330,18 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
 
     The paper's "cumulative" p(b), p(Θ) are read as this pooled pdf (algorithms.md §3); the
     complementary CDF of the same values is :func:`ccdf` of :func:`column`.
+
+    Examples
+    --------
+    p(b) against b/<b> pooled over two configurations (the complex bridge is left out):
+
+    >>> first = {"size": [2, 3, 5], "kind": ["linear", "linear", "complex"],
+    ...          "base_extension": [1.0, 2.0, 9.0]}
+    >>> second = {"size": [2], "kind": ["linear"], "base_extension": [3.0]}
+    >>> h = pooled([first, second], "base_extension", bins=2, range=(0, 2),
+    ...            scale_by_mean=True)
+    >>> h.scale, h.counts
+    (2.0, array([1, 2]))
     """
     _check_kind(kind)
     values = column(tables, name, kind)
@@ -356,7 +357,7 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
 
 
 @dataclass(frozen=True, eq=False)
-class ConditionalHistograms(_Frozen):
+class ConditionalHistograms(check.FrozenArrays):
     """p(value | n): one normalised histogram per size, on common edges.
 
     Arrays ``counts``, ``density`` and ``density_err`` have shape (len(n), len(edges) - 1);
@@ -419,7 +420,7 @@ def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
 
 # -------------------------------------------------------------------- moments against n
 @dataclass(frozen=True, eq=False)
-class SizeMoments(_Frozen):
+class SizeMoments(check.FrozenArrays):
     """<v²> and its root against bridge size, with standard errors.
 
     ``mean_square_err`` = std(v², ddof=1) / sqrt(count); ``rms`` = sqrt(mean_square) and

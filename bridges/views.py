@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bridges._clusters import Bridge, BridgeSet
 from bridges._geometry import minimum_image
-from bridges.clusters import Bridge, BridgeSet
-from bridges.packing import Packing
-from bridges.table import KINDS
+from bridges._packing import Packing
+from bridges._table import KINDS
 
 __all__ = ["BridgeCoordinates", "typical_bridge", "unwrapped"]
 

@@ -5,16 +5,9 @@ draws one; :func:`segment` recovers grain centres and radii from a scan; :func:`
 reads real scans (TIFF stacks, raw volumes).
 """
 
-from bridges.imaging.evaluate import Comparison, compare, pair_scores
-from bridges.imaging.io import (
-    geometry_path,
-    read_geometry,
-    read_volume,
-    write_geometry,
-    write_volume,
-)
-from bridges.imaging.render import occupancy, render
-from bridges.imaging.scene import (
+from bridges.imaging._evaluate import Comparison, compare, pair_scores
+from bridges.imaging._render import occupancy, render
+from bridges.imaging._scene import (
     EFFECTS,
     Blur,
     Cupping,
@@ -25,8 +18,15 @@ from bridges.imaging.scene import (
     Rings,
     Scene,
 )
-from bridges.imaging.segment import Segmentation, segment, segment_grains
-from bridges.imaging.stages import SegmentationStages, segmentation_stages
+from bridges.imaging._segment import Segmentation, segment, segment_grains
+from bridges.imaging._stages import SegmentationStages, segmentation_stages
+from bridges.imaging._volume_io import (
+    geometry_path,
+    read_geometry,
+    read_volume,
+    write_geometry,
+    write_volume,
+)
 
 __all__ = [
     "EFFECTS",

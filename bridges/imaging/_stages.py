@@ -1,9 +1,9 @@
 """The intermediate images of the watershed segmentation, for figures and for inspection.
 
-:func:`segmentation_stages` runs steps (1)-(6) of :func:`bridges.segment_grains` with the
-same internal functions and the same defaults, and returns every image on the way instead of
-only the grains. It is a view of that pipeline, not a second implementation: the tests check
-that its labels are those ``segment_grains`` starts its refinement from.
+:func:`segmentation_stages` runs steps (1)-(6) of :func:`bridges.segment_grains` with its
+stage functions (``_grey``, ``_markers``) and defaults, and returns every image on the way
+instead of only the grains. It is a view of that pipeline, not a second implementation: the
+tests check that its labels are those ``segment_grains`` starts its refinement from.
 """
 
 from __future__ import annotations
@@ -13,21 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from skimage import segmentation
 
-# segment_grains' own steps; the module name is shadowed by the function in
-# bridges.imaging, so the names are imported one by one
-from bridges.imaging.segment import (
-    _BACKGROUND,
-    _DENOISE,
-    _MARKERS,
-    _check_volume,
-    _choice,
-    _denoise,
-    _estimate_radius,
-    _levels,
-    _markers,
+from bridges import _validate as check
+from bridges.imaging._grey import BACKGROUND, DENOISE, grey_levels
+from bridges.imaging._grey import denoise as _denoise
+from bridges.imaging._markers import (
+    _MARKER_DEPTH,
+    _MARKER_SPACING,
+    MARKERS,
+    place_markers,
+    watershed_labels,
 )
+from bridges.imaging._segment import _check_volume
 
 __all__ = ["SegmentationStages", "segmentation_stages"]
 
@@ -117,27 +114,28 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     origin = np.asarray(origin, dtype=float)
     if origin.shape != (3,) or not np.all(np.isfinite(origin)):
         raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
-    _choice(denoise, _DENOISE, "denoise")
-    _choice(background, _BACKGROUND, "background")
-    _choice(markers, _MARKERS, "markers")
+    check.choice(denoise, DENOISE, "denoise")
+    check.choice(background, BACKGROUND, "background")
+    check.choice(markers, MARKERS, "markers")
     if radius is not None and not (math.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be positive and finite, got {radius!r}")
 
-    # steps (1)-(6) of segment_grains, keeping each image
+    # The grey-level stage of segment_grains (bridges.imaging._grey.normalise), keeping the
+    # filtered image that binarisation sees.
     smooth = _denoise(image, denoise)
-    void, solid = _levels(smooth, image, _BACKGROUND.index(background))
+    void, solid = grey_levels(smooth, image, BACKGROUND.index(background))
     normalised = ((smooth - void) / (solid - void)).astype(np.float32)
     binary = normalised > 0.5
     if not binary.any():
         raise ValueError("no grain voxels after binarisation")
+    # The labels are segment_grains' own; the distance map and the markers behind them are
+    # redrawn with the same defaults for display.
+    labels, r_voxels = watershed_labels(binary, markers, None if radius is None else radius / h,
+                                        marker_depth, min_distance)
     distance = ndimage.distance_transform_edt(binary).astype(np.float32)
-    r_voxels = _estimate_radius(distance) if radius is None else radius / h
-    depth = max(1.0, 0.2 * r_voxels) if marker_depth is None else float(marker_depth)
-    spacing = 0.6 * r_voxels if min_distance is None else float(min_distance)
-    seeds = _markers(distance, binary, markers, r_voxels, depth, spacing).astype(
-        np.int32)
-    labels = segmentation.watershed(-distance, seeds, mask=binary,
-                                    watershed_line=True).astype(np.int32)
+    depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
+    spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)
+    seeds = place_markers(distance, binary, markers, r_voxels, depth, spacing).astype(np.int32)
     ids = np.arange(1, int(seeds.max()) + 1)
     zyx = np.array(ndimage.center_of_mass(np.ones_like(seeds), seeds, ids)).reshape(-1, 3)
     return SegmentationStages(

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from bridges._packing import Packing
 from bridges.imaging import _occupancy
-from bridges.imaging.scene import Scene
-from bridges.packing import Packing
+from bridges.imaging._scene import Scene
 
 __all__ = ["occupancy", "render"]
 
