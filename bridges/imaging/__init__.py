@@ -19,6 +19,7 @@ from bridges.imaging._scene import (
     Scene,
 )
 from bridges.imaging._segment import Segmentation, segment, segment_grains
+from bridges.imaging._stages import SegmentationStages, segmentation_stages
 from bridges.imaging._volume_io import (
     geometry_path,
     read_geometry,
@@ -39,6 +40,7 @@ __all__ = [
     "Rings",
     "Scene",
     "Segmentation",
+    "SegmentationStages",
     "compare",
     "geometry_path",
     "occupancy",
@@ -48,6 +50,7 @@ __all__ = [
     "render",
     "segment",
     "segment_grains",
+    "segmentation_stages",
     "write_geometry",
     "write_volume",
 ]
