@@ -3,7 +3,7 @@
 The public API is listed in ``__all__``; everything else is internal.
 """
 
-from bridges import datasets, fits, paths, stats
+from bridges import datasets, ensemble, fits, paths, results, stats
 from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges._compare import bridge_agreement, match_grains
 from bridges._contacts import (
@@ -23,9 +23,6 @@ from bridges._table import BridgeTable, read_table
 from bridges._version import __version__
 from bridges.imaging import Scene, read_volume, render, segment, segment_grains
 from bridges.shaking import ShakeSettings, amplitude_for_phi, settings_for_phi, shake, simulate
-
-# last: the ensemble module uses the names above through `bridges`
-from bridges import ensemble  # isort: skip
 
 __all__ = [
     "FLOOR",
@@ -55,6 +52,7 @@ __all__ = [
     "overlaps",
     "pair_distances",
     "paths",
+    "results",
     "read_table",
     "read_volume",
     "render",
