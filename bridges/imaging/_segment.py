@@ -155,6 +155,24 @@ def _check_volume(volume) -> np.ndarray:
     return array
 
 
+def _check_common(volume, voxel_size, radius, origin, denoise, background, markers):
+    """The checks :func:`segment_grains` and ``segmentation_stages`` share: the float volume,
+    the voxel size and the origin as numbers."""
+    image = _check_volume(volume)
+    h = float(voxel_size)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    origin = np.asarray(origin, dtype=float)
+    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
+    check.choice(denoise, DENOISE, "denoise")
+    check.choice(background, BACKGROUND, "background")
+    check.choice(markers, MARKERS, "markers")
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    return image, h, origin
+
+
 def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None, *,
                    origin=(0.0, 0.0, 0.0), denoise: str = "reconstruction",
                    background: str = "quadratic", markers: str = "h-maxima",
@@ -256,22 +274,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     >>> print(np.round(result.radii, 2), bool(result.cut.any()), bool(result.fitted.all()))
     [1. 1.] False True
     """
-    image = _check_volume(volume)
-    h = float(voxel_size)
-    if not (math.isfinite(h) and h > 0):
-        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
-    origin = np.asarray(origin, dtype=float)
-    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
-    check.choice(denoise, DENOISE, "denoise")
-    check.choice(background, BACKGROUND, "background")
-    check.choice(markers, MARKERS, "markers")
+    image, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
+                                     markers)
     check.choice(refine, _REFINE, "refine")
     check.choice(cut_radius, _CUT_RADIUS, "cut_radius")
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
         raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
-    if radius is not None and not (math.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius must be positive and finite, got {radius!r}")
     if blur is not None and not (math.isfinite(blur) and blur > 0):
         raise ValueError(f"blur must be positive and finite, got {blur!r}")
     normal_equations = implementation(engine, _fit_kernels, _reference).normal_equations

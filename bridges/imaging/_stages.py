@@ -8,23 +8,20 @@ tests check that its labels are those ``segment_grains`` starts its refinement f
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
 
-from bridges import _validate as check
-from bridges.imaging._grey import BACKGROUND, DENOISE, grey_levels
+from bridges.imaging._grey import BACKGROUND, grey_levels
 from bridges.imaging._grey import denoise as _denoise
 from bridges.imaging._markers import (
     _MARKER_DEPTH,
     _MARKER_SPACING,
-    MARKERS,
     place_markers,
     watershed_labels,
 )
-from bridges.imaging._segment import _check_volume
+from bridges.imaging._segment import _check_common
 
 __all__ = ["SegmentationStages", "segmentation_stages"]
 
@@ -107,18 +104,8 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     >>> int(stages.labels.max()), stages.binary.dtype.name
     (2, 'bool')
     """
-    image = _check_volume(volume)
-    h = float(voxel_size)
-    if not (math.isfinite(h) and h > 0):
-        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
-    origin = np.asarray(origin, dtype=float)
-    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
-    check.choice(denoise, DENOISE, "denoise")
-    check.choice(background, BACKGROUND, "background")
-    check.choice(markers, MARKERS, "markers")
-    if radius is not None and not (math.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    image, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
+                                     markers)
 
     # The grey-level stage of segment_grains (bridges.imaging._grey.normalise), keeping the
     # filtered image that binarisation sees.

@@ -192,22 +192,16 @@ def squared_distance(pos, j, x, y, z, lx, ly):
 
 
 @njit(cache=True)
-def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, count):
+def is_free(i, x, y, z, pos, radii, lx, ly, w, nx, ny, nz, hx, hy, hz, members, count, buf):
     """Whether grain i placed at (x, y, z) overlaps no other grain (w: largest reach)."""
-    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz)
     ri = radii[i]
-    for iz in range(iz0, iz1 + 1):
-        for a in range(iy0, iy1 + 1):
-            iy = unwrap_cell(a, ny)
-            for b in range(ix0, ix1 + 1):
-                c = (iz * ny + iy) * nx + unwrap_cell(b, nx)
-                for s in range(count[c]):
-                    j = members[c, s]
-                    if j == i:
-                        continue
-                    rsum = ri + radii[j]
-                    if squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
-                        return False
+    for s in range(gather(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz, members, count, buf)):
+        j = buf[s]
+        if j == i:
+            continue
+        rsum = ri + radii[j]
+        if squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
+            return False
     return True
 
 
@@ -552,7 +546,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                                       row_count[i])
             else:
                 free = is_free(i, tx, ty, tz, pos, radii, lx, ly, ri + rmax,
-                               nx, ny, nz, hx, hy, hz, members, count)
+                               nx, ny, nz, hx, hy, hz, members, count, buf)
             if free:
                 accepted += 1
                 pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
