@@ -1,13 +1,30 @@
-"""Atomic file writing: a file appears whole or not at all."""
+"""Writing outputs: a file appears whole or not at all, and nothing else is harmed.
+
+Where an output goes decides how it is written (:func:`atomic_write`):
+
+- a new path or an existing regular file: written to an unnamed temporary file in the same
+  directory (``O_TMPFILE``, so that not even a kill leaves a stray file; a named ``.part``
+  file where the file system lacks it) and renamed onto the path only when complete; an
+  existing file keeps its permission bits;
+- a symbolic link: the same, at the file the link points to (the link stays a link);
+- a character device, a FIFO or ``-`` (standard output): streamed, since such a target cannot
+  be replaced;
+- a directory, a read-only file (no write bit, whoever runs) or a missing directory: refused
+  with an ``OSError`` naming the path, before anything is written.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import stat
+import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
+
+STDOUT = "-"
 
 
 def _current_umask() -> int:
@@ -16,29 +33,152 @@ def _current_umask() -> int:
     return mask
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
-    """Open a temporary file beside ``path``; rename it onto ``path`` only on success.
+def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
+    """Where a write to ``path`` lands and whether it is streamed; OSError if it may not.
 
-    On any exception the temporary file is removed and an existing ``path`` is untouched.
-    The temporary file lives in the target directory so that the final ``os.replace`` is a
-    rename within one file system, which POSIX makes atomic.
+    Returns
+    -------
+    target : Path
+        ``path`` itself, or the file a symbolic link at ``path`` points to.
+    streamed : bool
+        True for a character device or a FIFO (written in place, not replaced).
     """
     path = Path(path)
-    if not path.parent.is_dir():
-        raise FileNotFoundError(f"directory does not exist: {path.parent}")
-    fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    target = path.resolve() if path.is_symlink() else path
     try:
-        # mkstemp makes the file private (0600); give it the permissions open() would.
-        os.chmod(temporary, 0o666 & ~_current_umask())
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
+        info = target.stat()
+    except FileNotFoundError:
+        if not target.parent.is_dir():
+            raise FileNotFoundError(f"directory does not exist: {target.parent}") from None
+        return target, False
+    if stat.S_ISDIR(info.st_mode):
+        raise IsADirectoryError(f"{path} is a directory, not a file to write")
+    if stat.S_ISCHR(info.st_mode) or stat.S_ISFIFO(info.st_mode):
+        return target, True
+    if not stat.S_ISREG(info.st_mode):
+        raise OSError(f"{path} is neither a regular file nor a stream: not written")
+    # The write bits, not os.access: run as root, access() would allow anything.
+    if not info.st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH):
+        raise PermissionError(f"{path} is read-only: not overwritten")
+    return target, False
+
+
+@contextlib.contextmanager
+def _stdout(mode: str) -> Iterator[IO]:
+    stream = sys.stdout.buffer if "b" in mode else sys.stdout
+    yield stream
+    stream.flush()
+
+
+def _name_unnamed(fd: int, target: Path) -> str:
+    """Link the unnamed file ``fd`` under a fresh name beside ``target``, for the rename.
+
+    linkat with AT_SYMLINK_FOLLOW on /proc/self/fd is how Linux names an O_TMPFILE file;
+    Python calls linkat (rather than link, which would not follow) only when given a
+    directory descriptor.
+    """
+    directory = os.open(target.parent, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        while True:
+            name = f".{target.name}.{os.urandom(6).hex()}.part"
+            try:
+                os.link(f"/proc/self/fd/{fd}", name, src_dir_fd=directory,
+                        dst_dir_fd=directory, follow_symlinks=True)
+                return str(target.parent / name)
+            except FileExistsError:
+                continue
+    finally:
+        os.close(directory)
+
+
+class _Pending:
+    """One output being written: a temporary file that becomes ``target`` on commit."""
+
+    def __init__(self, path: str | os.PathLike, mode: str):
+        self.target, self.streamed = write_target(path)
+        self.temporary = None
+        encoding = {} if "b" in mode else {"encoding": "utf-8"}
+        if self.streamed:
+            self.handle = open(self.target, mode, **encoding)
+            return
+        try:
+            permissions = stat.S_IMODE(self.target.stat().st_mode)
+        except FileNotFoundError:
+            permissions = 0o666 & ~_current_umask()
+        try:
+            fd = os.open(self.target.parent, os.O_TMPFILE | os.O_WRONLY, permissions)
+        except (AttributeError, OSError):  # no O_TMPFILE here: a named temporary file
+            fd, self.temporary = tempfile.mkstemp(dir=self.target.parent,
+                                                  prefix=f".{self.target.name}.", suffix=".part")
+        os.fchmod(fd, permissions)
+        self.handle = os.fdopen(fd, mode, **encoding)
+
+    def close(self) -> None:
+        """Flush the data to disk and give an unnamed file its temporary name."""
+        if not self.streamed:
+            self.handle.flush()
+            os.fsync(self.handle.fileno())
+            if self.temporary is None:
+                self.temporary = _name_unnamed(self.handle.fileno(), self.target)
+        self.handle.close()
+
+    def commit(self) -> None:
+        if not self.streamed:
+            os.replace(self.temporary, self.target)
+            self.temporary = None
+
+    def discard(self) -> None:
+        self.handle.close()
+        if self.temporary is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.temporary)
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
+    """Open ``path`` for writing by the rules of the module docstring.
+
+    On any exception nothing is left behind: a temporary file is removed (or, unnamed,
+    vanishes) and an existing file is untouched. ``"-"`` writes to standard output.
+    """
+    if str(path) == STDOUT:
+        with _stdout(mode) as stream:
+            yield stream
+        return
+    with atomic_writes([path], mode) as (handle,):
+        yield handle
+
+
+@contextlib.contextmanager
+def atomic_writes(paths, mode: str = "wb") -> Iterator[list[IO]]:
+    """Several outputs that appear together or not at all (a scan and its sidecar).
+
+    Every file is written completely before the first is renamed into place; if a rename
+    fails, the outputs already renamed are removed again.
+    """
+    pending: list[_Pending] = []
+    try:
+        for path in paths:
+            pending.append(_Pending(path, mode))
+        yield [item.handle for item in pending]
+        for item in pending:
+            item.close()
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
+        for item in pending:
+            item.discard()
+        raise
+    committed = []
+    try:
+        for item in pending:
+            item.commit()
+            committed.append(item)
+    except BaseException:
+        for item in committed:
+            if not item.streamed:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(item.target)
+        for item in pending:
+            item.discard()
         raise
 
 

@@ -13,15 +13,31 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import zipfile
+from pathlib import Path
 
 import numpy as np
 
 import bridges
+from bridges import _validate as check
 from bridges._descriptors import AXES
+from bridges._io import STDOUT, write_target
 from bridges._supports import RULES
 
 DEFAULT_INFO_TOL = 0.01
+
+
+def _check_output(output, *inputs) -> None:
+    """Refuse, before any work, an output that would destroy an input or cannot be written."""
+    if output is None or str(output) == STDOUT:
+        return
+    path = Path(output)
+    for given in inputs:
+        if path.exists() and Path(given).exists() and os.path.samefile(path, given):
+            raise ValueError(f"the output {output} is the input {given}: choose another -o")
+    write_target(path)
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -60,6 +76,8 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _analyse(args: argparse.Namespace) -> int:
+    check.tol(args.tol)
+    _check_output(args.output, args.file)
     packing = bridges.load(args.file)
     bridge_set = bridges.find_bridges(packing, tol=args.tol, rule=args.rule, axis=args.axis)
     print(f"file           {args.file}")
@@ -82,12 +100,13 @@ def _analyse(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
+    for output in (args.output, bridges.imaging.geometry_path(args.output)):
+        _check_output(output, args.packing, args.scene)
     packing = bridges.load(args.packing)
     scene = bridges.Scene.from_toml(args.scene)
     volume = bridges.render(packing, scene)
-    bridges.imaging.write_volume(args.output, volume)
     origin, _ = scene.grid(packing.centres, packing.radii)
-    sidecar = bridges.imaging.write_geometry(args.output, scene.voxel_size, origin)
+    sidecar = bridges.imaging.write_scan(args.output, volume, scene.voxel_size, origin)
     print(f"wrote {args.output}: {len(packing)} grains, volume (z, y, x) {volume.shape}, "
           f"voxel {scene.voxel_size:g}, origin (x, y, z) {tuple(float(v) for v in origin)} "
           f"(in {sidecar.name})")
@@ -95,6 +114,8 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _segment(args: argparse.Namespace) -> int:
+    check.tol(args.tol)
+    _check_output(args.output, args.scan)
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
     # the command line wins over the geometry stored beside the scan
@@ -117,9 +138,12 @@ def _segment(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake_iter
+
+    check.seed(args.seed)
+    check.count(args.cycles, "--cycles")
+    check.count(args.n, "--n", minimum=1)
+    check.count(args.every, "--every", minimum=1)
 
     if (args.phi is None) == (args.amplitude is None):
         raise ValueError("give exactly one of --phi and --amplitude")
@@ -170,7 +194,6 @@ def _format_pm(value: float, error: float, digits: int) -> str:
 
 def _ensemble(args: argparse.Namespace) -> int:
     import json
-    from pathlib import Path
 
     from bridges import ensemble
     from bridges._io import atomic_write
@@ -366,9 +389,26 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.run(args)
-    except (TypeError, ValueError, FileNotFoundError) as error:
-        print(f"bridges: error: {error}", file=sys.stderr)
+    except KeyboardInterrupt:
+        # Outputs are written atomically and runs resume: nothing to clean up, no traceback.
+        print("bridges: interrupted", file=sys.stderr)
+        return 130
+    except (TypeError, ValueError, OSError, EOFError, MemoryError, zipfile.BadZipFile) as error:
+        print(f"bridges: error: {_one_line(error)}", file=sys.stderr)
         return 2
+    except Exception as error:  # a failure of a library underneath: still one line
+        if os.environ.get("BRIDGES_DEBUG"):
+            raise
+        print(f"bridges: error: {type(error).__name__}: {_one_line(error)} (set BRIDGES_DEBUG=1 "
+              f"for the traceback)", file=sys.stderr)
+        return 2
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split()) or type(error).__name__
+    if isinstance(error, OSError) and error.filename and str(error.filename) not in text:
+        text = f"{error.filename}: {text}"
+    return text
 
 
 if __name__ == "__main__":

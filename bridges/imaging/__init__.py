@@ -25,6 +25,7 @@ from bridges.imaging._volume_io import (
     read_geometry,
     read_volume,
     write_geometry,
+    write_scan,
     write_volume,
 )
 
@@ -52,5 +53,6 @@ __all__ = [
     "segment_grains",
     "segmentation_stages",
     "write_geometry",
+    "write_scan",
     "write_volume",
 ]

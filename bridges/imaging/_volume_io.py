@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import tifffile
 
-from bridges._io import atomic_write
+from bridges._io import atomic_write, atomic_writes
 
-__all__ = ["geometry_path", "read_geometry", "read_volume", "write_geometry", "write_volume"]
+__all__ = ["geometry_path", "read_geometry", "read_volume", "write_geometry", "write_scan",
+           "write_volume"]
 
 _TIFF = (".tif", ".tiff")
 
@@ -90,6 +91,22 @@ def _read_raw(path: Path, dtype, shape, offset: int) -> np.memmap:
     return np.memmap(path, dtype=dtype, mode="r", offset=int(offset), shape=shape)
 
 
+def _volume_bytes(path: Path, volume) -> bytes:
+    """The file content of a 3-D volume for ``path``'s format (checked)."""
+    volume = np.asarray(volume)
+    if volume.ndim != 3:
+        raise ValueError(f"expected a 3-D volume (z, y, x), got shape {volume.shape}")
+    suffix = path.suffix.lower()
+    if suffix not in (*_TIFF, ".npy"):
+        raise ValueError(f"{path}: volume files are .tif, .tiff or .npy")
+    buffer = io.BytesIO()
+    if suffix == ".npy":
+        np.save(buffer, volume, allow_pickle=False)
+    else:
+        tifffile.imwrite(buffer, volume, photometric="minisblack")
+    return buffer.getvalue()
+
+
 def write_volume(path: str | os.PathLike, volume) -> None:
     """Write a 3-D volume atomically: ``.tif``/``.tiff`` (one page per z slice) or ``.npy``.
 
@@ -98,27 +115,25 @@ def write_volume(path: str | os.PathLike, volume) -> None:
     ValueError
         Not a 3-D array, or an unsupported suffix.
     """
-    path = Path(path)
-    volume = np.asarray(volume)
-    if volume.ndim != 3:
-        raise ValueError(f"expected a 3-D volume (z, y, x), got shape {volume.shape}")
-    suffix = path.suffix.lower()
-    if suffix not in (*_TIFF, ".npy"):
-        raise ValueError(f"{path}: volume files are .tif, .tiff or .npy")
+    content = _volume_bytes(Path(path), volume)
     with atomic_write(path) as handle:
-        if suffix == ".npy":
-            np.save(handle, volume, allow_pickle=False)
-        else:
-            # tifffile wants a named file; the atomic handle is an anonymous descriptor.
-            buffer = io.BytesIO()
-            tifffile.imwrite(buffer, volume, photometric="minisblack")
-            handle.write(buffer.getbuffer())
+        handle.write(content)
 
 
 def geometry_path(path: str | os.PathLike) -> Path:
     """The sidecar file that holds a scan's voxel size and origin: ``<scan>.geometry.json``."""
     path = Path(path)
     return path.with_name(path.name + ".geometry.json")
+
+
+def _geometry_text(voxel_size: float, origin) -> str:
+    voxel_size = float(voxel_size)
+    origin = [float(v) for v in np.ravel(origin)]
+    if not np.isfinite(voxel_size) or voxel_size <= 0:
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size}")
+    if len(origin) != 3 or not np.all(np.isfinite(origin)):
+        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin}")
+    return json.dumps({"voxel_size": voxel_size, "origin": origin}) + "\n"
 
 
 def write_geometry(path: str | os.PathLike, voxel_size: float, origin) -> Path:
@@ -132,17 +147,28 @@ def write_geometry(path: str | os.PathLike, voxel_size: float, origin) -> Path:
     Path
         The sidecar written.
     """
-    voxel_size = float(voxel_size)
-    origin = [float(v) for v in np.ravel(origin)]
-    if not np.isfinite(voxel_size) or voxel_size <= 0:
-        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size}")
-    if len(origin) != 3 or not np.all(np.isfinite(origin)):
-        raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin}")
+    text = _geometry_text(voxel_size, origin)
     target = geometry_path(path)
     with atomic_write(target, "w") as handle:
-        json.dump({"voxel_size": voxel_size, "origin": origin}, handle)
-        handle.write("\n")
+        handle.write(text)
     return target
+
+
+def write_scan(path: str | os.PathLike, volume, voxel_size: float, origin) -> Path:
+    """Write a volume and its geometry sidecar together: both appear, or neither does.
+
+    Returns
+    -------
+    Path
+        The sidecar written beside ``path``.
+    """
+    content = _volume_bytes(Path(path), volume)
+    text = _geometry_text(voxel_size, origin).encode()
+    sidecar = geometry_path(path)
+    with atomic_writes([path, sidecar]) as (scan_handle, sidecar_handle):
+        scan_handle.write(content)
+        sidecar_handle.write(text)
+    return sidecar
 
 
 def read_geometry(path: str | os.PathLike) -> dict | None:
