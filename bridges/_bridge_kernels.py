@@ -108,16 +108,17 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
             for b in range(a + 1, m - 1):
                 for c in range(b + 1, m):
                     det = _triple(normals[a], normals[b], normals[c])
-                    if abs(det) < eps_det:
+                    # "not >=" so that a NaN (a normal of coincident centres) fails too
+                    if not abs(det) >= eps_det:
                         continue
                     # Cramer's rule for z = la n_a + lb n_b + lc n_c: only z-components of
                     # the cross products enter, since the right-hand side is z.
                     la = (normals[b, 0] * normals[c, 1] - normals[b, 1] * normals[c, 0]) / det
                     lb = (normals[c, 0] * normals[a, 1] - normals[c, 1] * normals[a, 0]) / det
                     lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
-                    low = min(la, min(lb, lc))
-                    if low < -eps_lam:
+                    if not (la >= -eps_lam and lb >= -eps_lam and lc >= -eps_lam):
                         continue
+                    low = min(la, min(lb, lc))
                     count += 1
                     s = (score[a] + score[b] + score[c]) / 3.0
                     ja = neighbours[start + a]

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import os
 
+import warnings
+
 import numpy as np
+from scipy.spatial import cKDTree
 
 from bridges import _packing_io
 from bridges import _validate as check
@@ -18,6 +21,14 @@ from bridges._geometry import sphere_box_volume
 __all__ = ["Packing", "check_packing", "load"]
 
 _MIN_REGION_DIAMETERS = 2.0
+# Deepest overlap a packing may have, as a fraction of the smaller diameter of the pair:
+# measured packings overlap by their coordinate error (about 1 % of a diameter), simulations
+# by rounding; half a diameter is no packing but duplicated or corrupt rows.
+MAX_OVERLAP = 0.5
+# Each grain is checked against this many nearest centres: enough for any real packing, and
+# linear in N however many rows are duplicated.
+_OVERLAP_NEIGHBOURS = 8
+DEEP_OVERLAPS = ("refuse", "drop", "allow")
 
 
 def _span(lo: np.ndarray, hi: np.ndarray) -> str:
@@ -47,18 +58,24 @@ class Packing:
         Height of a flat hard floor, or ``None`` (default) for none.
     fixed : array_like of bool, shape (N,), optional
         Grains held fixed (a simulation's hard base). Default: none fixed.
+    max_overlap : float or None, optional
+        Refuse pairs that overlap by more than this fraction of the smaller diameter
+        (default 0.5), coincident grains among them: such rows are duplicates or corruption,
+        and a contact normal of coincident centres is undefined. ``None`` accepts anything
+        (then :func:`bridges.overlaps` reports it).
 
     Raises
     ------
     ValueError
         On NaN or infinite coordinates or radii, non-positive radii, wrong shapes, length
-        mismatches, a non-positive or non-finite box, a non-finite floor, or a non-boolean
-        ``fixed``. The message names the problem and the first offending grain.
+        mismatches, a non-positive or non-finite box, a non-finite floor, a non-boolean
+        ``fixed``, or two grains overlapping by more than ``max_overlap``. The message names
+        the problem and the first offending grain or pair.
 
     Notes
     -----
-    Overlaps are allowed, since measured packings overlap by their coordinate error; see
-    :meth:`overlaps`. The arrays are copied and made read-only, so a Packing never changes
+    Shallow overlaps are allowed, since measured packings overlap by their coordinate error;
+    see :func:`bridges.overlaps`. The arrays are copied and made read-only, so a Packing never changes
     after validation.
 
     Examples
@@ -69,7 +86,8 @@ class Packing:
     (2, (4.0, 4.0))
     """
 
-    def __init__(self, centres, radii, box=None, floor=None, fixed=None):
+    def __init__(self, centres, radii, box=None, floor=None, fixed=None, *,
+                 max_overlap: float | None = MAX_OVERLAP):
         try:
             centres = np.array(centres, dtype=np.float64)
         except (TypeError, ValueError) as error:
@@ -132,6 +150,12 @@ class Packing:
                 if fixed_in.dtype.kind not in "iuf" or not np.isin(fixed_in, (0, 1)).all():
                     raise ValueError("fixed must be boolean (or 0/1)")
             fixed = fixed_in.astype(bool)
+
+        if max_overlap is not None:
+            max_overlap = check.positive(max_overlap, "max_overlap")
+            pairs = deep_overlaps(centres, radii, box, max_overlap)
+            if len(pairs):
+                raise ValueError(_describe_overlap(centres, radii, box, pairs, max_overlap))
 
         for array in (centres, radii, fixed):
             check.readonly(array)
@@ -289,6 +313,60 @@ class Packing:
                           self._fixed, extra)
 
 
+def _pair_distance(centres, box, i: int, j: int) -> float:
+    delta = centres[i] - centres[j]
+    if box is not None:
+        delta[:2] -= np.asarray(box) * np.round(delta[:2] / np.asarray(box))
+    return float(np.sqrt(delta @ delta))
+
+
+def deep_overlaps(centres: np.ndarray, radii: np.ndarray, box, max_overlap: float) -> np.ndarray:
+    """Pairs ``i < j`` overlapping by more than ``max_overlap`` of the smaller diameter.
+
+    Each grain is checked against its few nearest centres (a k-d tree query, linear in N
+    whatever the number of duplicated rows), which finds every such pair of a packing where
+    no grain overlaps that deeply with more than a handful of others.
+
+    Returns
+    -------
+    ndarray of int64, shape (K, 2), sorted.
+    """
+    n = len(radii)
+    if n < 2:
+        return np.empty((0, 2), dtype=np.int64)
+    boxsize = None
+    if box is not None:
+        if min(box) <= 2.0 * 2.0 * float(radii.max()):
+            # Too narrow for the periodic tree; such a box is refused by the contact search.
+            boxsize = None
+        else:
+            boxsize = [box[0], box[1], 0.0]
+    tree = cKDTree(centres, boxsize=boxsize)
+    k = min(_OVERLAP_NEIGHBOURS + 1, n)
+    distance, index = tree.query(centres, k=k)
+    i = np.repeat(np.arange(n), k - 1)
+    j = index[:, 1:].ravel()
+    d = distance[:, 1:].ravel()
+    valid = j < n
+    i, j, d = i[valid], j[valid], d[valid]
+    depth = radii[i] + radii[j] - d
+    deep = depth > max_overlap * 2.0 * np.minimum(radii[i], radii[j])
+    pairs = np.unique(np.sort(np.column_stack([i[deep], j[deep]]), axis=1), axis=0)
+    return pairs.astype(np.int64).reshape(-1, 2)
+
+
+def _describe_overlap(centres, radii, box, pairs, max_overlap) -> str:
+    i, j = (int(v) for v in pairs[0])
+    distance = _pair_distance(centres, box, i, j)
+    what = ("coincide" if distance == 0.0 else
+            f"overlap by {(radii[i] + radii[j] - distance) / (2 * min(radii[i], radii[j])):.3g} "
+            f"of the smaller diameter")
+    more = f" ({len(pairs)} such pairs)" if len(pairs) > 1 else ""
+    return (f"grains {i} and {j} {what}, more than max_overlap={max_overlap:g}{more}: "
+            f"duplicated or corrupt rows? (bridges.load(..., deep_overlaps='drop') keeps one "
+            f"grain of each such pair)")
+
+
 def check_packing(packing) -> Packing:
     """``packing`` itself if it is a :class:`Packing`, TypeError otherwise."""
     if not isinstance(packing, Packing):
@@ -296,7 +374,7 @@ def check_packing(packing) -> Packing:
     return packing
 
 
-def load(path: str | os.PathLike) -> Packing:
+def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
     """Read a packing from ``.npz`` or ``.csv``.
 
     Parameters
@@ -308,6 +386,10 @@ def load(path: str | os.PathLike) -> Packing:
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
         or ``d``/``diameter`` (plus an optional ``fixed``; other columns are ignored), or
         already data, then read as ``x, y, z, r``. Commas or whitespace separate fields.
+    deep_overlaps : {"refuse", "drop", "allow"}
+        Grains overlapping by more than :data:`MAX_OVERLAP` of a diameter (duplicated rows):
+        refuse the file (default), drop the later grain of each such pair with a warning
+        that counts them, or keep them all (``Packing(..., max_overlap=None)``).
 
     Returns
     -------
@@ -332,8 +414,31 @@ def load(path: str | os.PathLike) -> Packing:
     >>> p == br.datasets.finney()
     True
     """
+    check.choice(deep_overlaps, DEEP_OVERLAPS, "deep_overlaps")
     fields = _packing_io.read(path)
     try:
-        return Packing(**fields)
+        if deep_overlaps == "drop":
+            fields = _drop_deep_overlaps(path, Packing(**fields, max_overlap=None))
+        return Packing(**fields, **({"max_overlap": None} if deep_overlaps == "allow" else {}))
     except (TypeError, ValueError) as error:
         raise ValueError(f"{path}: {error}") from None
+
+
+def _drop_deep_overlaps(path, packing: Packing) -> dict:
+    """The fields of ``packing`` without the later grain of each too deep overlap."""
+    keep = np.ones(len(packing), dtype=bool)
+    while True:
+        kept = np.flatnonzero(keep)
+        pairs = deep_overlaps(packing.centres[kept], packing.radii[kept], packing.box,
+                              MAX_OVERLAP)
+        if not len(pairs):
+            break
+        # the later of each pair goes; its earlier partner stays unless it is itself later
+        # in another pair, which the next pass sees
+        keep[kept[np.unique(pairs[:, 1])]] = False
+    dropped = len(packing) - int(keep.sum())
+    if dropped:
+        warnings.warn(f"{path}: dropped {dropped} grains overlapping others by more than "
+                      f"{MAX_OVERLAP:g} of a diameter (duplicated rows)", stacklevel=3)
+    return {"centres": packing.centres[keep], "radii": packing.radii[keep],
+            "box": packing.box, "floor": packing.floor, "fixed": packing.fixed[keep]}

@@ -63,7 +63,7 @@ def test_contacts_of_polydisperse_grains_use_the_relative_gap():
 
 def test_output_is_sorted_int64_with_i_below_j(rng):
     centres = rng.uniform(0, 6, (300, 3))
-    pairs = br.contacts(br.Packing(centres, 0.4, box=(6.0, 6.0)), tol=0.05)
+    pairs = br.contacts(br.Packing(centres, 0.4, box=(6.0, 6.0), max_overlap=None), tol=0.05)
     assert pairs.dtype == np.int64 and pairs.shape[1] == 2 and len(pairs) > 0
     assert np.all(pairs[:, 0] < pairs[:, 1])
     assert np.all(np.diff(pairs[:, 0] * len(centres) + pairs[:, 1]) > 0)
@@ -75,7 +75,7 @@ def check_against_brute_force(n, seed, periodic, polydispersity, tol, length):
     centres = generator.uniform(-1.0, length + 1.0, (n, 3))
     box = (length, length * 0.8) if periodic else None
     assume(box is None or min(box) >= 2 * (1 + tol) * 2 * radii.max(initial=0))
-    p = br.Packing(centres, radii, box=box)
+    p = br.Packing(centres, radii, box=box, max_overlap=None)
     found, undecided = brute_force_contacts(p.centres, p.radii, box, tol, margin=1e-9)
     got = as_set(br.contacts(p, tol=tol))
     assert got - undecided == found
@@ -109,7 +109,7 @@ def test_contacts_of_a_dense_periodic_packing_match_brute_force(rng):
     centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
     centres = centres + rng.normal(0, 0.02, centres.shape)
     radii = rng.uniform(0.47, 0.5, len(centres))
-    p = br.Packing(centres, radii, box=(6.0, 6.0))
+    p = br.Packing(centres, radii, box=(6.0, 6.0), max_overlap=None)
     found, undecided = brute_force_contacts(p.centres, p.radii, p.box, 0.04, margin=1e-9)
     got = as_set(br.contacts(p, tol=0.04))
     assert len(found) > 200
@@ -129,7 +129,7 @@ def test_floor_contact_rule():
                                         (-1.0, ValueError), (-2.0, ValueError),
                                         ("x", TypeError), (None, TypeError), (True, TypeError)])
 def test_bad_tolerance(tol, error):
-    p = br.Packing(np.zeros((2, 3)), 1.0)
+    p = br.Packing(np.zeros((2, 3)), 1.0, max_overlap=None)
     with pytest.raises(error, match="tol must be"):
         br.contacts(p, tol=tol)
     with pytest.raises(error, match="tol must be"):
@@ -151,7 +151,7 @@ def test_not_a_packing():
 def test_tiny_samples():
     assert br.contacts(br.Packing(np.zeros((1, 3)), 1.0), tol=0.1).shape == (0, 2)
     # Two coincident grains: distance 0 is a (deep) overlap, not a NaN.
-    pair = br.Packing(np.zeros((2, 3)), 1.0)
+    pair = br.Packing(np.zeros((2, 3)), 1.0, max_overlap=None)
     np.testing.assert_array_equal(br.contacts(pair, tol=0.0), [[0, 1]])
     assert br.overlaps(pair).depth[0] == 2.0
 
@@ -188,22 +188,22 @@ def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_e
     n = 60
     centres = generator.uniform(0, 4, (n, 3))
     radii = generator.uniform(0.3, 0.5, n)
-    reference = as_set(br.contacts(br.Packing(centres, radii), tol=0.05))
+    reference = as_set(br.contacts(br.Packing(centres, radii, max_overlap=None), tol=0.05))
     # Relabelled grains give the same contacts under the new labels.
     order = generator.permutation(n)
-    relabelled = as_set(br.contacts(br.Packing(centres[order], radii[order]), tol=0.05))
+    relabelled = as_set(br.contacts(br.Packing(centres[order], radii[order], max_overlap=None), tol=0.05))
     assert {tuple(sorted((int(order[i]), int(order[j])))) for i, j in relabelled} == reference
     # A far translation loses digits to cancellation in the differences, but the contact
     # set only changes for pairs within that rounding of the threshold.
     offset = 10.0**offset_exponent * np.array([1.0, -2.0, 3.0])
-    moved = as_set(br.contacts(br.Packing(centres + offset, radii), tol=0.05))
+    moved = as_set(br.contacts(br.Packing(centres + offset, radii, max_overlap=None), tol=0.05))
     _, undecided = brute_force_contacts(centres, radii, None, 0.05,
                                         margin=1e-15 * 10.0**offset_exponent * 10)
     assert moved - undecided == reference - undecided
 
 
 def test_network_distances_agree_with_pair_distances(rng):
-    p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0))
+    p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0), max_overlap=None)
     network = br.contact_network(p, tol=0.05)
     np.testing.assert_array_equal(network.pairs, br.contacts(p, tol=0.05))
     np.testing.assert_array_equal(network.distances, br.pair_distances(p, network.pairs))

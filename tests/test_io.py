@@ -10,8 +10,11 @@ from bridges._io import atomic_write
 
 
 def _packing(rng, box, floor, fixed):
+    # a jittered lattice of spacing 1.6: random floats, no grain deeper in another than
+    # Packing allows (diameters up to 1.4)
     n = 17
-    centres = rng.uniform(0, 5, (n, 3))
+    grid = np.stack(np.meshgrid(np.arange(3), np.arange(3), np.arange(2), indexing="ij"), -1)
+    centres = 1.6 * grid.reshape(-1, 3)[:n] + rng.uniform(-0.05, 0.05, (n, 3))
     radii = rng.uniform(0.3, 0.7, n)
     return br.Packing(centres, radii, box=box, floor=floor,
                       fixed=(rng.random(n) < 0.3) if fixed else None)
@@ -112,7 +115,7 @@ def test_failed_write_leaves_no_file_and_keeps_the_old_one(tmp_path, monkeypatch
 
     monkeypatch.setattr(os, "fsync", explode)
     with pytest.raises(OSError, match="disk full"):
-        br.Packing(np.ones((4, 3)), 2.0).save(path)
+        br.Packing(np.ones((4, 3)), 2.0, max_overlap=None).save(path)
     assert path.read_bytes() == before
     assert sorted(f.name for f in tmp_path.iterdir()) == [path.name]
 
@@ -152,11 +155,12 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 def test_csv_and_npz_round_trips_keep_every_float64_bit(tmp_path_factory, centres, radius,
                                                         floor):
     # Subnormal and huge values, negative zero: 17 significant digits restore them all.
-    p = br.Packing(np.array(centres, dtype=float).reshape(-1, 3), radius, floor=floor)
+    p = br.Packing(np.array(centres, dtype=float).reshape(-1, 3), radius, floor=floor,
+                   max_overlap=None)
     directory = tmp_path_factory.mktemp("round_trip")
     for suffix in (".csv", ".npz"):
         p.save(directory / f"p{suffix}")
-        q = br.load(directory / f"p{suffix}")
+        q = br.load(directory / f"p{suffix}", deep_overlaps="allow")
         assert q == p
         np.testing.assert_array_equal(np.signbit(q.centres), np.signbit(p.centres))
 

@@ -51,7 +51,7 @@ def test_a_floor_of_the_wrong_type_is_a_type_error(floor):
 
 
 def test_scalar_radius_and_fixed_as_integers():
-    p = br.Packing(np.zeros((3, 3)), 0.5, fixed=[1, 0, 1])
+    p = br.Packing(np.eye(3), 0.5, fixed=[1, 0, 1])
     np.testing.assert_array_equal(p.radii, [0.5, 0.5, 0.5])
     np.testing.assert_array_equal(p.fixed, [True, False, True])
 
@@ -164,7 +164,7 @@ def test_coordination_counts_contacts_and_floor():
 
 
 def test_equality_is_by_value():
-    a = br.Packing(np.zeros((2, 3)), 1.0, box=(5, 5), floor=0.0)
-    b = br.Packing(np.zeros((2, 3)), [1.0, 1.0], box=(5.0, 5.0), floor=0)
+    a = br.Packing(np.eye(2, 3) * 2, 1.0, box=(5, 5), floor=0.0)
+    b = br.Packing(np.eye(2, 3) * 2, [1.0, 1.0], box=(5.0, 5.0), floor=0)
     assert a == b
-    assert a != br.Packing(np.zeros((2, 3)), 1.0, box=(5, 5))
+    assert a != br.Packing(np.eye(2, 3) * 2, 1.0, box=(5, 5))

@@ -46,10 +46,11 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
         for triple in combinations(neighbours[indptr[i]:indptr[i + 1]], 3):
             deltas = [_image(centres[i] - centres[j], lx, ly) for j in triple]
             normals = np.array([d / np.linalg.norm(d) for d in deltas]).T
-            if abs(np.linalg.det(normals)) < eps_det:
+            # "not >=" so that a NaN (a normal of coincident centres) fails the test
+            if not abs(np.linalg.det(normals)) >= eps_det:
                 continue
             multipliers = np.linalg.solve(normals, [0.0, 0.0, 1.0])
-            if multipliers.min() < -eps_lam:
+            if not multipliers.min() >= -eps_lam:
                 continue
             if rule == RULE_LOWEST_CENTROID:
                 score = np.mean([centres[j][2] for j in triple])
