@@ -101,6 +101,19 @@ def sphere_box_volume(
     if not np.any(cut):
         return volume
 
+    # Spheres cut only by the z bounds (every sphere of a periodic packing's region) are
+    # spherical segments, in closed form: pi * [r^2 z - z^3 / 3] between the bounds.
+    lateral = np.all(below[:, :2] & above[:, :2], axis=1)
+    segment = cut & lateral
+    if np.any(segment):
+        r = radii[segment]
+        z_lo = np.maximum(lo[2] - centres[segment, 2], -r)
+        z_hi = np.minimum(hi[2] - centres[segment, 2], r)
+        volume[segment] = np.pi * ((r * r * z_hi - z_hi**3 / 3.0) - (r * r * z_lo - z_lo**3 / 3.0))
+    cut &= ~lateral
+    if not np.any(cut):
+        return volume
+
     c, r = centres[cut], radii[cut]
     # Heights (relative to the centre) where the slice radius equals the distance to an edge
     # line or to a corner: finite distances only, and only those smaller than r.
