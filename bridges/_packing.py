@@ -8,7 +8,6 @@ once, on construction, so that later stages can trust its arrays.
 from __future__ import annotations
 
 import os
-
 import warnings
 
 import numpy as np
@@ -75,7 +74,8 @@ class Packing:
     Notes
     -----
     Shallow overlaps are allowed, since measured packings overlap by their coordinate error;
-    see :func:`bridges.overlaps`. The arrays are copied and made read-only, so a Packing never changes
+    see :func:`bridges.overlaps`. The arrays are copied and made read-only, so a Packing never
+    changes
     after validation.
 
     Examples
@@ -88,6 +88,8 @@ class Packing:
 
     def __init__(self, centres, radii, box=None, floor=None, fixed=None, *,
                  max_overlap: float | None = MAX_OVERLAP):
+        if max_overlap is not None:
+            max_overlap = check.positive(max_overlap, "max_overlap")
         try:
             centres = np.array(centres, dtype=np.float64)
         except (TypeError, ValueError) as error:
@@ -151,8 +153,16 @@ class Packing:
                     raise ValueError("fixed must be boolean (or 0/1)")
             fixed = fixed_in.astype(bool)
 
+        if max_overlap is not None and floor is not None and (~fixed).any():
+            # fixed grains are held where they are (a base may sit below a floor)
+            below = np.where(fixed, -np.inf, (floor - (centres[:, 2] - radii)) / (2.0 * radii))
+            if below.max() > max_overlap:
+                first = int(np.argmax(below))
+                raise ValueError(f"grain {first} reaches {below[first]:.3g} of its diameter "
+                                 f"below the floor {floor:g}, more than "
+                                 f"max_overlap={max_overlap:g}: is the floor where the grains "
+                                 f"are?")
         if max_overlap is not None:
-            max_overlap = check.positive(max_overlap, "max_overlap")
             pairs = deep_overlaps(centres, radii, box, max_overlap)
             if len(pairs):
                 raise ValueError(_describe_overlap(centres, radii, box, pairs, max_overlap))
@@ -347,7 +357,9 @@ def deep_overlaps(centres: np.ndarray, radii: np.ndarray, box, max_overlap: floa
     i = np.repeat(np.arange(n), k - 1)
     j = index[:, 1:].ravel()
     d = distance[:, 1:].ravel()
-    valid = j < n
+    # j == n pads a short neighbour list; j == i happens among identical points, where the
+    # query may list the point itself after a duplicate of it
+    valid = (j < n) & (j != i)
     i, j, d = i[valid], j[valid], d[valid]
     depth = radii[i] + radii[j] - d
     deep = depth > max_overlap * 2.0 * np.minimum(radii[i], radii[j])

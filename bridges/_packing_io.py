@@ -122,7 +122,7 @@ def _read_npz(path: Path) -> dict:
             )
         try:
             fields = {name: archive[name] for name in archive.files}
-        except ValueError as error:  # object arrays would need pickle
+        except Exception as error:  # pickle-only object arrays, a bad CRC, a truncated member
             raise ValueError(f"unreadable array ({error})") from None
     box = fields.get("box", np.array([]))
     floor = fields.get("floor", np.array([]))
@@ -156,7 +156,8 @@ def _parse_meta(line: str) -> dict:
 
 def _read_csv(path: Path) -> dict:
     meta, lines = {}, []
-    with open(path, encoding="utf-8") as handle:
+    # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first name
+    with open(path, encoding="utf-8-sig") as handle:
         for line in handle:
             stripped = line.strip()
             if stripped.startswith(_CSV_META_PREFIX):
@@ -173,6 +174,9 @@ def _read_csv(path: Path) -> dict:
     except ValueError:
         names = [token.strip().lower() for token in first]
         lines = lines[1:]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise ValueError(f"the header names {repeated} more than once")
     if lines:
         try:
             table = np.loadtxt(lines, delimiter=delimiter, ndmin=2, dtype=np.float64)

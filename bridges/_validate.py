@@ -67,10 +67,12 @@ def count(value, name: str, minimum: int = 0) -> int:
 
 
 def tol(value) -> float:
-    """The relative contact gap tolerance: finite and > -1 (negative selects overlaps)."""
+    """The relative contact gap tolerance: in (-1, 1] (negative selects overlaps; 1 is a gap
+    of a whole pair diameter, beyond any contact)."""
     number = real(value, "tol")
-    if number <= -1.0:
-        raise ValueError(f"tol must be greater than -1, got {number}")
+    if not -1.0 < number <= 1.0:
+        raise ValueError(f"tol must be greater than -1 and at most 1 (a relative gap), "
+                         f"got {number}")
     return number
 
 

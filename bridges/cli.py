@@ -41,6 +41,8 @@ def _check_output(output, *inputs) -> None:
 
 
 def _info(args: argparse.Namespace) -> int:
+    check.tol(args.tol)
+    check.non_negative(args.margin, "--margin")
     packing = bridges.load(args.file)
     n = len(packing)
     print(f"file           {args.file}")

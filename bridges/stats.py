@@ -24,6 +24,10 @@ import numpy as np
 from bridges import _validate as check
 from bridges._table import KINDS
 
+# Histograms and size distributions refuse more bins than this before allocating: no sample
+# of bridges needs them, and 1e9 of them would exhaust the memory.
+MAX_BINS = 10**7
+
 __all__ = [
     "Ccdf",
     "ConditionalHistograms",
@@ -201,7 +205,11 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistr
     """
     _check_kind(kind)
     sizes, _ = _sizes_and(tables, None, kind)
+    n_min = check.count(n_min, "n_min", minimum=1)
     sizes = sizes[sizes >= n_min]
+    if len(sizes) and sizes.max() - n_min >= MAX_BINS:
+        raise ValueError(f"a bridge of size {sizes.max()} would need more than {MAX_BINS:g} "
+                         f"bins of P(n): refused before allocating them")
     if sizes.size == 0:
         raise ValueError(f"no {kind} bridges of size >= {n_min}")
     counts = np.bincount(sizes - n_min)
@@ -255,6 +263,9 @@ def _edges(values: np.ndarray, bins, value_range) -> np.ndarray:
         if isinstance(bins, bool) or int(bins) != bins or bins < 1:
             raise ValueError(f"bins must be a positive integer or an array of edges, "
                              f"got {bins!r}")
+        if bins > MAX_BINS:
+            raise ValueError(f"bins={bins!r} is more than {MAX_BINS:g} bins: refused before "
+                             f"allocating them")
         low, high = (values.min(), values.max()) if value_range is None else value_range
         if not (np.isfinite(low) and np.isfinite(high) and low <= high):
             raise ValueError(f"invalid range {value_range!r}")

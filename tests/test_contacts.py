@@ -191,7 +191,8 @@ def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_e
     reference = as_set(br.contacts(br.Packing(centres, radii, max_overlap=None), tol=0.05))
     # Relabelled grains give the same contacts under the new labels.
     order = generator.permutation(n)
-    relabelled = as_set(br.contacts(br.Packing(centres[order], radii[order], max_overlap=None), tol=0.05))
+    relabelled = as_set(br.contacts(br.Packing(centres[order], radii[order], max_overlap=None),
+                                    tol=0.05))
     assert {tuple(sorted((int(order[i]), int(order[j])))) for i, j in relabelled} == reference
     # A far translation loses digits to cancellation in the differences, but the contact
     # set only changes for pairs within that rounding of the threshold.
@@ -203,7 +204,8 @@ def test_contacts_are_invariant_under_relabelling_and_translation(seed, offset_e
 
 
 def test_network_distances_agree_with_pair_distances(rng):
-    p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0), max_overlap=None)
+    p = br.Packing(rng.uniform(0, 6, (200, 3)), rng.uniform(0.3, 0.5, 200), box=(6.0, 6.0),
+                   max_overlap=None)
     network = br.contact_network(p, tol=0.05)
     np.testing.assert_array_equal(network.pairs, br.contacts(p, tol=0.05))
     np.testing.assert_array_equal(network.distances, br.pair_distances(p, network.pairs))

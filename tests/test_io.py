@@ -14,7 +14,7 @@ def _packing(rng, box, floor, fixed):
     # Packing allows (diameters up to 1.4)
     n = 17
     grid = np.stack(np.meshgrid(np.arange(3), np.arange(3), np.arange(2), indexing="ij"), -1)
-    centres = 1.6 * grid.reshape(-1, 3)[:n] + rng.uniform(-0.05, 0.05, (n, 3))
+    centres = 1.6 * grid.reshape(-1, 3)[:n] + rng.uniform(-0.05, 0.05, (n, 3)) + [0, 0, 0.8]
     radii = rng.uniform(0.3, 0.7, n)
     return br.Packing(centres, radii, box=box, floor=floor,
                       fixed=(rng.random(n) < 0.3) if fixed else None)

@@ -45,7 +45,8 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
         candidates = []
         for triple in combinations(neighbours[indptr[i]:indptr[i + 1]], 3):
             deltas = [_image(centres[i] - centres[j], lx, ly) for j in triple]
-            normals = np.array([d / np.linalg.norm(d) for d in deltas]).T
+            with np.errstate(invalid="ignore", divide="ignore"):  # coincident centres: NaN
+                normals = np.array([d / np.linalg.norm(d) for d in deltas]).T
             # "not >=" so that a NaN (a normal of coincident centres) fails the test
             if not abs(np.linalg.det(normals)) >= eps_det:
                 continue

@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +54,10 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
     if not path.exists():
         raise FileNotFoundError(f"no such file or directory: {path}")
     if path.is_dir():
-        files = sorted(p for p in path.iterdir() if p.suffix.lower() in _TIFF)
+        # natural order: slice_2 before slice_10
+        files = sorted((p for p in path.iterdir() if p.suffix.lower() in _TIFF),
+                       key=lambda p: [int(part) if part.isdigit() else part
+                                      for part in re.split(r"(\d+)", p.name)])
         if not files:
             raise ValueError(f"{path}: directory holds no .tif/.tiff slices")
         volume = tifffile.TiffSequence(files).asarray()
@@ -63,12 +67,39 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
         except ValueError:  # compressed or tiled: not memory-mappable
             volume = tifffile.imread(path)
     elif path.suffix.lower() == ".npy":
-        volume = np.load(path, mmap_mode="r", allow_pickle=False)
+        volume = _read_npy(path)
     else:
         volume = _read_raw(path, dtype, shape, offset)
     if volume.ndim != 3:
         raise ValueError(f"{path}: expected a 3-D volume (z, y, x), got shape {volume.shape}")
     return volume
+
+
+def _read_npy(path: Path) -> np.memmap:
+    """Memory-map an ``.npy`` volume after checking its header against the file's size, so
+    that a header claiming a huge shape is refused before anything is mapped."""
+    try:
+        with open(path, "rb") as handle:
+            version = np.lib.format.read_magic(handle)
+            read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                           else np.lib.format.read_array_header_2_0)
+            shape, _, dtype = read_header(handle)
+            data_start = handle.tell()
+    except (ValueError, OSError, EOFError) as error:
+        raise ValueError(f"{path}: not a readable .npy file ({error})") from None
+    _check_numeric(path, dtype)
+    needed = data_start + int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+    size = path.stat().st_size
+    if needed > size:
+        raise ValueError(f"{path}: its header claims shape {shape} of {dtype} "
+                         f"({needed} bytes) but the file holds {size}")
+    return np.load(path, mmap_mode="r", allow_pickle=False)
+
+
+def _check_numeric(path: Path, dtype: np.dtype) -> None:
+    if dtype.kind not in "biuf" or dtype.hasobject:
+        raise ValueError(f"{path}: voxels of type {dtype} are not grey levels (need integers "
+                         f"or floats)")
 
 
 def _read_raw(path: Path, dtype, shape, offset: int) -> np.memmap:
@@ -78,6 +109,7 @@ def _read_raw(path: Path, dtype, shape, offset: int) -> np.memmap:
         dtype = np.dtype(dtype)
     except TypeError:
         raise ValueError(f"not a numpy dtype: {dtype!r}") from None
+    _check_numeric(path, dtype)
     shape = tuple(int(n) for n in shape)
     if len(shape) != 3 or min(shape) < 1:
         raise ValueError(f"shape must be three positive ints (nz, ny, nx), got {shape}")

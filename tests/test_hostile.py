@@ -1,0 +1,348 @@
+"""Nothing lost, nothing silently wrong: outputs, coincident grains, hostile files and values.
+
+One test per class of failure, parametrised over its examples. The command-line tests run the
+real command in a subprocess and check its status, that it printed one line and no
+traceback, and that no file was left behind or damaged.
+"""
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+import warnings
+import zipfile
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges._io import atomic_write
+from bridges.paths import DATA
+
+FINNEY = str(DATA / "finney176.csv")
+
+
+def run(*args, cwd=None, stdin=None):
+    return subprocess.run([sys.executable, "-m", "bridges.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300, stdin=stdin)
+
+
+def assert_one_line_failure(result, status=2, mentions=""):
+    assert result.returncode == status, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr and lines[0].startswith("bridges: ")
+    assert mentions in lines[0]
+
+
+def listing(directory):
+    return sorted(path.name for path in directory.iterdir())
+
+
+# ----------------------------------------------------------------- 1. writing harms nothing
+@pytest.fixture
+def packing_file(tmp_path):
+    path = tmp_path / "g.csv"
+    path.write_text(open(FINNEY).read())
+    return path
+
+
+def test_an_output_that_is_an_input_is_refused_and_the_input_kept(packing_file):
+    before = packing_file.read_bytes()
+    result = run("analyse", packing_file, "--tol", "0.02", "-o", packing_file)
+    assert_one_line_failure(result, mentions="is the input")
+    assert packing_file.read_bytes() == before
+
+
+def _directory(d):
+    (d / "out").mkdir()
+    return d / "out"
+
+
+def _read_only(d):
+    (d / "ro.csv").write_text("keep")
+    os.chmod(d / "ro.csv", 0o444)
+    return d / "ro.csv"
+
+
+@pytest.mark.parametrize("make_target, mentions", [
+    (_directory, "directory"),
+    (_read_only, "read-only"),
+    (lambda d: d / "missing" / "out.csv", "directory does not exist"),
+])
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, make_target,
+                                                                    mentions):
+    target = make_target(tmp_path)
+    before = listing(tmp_path)
+    result = run("analyse", FINNEY, "--tol", "0.02", "-o", target)
+    assert_one_line_failure(result, mentions=mentions)
+    assert listing(tmp_path) == before
+    if target.is_file():  # untouched, still read-only
+        assert target.read_text() == "keep"
+        assert stat.S_IMODE(target.stat().st_mode) == 0o444
+
+
+def test_a_symlink_is_written_through_and_stays_a_link(tmp_path):
+    real = tmp_path / "real.csv"
+    real.write_text("old")
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    assert run("analyse", FINNEY, "--tol", "0.02", "-o", link).returncode == 0
+    assert link.is_symlink() and real.read_text().startswith("size,")
+
+
+def test_fifos_and_standard_output_are_streamed(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    reader = subprocess.Popen(["cat", str(fifo)], stdout=subprocess.PIPE, text=True)
+    assert run("analyse", FINNEY, "--tol", "0.02", "-o", fifo).returncode == 0
+    assert reader.communicate(timeout=60)[0].startswith("size,")
+    assert stat.S_ISFIFO(fifo.stat().st_mode)
+    to_stdout = run("analyse", FINNEY, "--tol", "0.02", "-o", "-")
+    assert to_stdout.returncode == 0 and "size,kind," in to_stdout.stdout
+
+
+def test_a_permission_bit_survives_an_overwrite(tmp_path):
+    target = tmp_path / "t.csv"
+    target.write_text("old")
+    os.chmod(target, 0o640)
+    assert run("analyse", FINNEY, "--tol", "0.02", "-o", target).returncode == 0
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+
+
+def test_a_killed_writer_leaves_no_temporary_file(tmp_path):
+    target = tmp_path / "big.bin"
+    script = textwrap.dedent(f"""
+        import time
+        from bridges._io import atomic_write
+        with atomic_write({str(target)!r}) as handle:
+            handle.write(b"x" * 1000)
+            handle.flush()
+            print("writing", flush=True)
+            time.sleep(60)
+    """)
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "writing"
+    child.send_signal(signal.SIGKILL)
+    child.wait(timeout=30)
+    assert listing(tmp_path) == []
+
+
+def test_a_scan_and_its_sidecar_appear_together(tmp_path, monkeypatch):
+    from bridges._io import _Pending
+
+    volume = np.zeros((4, 4, 4), dtype=np.float32)
+    original = _Pending.commit
+    calls = []
+
+    def second_fails(self):
+        calls.append(self.target.name)
+        if len(calls) == 2:
+            raise OSError("disk full")
+        original(self)
+
+    monkeypatch.setattr(_Pending, "commit", second_fails)
+    with pytest.raises(OSError, match="disk full"):
+        br.imaging.write_scan(tmp_path / "scan.tif", volume, 0.1, (0, 0, 0))
+    assert listing(tmp_path) == []
+    monkeypatch.setattr(_Pending, "commit", original)
+    sidecar = br.imaging.write_scan(tmp_path / "scan.tif", volume, 0.1, (0, 0, 0))
+    assert listing(tmp_path) == ["scan.tif", sidecar.name]
+
+
+def test_a_failing_command_writes_nothing(tmp_path):
+    volume = tmp_path / "scan.npy"
+    br.imaging.write_volume(volume, np.random.default_rng(0).random((8, 8, 8)))
+    before = listing(tmp_path)
+    result = run("segment", volume, "--voxel-size", "1", "--tol", "nan", "-o",
+                 tmp_path / "c.csv")
+    assert_one_line_failure(result, mentions="tol")
+    assert listing(tmp_path) == before
+
+
+def test_atomic_write_refuses_what_it_must_not_replace(tmp_path):
+    (tmp_path / "d").mkdir()
+    with pytest.raises(IsADirectoryError):
+        with atomic_write(tmp_path / "d", "w"):
+            pass
+    with atomic_write("/dev/null", "w") as handle:  # a device is written, never replaced
+        handle.write("x")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+# --------------------------------------------------- 2. coincident and duplicated grains
+@pytest.mark.parametrize("centres, radii, mentions", [
+    (np.zeros((4, 3)) + 5.0, 0.5, "coincide"),                              # one point
+    ([[0, 0, 1], [0.3, 0, 1]], 0.5, "overlap by 0.7"),                       # deep overlap
+    ([[0, 0, 1], [1, 0, 1], [1, 0, 1]], 0.5, "grains 1 and 2 coincide"),     # duplicated row
+    ([[0.05, 5, 5], [9.95, 5, 5]], [0.5, 0.5], "overlap by 0.9"),            # across the box
+])
+def test_coincident_and_deeply_overlapping_grains_are_refused_naming_the_pair(centres, radii,
+                                                                               mentions):
+    box = (10.0, 10.0) if mentions == "overlap by 0.9" else None
+    with pytest.raises(ValueError, match=mentions):
+        br.Packing(centres, radii, box=box)
+
+
+def test_a_duplicated_row_of_a_file_is_refused_or_dropped_on_request(tmp_path):
+    rows = open(FINNEY).read().splitlines()
+    header, data = rows[0], rows[1:]
+    path = tmp_path / "dup.csv"
+    path.write_text("\n".join([header, *data, data[10]]) + "\n")
+    with pytest.raises(ValueError, match=r"dup\.csv: grains 10 and 176 coincide"):
+        br.load(path)
+    with pytest.warns(UserWarning, match="dropped 1 grains"):
+        dropped = br.load(path, deep_overlaps="drop")
+    assert dropped == br.datasets.finney()
+    assert_one_line_failure(run("analyse", path, "--tol", "0.02"), mentions="coincide")
+
+
+def test_two_thousand_identical_rows_are_refused_at_once(tmp_path):
+    path = tmp_path / "same.csv"
+    path.write_text("x,y,z,r\n" + "1.0,2.0,3.0,0.5\n" * 2000)
+    # each row is checked against its 8 nearest only: linear however many rows repeat
+    with pytest.raises(ValueError, match="coincide"):
+        br.load(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert len(br.load(path, deep_overlaps="drop")) == 1
+
+
+def test_a_nan_normal_never_passes_the_cone_test():
+    # four grains at one point in mid-air: every contact normal is 0/0
+    point = br.Packing(np.full((4, 3), 3.0), 0.5, floor=0.0, max_overlap=None)
+    for engine in ("numba", "python"):
+        bs = br.find_bridges(point, tol=1e-3, engine=engine)
+        assert len(bs) == 0 and bs.n_unsupported == 4
+
+
+# ------------------------------------------------------ 3. every failure is one line, 2
+def _flipped_npz(tmp_path):
+    path = tmp_path / "flip.npz"
+    br.datasets.finney().save(path)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _huge_npy(tmp_path):
+    path = tmp_path / "huge.npy"
+    header = "{'descr': '<f4', 'fortran_order': False, 'shape': (100000, 100000, 100000), }"
+    header = header.ljust(118) + "\n"
+    path.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode())
+    return path
+
+
+def _unreadable(tmp_path):
+    path = tmp_path / "secret.csv"
+    path.write_text(open(FINNEY).read())
+    os.chmod(path, 0)
+    return path
+
+
+@pytest.mark.parametrize("make_args, mentions", [
+    (lambda d: ["info", _flipped_npz(d)], "flip.npz"),
+    (lambda d: ["segment", _huge_npy(d), "--voxel-size", "1", "-o", d / "c.csv"], "huge.npy"),
+    (lambda d: ["info", d / "absent.csv"], "absent.csv"),
+    (lambda d: ["info", d], ""),
+    (lambda d: ["simulate", "--amplitude", "0.05", "--cycles", "1", "--seed", "-3",
+                "-o", d / "s.npz"], "seed"),
+    (lambda d: ["simulate", "--amplitude", "0.05", "--cycles", "-1", "-o", d / "s.npz"],
+     "cycles"),
+    (lambda d: ["info", FINNEY, "--margin", "nan"], "margin"),
+    (lambda d: ["analyse", FINNEY, "--tol", "1e300"], "tol"),
+])
+def test_every_failure_is_one_line_and_status_2(tmp_path, make_args, mentions):
+    args = make_args(tmp_path)
+    before = listing(tmp_path)
+    assert_one_line_failure(run(*args), mentions=mentions)
+    assert listing(tmp_path) == before
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
+def test_an_unreadable_input_is_one_line(tmp_path):
+    assert_one_line_failure(run("info", _unreadable(tmp_path)), mentions="secret.csv")
+
+
+def test_ctrl_c_is_status_130_without_a_traceback(tmp_path):
+    child = subprocess.Popen(
+        [sys.executable, "-m", "bridges.cli", "simulate", "--n", "400", "--amplitude", "0.05",
+         "--cycles", "100000", "--quiet", "-o", str(tmp_path / "s.npz")],
+        stderr=subprocess.PIPE, text=True)
+    time.sleep(5)
+    child.send_signal(signal.SIGINT)
+    _, stderr = child.communicate(timeout=120)
+    assert child.returncode == 130 and "Traceback" not in stderr
+    assert stderr.strip().splitlines() == ["bridges: interrupted"]
+
+
+# ---------------------------------------------------- 4. no silent coercion or nonsense
+@pytest.mark.parametrize("call, error, mentions", [
+    (lambda p: br.contacts(p, tol=True), TypeError, "tol"),
+    (lambda p: br.contacts(p, tol=1e300), ValueError, "tol"),
+    (lambda p: br.find_bridges(p, tol="0.01"), TypeError, "tol"),
+    (lambda p: br.Packing([[0, 0, 0.5]], 0.5, floor=10.0), ValueError, "below the floor"),
+    (lambda p: br.Packing([[0, 0, 0.5]], 0.5, floor=1 + 2j), TypeError, "floor"),
+    (lambda p: br.Packing([[0, 0, 0.5]], 0.5, max_overlap="big"), TypeError, "max_overlap"),
+    (lambda p: br.stats.size_distribution({"size": [2, 3], "kind": ["linear"] * 2}, n_min=-1),
+     ValueError, "n_min"),
+    (lambda p: br.fits.exponential([2, 3, 4], n_min=-2), ValueError, "n_min"),
+    (lambda p: p.packing_fraction(margin=float("nan")), ValueError, "margin"),
+])
+def test_nonsense_values_are_refused_naming_them(call, error, mentions):
+    with pytest.raises(error, match=mentions):
+        call(br.datasets.finney())
+
+
+@pytest.mark.parametrize("text, mentions", [
+    ("x,y,z,r,r\n0,0,0,1,2\n", "more than once"),
+    ("x,y,z,r\n0,0,0,1+2j\n", "cannot read"),
+    ("x,y,z,r\n0,0,0,True\n", "cannot read"),
+    ("x,y,z,r\n0,0,0,abc\n", "cannot read"),
+])
+def test_files_with_nonsense_are_refused_naming_the_file(tmp_path, text, mentions):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=f"bad.csv.*{mentions}"):
+        br.load(path)
+
+
+def test_a_spreadsheet_csv_with_a_byte_order_mark_is_read(tmp_path):
+    path = tmp_path / "excel.csv"
+    path.write_bytes("\ufeffx,y,z,r\r\n0,0,0,0.5\r\n2,0,0,0.5\r\n".encode())
+    assert len(br.load(path)) == 2
+
+
+# ------------------------------------------------------------ 5. big inputs stay linear
+@pytest.mark.parametrize("call", [
+    lambda: br.stats.histogram(np.arange(10.0), bins=10**9),
+    lambda: br.stats.size_distribution({"size": [2, 10**12], "kind": ["linear"] * 2}),
+])
+def test_absurd_bins_are_refused_before_allocating(call):
+    with pytest.raises(ValueError, match="refused before allocating"):
+        call()
+
+
+def test_zip_damage_is_a_value_error_naming_the_file(tmp_path):
+    path = _flipped_npz(tmp_path)
+    with pytest.raises((ValueError, zipfile.BadZipFile), match=r"flip\.npz"):
+        br.load(path)
+
+
+def test_a_raw_volume_of_objects_is_refused(tmp_path):
+    path = tmp_path / "scan.raw"
+    path.write_bytes(bytes(8 * 8))
+    with pytest.raises(ValueError, match="not grey levels"):
+        br.read_volume(path, dtype=object, shape=(1, 1, 8))
+
+
+def test_slices_are_stacked_in_natural_order(tmp_path):
+    import tifffile
+
+    for k in (1, 2, 10):
+        tifffile.imwrite(tmp_path / f"slice_{k}.tif", np.full((2, 2), k, dtype=np.uint8))
+    assert br.read_volume(tmp_path)[:, 0, 0].tolist() == [1, 2, 10]
