@@ -14,6 +14,7 @@ import textwrap
 import time
 import warnings
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -46,7 +47,7 @@ def listing(directory):
 @pytest.fixture
 def packing_file(tmp_path):
     path = tmp_path / "g.csv"
-    path.write_text(open(FINNEY).read())
+    path.write_text(Path(FINNEY).read_text())
     return path
 
 
@@ -188,7 +189,7 @@ def test_coincident_and_deeply_overlapping_grains_are_refused_naming_the_pair(ce
 
 
 def test_a_duplicated_row_of_a_file_is_refused_or_dropped_on_request(tmp_path):
-    rows = open(FINNEY).read().splitlines()
+    rows = Path(FINNEY).read_text().splitlines()
     header, data = rows[0], rows[1:]
     path = tmp_path / "dup.csv"
     path.write_text("\n".join([header, *data, data[10]]) + "\n")
@@ -239,7 +240,7 @@ def _huge_npy(tmp_path):
 
 def _unreadable(tmp_path):
     path = tmp_path / "secret.csv"
-    path.write_text(open(FINNEY).read())
+    path.write_text(Path(FINNEY).read_text())
     os.chmod(path, 0)
     return path
 
