@@ -3,7 +3,8 @@
 Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) with
 :func:`record`, one CSV per notebook under ``build/results/``. The ``results`` notebook reads
 them all with :func:`gather` and sets them beside the paper's values
-(``paper/reference_values.toml``, read only there). A number is keyed by the system it is of
+(``paper/reference_values.toml``, read only there, with :func:`read_reference`):
+:func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed by the system it is of
 and the quantity: ``system`` uses the names of the reference file (``"simulation.0.62"``,
 ``"experiment.mono"``, ...), so that a row finds its paper value, and may carry a suffix after
 a colon for a variant the paper does not have (``"experiment.mono:truth"`` for the true
@@ -16,6 +17,7 @@ import csv
 import io
 import math
 import os
+import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -23,7 +25,8 @@ from bridges import _validate as check
 from bridges import paths
 from bridges._io import atomic_write
 
-__all__ = ["Headline", "deviation", "gather", "record", "results_dir"]
+__all__ = ["Comparison", "Headline", "Reference", "compare", "deviation", "gather",
+           "read_reference", "record", "results_dir", "write_comparison"]
 
 
 @dataclass(frozen=True)
@@ -141,3 +144,239 @@ def deviation(value: float, stderr: float, reference: float, reference_stderr: f
     if not combined > 0:
         return math.nan
     return (value - reference) / combined
+
+
+# ------------------------------------------------------------------ the results table
+NOT_REPRODUCED = "not reproduced (no report records it)"
+
+
+@dataclass(frozen=True)
+class Reference:
+    """One number the paper quotes.
+
+    Attributes
+    ----------
+    system, quantity : str
+        As in :class:`Headline` (``"simulation.0.62"``, ``"alpha"``).
+    value, stderr : float
+        The paper's number and its "±" (NaN when it gives none).
+    where : str
+        Where the paper states it.
+    fit : str
+        The paper's fit range, when it states one ("" otherwise).
+    """
+
+    system: str
+    quantity: str
+    value: float
+    stderr: float
+    where: str
+    fit: str
+
+
+def read_reference(path: str | os.PathLike) -> list[Reference]:
+    """The paper's numbers from a TOML file such as ``paper/reference_values.toml``.
+
+    Every table entry with a ``value`` key is a number; its key is the quantity and the
+    dotted path of the table holding it is the system (``[simulation."0.62"]`` ->
+    ``"simulation.0.62"``). ``stderr``, ``where`` and ``fit`` are optional.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    list of Reference
+        In the file's order.
+
+    Raises
+    ------
+    ValueError
+        A file that is not TOML, or an entry whose value or stderr is not a number.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: not TOML ({error})") from None
+    references: list[Reference] = []
+
+    def walk(table: dict, system: tuple[str, ...]) -> None:
+        for key, entry in table.items():
+            if not isinstance(entry, dict):
+                continue
+            if "value" not in entry:
+                walk(entry, (*system, key))
+                continue
+            numbers = [entry["value"], entry.get("stderr", math.nan)]
+            if not all(check._is_real(number) for number in numbers):
+                raise ValueError(f"{path}: {'.'.join((*system, key))}: value and stderr "
+                                 f"must be numbers")
+            references.append(Reference(".".join(system), key, float(numbers[0]),
+                                        float(numbers[1]), str(entry.get("where", "")),
+                                        str(entry.get("fit", ""))))
+
+    walk(data, ())
+    return references
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One row of the results table: a paper number, a reproduced one, or both.
+
+    ``reference`` is None for a reproduced number the paper does not quote (a variant such
+    as ``"experiment.mono:truth"``, or a quantity it has no value for); ``headline`` is None
+    for a paper number no report reproduced. ``deviation`` is (reproduced - paper) in units
+    of the combined error, the root sum of squares of the error bars that are known (NaN when
+    either number is missing or neither has an error bar).
+    """
+
+    reference: Reference | None
+    headline: Headline | None
+    deviation: float
+
+    @property
+    def system(self) -> str:
+        return (self.headline or self.reference).system
+
+    @property
+    def quantity(self) -> str:
+        return (self.headline or self.reference).quantity
+
+
+def _known(stderr: float) -> float:
+    return 0.0 if math.isnan(stderr) else stderr
+
+
+def compare(references, headlines) -> list[Comparison]:
+    """Set each paper number beside the reproduced ones of the same system and quantity.
+
+    Parameters
+    ----------
+    references : iterable of Reference
+        From :func:`read_reference`.
+    headlines : iterable of Headline
+        From :func:`gather`.
+
+    Returns
+    -------
+    list of Comparison
+        Per paper number, in the reference's order: one row per headline of its system and
+        quantity (several when several reports record it), or one row without a headline;
+        then, right after the rows of their base system, the variants (``system:variant``)
+        of the same quantity; last, the headlines that match no paper number at all.
+    """
+    references = list(references)
+    headlines = list(headlines)
+    if not all(isinstance(r, Reference) for r in references):
+        raise TypeError("references must be Reference objects (from read_reference)")
+    if not all(isinstance(h, Headline) for h in headlines):
+        raise TypeError("headlines must be Headline objects (from gather)")
+    used: set[int] = set()
+    rows: list[Comparison] = []
+    for reference in references:
+        key = (reference.system, reference.quantity)
+        same = [k for k, h in enumerate(headlines) if (h.system, h.quantity) == key]
+        variants = [k for k, h in enumerate(headlines)
+                    if h.quantity == reference.quantity
+                    and h.system.partition(":")[0] == reference.system and ":" in h.system]
+        if not same:
+            rows.append(Comparison(reference, None, math.nan))
+        for k in same:
+            h = headlines[k]
+            # a missing error bar counts as none: the other alone is the combined error
+            rows.append(Comparison(reference, h, deviation(
+                h.value, _known(h.stderr), reference.value, _known(reference.stderr))))
+        rows.extend(Comparison(None, headlines[k], math.nan) for k in variants
+                    if k not in used)
+        used.update(same)
+        used.update(variants)
+    rows.extend(Comparison(None, h, math.nan) for k, h in enumerate(headlines)
+                if k not in used)
+    return rows
+
+
+def _number(value: float, stderr: float = math.nan) -> str:
+    if math.isnan(value):
+        return ""
+    shown = f"{value:.4g}"
+    return shown if math.isnan(stderr) else f"{shown} ± {stderr:.2g}"
+
+
+_CSV_COLUMNS = ("system", "quantity", "paper_value", "paper_stderr", "paper_fit", "paper_where",
+                "value", "stderr", "method", "source", "scale", "deviation")
+
+
+def _csv_row(row: Comparison) -> dict:
+    r, h = row.reference, row.headline
+    return {"system": row.system, "quantity": row.quantity,
+            "paper_value": repr(r.value) if r else "", "paper_stderr": repr(r.stderr) if r else "",
+            "paper_fit": r.fit if r else "", "paper_where": r.where if r else "",
+            "value": repr(h.value) if h else "", "stderr": repr(h.stderr) if h else "",
+            "method": h.method if h else NOT_REPRODUCED, "source": h.source if h else "",
+            "scale": h.scale if h else "", "deviation": repr(row.deviation)}
+
+
+def _markdown(rows: list[Comparison], title: str, generator: str) -> str:
+    reproduced = sum(1 for row in rows if row.reference and row.headline)
+    quoted = len({(row.system, row.quantity) for row in rows if row.reference})
+    scales = sorted({row.headline.scale for row in rows if row.headline})
+    lines = [f"# {title}", "",
+             f"<!-- Generated by {generator}; do not edit by hand: `make figures` rewrites "
+             f"it. -->",
+             f"*Generated by `{generator}` from `paper/reference_values.toml` and the headline "
+             f"numbers the reports record (`build/results/*.csv`); do not edit by hand.*", "",
+             f"{quoted} numbers quoted by the paper, {reproduced} reproduced; parameter "
+             f"scale of the runs: {', '.join(scales) or 'none'}. Deviation: (reproduced − "
+             f"paper) / √(σ_reproduced² + σ_paper²), a missing error bar counted as 0; blank "
+             f"where either number or both error bars are missing.", "",
+             "| system | quantity | paper | where | reproduced | method (fit, range, error "
+             "bar) | report | scale | deviation (σ) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        r, h = row.reference, row.headline
+        paper = (_number(r.value, r.stderr) + (f" ({r.fit})" if r.fit else "")) if r else "—"
+        cells = [row.system, row.quantity, paper, r.where if r else "",
+                 _number(h.value, h.stderr) if h else "",
+                 h.method if h else NOT_REPRODUCED, h.source if h else "",
+                 h.scale if h else "",
+                 "" if math.isnan(row.deviation) else f"{row.deviation:+.1f}"]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_comparison(rows, markdown: str | os.PathLike, csv_path: str | os.PathLike, *,
+                     title: str = "The paper's numbers and the reproduced ones",
+                     generator: str = "notebooks/results.py") -> tuple[Path, Path]:
+    """Write the results table as Markdown and as CSV, each atomically.
+
+    Parameters
+    ----------
+    rows : iterable of Comparison
+        From :func:`compare`.
+    markdown, csv_path : path-like
+        The two files to write (their directory must exist).
+    title : str
+        Heading of the Markdown file.
+    generator : str
+        What wrote it, named in the header that says the file is generated.
+
+    Returns
+    -------
+    (Path, Path)
+        The Markdown and the CSV file.
+    """
+    rows = list(rows)
+    if not all(isinstance(row, Comparison) for row in rows):
+        raise TypeError("rows must be Comparison objects (from compare)")
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=_CSV_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(_csv_row(row) for row in rows)
+    markdown, csv_path = Path(markdown), Path(csv_path)
+    with atomic_write(csv_path, "w") as handle:
+        handle.write(buffer.getvalue())
+    with atomic_write(markdown, "w") as handle:
+        handle.write(_markdown(rows, title, generator))
+    return markdown, csv_path
