@@ -20,6 +20,8 @@ LIB := pyproject.toml $(shell find bridges -name '*.py' -o -name '*.csv')
 NOTEBOOKS := $(wildcard notebooks/*.py)
 NAMES := $(notdir $(basename $(NOTEBOOKS)))
 REPORTS := $(NAMES:%=reports/%.html)
+# The results notebook reads the headline numbers every other report records.
+OTHER_REPORTS := $(filter-out reports/results.html,$(REPORTS))
 
 .PHONY: help test test-all figures bench lint clean distclean
 
@@ -55,7 +57,7 @@ lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check bridges tests benchmarks notebooks
 
 # ---------------------------------------------------------------------- figures
-figures: $(REPORTS)
+figures: $(REPORTS) reports/index.html paper/results.md
 
 build/%.ipynb: notebooks/%.py $(VENV)/.installed-notebooks
 	@mkdir -p build
@@ -63,14 +65,28 @@ build/%.ipynb: notebooks/%.py $(VENV)/.installed-notebooks
 
 # Papermill writes a .partial file that is renamed only on success: a failed run leaves
 # nothing that Make could take for an up-to-date report.
-reports/%.ipynb: build/%.ipynb params/$(SCALE)/%.yaml $(LIB)
-	@mkdir -p reports figures
+run_notebook = mkdir -p reports figures && \
 	$(BIN)/papermill -k python3 --cwd . --no-progress-bar --log-level WARNING \
-	    -f params/$(SCALE)/$*.yaml $< reports/$*.partial.ipynb
-	mv reports/$*.partial.ipynb $@
+	    -f params/$(SCALE)/$(1).yaml build/$(1).ipynb reports/$(1).partial.ipynb && \
+	mv reports/$(1).partial.ipynb reports/$(1).ipynb
+reports/%.ipynb: build/%.ipynb params/$(SCALE)/%.yaml $(LIB)
+	$(call run_notebook,$*)
+
+# The results table runs after every other report (it reads their headline CSVs) and
+# writes paper/results.md and .csv: declared outputs, touched after the notebook so that they
+# are newer than it and a second make finds everything up to date.
+reports/results.ipynb paper/results.md paper/results.csv &: build/results.ipynb \
+	    params/$(SCALE)/results.yaml paper/reference_values.toml $(LIB) \
+	    $(OTHER_REPORTS:.html=.ipynb)
+	$(call run_notebook,results)
+	touch paper/results.md paper/results.csv
 
 reports/%.html: reports/%.ipynb
 	$(BIN)/jupyter nbconvert --log-level WARN --to html --output-dir reports $<
+
+# Every report with a thumbnail of its main figure and its headline numbers.
+reports/index.html: $(REPORTS) paper/results.md $(LIB)
+	$(BIN)/python -c 'from bridges.reports import write_index; write_index()'
 
 # ------------------------------------------------------------------------ clean
 clean:

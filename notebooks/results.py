@@ -1,0 +1,64 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # The paper's numbers beside the reproduced ones
+#
+# Every number the letter quotes (`paper/reference_values.toml`, read here and nowhere
+# else) is set beside the value the figure notebooks reproduce, with its error bar, how it
+# was obtained (fit method, range, error bar) and the deviation in units of the combined
+# error. Each figure notebook records its headline numbers in `build/results/<notebook>.csv`
+# (`bridges.results.record`); Make runs this notebook after every other report. A paper
+# number that no report records is listed as not reproduced; a reproduced number the paper
+# does not quote (a variant such as the true packing of a segmented scan, `system:truth`)
+# is listed without a paper value. The table is written to `paper/results.md` and
+# `paper/results.csv`, generated files that are never edited by hand.
+
+# %% tags=["parameters"]
+reference_file = "paper/reference_values.toml"   # relative to the project root
+markdown_file = "paper/results.md"
+csv_file = "paper/results.csv"
+
+# %%
+import math
+
+from IPython.display import Markdown, display
+
+from bridges import paths, results
+
+references = results.read_reference(paths.ROOT / reference_file)
+headlines = results.gather()
+rows = results.compare(references, headlines)
+written = results.write_comparison(rows, paths.ROOT / markdown_file, paths.ROOT / csv_file)
+sources = sorted({h.source for h in headlines})
+print(f"{len(references)} paper numbers, {len(headlines)} reproduced numbers from "
+      f"{len(sources)} reports ({', '.join(sources) or 'none'}) -> "
+      f"{', '.join(str(path.relative_to(paths.ROOT)) for path in written)}")
+
+# %% [markdown]
+# ## Where they disagree
+# Rows more than two combined standard errors from the paper's value.
+
+# %%
+far = [row for row in rows if not math.isnan(row.deviation) and abs(row.deviation) > 2]
+for row in far:
+    print(f"{row.system:<24} {row.quantity:<8} paper {row.reference.value:.4g}, reproduced "
+          f"{row.headline.value:.4g} ({row.deviation:+.1f} σ, {row.headline.source})")
+print(f"{len(far)} of {sum(1 for row in rows if not math.isnan(row.deviation))} compared "
+      f"numbers deviate by more than 2 σ")
+
+# %% [markdown]
+# ## The table
+
+# %%
+display(Markdown(written[0].read_text(encoding="utf-8")))

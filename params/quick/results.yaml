@@ -1,0 +1,3 @@
+reference_file: paper/reference_values.toml
+markdown_file: paper/results.md
+csv_file: paper/results.csv
