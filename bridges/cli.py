@@ -8,6 +8,7 @@
     bridges simulate [--n N] (--phi PHI | --amplitude A) --cycles C [--seed S] -o OUT.npz
     bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
+    bridges report FILE... --tol T [--rule R] [--voxel-size V] -o REPORT.html
 """
 
 from __future__ import annotations
@@ -246,6 +247,20 @@ def _ensemble(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from bridges.reports import packing_report
+
+    report = packing_report(args.files, args.tol, args.output, rule=args.rule,
+                            voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed)
+    print(f"wrote {report.path}: {report.files} file(s), {report.bridges} bridges at tol "
+          f"{args.tol:g} ({args.rule})")
+    if report.bridges == 0:
+        print("no bridges found: the report says so, nothing to fit")
+    for line in report.fits.values():
+        print(f"  {line}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``bridges`` command."""
     parser = argparse.ArgumentParser(
@@ -354,6 +369,22 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("-o", "--output", required=True,
                      help="output directory: pooled tables (CSV), summary; rerun to resume")
     ens.set_defaults(run=_ensemble)
+    rep = verbs.add_parser("report", help="the paper's figures and fits on your packings or "
+                           "scans, pooled: one self-contained HTML file")
+    rep.add_argument("files", nargs="+", metavar="FILE",
+                     help="packings (.csv, .npz) or scans (.tif, .npy, directory of TIFF "
+                          "slices; segmented), each an independent configuration")
+    rep.add_argument("--tol", type=float, required=True,
+                     help="relative contact gap tolerance (required: it sets Z)")
+    rep.add_argument("--rule", choices=sorted(RULES), default="lowest-centroid",
+                     help="stabilising-triplet rule")
+    rep.add_argument("--voxel-size", type=float, default=None,
+                     help="voxel size of the scans (default: SCAN.geometry.json)")
+    rep.add_argument("--boot", type=int, default=500,
+                     help="bootstrap replicates over the files (default 500)")
+    rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    rep.add_argument("-o", "--output", required=True, help="the report, .html")
+    rep.set_defaults(run=_report)
     return parser
 
 

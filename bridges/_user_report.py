@@ -1,0 +1,362 @@
+"""The report on a user's packings: the paper's figures and fits on files a user brings.
+
+One self-contained HTML page (figures embedded as PNG) with P_lin(n) and α, P(n) of all
+bridges and τ, R_n and ν, p(b|n), p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of
+every file pooled. Error bars are a bootstrap over the files when there are at least two
+(each file an independent configuration), else the fits' analytic standard errors, and the
+page says which. A fit that cannot be made (too few bridges, too few sizes) is reported in
+words, the rest of the page stands.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from bridges import _validate as check
+from bridges import fits, plot, stats
+from bridges._clusters import find_bridges
+from bridges._io import atomic_write
+from bridges._packing import Packing, load
+from bridges._supports import RULES
+from bridges._version import __version__
+from bridges.imaging import read_geometry, read_volume, segment
+
+PACKING_SUFFIXES = (".csv", ".npz")
+SCAN_SUFFIXES = (".tif", ".tiff", ".npy")
+POWER_LAW_N_MIN = 7
+"""Smallest size of the power-law fit of P(n) of all bridges (the paper's n >= 7)."""
+MIN_PER_SIZE = 3
+"""Fewest bridges of a size for its p(b|n), p(Θ|n), R_n and <Θ²> to be drawn."""
+MAX_SIZES_SHOWN = 6
+
+
+@dataclass(frozen=True)
+class UserReport:
+    """What :func:`packing_report` wrote.
+
+    Attributes
+    ----------
+    path : Path
+        The HTML file.
+    files : int
+        Packings analysed.
+    bridges : int
+        Bridges found in all of them.
+    fits : dict
+        Each fitted quantity ("alpha", "tau", "nu", "a") to its line of the report: the value
+        and error bar, or why it could not be fitted.
+    """
+
+    path: Path
+    files: int
+    bridges: int
+    fits: dict = field(default_factory=dict)
+
+
+def _read(path: Path, voxel_size: float | None) -> tuple[Packing, str]:
+    """A packing file as it is, a scan through :func:`bridges.segment`."""
+    suffix = path.suffix.lower()
+    if suffix in PACKING_SUFFIXES:
+        return load(path), "packing file"
+    if not (path.is_dir() or suffix in SCAN_SUFFIXES):
+        raise ValueError(f"{path}: not a packing (.csv, .npz) or a scan (.tif, .tiff, .npy, "
+                         f"a directory of TIFF slices)")
+    stored = read_geometry(path) or {}
+    size = voxel_size if voxel_size is not None else stored.get("voxel_size")
+    if size is None:
+        raise ValueError(f"{path}: a scan needs --voxel-size (no geometry file beside it)")
+    origin = stored.get("origin", (0.0, 0.0, 0.0))
+    packing = segment(read_volume(path), size, origin=origin)
+    return packing, f"scan segmented at voxel size {size:g}"
+
+
+def _png(figure: Figure) -> str:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _axes() -> tuple[Figure, object]:
+    # a bare Figure (no pyplot): nothing is shown or kept open, and any backend works
+    figure = Figure(figsize=(6, 4.2), constrained_layout=True)
+    return figure, figure.add_subplot()
+
+
+class _Errors:
+    """Error bars of a fit: bootstrap over the files when there are two or more."""
+
+    def __init__(self, tables: list, n_boot: int, seed):
+        self.tables, self.n_boot, self.seed = tables, n_boot, seed
+
+    @property
+    def how(self) -> str:
+        if len(self.tables) >= 2:
+            return (f"Error bars of the fitted values: bootstrap over the {len(self.tables)} "
+                    f"files ({self.n_boot} replicates, each file an independent "
+                    f"configuration)")
+        return ("Error bars of the fitted values: the fits' analytic standard errors (one "
+                "file: no bootstrap over files is possible; they treat bridges as "
+                "independent)")
+
+    def __call__(self, fit: fits.Fit, refit: Callable[[list], fits.Fit]):
+        """(error for the legend, text of the error bar)."""
+        if len(self.tables) < 2:
+            return fit.stderr, f"± {fit.stderr:.2g} (analytic)"
+        try:
+            boot = fits.bootstrap(refit, self.tables, n_boot=self.n_boot, seed=self.seed)
+        except ValueError as error:
+            return fit.stderr, f"± {fit.stderr:.2g} (analytic; the bootstrap failed: {error})"
+        low, high = boot.interval()
+        return boot.stderr, (f"± {boot.stderr:.2g} (bootstrap; 68 % interval "
+                             f"{low:.3g}–{high:.3g})")
+
+
+def _sizes(tables: list, name: str) -> np.ndarray:
+    """Sizes of linear bridges with at least MIN_PER_SIZE of them (finite ``name``)."""
+    sizes, counts = np.unique(stats.column(tables, "size", "linear"), return_counts=True)
+    return sizes[counts >= MIN_PER_SIZE][:MAX_SIZES_SHOWN].astype(np.int64)
+
+
+def _fit_alpha(tables):
+    return fits.exponential(stats.column(tables, "size", "linear"))
+
+
+def _fit_tau(tables):
+    return fits.power_law(stats.column(tables, "size", "all"), n_min=POWER_LAW_N_MIN)
+
+
+def _moments(tables, name: str) -> stats.SizeMoments:
+    moments = stats.mean_square(tables, name, min_count=MIN_PER_SIZE)
+    keep = (moments.links > 0) & (moments.mean_square_err > 0)
+    if keep.sum() < 3:
+        raise ValueError(f"{int(keep.sum())} sizes with at least {MIN_PER_SIZE} linear "
+                         f"bridges and a spread: at least 3 are needed")
+    return stats.SizeMoments(*(getattr(moments, k)[keep] for k in
+                               ("n", "count", "mean_square", "mean_square_err", "rms",
+                                "rms_err")))
+
+
+def _fit_nu(tables):
+    r = _moments(tables, "end_to_end")
+    return fits.scaling(r.links, r.rms, weights=(r.rms / r.rms_err) ** 2)
+
+
+def _fit_eq1(tables):
+    t = _moments(tables, "theta")
+    return fits.fit_theta2(t.links, t.mean_square, weights=t.mean_square_err ** -2.0)
+
+
+def _attempt(compute: Callable):
+    try:
+        return compute(), None
+    except ValueError as error:
+        return None, str(error)
+
+
+def _end_to_end_panel(ax, moments: stats.SizeMoments, fit: fits.Fit | None, error) -> None:
+    """ln R_n against ln(n - 1) (no such panel in bridges.plot)."""
+    points = ax.errorbar(moments.links, moments.rms, yerr=moments.rms_err, fmt="o", ms=4,
+                         capsize=2, label="linear bridges")
+    if fit is not None:
+        x = np.linspace(fit.n_min, fit.n_max, 100)
+        ax.plot(x, np.exp(fit.params["log_prefactor"]) * x ** fit.value, "-",
+                color=points[0].get_color(),
+                label=f"ν = {fit.value:.3g} ± {error:.2g} ({fit.method}, n − 1 = "
+                      f"{fit.n_min:g}..{fit.n_max:g})")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("$n - 1$")
+    ax.set_ylabel("$R_n$")
+    ax.legend(fontsize=8)
+
+
+def _section(title: str, figure: Figure | None, lines: Sequence[str]) -> str:
+    body = "".join(f"<p>{html.escape(line)}</p>" for line in lines)
+    image = "" if figure is None else (
+        f"<img alt='{html.escape(title)}' src='data:image/png;base64,{_png(figure)}'>")
+    return f"<section><h2>{html.escape(title)}</h2>{body}{image}</section>"
+
+
+def _fit_line(name: str, fit, reason, errors: _Errors, refit) -> tuple[str, object]:
+    if fit is None:
+        return f"{name}: cannot be fitted here ({reason}).", None
+    error, text = errors(fit, refit)
+    upper = "∞" if math.isinf(fit.n_max) else f"{fit.n_max:g}"
+    return (f"{name} = {fit.value:.4g} {text}; {fit.method}, {fit.variable} = "
+            f"{fit.n_min:g}..{upper}, {fit.n_used} {fit.unit}."), error
+
+
+def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
+                   voxel_size: float | None = None, n_boot: int = 500,
+                   seed=0) -> UserReport:
+    """Run the paper's figures and fits on a user's packings and write one HTML report.
+
+    Parameters
+    ----------
+    files : sequence of path-like
+        Packings (``.csv``, ``.npz``, read with :func:`bridges.load`) or scans (TIFF stack,
+        directory of TIFF slices, ``.npy``; segmented with :func:`bridges.segment`), each an
+        independent configuration; their bridges are pooled.
+    tol : float
+        Relative contact gap tolerance (no default: it sets every bridge statistic).
+    output : path-like
+        The HTML file to write (atomically); its directory must exist.
+    rule : {"lowest-centroid", "lowest-separation"}
+        Stabilising-triplet rule.
+    voxel_size : float, optional
+        Voxel size of the scans; default: the geometry file beside each scan.
+    n_boot : int
+        Bootstrap replicates (with two files or more).
+    seed : int, optional
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    UserReport
+
+    Raises
+    ------
+    TypeError, ValueError, FileNotFoundError
+        Bad arguments or an unreadable file; nothing is written then.
+    """
+    if isinstance(files, str | os.PathLike) or not isinstance(files, Sequence):
+        raise TypeError("files must be a sequence of paths")
+    if not files:
+        raise ValueError("give at least one file")
+    tol = check.tol(tol)
+    rule = check.choice(rule, RULES, "rule")
+    n_boot = check.count(n_boot, "n_boot", minimum=2)
+    if voxel_size is not None:
+        voxel_size = check.positive(voxel_size, "voxel_size")
+    output = Path(output)
+    if output.suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"the report must be an .html file, got {output}")
+    if not output.parent.is_dir():
+        raise FileNotFoundError(f"no directory {output.parent} for the report")
+    paths = [Path(f) for f in files]
+    for path in paths:
+        if not path.exists():
+            raise FileNotFoundError(f"no such file: {path}")
+    # everything is read and analysed before anything is written
+    packings = [_read(path, voxel_size) for path in paths]
+    found = [find_bridges(packing, tol=tol, rule=rule) for packing, _ in packings]
+    tables = [bridges.table() for bridges in found]
+    total = sum(len(b) for b in found)
+    rows = "".join(
+        f"<tr><td>{html.escape(str(path))}</td><td>{html.escape(how)}</td>"
+        f"<td>{len(packing)}</td><td>{len(b)}</td><td>{int(b.linear.sum())}</td>"
+        f"<td>{int((~b.linear).sum())}</td><td>{b.fraction_in_bridges:.3f}</td></tr>"
+        for path, (packing, how), b in zip(paths, packings, found, strict=True))
+    errors = _Errors(tables, n_boot, seed)
+    sections, quoted = [], {}
+    if total == 0:
+        sections.append(_section("No bridges", None, [
+            f"No bridges were found in {len(paths)} file(s) at tol {tol:g} with the {rule} "
+            f"rule: no grain is stabilised by a grain it stabilises. There is nothing to fit "
+            f"or draw. A larger tolerance finds more contacts, hence more supports."]))
+    else:
+        sections.extend(_analyses(tables, errors, tol, rule, quoted))
+    page = _page(paths, tol, rule, rows, total, errors.how, sections)
+    with atomic_write(output, "w") as handle:
+        handle.write(page)
+    return UserReport(output, len(paths), total, quoted)
+
+
+def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict) -> list[str]:
+    sections = []
+    described = {"tol": tol, "rule": rule, "configurations": len(tables)}
+    for kind, symbol, key, fitter, log_x in (
+            ("linear", "α", "alpha", _fit_alpha, False),
+            ("all", "τ", "tau", _fit_tau, True)):
+        distribution, reason = _attempt(lambda kind=kind: stats.size_distribution(tables, kind))
+        fit, why = _attempt(lambda fitter=fitter: fitter(tables))
+        line, error = _fit_line(symbol, fit, why, errors, fitter)
+        quoted[key] = line
+        figure = None
+        if distribution is not None:
+            figure, ax = _axes()
+            plot.size_distribution(distribution, fit, ax=ax, log_x=log_x, error=error)
+            plot.describe(ax, **described)
+        title = ("P_lin(n) of linear bridges and the exponential law (α)" if kind == "linear"
+                 else f"P(n) of all bridges and the power law for n ≥ {POWER_LAW_N_MIN} (τ)")
+        sections.append(_section(title, figure,
+                                 [line] if distribution is not None else
+                                 [line, f"No distribution to draw: {reason}."]))
+
+    moments, reason = _attempt(lambda: _moments(tables, "end_to_end"))
+    fit, why = _attempt(lambda: _fit_nu(tables)) if moments is not None else (None, reason)
+    line, error = _fit_line("ν", fit, why, errors, _fit_nu)
+    quoted["nu"] = line
+    figure = None
+    if moments is not None:
+        figure, ax = _axes()
+        _end_to_end_panel(ax, moments, fit, error)
+        plot.describe(ax, **described, where="lower right")
+    sections.append(_section("R_n, the rms end-to-end distance of linear bridges (ν)",
+                             figure, [line]))
+
+    for name, symbol, unit, angle in (("base_extension", "b", "d", False),
+                                      ("theta", r"\Theta", "", True)):
+        sizes = _sizes(tables, name)
+        title = ("p(b|n), the base extension of linear bridges of size n" if not angle
+                 else "p(Θ|n), the orientation of linear bridges of size n")
+        if len(sizes) == 0:
+            sections.append(_section(title, None, [
+                f"Not drawn: no size has {MIN_PER_SIZE} linear bridges or more."]))
+            continue
+        histograms, reason = _attempt(lambda name=name, sizes=sizes: (
+            stats.conditional(tables, name, sizes=sizes, bins=12),
+            stats.pooled(tables, name, bins=12)))
+        if histograms is None:
+            sections.append(_section(title, None, [f"Not drawn: {reason}."]))
+            continue
+        figure, ax = _axes()
+        plot.conditional(histograms[0], name=symbol, unit=unit, angle=angle, ax=ax,
+                         pooled=histograms[1])
+        plot.describe(ax, **described, where="upper right")
+        sections.append(_section(title, figure, [
+            f"Sizes with at least {MIN_PER_SIZE} linear bridges (at most {MAX_SIZES_SHOWN}); "
+            f"the black line pools every size."]))
+
+    moments, reason = _attempt(lambda: _moments(tables, "theta"))
+    fit, why = _attempt(lambda: _fit_eq1(tables)) if moments is not None else (None, reason)
+    line, error = _fit_line("a of Eq. 1", fit, why, errors, _fit_eq1)
+    quoted["a"] = line
+    figure = None
+    if moments is not None:
+        figure, ax = _axes()
+        plot.theta2(moments, fit, ax=ax, error=error)
+        plot.describe(ax, **described, where="lower right")
+    sections.append(_section("<Θ²>(n) of linear bridges and the fit of Eq. 1", figure, [
+        line, "Eq. 1 is fitted against s = n − 1; its fit can have two minima in a of "
+              "similar depth, so read the bootstrap interval where there is one."]))
+    return sections
+
+
+def _page(paths, tol, rule, rows, total, how, sections) -> str:
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>bridges report</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; color: #222; }}
+table {{ border-collapse: collapse; }} td, th {{ border: 1px solid #ccc; padding: 0.2em 0.5em; }}
+section {{ border-top: 1px solid #ccc; margin-top: 1.5em; }} img {{ max-width: 100%; }}
+</style></head><body>
+<h1>Bridges in {len(paths)} packing(s)</h1>
+<p>bridges {html.escape(__version__)}; contacts where the gap is below {tol:g} × (r_i + r_j);
+stabilising triplets by the {html.escape(rule)} rule; bridges of every file pooled
+({total} in all). {html.escape(how)}. Error bars on the points are counting errors.</p>
+<table><tr><th>file</th><th>read as</th><th>grains</th><th>bridges</th><th>linear</th>
+<th>complex</th><th>fraction of grains in bridges</th></tr>{rows}</table>
+{"".join(sections)}
+</body></html>
+"""

@@ -1,0 +1,93 @@
+"""`bridges report`: the paper's figures and fits on a user's packings."""
+
+import re
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges import cli
+
+EMBEDDED_PNG = "src='data:image/png;base64,"
+
+
+@pytest.fixture(scope="module")
+def shaken(tmp_path_factory):
+    """Two shaken packings written by `bridges simulate`."""
+    directory = tmp_path_factory.mktemp("shaken")
+    files = []
+    for seed in (1, 2):
+        path = directory / f"run{seed}.npz"
+        assert cli.main(["simulate", "--n", "250", "--amplitude", "0.03", "--cycles", "3",
+                         "--box", "5", "5", "--seed", str(seed), "--quiet",
+                         "-o", str(path)]) == 0
+        files.append(str(path))
+    return files
+
+
+def test_report_on_finney_is_complete_with_analytic_errors(tmp_path, capsys):
+    packing = tmp_path / "finney.csv"
+    br.datasets.finney().save(packing)
+    output = tmp_path / "finney.html"
+    assert cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)]) == 0
+    page = output.read_text()
+    for title in ("P_lin(n)", "P(n) of all bridges", "R_n", "p(b|n)", "p(Θ|n)", "Eq. 1"):
+        assert title in page
+    assert "analytic standard errors (one file" in page
+    # figures are embedded, nothing is fetched
+    assert page.count(EMBEDDED_PNG) >= 4 and "http" not in page.replace("http-equiv", "")
+    # Finney's 176 grains hold no bridge of 7 or more: τ is explained, not failed
+    assert re.search(r"τ: cannot be fitted here \(.+\)", page)
+    assert "α = " in capsys.readouterr().out
+
+
+def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
+    output = tmp_path / "shaken.html"
+    assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "50",
+                     "-o", str(output)]) == 0
+    page = output.read_text()
+    assert "bootstrap over the 2 files (50 replicates" in page
+    assert re.search(r"α = [0-9.]+ ± [0-9.]+ \(bootstrap", page)
+    assert page.count(EMBEDDED_PNG) >= 5
+    from bridges.reports import packing_report
+
+    report = packing_report(shaken, 1e-3, tmp_path / "again.html", n_boot=50)
+    assert report.files == 2 and report.bridges > 0 and set(report.fits) == {
+        "alpha", "tau", "nu", "a"}
+
+
+def test_report_on_a_packing_without_bridges_says_so(tmp_path, capsys):
+    # grains far apart: no contact, no support, no bridge
+    centres = np.array([[0.0, 0.0, 1.0], [3.0, 0.0, 1.0], [0.0, 3.0, 1.0]])
+    path = tmp_path / "apart.npz"
+    br.Packing(centres, np.full(3, 0.5), box=None, floor=None).save(path)
+    output = tmp_path / "apart.html"
+    assert cli.main(["report", str(path), "--tol", "0.01", "-o", str(output)]) == 0
+    assert "No bridges were found" in output.read_text()
+    assert EMBEDDED_PNG not in output.read_text()
+    assert "no bridges found" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["missing.npz", "--tol", "0.01"], "no such file"),
+    (["notes.txt", "--tol", "0.01"], "not a packing"),
+    (["finney.npz", "--tol", "-1"], "tol"),
+    (["finney.npz", "--tol", "0.01", "--boot", "1"], "n_boot"),
+])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch,
+                                                            arguments, message):
+    monkeypatch.chdir(tmp_path)
+    br.datasets.finney().save(tmp_path / "finney.npz")
+    (tmp_path / "notes.txt").write_text("x y z r\n")
+    before = set(tmp_path.iterdir())
+    assert cli.main(["report", *arguments, "-o", "report.html"]) == 2
+    error = capsys.readouterr().err
+    assert len(error.strip().splitlines()) == 1 and message in error
+    assert set(tmp_path.iterdir()) == before
+
+
+def test_report_output_must_be_html(tmp_path, capsys):
+    br.datasets.finney().save(tmp_path / "finney.npz")
+    assert cli.main(["report", str(tmp_path / "finney.npz"), "--tol", "0.01",
+                     "-o", str(tmp_path / "report.pdf")]) == 2
+    assert ".html" in capsys.readouterr().err
