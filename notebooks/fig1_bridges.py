@@ -35,13 +35,14 @@ seed = 1
 tol = 1e-3                # relative contact gap tolerance
 rule = "lowest-centroid"  # the paper's triplet rule
 min_size = 4              # smallest bridge considered "typical"
+scale = "quick"           # the parameter set this run is of, recorded with its numbers
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges import plot, views
+from bridges import interactive, plot, results, views
 from bridges.paths import FIGURES
 
 amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
@@ -92,3 +93,36 @@ for position, (title, kind, spheres) in enumerate(panels, start=1):
     plot.describe(ax, tol=tol, rule=rule, configurations=1, where="upper right")
 br.save_figure(figure, FIGURES / "fig1_bridges.png", dpi=130)
 plt.show()
+
+# %% [markdown]
+# ## In 3D, interactively
+# Drag to rotate, scroll to zoom, choose a bridge in the list (or step with the arrows),
+# click a grain to identify it; "backbone" shrinks the grains so that the
+# mutual-stabilisation bonds show. The view opens on the typical complex bridge; the
+# typical linear one is next, then the largest. It is drawn by a short script inside this
+# file (`bridges.interactive.bridge_viewer`), so it works offline.
+
+# %%
+others = [b for b in bridges_found if b is not typical["complex"] and b is not typical["linear"]]
+interactive.bridge_viewer(packing, [typical["complex"], typical["linear"], *others])
+
+# %% [markdown]
+# ## Headline numbers
+# Not of the paper's ensemble: one packing of `n_grains` grains after `cycles` cycles (at
+# quick scale not yet in the steady state), so they are recorded as a variant
+# (`simulation.<phi>:fig1-one-packing`) with no paper value beside them. α is the maximum
+# likelihood fit of the linear bridges with its analytic error (one configuration: no
+# bootstrap).
+
+# %%
+alpha = br.fits.exponential(bridges_found.sizes[bridges_found.linear])
+system = f"simulation.{phi:.2f}:fig1-one-packing"
+bulk = packing.packing_fraction(margin=2.0)
+results.record("fig1_bridges", [
+    results.Headline(system, "alpha", alpha.value, alpha.stderr,
+                     f"MLE n = {alpha.n_min:g}..∞, analytic stderr, {alpha.n_used} linear "
+                     f"bridges of one packing, tol {tol:g}, {rule}", "fig1_bridges", scale),
+    results.Headline(system, "phi", bulk, float("nan"),
+                     "bulk packing fraction (margin 2 d) of the one packing", "fig1_bridges",
+                     scale)])
+print(alpha)

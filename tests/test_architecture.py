@@ -15,7 +15,7 @@ PACKAGE = Path(br.__file__).resolve().parent
 PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
                      "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
                      "bridges.views", "bridges.ensemble", "bridges.results",
-                     "bridges.reports")
+                     "bridges.reports", "bridges.interactive")
 
 
 def _module_name(path: Path) -> str:

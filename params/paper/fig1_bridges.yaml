@@ -6,3 +6,4 @@ seed: 1
 tol: 0.001
 rule: lowest-centroid
 min_size: 4
+scale: paper
