@@ -7,7 +7,6 @@ import base64
 import html
 import io
 import json
-import math
 import os
 from pathlib import Path
 
@@ -74,12 +73,9 @@ def _thumbnail(png: bytes) -> bytes:
 def _headline_list(headlines: list[results.Headline]) -> str:
     if not headlines:
         return "<p class='none'>records no headline numbers</p>"
-    items = []
-    for h in headlines:
-        error = "" if math.isnan(h.stderr) else f" ± {h.stderr:.2g}"
-        items.append(f"<li><b>{html.escape(h.quantity)}</b> ({html.escape(h.system)}) = "
-                     f"{h.value:.4g}{error} <span class='method'>{html.escape(h.method)}"
-                     f"</span></li>")
+    items = [f"<li><b>{html.escape(h.quantity)}</b> ({html.escape(h.system)}) = "
+             f"{html.escape(results._number(h.value, h.stderr))} <span class='method'>"
+             f"{html.escape(h.method)}</span></li>" for h in headlines]
     return "<ul>" + "".join(items) + "</ul>"
 
 
@@ -133,13 +129,13 @@ def write_index(reports: str | os.PathLike | None = None,
             continue
         notebook = _notebook(executed)
         png = main_figure(notebook)
-        image = ("<p class='none'>no figure</p>" if png is None else
+        image = ("<span class='none'>no figure</span>" if png is None else
                  f"<img alt='main figure of {page.stem}' src='data:image/png;base64,"
                  f"{base64.b64encode(_thumbnail(png)).decode('ascii')}'>")
         title = html.escape(_title(notebook, page.stem))
         own = [h for h in recorded if h.source == page.stem]
         link = os.path.relpath(page, output.parent)
-        entries.append(f"<section><a href='{html.escape(link)}'>{image}</a><div>"
+        entries.append(f"<section><a class='thumb' href='{html.escape(link)}'>{image}</a><div>"
                        f"<h2><a href='{html.escape(link)}'>{title}</a></h2>"
                        f"<p class='file'>{html.escape(page.name)}</p>"
                        f"{_headline_list(own)}</div></section>")
@@ -154,6 +150,7 @@ def write_index(reports: str | os.PathLike | None = None,
 body {{ font-family: sans-serif; max-width: 70em; margin: 2em auto; color: #222; }}
 section {{ display: flex; gap: 1.5em; border-top: 1px solid #ccc; padding: 1em 0; }}
 section img {{ width: {THUMBNAIL_WIDTH}px; border: 1px solid #ddd; }}
+.thumb {{ flex: none; width: {THUMBNAIL_WIDTH}px; }}
 h2 {{ font-size: 1.15em; margin: 0 0 0.3em 0; }}
 .file, .method, .none {{ color: #666; font-size: 0.9em; }}
 </style></head><body>

@@ -4,11 +4,11 @@ Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) wi
 :func:`record`, one CSV per notebook under ``build/results/``. The ``results`` notebook reads
 them all with :func:`gather` and sets them beside the paper's values
 (``paper/reference_values.toml``, read only there, with :func:`read_reference`):
-:func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed by the system it is of
-and the quantity: ``system`` uses the names of the reference file (``"simulation.0.62"``,
-``"experiment.mono"``, ...), so that a row finds its paper value, and may carry a suffix after
-a colon for a variant the paper does not have (``"experiment.mono:truth"`` for the true
-packing of a segmented scan).
+:func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed
+by the system it is of and the quantity: ``system`` uses the names of the reference file
+(``"simulation.0.62"``, ``"experiment.mono"``, ...), so that a row finds its paper value, and
+may carry a suffix after a colon for a variant the paper does not have
+(``"experiment.mono:truth"`` for the true packing of a segmented scan).
 """
 
 from __future__ import annotations
@@ -297,11 +297,15 @@ def compare(references, headlines) -> list[Comparison]:
     return rows
 
 
-def _number(value: float, stderr: float = math.nan) -> str:
+def _number(value: float, stderr: float = math.nan, error_digits: int = 2) -> str:
+    """``value ± stderr`` with the error to ``error_digits`` significant digits and the value
+    to the same decimal place; a whole number without an error as it is."""
     if math.isnan(value):
         return ""
-    shown = f"{value:.4g}"
-    return shown if math.isnan(stderr) else f"{shown} ± {stderr:.2g}"
+    if not stderr > 0 or math.isinf(stderr):
+        return f"{value:.0f}" if value == round(value) and abs(value) < 1e9 else f"{value:.4g}"
+    decimals = max(0, error_digits - 1 - math.floor(math.log10(stderr)))
+    return f"{value:.{decimals}f} ± {stderr:.{decimals}f}"
 
 
 _CSV_COLUMNS = ("system", "quantity", "paper_value", "paper_stderr", "paper_fit", "paper_where",
@@ -336,7 +340,8 @@ def _markdown(rows: list[Comparison], title: str, generator: str) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
         r, h = row.reference, row.headline
-        paper = (_number(r.value, r.stderr) + (f" ({r.fit})" if r.fit else "")) if r else "—"
+        # the paper quotes one significant digit of its errors
+        paper = (_number(r.value, r.stderr, 1) + (f" ({r.fit})" if r.fit else "")) if r else "—"
         cells = [row.system, row.quantity, paper, r.where if r else "",
                  _number(h.value, h.stderr) if h else "",
                  h.method if h else NOT_REPRODUCED, h.source if h else "",

@@ -50,7 +50,7 @@ def test_index_lists_reports_with_thumbnail_and_headlines(tmp_path):
     assert "Figure 3: sizes" in text and "Notes without figures" in text
     assert "stray" not in text
     assert text.count("data:image/png;base64,") == 1
-    assert "0.47 ± 0.01" in text and "records no headline numbers" in text
+    assert "0.470 ± 0.010" in text and "records no headline numbers" in text
     assert "href='fig3_sizes.html'" in text and "href='../results.md'" in text
     # the thumbnail is the first figure, scaled to the thumbnail width
     from PIL import Image

@@ -105,7 +105,9 @@ def test_compare_pairs_variants_and_missing_numbers(tmp_path):
     text = markdown.read_text()
     assert "do not edit by hand" in text
     assert text.count(results.NOT_REPRODUCED) == 2
-    assert "| experiment.mono | alpha | 0.45 ± 0.02 | Fig. 3(a) | 0.49 ± 0.03 |" in text
+    # the paper's errors to one significant digit (as it quotes them), ours to two
+    assert "| experiment.mono | alpha | 0.45 ± 0.02 | Fig. 3(a) | 0.490 ± 0.030 |" in text
+    assert "| 2.4 |" in text and "| 20 |" in text
     assert "+1.1 |" in text and "-2.0 |" in text
     import csv
 
