@@ -130,11 +130,8 @@ def main() -> None:
     keep = ms_theta.n <= 10
 
     def nu_of(configurations):
-        # min_count: a resample may repeat one configuration's only bridges of a rare size,
-        # whose zero spread would give an infinite weight (scaling refuses it)
-        moments = stats.mean_square(configurations, "end_to_end", min_count=MIN_COUNT)
-        return fits.scaling(moments.links, moments.rms,
-                            weights=(moments.rms / moments.rms_err) ** 2)
+        # the package's recipe (unweighted, as the loop's polyfit), same sizes as the loop
+        return fits.nu(configurations, min_count=MIN_COUNT)
 
     def theta2_of(configurations):
         m = stats.mean_square(configurations, "theta")

@@ -6,9 +6,19 @@ graph of these mutual-stabilisation edges (found with scipy's iterative connecte
 so there is no recursion limit). Its *backbone* is that graph restricted to its members (the
 reading of algorithms.md §2; contacts among members that are not mutual are not backbone).
 A bridge is ``"linear"`` when its backbone is a simple path (``n - 1`` edges, no node of
-degree > 2) and ``"complex"`` otherwise (a branch or a loop). Its *base* is the set of grains
-that support a member without being members themselves; grounded grains (the floor, fixed base
-grains) are never members, but a fixed grain can be a base particle.
+degree > 2) and ``"complex"`` otherwise (a branch or a loop): the paper's "complex bridges
+have backbones with loops and/or branches". Its *base* is the set of grains that support a
+member without being members themselves; grounded grains (the floor, fixed base grains) are
+never members, but a fixed grain can be a base particle.
+
+The linear/complex criterion is a reading, so :func:`find_bridges` offers the others as
+``linear_rule`` (issue 14): ``"path"`` (the default, above); ``"base"``, linear when the
+bridge has ``n + 2`` distinct base particles (what a path with distinct supports has, and
+also a tree with distinct supports: a member of backbone degree 3 has no base support of
+its own); ``"loops"``, linear when the backbone has no loop (a tree: branches allowed). The
+rule only labels bridges: the descriptors (members' order, Θ, R) follow the backbone's
+shape, so a "linear" bridge that is not a simple path has R = NaN and Θ from its member
+triangles.
 """
 
 from __future__ import annotations
@@ -34,7 +44,9 @@ from bridges._supports import (
 )
 from bridges._table import BridgeTable
 
-__all__ = ["Bridge", "BridgeSet", "find_bridges", "mutual_pairs"]
+__all__ = ["LINEAR_RULES", "Bridge", "BridgeSet", "find_bridges", "mutual_pairs"]
+
+LINEAR_RULES = ("path", "base", "loops")
 
 
 def mutual_pairs(triplets: np.ndarray) -> np.ndarray:
@@ -72,13 +84,14 @@ class Bridge:
     Attributes
     ----------
     members : ndarray of int64
-        Member grains; in path order (from the end with the smaller index) for linear bridges,
-        sorted otherwise.
+        Member grains; in path order (from the end with the smaller index) when the backbone
+        is a simple path, sorted otherwise.
     base : ndarray of int64
-        Base particles, in chain order for linear bridges.
+        Base particles, in chain order when the backbone is a simple path.
     backbone : ndarray of int64, shape (size - 1 or more, 2)
         Mutual-stabilisation edges among the members.
     kind : {"linear", "complex"}
+        By the ``linear_rule`` of :func:`find_bridges` (default: the backbone is a path).
     base_extension, theta, end_to_end : float
         b, Θ (radians) and R; NaN where undefined (R of a complex bridge).
     link_angles : ndarray of float
@@ -108,19 +121,21 @@ class BridgeSet:
     """The bridges of one packing, with the supports they were found from.
 
     Iterating gives :class:`Bridge` objects in order of their smallest member; ``table()``
-    gives one row per bridge in the same order. Build it with :func:`find_bridges`.
+    gives one row per bridge in the same order. Build it with :func:`find_bridges`;
+    ``linear_rule`` is the criterion its ``kind`` labels follow.
     """
 
     def __init__(self, packing: Packing, supports: Supports, edges: np.ndarray,
                  label: np.ndarray, bridge_indptr: np.ndarray, linear: np.ndarray,
                  backbone_indptr: np.ndarray, backbone: np.ndarray, described: dict,
-                 options: DescriptorOptions, tol: float):
+                 options: DescriptorOptions, tol: float, linear_rule: str = "path"):
         self.packing = packing
         self.supports = supports
         self.mutual_edges = edges
         self.label = label
         self.options = options
         self.tol = tol
+        self.linear_rule = linear_rule
         self._indptr = bridge_indptr
         self._linear = linear
         self._backbone_indptr = backbone_indptr
@@ -162,7 +177,7 @@ class BridgeSet:
 
     @property
     def linear(self) -> np.ndarray:
-        """Boolean per bridge: the backbone is a simple path."""
+        """Boolean per bridge: linear by ``linear_rule`` (default: a simple path)."""
         return self._linear.copy()
 
     @property
@@ -262,9 +277,11 @@ def _group(n: int, pairs: np.ndarray, key: np.ndarray):
 def bridges_from_supports(packing: Packing, details: Supports,
                           options: DescriptorOptions | None = None,
                           tol: float = float("nan"),
-                          engine: str = DEFAULT_ENGINE) -> BridgeSet:
+                          engine: str = DEFAULT_ENGINE,
+                          linear_rule: str = "path") -> BridgeSet:
     """Bridges of a packing given its supports; the second half of :func:`find_bridges`."""
     options = DescriptorOptions() if options is None else options
+    check.choice(linear_rule, LINEAR_RULES, "linear_rule")
     n = len(packing)
     edges = mutual_pairs(details.triplets)
     if len(edges):
@@ -289,21 +306,31 @@ def bridges_from_supports(packing: Packing, details: Supports,
     degree = np.bincount(edges.reshape(-1), minlength=n)
     max_degree = np.zeros(n_bridges, dtype=np.int64)
     np.maximum.at(max_degree, label[first_members], degree[first_members])
-    linear = (n_edges == np.diff(member_indptr) - 1) & (max_degree <= 2)
+    size = np.diff(member_indptr)
+    tree = n_edges == size - 1  # connected, so n - 1 edges is loop-free
+    path = tree & (max_degree <= 2)
 
     both = np.concatenate([edges, edges[:, ::-1]])
     adj_indptr, adjacency = _group(n, both[:, 1], both[:, 0])
+    # the descriptors follow the backbone's shape whatever the label
     described = _descriptors.compute(
         packing.centres, packing.box, details.triplets, label, member_indptr, members,
-        adj_indptr, adjacency, linear, options, engine)
+        adj_indptr, adjacency, path, options, engine)
+    if linear_rule == "path":
+        linear = path
+    elif linear_rule == "loops":
+        linear = tree
+    else:
+        linear = np.diff(described["base_indptr"]) == size + 2
     return BridgeSet(packing, details, edges, label, member_indptr, linear, backbone_indptr,
-                     backbone, described, options, tol)
+                     backbone, described, options, tol, linear_rule)
 
 
 def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
                  contacts=None, axis: str = "chain", weighting: str = "unit",
-                 extension_axis: str = "vertical", eps_det: float = DEFAULT_EPS_DET,
-                 eps_lam: float = DEFAULT_EPS_LAM, engine: str = DEFAULT_ENGINE) -> BridgeSet:
+                 extension_axis: str = "vertical", linear_rule: str = "path",
+                 eps_det: float = DEFAULT_EPS_DET, eps_lam: float = DEFAULT_EPS_LAM,
+                 engine: str = DEFAULT_ENGINE) -> BridgeSet:
     """Find the bridges of a packing and measure them.
 
     Parameters
@@ -318,6 +345,10 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
         to use as they are; see :func:`bridges.supports`.
     axis, weighting, extension_axis : str
         Readings of the main axis and of the base extension (:mod:`bridges._descriptors`).
+    linear_rule : {"path", "base", "loops"}
+        The linear/complex criterion (module docstring): ``"path"`` (default) a simple path
+        of mutual edges; ``"base"`` ``n + 2`` distinct base particles; ``"loops"`` no loop
+        in the backbone (branches allowed).
     eps_det, eps_lam : float
         Tolerances of the cone test (see :func:`bridges.supports`).
     engine : {"numba", "python"}
@@ -340,7 +371,9 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     >>> [(b.size, b.kind, b.base.tolist()) for b in bs]
     [(2, 'linear', [2, 3, 4, 5])]
     """
+    check.choice(linear_rule, LINEAR_RULES, "linear_rule")  # before the expensive part
     options = DescriptorOptions(axis=axis, weighting=weighting, extension_axis=extension_axis)
     details = support_details(packing, contacts, tol=tol, rule=rule, eps_det=eps_det,
                               eps_lam=eps_lam, engine=engine)
-    return bridges_from_supports(packing, details, options, tol=float(tol), engine=engine)
+    return bridges_from_supports(packing, details, options, tol=float(tol), engine=engine,
+                                 linear_rule=linear_rule)

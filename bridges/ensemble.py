@@ -57,6 +57,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from bridges import _validate as check
 from bridges import fits, paths, stats
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
@@ -66,7 +67,14 @@ from bridges._packing import Packing, load
 from bridges._supports import supports
 from bridges._table import BridgeTable
 from bridges._version import __version__
-from bridges.shaking import ShakeSettings, settings_for_phi, shake, simulate
+from bridges.shaking import (
+    ShakeSettings,
+    Stationarity,
+    settings_for_phi,
+    shake,
+    simulate,
+    stationarity,
+)
 
 __all__ = [
     "AnalysedConfiguration",
@@ -74,8 +82,10 @@ __all__ = [
     "Configuration",
     "Ensemble",
     "EnsembleTables",
+    "GaussianDiameters",
     "SerialExecutor",
     "analyse",
+    "burn_in",
     "default_cache",
     "executor",
     "run",
@@ -406,18 +416,42 @@ class Configuration:
         return self._packing if self._packing is not None else load(self._path)
 
 
-def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str) -> str:
-    return _digest({"what": "state", **_versions(), "source": source, "n": n,
-                    "amplitude": condition.amplitude, "settings": asdict(condition.settings),
-                    "seed": seed, "cycle": cycle})
+def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str,
+               polydispersity: float = 0.0) -> str:
+    fields_ = {"what": "state", **_versions(), "source": source, "n": n,
+               "amplitude": condition.amplitude, "settings": asdict(condition.settings),
+               "seed": seed, "cycle": cycle}
+    if polydispersity:  # absent for monodisperse runs, so their keys stay what they were
+        fields_["polydispersity"] = polydispersity
+    return _digest(fields_)
+
+
+@dataclass(frozen=True)
+class GaussianDiameters:
+    """Diameters ``N(1, width)`` truncated to ``1 ± 2 width`` (redrawn outside), as
+    :func:`bridges.simulate` takes them (``diameters(rng, n)``); picklable for the workers.
+
+    The mean stays 1, so lengths stay in mean diameters; ``width`` 0.075 is the
+    experiment's 200 ± 15 µm beads, 0.17 its 300 ± 50 µm ones.
+    """
+
+    width: float
+
+    def __call__(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        values = rng.normal(1.0, self.width, n)
+        while np.any(bad := np.abs(values - 1.0) > 2.0 * self.width):
+            values[bad] = rng.normal(1.0, self.width, int(bad.sum()))
+        return values
 
 
 def _segment(n: int, amplitude: float, settings: ShakeSettings, seed: int,
-             start: Packing | None, start_cycle: int, cycles: int) -> Packing:
+             start: Packing | None, start_cycle: int, cycles: int,
+             polydispersity: float = 0.0) -> Packing:
     """One task: shake a run from ``start`` (a fresh deposit when None) by ``cycles``."""
     if start is None:
+        diameters = GaussianDiameters(polydispersity) if polydispersity else None
         return simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
-                           settings=settings)
+                        settings=settings, diameters=diameters)
     return shake(start, amplitude, cycles, seed, settings=settings, start_cycle=start_cycle)
 
 
@@ -442,10 +476,13 @@ class _Store:
 class _RunChain:
     """The segments of one run still to compute, from its last cached checkpoint."""
 
-    def __init__(self, condition, run, n, seed, checkpoints, sampled, store, source):
+    def __init__(self, condition, run, n, seed, checkpoints, sampled, store, source,
+                 polydispersity=0.0):
         self.condition, self.run, self.n, self.seed = condition, run, n, seed
         self.store, self.sampled = store, sampled
-        self.keys = {c: _state_key(condition, n, seed, c, source) for c in checkpoints}
+        self.polydispersity = polydispersity
+        self.keys = {c: _state_key(condition, n, seed, c, source, polydispersity)
+                     for c in checkpoints}
         self.checkpoints = checkpoints
         # checkpoints already cached are never recomputed: a chain resumes from them
         self.todo = [c for c in checkpoints if not store.has("states", self.keys[c])]
@@ -468,7 +505,7 @@ class _RunChain:
         else:
             start = load(self.store.path("states", self.keys[start_cycle]))
         args = (self.n, self.condition.amplitude, self.condition.settings, self.seed, start,
-                start_cycle, target - start_cycle)
+                start_cycle, target - start_cycle, self.polydispersity)
         return _segment, args, (f"{self.condition}, run {self.run}, cycles "
                                 f"{start_cycle}-{target}")
 
@@ -494,6 +531,12 @@ class Ensemble:
         The parameters of :func:`run`.
     computed, cached : int
         Segments computed by this call and checkpoints found in the cache.
+    cache : Path or None
+    polydispersity : float
+        Relative width of the diameters (0: monodisperse).
+    checkpoints : dict
+        ``(condition value, run) -> {cycle: state key}`` of every checkpoint (equilibration
+        included), for :func:`burn_in`.
     """
 
     conditions: tuple[Condition, ...]
@@ -507,6 +550,8 @@ class Ensemble:
     computed: int
     cached: int
     cache: Path | None
+    polydispersity: float = 0.0
+    checkpoints: dict = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.configurations)
@@ -517,14 +562,16 @@ class Ensemble:
 
 def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
              equilibrate: int | None = None, n: int = 1630,
-             settings: ShakeSettings | None = None, seed: int = 0) -> dict:
+             settings: ShakeSettings | None = None, seed: int = 0,
+             polydispersity: float = 0.0) -> dict:
     """Check the parameters of :func:`run` without running anything.
 
     Returns
     -------
     dict
         ``conditions`` (list of :class:`Condition`, φ resolved through the calibration),
-        ``runs``, ``configs``, ``every``, ``equilibrate`` (default filled in), ``n``, ``seed``.
+        ``runs``, ``configs``, ``every``, ``equilibrate`` (default filled in), ``n``, ``seed``,
+        ``polydispersity``.
 
     Raises
     ------
@@ -544,6 +591,10 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     elif not isinstance(settings, ShakeSettings):
         raise TypeError(f"settings must be a bridges.ShakeSettings, got "
                         f"{type(settings).__name__}")
+    width = check.non_negative(polydispersity, "polydispersity")
+    if width >= 0.5:  # truncated at 2 widths: a diameter must stay positive
+        raise ValueError(f"polydispersity must be below 0.5, got {width}")
+    checked["polydispersity"] = width
     checked["conditions"] = _conditions(phi, amplitude, settings)
     return checked
 
@@ -551,7 +602,7 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
 def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         equilibrate: int | None = None, n: int = 1630,
         settings: ShakeSettings | None = None, seed: int = 0, executor=None,
-        cache=True, progress: bool = False) -> Ensemble:
+        cache=True, progress: bool = False, polydispersity: float = 0.0) -> Ensemble:
     """Shake ``runs`` independent runs per condition and sample ``configs`` configurations.
 
     Parameters
@@ -583,6 +634,9 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         keeps the configurations in memory.
     progress : bool
         Show a progress bar over the segments, with an ETA.
+    polydispersity : float
+        Relative width of the mobile grains' diameters (:class:`GaussianDiameters`); 0
+        (default) is monodisperse, as in the paper's simulation.
 
     Returns
     -------
@@ -605,10 +659,11 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     [(0, 0, 2), (0, 1, 4), (1, 0, 2), (1, 1, 4)]
     """
     checked = validate(phi, amplitude=amplitude, runs=runs, configs=configs, every=every,
-                       equilibrate=equilibrate, n=n, settings=settings, seed=seed)
-    conditions, runs, configs, every, equilibrate, n, seed = (
+                       equilibrate=equilibrate, n=n, settings=settings, seed=seed,
+                       polydispersity=polydispersity)
+    conditions, runs, configs, every, equilibrate, n, seed, width = (
         checked[key] for key in ("conditions", "runs", "configs", "every", "equilibrate",
-                                 "n", "seed"))
+                                 "n", "seed", "polydispersity"))
     store = _Store(_cache_dir(cache))
     store.prepare("states")
     sampled_cycles = [equilibrate + k * every for k in range(configs)]
@@ -621,7 +676,7 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
             sequence = np.random.SeedSequence(seed, spawn_key=(condition.seed_key(), r))
             run_seed = int(sequence.generate_state(1, dtype=np.uint64)[0])
             chains.append(_RunChain(condition, r, n, run_seed, checkpoints,
-                                    dict.fromkeys(sampled_cycles), store, source))
+                                    dict.fromkeys(sampled_cycles), store, source, width))
     cached = sum(len(checkpoints) - chain.remaining() for chain in chains)
     with _resolve_executor(executor) as pool:
         computed = _drive(pool, chains, progress, "shaking")
@@ -634,7 +689,8 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
                 chain.condition, chain.run, k, cycle, chain.seed, key,
                 store.path("states", key), chain.sampled[cycle]))
     return Ensemble(tuple(conditions), tuple(configurations), n, runs, configs, every,
-                    equilibrate, seed, computed, cached, store.directory)
+                    equilibrate, seed, computed, cached, store.directory, width,
+                    {(chain.condition.value, chain.run): dict(chain.keys) for chain in chains})
 
 
 # ------------------------------------------------------------------------------ analysis
@@ -668,10 +724,12 @@ class AnalysedConfiguration:
         return self.bridge_table
 
 
-def _analyse_one(packing: Packing, tol: float, rule: str, axis: str) -> dict:
+def _analyse_one(packing: Packing, tol: float, rule: str, axis: str,
+                 linear_rule: str = "path") -> dict:
     """One task: the bridges of one packing as plain arrays (the layout of the cache)."""
     network = contact_network(packing, tol=tol)  # one neighbour search for bridges and Z
-    bridge_set = find_bridges(packing, tol=tol, rule=rule, axis=axis, contacts=network)
+    bridge_set = find_bridges(packing, tol=tol, rule=rule, axis=axis, contacts=network,
+                              linear_rule=linear_rule)
     table = bridge_set.table()
     mobile = ~packing.fixed
     try:
@@ -748,7 +806,8 @@ class _TableChain:
 
 
 class EnsembleTables:
-    """Bridge tables of an ensemble at one tolerance, rule and axis (from :func:`analyse`).
+    """Bridge tables of an ensemble at one tolerance, rule, axis and linear rule
+    (from :func:`analyse`).
 
     ``tables[value]`` is the list of :class:`AnalysedConfiguration` of the condition whose
     φ (or amplitude) is ``value``, in run and index order: pass it to :mod:`bridges.stats`
@@ -758,14 +817,16 @@ class EnsembleTables:
     ----------
     ensemble : Ensemble
     tol : float
-    rule, axis : str
+    rule, axis, linear_rule : str
     configurations : tuple of AnalysedConfiguration
     computed, cached : int
         Tables computed by this call and found in the cache.
     """
 
-    def __init__(self, ensemble, tol, rule, axis, configurations, computed, cached):
+    def __init__(self, ensemble, tol, rule, axis, configurations, computed, cached,
+                 linear_rule="path"):
         self.ensemble, self.tol, self.rule, self.axis = ensemble, tol, rule, axis
+        self.linear_rule = linear_rule
         self.configurations = tuple(configurations)
         self.computed, self.cached = computed, cached
 
@@ -845,7 +906,7 @@ class EnsembleTables:
         φ, Z and the fraction are means over configurations with their standard error; α
         (:func:`bridges.fits.exponential` of the linear sizes), τ
         (:func:`bridges.fits.power_law` of all sizes, ``n_min = 7``) and ν
-        (:func:`bridges.fits.scaling` of R_n of linear bridges, unweighted) carry the
+        (:func:`bridges.fits.nu`: R_n of linear bridges, unweighted) carry the
         bootstrap error over configurations (:func:`bridges.fits.bootstrap`); a fit that the
         data cannot support is NaN, its reason under ``"<name>_note"``.
 
@@ -873,7 +934,7 @@ class EnsembleTables:
                                                                           "linear"), {}),
                 "tau": (fits.power_law, stats.by_configuration(chosen, "size", "all"),
                         {"n_min": _TAU_N_MIN}),
-                "nu": (_nu, chosen, {}),
+                "nu": (fits.nu, chosen, {}),
             }
             for name, (fit, data, kwargs) in fits_.items():
                 try:
@@ -886,19 +947,9 @@ class EnsembleTables:
         return rows
 
 
-def _nu(tables):
-    """ν of R_n ~ (n - 1)^ν for linear bridges: ordinary least squares in log-log.
-
-    Not weighted by the counting errors: R_2 is a contact distance, the same for every
-    dimer to ~1e-4, and its weight would pin the line (and make the covariance singular);
-    the error bar comes from the bootstrap over configurations.
-    """
-    moments = stats.mean_square(tables, "end_to_end")
-    return fits.scaling(moments.links, moments.rms)
-
-
 def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str = "chain",
-            executor=None, cache=True, progress: bool = False) -> EnsembleTables:
+            executor=None, cache=True, progress: bool = False,
+            linear_rule: str = "path") -> EnsembleTables:
     """The bridges of every configuration of an ensemble, cached like the states.
 
     Parameters
@@ -911,6 +962,9 @@ def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str
         Stabilising-triplet rule (``"lowest-centroid"`` or ``"lowest-separation"``).
     axis : str
         Main-axis construction for Θ.
+    linear_rule : str
+        Linear/complex criterion (``"path"``, ``"base"`` or ``"loops"``; see
+        :func:`bridges.find_bridges`).
     executor : concurrent.futures.Executor, optional
         As in :func:`run`.
     cache : path-like, True or None
@@ -939,24 +993,70 @@ def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str
     if isinstance(tol, bool) or not isinstance(tol, int | float | np.floating) \
             or not np.isfinite(tol) or tol < 0:
         raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
-    for name, value in (("rule", rule), ("axis", axis)):
+    for name, value in (("rule", rule), ("axis", axis), ("linear_rule", linear_rule)):
         if not isinstance(value, str):
             raise TypeError(f"{name} must be a string, got {type(value).__name__}")
     tol = float(tol)
     # bad analysis parameters should fail here, in one line, and not in every task: the
     # library validates them on a one-grain packing
     find_bridges(Packing([[0.0, 0.0, 0.5]], [0.5], box=(2.0, 2.0), floor=0.0),
-                    tol=tol, rule=rule, axis=axis)
+                    tol=tol, rule=rule, axis=axis, linear_rule=linear_rule)
     store = _Store(_cache_dir(cache))
     store.prepare("tables")
     source = _analysis_source()
     chains = []
     for configuration in runs:
         key = _digest({"what": "table", **_versions(), "source": source,
-                       "state": configuration.key, "tol": tol, "rule": rule, "axis": axis})
-        chains.append(_TableChain(configuration, key, store, (tol, rule, axis)))
+                       "state": configuration.key, "tol": tol, "rule": rule, "axis": axis,
+                       "linear_rule": linear_rule})
+        chains.append(_TableChain(configuration, key, store, (tol, rule, axis, linear_rule)))
     cached = sum(1 - chain.remaining() for chain in chains)
     with _resolve_executor(executor) as pool:
         computed = _drive(pool, chains, progress, f"bridges at tol {tol:g}")
     return EnsembleTables(runs, tol, rule, axis, [chain.result() for chain in chains],
-                          computed, cached)
+                          computed, cached, linear_rule)
+
+
+def burn_in(runs: Ensemble, value: float | None = None, z: float = 2.0) -> Stationarity:
+    """Check the burn-in of an ensemble: is φ stationary before the first kept configuration?
+
+    φ (bulk, margin 3 d) is read from every cached checkpoint of every run of one condition
+    (the equilibration checkpoints every ``every`` cycles and the sampled configurations)
+    and tested by :func:`bridges.shaking.stationarity` with the runs as independent
+    repeats. ``result.reached_before(runs.equilibrate)`` says whether the kept
+    configurations are steady-state samples; ``result.burn_in`` is the cycle the runs
+    needed.
+
+    Parameters
+    ----------
+    runs : Ensemble
+        From :func:`run` with a cache (the checkpoints are read from it).
+    value : float, optional
+        The condition (φ or amplitude); default the only one.
+    z : float
+        Standard errors allowed by the test.
+
+    Returns
+    -------
+    bridges.shaking.Stationarity
+        Over the checkpoint cycles (at least 4 are needed: ``equilibrate`` a few times
+        ``every``, or more configurations).
+    """
+    if not isinstance(runs, Ensemble):
+        raise TypeError(f"runs must be the Ensemble of bridges.ensemble.run, "
+                        f"got {type(runs).__name__}")
+    if runs.cache is None:
+        raise ValueError("burn_in reads the checkpoints from the cache: run with a cache")
+    values = [c.value for c in runs.conditions]
+    if value is None:
+        if len(values) != 1:
+            raise ValueError(f"give value=, one of {values}")
+        value = values[0]
+    if value not in values:
+        raise ValueError(f"no condition {value!r}; conditions are {values}")
+    store = _Store(runs.cache)
+    chains = [keys for (condition, _), keys in runs.checkpoints.items() if condition == value]
+    cycles = np.array(sorted(chains[0]), dtype=np.int64)
+    phi = np.array([[load(store.path("states", keys[c])).packing_fraction(margin=_PHI_MARGIN)
+                     for c in cycles] for keys in chains])
+    return stationarity(cycles, phi, z=z, min_points=min(8, max(4, len(cycles) // 2)))

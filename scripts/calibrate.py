@@ -2,6 +2,7 @@
 
     python scripts/calibrate.py [--n 1630] [--cycles 600] [--burn 300] [--every 20]
         [--seed 1] [--rows default] [-o bridges/data/shaking_calibration.csv]
+    python scripts/calibrate.py --burn-in 300 [--every 5] [--n 1630] [--seed 1]
 
 For each row (amplitude and MC phase settings) the run shakes for ``--cycles`` cycles,
 discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing fraction
@@ -12,6 +13,13 @@ tests/shaking_reference.py, which agrees with it grain for grain). Rows run in t
 order given, each from the previous row's final state (the first from a fresh deposit), so
 high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
 which the columns phi_early/phi_late (first and second half of the samples) check.
+
+``--burn-in CYCLES`` leaves the calibration as it is and adds the columns ``burn_in`` and
+``burn_in_run`` to the stored table: each row is run once more, for CYCLES cycles from a
+*fresh* deposit (as every ensemble run starts), phi measured every ``--every`` cycles, and
+``burn_in`` is the first cycle from which the series passes
+:func:`bridges.shaking.stationarity` (NaN when it never does within ``burn_in_run``
+cycles: the row needs longer).
 
 The amplitude is calibrated against phi only: never against bridge statistics.
 The table is written atomically with its scale and settings in '#' header lines.
@@ -28,7 +36,7 @@ import numpy as np
 
 import bridges as br
 from bridges._io import atomic_write
-from bridges.shaking import ShakeSettings, bond_order, deposit, shake_iter
+from bridges.shaking import ShakeSettings, bond_order, deposit, shake_iter, stationarity
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -79,6 +87,49 @@ def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None
         handle.write("\n".join(lines) + "\n")
 
 
+def add_burn_in(args) -> int:
+    """Append the burn-in columns to the stored table (one fresh run per row)."""
+    lines = args.output.read_text(encoding="utf-8").splitlines()
+    header = [line for line in lines if line.startswith("#")
+              and not line.startswith("# burn_in:")]
+    rows = [line for line in lines if line and not line.startswith("#")]
+    names = rows[0].split(",")
+    keep = [k for k, name in enumerate(names) if name not in ("burn_in", "burn_in_run")]
+    names = [names[k] for k in keep]
+    body = []
+    base = ShakeSettings()
+    for row, line in enumerate(rows[1:]):
+        values = dict(zip(names, [line.split(",")[k] for k in keep], strict=True))
+        amplitude = float(values["amplitude"])
+        settings = replace(base, mc_sweeps=int(float(values["mc_sweeps"])),
+                           mc_step=float(values["mc_step"]),
+                           mc_bias=float(values["mc_bias"]))
+        seed = args.seed * 1000 + row
+        start = deposit(args.n, seed, settings)
+        cycles, phis = [0], [start.packing_fraction(margin=3)]
+        for cycle, state in shake_iter(start, amplitude, args.burn_in, seed, settings,
+                                       every=args.every):
+            cycles.append(cycle)
+            phis.append(state.packing_fraction(margin=3))
+        result = stationarity(np.array(cycles), np.array(phis))
+        burn_in = np.nan if result.burn_in is None else result.burn_in
+        print(f"row {row}: A={amplitude:g} sweeps={values['mc_sweeps']} burn-in {burn_in} "
+              f"of {args.burn_in} cycles, phi {phis[0]:.4f} -> {phis[-1]:.4f}", flush=True)
+        body.append(",".join([values[name] for name in names]
+                             + [f"{burn_in:.6g}", str(args.burn_in)]))
+    header.append(f"# burn_in: first cycle from which phi is stationary "
+                  f"(bridges.shaking.stationarity, z=2) on one run of burn_in_run cycles from "
+                  f"a fresh deposit, phi every {args.every} cycles, n={args.n}, seed "
+                  f"{args.seed}*1000+row; NaN: not stationary within burn_in_run "
+                  f"(python scripts/calibrate.py --burn-in {args.burn_in} --every "
+                  f"{args.every} --n {args.n} --seed {args.seed})")
+    text = "\n".join(header + [",".join(names + ["burn_in", "burn_in_run"])] + body) + "\n"
+    with atomic_write(args.output, "w") as handle:
+        handle.write(text)
+    print(f"wrote {args.output}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1630)
@@ -89,7 +140,11 @@ def main(argv=None) -> int:
     parser.add_argument("--rows", choices=sorted(ROWS), default="default")
     parser.add_argument("-o", "--output", type=Path,
                         default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
+    parser.add_argument("--burn-in", type=int, default=0, metavar="CYCLES",
+                        help="only add the burn-in columns, from runs of CYCLES cycles")
     args = parser.parse_args(argv)
+    if args.burn_in:
+        return add_burn_in(args)
     if not 0 <= args.burn < args.cycles:
         parser.error("need 0 <= --burn < --cycles")
 

@@ -200,10 +200,12 @@ def test_scaling_recovers_nu_with_weights_and_stderr_matches_spread():
     def sample(rng):
         return 1.3 * x**0.6 * np.exp(sigma * rng.standard_normal(len(x)))
 
-    fit = fits.scaling(x, sample(np.random.default_rng(0)), weights=1 / sigma**2)
+    fit = fits.scaling(x, sample(np.random.default_rng(0)), weights=1 / sigma**2,
+                       sigma_floor=0)
     assert abs(fit.value - 0.6) < 3 * fit.stderr and fit.method == "wls"
     mean, spread, stderr = spread_over_seeds(
-        lambda y: fits.scaling(x, y, weights=1 / sigma**2), sample, range(300))
+        lambda y: fits.scaling(x, y, weights=1 / sigma**2, sigma_floor=0), sample,
+        range(300))
     assert 1 / 1.2 < spread / stderr < 1.2
     assert abs(mean - 0.6) < 4 * spread / np.sqrt(300)
 
@@ -211,7 +213,7 @@ def test_scaling_recovers_nu_with_weights_and_stderr_matches_spread():
 def test_scaling_unweighted_stderr_matches_spread():
     x = np.arange(1.0, 12.0)
     mean, spread, stderr = spread_over_seeds(
-        lambda y: fits.scaling(x, y),
+        lambda y: fits.scaling(x, y, weights=None),
         lambda rng: x**0.6 * np.exp(0.03 * rng.standard_normal(len(x))), range(300))
     # the residual-scaled stderr fluctuates with chi^2; on average it matches the spread
     assert 1 / 1.25 < spread / stderr < 1.25
@@ -220,7 +222,7 @@ def test_scaling_unweighted_stderr_matches_spread():
 
 def test_scaling_exact_power_law():
     x = np.array([1.0, 2.0, 4.0, 8.0])
-    fit = fits.scaling(x, 3 * x**0.588)
+    fit = fits.scaling(x, 3 * x**0.588, weights=None)
     assert fit.value == pytest.approx(0.588, rel=1e-12)
     assert fit.params["log_prefactor"] == pytest.approx(np.log(3), rel=1e-12)
     assert fit.stderr < 1e-12
@@ -270,13 +272,16 @@ def test_lsq_fits_carry_two_parameter_covariance():
         (lambda: fits.power_law([7, 7, 7]), "unbounded"),
         (lambda: fits.power_law([7, 8, np.inf]), "NaN or inf"),
         (lambda: fits.power_law([7, 8, 9], bin_ratio=1.0, method="lsq"), "bin_ratio"),
-        (lambda: fits.scaling([1.0], [2.0]), "at least 3 points"),
-        (lambda: fits.scaling([1.0, 2.0], [2.0, 3.0]), "at least 3 points"),
-        (lambda: fits.scaling([1.0, 2.0], [2.0, 3.0], weights=[1.0]), "weights has length"),
-        (lambda: fits.scaling([1.0, 2.0, 3.0], [2.0, 3.0]), "different lengths"),
-        (lambda: fits.scaling([0.0, 2.0, 3.0], [1.0, 2.0, 3.0]), "positive"),
-        (lambda: fits.scaling([2.0, 2.0, 2.0], [1.0, 2.0, 3.0]), "x values are equal"),
-        (lambda: fits.scaling([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], weights=[1, 0, 1]), "positive"),
+        (lambda: fits.scaling([1.0], [2.0], weights=None), "at least 3 points"),
+        (lambda: fits.scaling([1.0, 2.0], [2.0, 3.0], weights=None), "at least 3 points"),
+        (lambda: fits.scaling([1.0, 2.0], [2.0, 3.0], weights=[1.0], sigma_floor=0),
+         "weights has length"),
+        (lambda: fits.scaling([1.0, 2.0, 3.0], [2.0, 3.0], weights=None), "different lengths"),
+        (lambda: fits.scaling([0.0, 2.0, 3.0], [1.0, 2.0, 3.0], weights=None), "positive"),
+        (lambda: fits.scaling([2.0, 2.0, 2.0], [1.0, 2.0, 3.0], weights=None),
+         "x values are equal"),
+        (lambda: fits.scaling([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], weights=[1, 0, 1],
+                              sigma_floor=0), "positive"),
     ],
 )
 def test_bad_input_is_refused_with_a_message(call, message):
@@ -339,7 +344,7 @@ def test_bootstrap_of_tables_through_stats():
 
     def nu(configurations):
         moments = br.stats.mean_square(configurations, "end_to_end")
-        return fits.scaling(moments.links, moments.rms)
+        return fits.scaling(moments.links, moments.rms, weights=None)
 
     result = fits.bootstrap(nu, tables, n_boot=100, seed=3)
     assert abs(result.estimate.value - 0.6) < 4 * result.stderr
@@ -402,7 +407,8 @@ def test_many_seeds_pull_distribution(case):
         "alpha_truncated": (0.46, lambda s: fits.exponential(s, n_max=10),
                             lambda rng: sample_exponential(0.46, 2, 1000, rng, n_max=10)),
         "tau": (2.6, fits.power_law, lambda rng: sample_power_law(2.6, 7, 500, rng)),
-        "nu": (0.6, lambda y: fits.scaling(x, y, weights=np.full(9, 0.05**-2)),
+        "nu": (0.6, lambda y: fits.scaling(x, y, weights=np.full(9, 0.05**-2),
+                                              sigma_floor=0),
                lambda rng: x**0.6 * np.exp(0.05 * rng.standard_normal(9))),
     }
     truth, fit, sampler = cases[case]

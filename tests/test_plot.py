@@ -99,7 +99,7 @@ def test_size_distribution_refuses_what_it_cannot_draw(sizes):
         plot.size_distribution(sizes)
     with pytest.raises(TypeError, match="Fit"):
         plot.size_distribution(distribution, 0.5)
-    other = fits.scaling(np.arange(1.0, 5.0), np.arange(1.0, 5.0) ** 0.6)
+    other = fits.scaling(np.arange(1.0, 5.0), np.arange(1.0, 5.0) ** 0.6, weights=None)
     with pytest.raises(ValueError, match="exponential"):
         plot.size_distribution(distribution, other)
     more = fits.exponential(np.concatenate([sizes, sizes]))

@@ -241,19 +241,28 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
 
 
 # -------------------------------------------------------------------------------- scaling
-def scaling(x, y, weights=None, name: str = "ν") -> Fit:
+def scaling(x, y, *, weights, sigma_floor: float | None = None, name: str = "ν") -> Fit:
     """Exponent of y ∝ x^ν by (weighted) least squares of ln y against ln x.
+
+    Every caller says which fit it makes: ``weights=None`` is the unweighted fit (the
+    recipe of :func:`nu`), an array is a weighted fit and then needs ``sigma_floor``. A
+    point whose y is nearly deterministic (R_2 of dimers is the contact distance, spread
+    ~1e-5) would otherwise get a weight that pins the line through it.
 
     Parameters
     ----------
     x, y : array_like
         Positive, finite, same length (e.g. x = n - 1 and y = R_n).
-    weights : array_like, optional
-        Inverse variances of ln y (for y with standard error σ_y: (y / σ_y)²). They are taken
-        as absolute: the covariance is (XᵀWX)⁻¹, and ``params["chi2"]`` against
-        ``params["dof"]`` says whether the scatter agrees with them. Without weights:
-        ordinary least squares, covariance scaled by the residual variance (at least 3
-        points).
+    weights : array_like or None
+        Required keyword. None: ordinary least squares, covariance scaled by the residual
+        variance (at least 3 points). An array: inverse variances of ln y (for y with
+        standard error σ_y: (y / σ_y)²), taken as absolute after the floor: the covariance
+        is (XᵀWX)⁻¹, and ``params["chi2"]`` against ``params["dof"]`` says whether the
+        scatter agrees with them.
+    sigma_floor : float, optional
+        Required with weights: the smallest standard error of ln y a point may claim (the
+        weights are capped at ``sigma_floor**-2``). 0 keeps the weights as given, for
+        weights that are known not to be degenerate.
     name : str
         Symbol shown for the exponent.
 
@@ -261,12 +270,13 @@ def scaling(x, y, weights=None, name: str = "ν") -> Fit:
     -------
     Fit
         ``value`` = exponent; ``params``: ``exponent``, ``log_prefactor`` (ln y = log_prefactor
-        + exponent ln x), ``chi2`` (weighted residual sum of squares) and ``dof``.
+        + exponent ln x), ``chi2`` (weighted residual sum of squares), ``dof`` and
+        ``sigma_floor`` (NaN unweighted).
 
     Examples
     --------
     >>> x = np.arange(1.0, 10.0)
-    >>> print(scaling(x, 2 * x**0.6 * (1 + 0.01 * np.cos(x))))
+    >>> print(scaling(x, 2 * x**0.6 * (1 + 0.01 * np.cos(x)), weights=None))
     ν = 0.5997 ± 0.0038 (lsq, x=1..9, 9 points)
     """
     x = _real_array(x, "x")
@@ -276,10 +286,21 @@ def scaling(x, y, weights=None, name: str = "ν") -> Fit:
     if np.any(x <= 0) or np.any(y <= 0):
         raise ValueError("x and y must be positive for a log-log fit")
     w = _weights(weights, len(x), "x")
+    if w is None:
+        if sigma_floor is not None:
+            raise ValueError("sigma_floor applies to weights; weights=None is unweighted")
+        floor = math.nan
+    else:
+        if sigma_floor is None:
+            raise ValueError("a weighted fit needs sigma_floor (the smallest error of ln y a "
+                             "point may claim; 0 for none): a near-exact point would pin it")
+        floor = check.non_negative(sigma_floor, "sigma_floor")
+        if floor > 0:
+            w = np.minimum(w, floor**-2.0)
     slope, intercept, covariance, chi2 = _line(np.log(x), np.log(y), w)
     dof = len(x) - 2
     return Fit(name, slope, float(np.sqrt(covariance[0, 0])),
                {"exponent": slope, "log_prefactor": intercept,
-                "chi2": chi2, "dof": dof},
+                "chi2": chi2, "dof": dof, "sigma_floor": floor},
                ("exponent", "log_prefactor"), covariance, "lsq" if w is None else "wls",
                len(x), float(x.min()), float(x.max()), variable="x", unit="points")

@@ -3,7 +3,7 @@
 :func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it; the
 calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
 :func:`amplitude_for_phi`) maps a target packing fraction to its settings; :func:`bond_order`
-flags crystallisation. Implementations live in private modules.
+flags crystallisation; :func:`stationarity` finds the burn-in of a φ series. Implementations live in private modules.
 """
 
 from bridges.shaking._calibration import amplitude_for_phi, calibration_table, settings_for_phi
@@ -18,7 +18,8 @@ from bridges.shaking._simulate import (
     shake_iter,
     simulate,
 )
+from bridges.shaking._stationarity import Stationarity, stationarity
 
 __all__ = ["SETTLING_MODES", "BondOrder", "ShakeSettings", "amplitude_for_phi", "bond_order",
            "calibration_table", "deposit", "load_state", "save_state", "settings_for_phi",
-           "shake", "shake_iter", "simulate"]
+           "shake", "shake_iter", "simulate", "Stationarity", "stationarity"]

@@ -45,7 +45,8 @@ def calibration_table(path: str | os.PathLike | None = None) -> dict[str, np.nda
 
 
 def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
-                     path: str | os.PathLike | None = None) -> tuple[float, ShakeSettings]:
+                     path: str | os.PathLike | None = None,
+                     branch: int | None = None) -> tuple[float, ShakeSettings]:
     """Amplitude and MC settings that give a steady-state bulk packing fraction ``phi``.
 
     Rows of the table sharing the same MC settings form one branch; the first branch (in
@@ -60,6 +61,10 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
         replace its own. The table was made with the defaults of every other setting.
     path : path-like, optional
         Another table in the same format.
+    branch : int, optional
+        Use this branch (0 for the first MC setting in table order, 1 for the next...)
+        instead of the first that reaches ``phi``: where two branches overlap, the same φ
+        is reached two ways (is the bridge statistics a function of φ alone?).
 
     Returns
     -------
@@ -75,17 +80,26 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
     table = calibration_table(path)
     keys = np.column_stack([table[name] for name in _MC_COLUMNS])
     _, first = np.unique(keys, axis=0, return_index=True)
-    for start in sorted(first):
-        branch = np.all(keys == keys[start], axis=1)
-        order = np.argsort(table["phi"][branch])
-        phis = table["phi"][branch][order]
-        amplitudes = table["amplitude"][branch][order]
+    starts = sorted(first)
+    if branch is not None:
+        if isinstance(branch, bool) or not isinstance(branch, int | np.integer):
+            raise TypeError(f"branch must be an integer, got {type(branch).__name__}")
+        if not 0 <= branch < len(starts):
+            raise ValueError(f"branch must be in 0..{len(starts) - 1}, got {branch}")
+        starts = [starts[branch]]
+    for start in starts:
+        rows = np.all(keys == keys[start], axis=1)
+        order = np.argsort(table["phi"][rows])
+        phis = table["phi"][rows][order]
+        amplitudes = table["amplitude"][rows][order]
         if len(phis) >= 2 and phis[0] <= phi <= phis[-1]:
             amplitude = float(np.exp(np.interp(phi, phis, np.log(amplitudes))))
             sweeps, step, bias = keys[start]
             chosen = replace(settings or ShakeSettings(), mc_sweeps=int(sweeps),
                              mc_step=float(step), mc_bias=float(bias))
             return amplitude, chosen
+    if branch is not None:
+        raise ValueError(f"phi = {phi} is outside branch {branch} of the calibration")
     raise ValueError(f"phi = {phi} is outside the calibrated range "
                      f"[{table['phi'].min():.4f}, {table['phi'].max():.4f}]")
 

@@ -1,0 +1,474 @@
+"""Which reconstructed choice moves α, τ, ν, the fraction in bridges, Z and the linear share
+(issue 14): change one choice at a time from the default reconstruction and measure.
+
+.. code-block:: python
+
+    import bridges as br
+    result = br.fidelity.study(0.59, br.fidelity.KNOBS, n=500, runs=3, configs=3,
+                               every=20, equilibrate=60)
+    result.rows            # one dict per knob: each quantity, its change and error bars
+    result.to_csv("fidelity.csv"); result.effects_csv("effects.csv")
+    br.fidelity.tornado(result, "alpha")
+
+**Knobs.** A :class:`Knob` changes one :class:`Measurement` choice (contact tolerance,
+triplet rule, linear/complex criterion, fit method and range) or one :class:`Simulation`
+choice (settling steps and contact epsilon, settling scheme, MC phase, MC branch at the same
+φ, burn-in, system size, box aspect, base roughness, polydispersity). :data:`KNOBS` lists
+those of the issue; ``knob.key`` names each one.
+
+**Configurations.** The default and each simulation knob are ensembles of
+:func:`bridges.ensemble.run` (cached, resumable); measurement knobs re-analyse the default's
+configurations from one :class:`bridges.ContactNetwork` per configuration at the largest
+tolerance, filtered to each knob's (:meth:`ContactNetwork.filter`).
+
+**Error bars.** Every quantity has a bootstrap error over configurations. A measurement knob
+shares the default's configurations, so its change is bootstrapped *paired* (the same
+resample for both); a simulation knob's configurations are independent of the default's, so
+the error of its change is the two errors in quadrature.
+
+Default system size and box: the box is ``10 * sqrt(n / 1630)`` diameters square, so that a
+smaller or larger system keeps the paper's bed height (1630 grains in 10 × 10).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from bridges import _validate as check
+from bridges import ensemble, fits, stats
+from bridges._clusters import find_bridges
+from bridges._contacts import contact_network
+from bridges._io import atomic_write
+from bridges.results import Headline
+from bridges.shaking import ShakeSettings, Stationarity, settings_for_phi
+
+__all__ = ["KNOBS", "QUANTITIES", "FidelityStudy", "Knob", "Measurement", "Simulation",
+           "box_for", "knob", "measure", "study", "tornado"]
+
+# name -> (label, unit-free description) of the quantities of the study
+QUANTITIES = {
+    "alpha": "α",
+    "tau": "τ",
+    "nu": "ν",
+    "fraction": "fraction in bridges",
+    "z": "Z",
+    "linear_share": "linear share at n = 10",
+    "phi": "φ",
+}
+# The size at which the share of linear bridges is read: the paper's "linear bridges
+# predominate up to n ≈ 10".
+SHARE_SIZE = 10
+# The paper's system: 1630 grains in a 10 x 10 box (algorithms.md §1.1).
+_PAPER_N, _PAPER_SIDE = 1630, 10.0
+
+
+def box_for(n: int) -> tuple[float, float]:
+    """Square box of ``10 sqrt(n / 1630)`` diameters: the paper's bed height for ``n``."""
+    side = _PAPER_SIDE * math.sqrt(check.count(n, "n", 1) / _PAPER_N)
+    return (side, side)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """The measurement choices (defaults: the package's reading of the paper).
+
+    Attributes
+    ----------
+    tol : float
+        Relative contact gap tolerance.
+    rule : str
+        Stabilising-triplet rule of :func:`bridges.find_bridges`.
+    linear_rule : str
+        Linear/complex criterion of :func:`bridges.find_bridges`.
+    alpha_method : {"mle", "lsq"}
+    alpha_n_max : int or None
+        α is fitted on n = 2..alpha_n_max (None: every non-empty size).
+    tau_method : {"mle", "lsq"}
+        ``"lsq"`` is least squares on the log-binned P(n).
+    nu_n_max : int or None
+        Largest size of the ν fit (:func:`bridges.fits.nu`).
+    """
+
+    tol: float = 1e-3
+    rule: str = "lowest-centroid"
+    linear_rule: str = "path"
+    alpha_method: str = "mle"
+    alpha_n_max: int | None = 10
+    tau_method: str = "mle"
+    nu_n_max: int | None = None
+
+    @property
+    def analysis(self) -> tuple[float, str, str]:
+        """What needs its own bridge finding: (tol, rule, linear_rule)."""
+        return (self.tol, self.rule, self.linear_rule)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """The simulation choices, as changes to the default ensemble.
+
+    Attributes
+    ----------
+    settings : tuple of (str, value)
+        :class:`bridges.ShakeSettings` fields to change (after the calibration's MC phase).
+    branch : int or None
+        Calibration branch (:func:`bridges.settings_for_phi`); None the first reaching φ.
+    n : int or None
+        Mobile grains (None: the study's), in a box of :func:`box_for`.
+    box_scale : float
+        Box side relative to :func:`box_for` (the bed gets taller as ``box_scale**-2``).
+    equilibrate_scale : float
+        Burn-in relative to the study's.
+    polydispersity : float
+        Relative width of the diameters (:class:`bridges.ensemble.GaussianDiameters`).
+    """
+
+    settings: tuple = ()
+    branch: int | None = None
+    n: int | None = None
+    box_scale: float = 1.0
+    equilibrate_scale: float = 1.0
+    polydispersity: float = 0.0
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One change from the default: ``group`` ("measurement" or "simulation"), ``name`` (the
+    choice) and ``value`` (its new value, as text), with the resulting choices."""
+
+    group: str
+    name: str
+    value: str
+    measurement: Measurement = field(default_factory=Measurement)
+    simulation: Simulation = field(default_factory=Simulation)
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}={self.value}"
+
+
+def knob(name: str, value: str, **changes) -> Knob:
+    """A knob from keyword changes of :class:`Measurement` or :class:`Simulation` fields."""
+    measured = {k: v for k, v in changes.items() if k in Measurement.__dataclass_fields__}
+    simulated = {k: v for k, v in changes.items() if k in Simulation.__dataclass_fields__}
+    unknown = set(changes) - set(measured) - set(simulated)
+    if unknown:
+        raise ValueError(f"unknown choices {sorted(unknown)}")
+    if bool(measured) == bool(simulated):
+        raise ValueError("a knob changes measurement or simulation choices, not both/none")
+    group = "measurement" if measured else "simulation"
+    return Knob(group, name, value, Measurement(**measured), Simulation(**simulated))
+
+
+KNOBS = (
+    *(knob("contact tol", f"{t:g}", tol=t) for t in (1e-4, 3e-4, 3e-3, 1e-2, 2e-2)),
+    knob("triplet rule", "lowest-separation", rule="lowest-separation"),
+    knob("linear rule", "n+2 distinct base", linear_rule="base"),
+    knob("linear rule", "loops only", linear_rule="loops"),
+    knob("alpha fit", "LSQ n=2..10", alpha_method="lsq"),
+    knob("alpha fit", "LSQ every bin", alpha_method="lsq", alpha_n_max=None),
+    knob("alpha fit", "MLE n>=2", alpha_n_max=None),
+    knob("tau fit", "LSQ log bins", tau_method="lsq"),
+    knob("nu range", "n<=6", nu_n_max=6),
+    knob("nu range", "n<=10", nu_n_max=10),
+    knob("settling steps", "roll 0.01", settings=(("roll_step", 0.01),)),
+    knob("settling steps", "fall 0.05", settings=(("fall_step", 0.05),)),
+    knob("settling eps", "1e-4", settings=(("contact_eps", 1e-4),)),
+    knob("settling scheme", "sequential", settings=(("settling", "sequential"),)),
+    knob("MC sweeps", "0", settings=(("mc_sweeps", 0),)),
+    knob("MC step", "x2", settings=(("mc_step", "x2"),)),
+    knob("MC bias", "0", settings=(("mc_bias", 0.0),)),
+    knob("MC branch", "other", branch=1),
+    knob("burn-in", "x2", equilibrate_scale=2.0),
+    knob("system size", "N=1630", n=1630),
+    knob("system size", "N=5000", n=5000),
+    knob("box aspect", "side x0.75", box_scale=0.75),
+    knob("base roughness", "base d=0.5", settings=(("base_diameter", 0.5),)),
+    knob("base roughness", "base d=2", settings=(("base_diameter", 2.0),)),
+    knob("polydispersity", "7.5%", polydispersity=0.075),
+    knob("polydispersity", "17%", polydispersity=0.17),
+)
+
+
+# ------------------------------------------------------------------------ measurement
+def _analyse(packing, analyses, network):
+    """Per (tol, rule, linear_rule): (bridge table, Z, fraction in bridges)."""
+    mobile = ~packing.fixed
+    out = {}
+    for tol, rule, linear_rule in analyses:
+        filtered = network.filter(tol=tol)
+        bs = find_bridges(packing, tol=tol, rule=rule, linear_rule=linear_rule,
+                          contacts=filtered)
+        out[(tol, rule, linear_rule)] = (bs.table(), float(filtered.coordination()[mobile]
+                                                         .mean()), bs.fraction_in_bridges)
+    return out
+
+
+def _fit(function, *args, **kwargs) -> float:
+    try:
+        return float(function(*args, **kwargs).value)
+    except ValueError:  # the sample cannot support the fit (too few bridges in range)
+        return math.nan
+
+
+def measure(records, m: Measurement) -> dict[str, float]:
+    """The quantities of :data:`QUANTITIES` from per-configuration records.
+
+    Parameters
+    ----------
+    records : sequence of (table, Z, fraction, φ)
+        One per configuration.
+    m : Measurement
+        The fit choices (the tables must come from its tol, rule and linear rule).
+
+    Returns
+    -------
+    dict
+        NaN for a fit the bridges cannot support.
+    """
+    tables = [r[0] for r in records]
+    linear = stats.column(tables, "size", "linear")
+    every = stats.column(tables, "size", "all")
+    at_share = int(np.sum(every == SHARE_SIZE))
+    return {
+        "alpha": _fit(fits.exponential, linear, n_max=m.alpha_n_max, method=m.alpha_method),
+        "tau": _fit(fits.power_law, every, method=m.tau_method),
+        "nu": _fit(fits.nu, tables, n_max=m.nu_n_max),
+        "fraction": float(np.mean([r[2] for r in records])),
+        "z": float(np.mean([r[1] for r in records])),
+        "linear_share": (float(np.sum(linear == SHARE_SIZE)) / at_share if at_share
+                         else math.nan),
+        "phi": float(np.nanmean([r[3] for r in records])),
+    }
+
+
+def _bootstrap(records, m: Measurement, picks) -> np.ndarray:
+    """Quantities of each resample (rows) in the order of :data:`QUANTITIES`."""
+    return np.array([[measure([records[k] for k in p], m)[q] for q in QUANTITIES]
+                     for p in picks])
+
+
+def _spread(values: np.ndarray) -> np.ndarray:
+    finite = np.isfinite(values)
+    out = np.full(values.shape[1], math.nan)
+    for j in range(values.shape[1]):
+        if finite[:, j].sum() >= 2:
+            out[j] = np.std(values[finite[:, j], j], ddof=1)
+    return out
+
+
+# ----------------------------------------------------------------------------- the study
+@dataclass(frozen=True, eq=False)
+class FidelityStudy:
+    """Result of :func:`study`.
+
+    Attributes
+    ----------
+    phi : float
+        Target packing fraction of the default.
+    rows : tuple of dict
+        The default first, then one per knob: ``group``, ``knob``, ``value``,
+        ``configurations``, and per quantity ``q`` of :data:`QUANTITIES`: ``q``, ``q_err``
+        (bootstrap), ``d_q``, ``d_q_err`` (change from the default and its error).
+    burn_in : bridges.shaking.Stationarity
+        The stationarity check of the default ensemble's φ (:func:`bridges.ensemble.burn_in`).
+    parameters : dict
+        The ensemble parameters of the default.
+    """
+
+    phi: float
+    rows: tuple
+    burn_in: Stationarity
+    parameters: dict
+
+    @property
+    def default(self) -> dict:
+        return self.rows[0]
+
+    def _write(self, path, header, lines) -> Path:
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows(lines)
+        path = Path(path)
+        with atomic_write(path, "w") as handle:
+            handle.write(buffer.getvalue())
+        return path
+
+    def to_csv(self, path: str | os.PathLike) -> Path:
+        """Every row with every quantity, change and error bar (atomic)."""
+        names = ["group", "knob", "value", "configurations"]
+        names += [f"{p}{q}{s}" for q in QUANTITIES for p, s in
+                  (("", ""), ("", "_err"), ("d_", ""), ("d_", "_err"))]
+        return self._write(path, names, [[row[k] for k in names] for row in self.rows])
+
+    def effects(self) -> list[dict]:
+        """Per quantity, the knobs by decreasing size of their effect |Δ| (NaN ones last):
+        ``quantity``, ``knob``, ``value``, ``group``, ``delta``, ``delta_err``,
+        ``sigmas`` (Δ / its error)."""
+        out = []
+        for q in QUANTITIES:
+            rows = [r for r in self.rows[1:] if np.isfinite(r[f"d_{q}"])]
+            rows.sort(key=lambda r: -abs(r[f"d_{q}"]))
+            for r in rows:
+                err = r[f"d_{q}_err"]
+                out.append({"quantity": q, "knob": r["knob"], "value": r["value"],
+                            "group": r["group"], "delta": r[f"d_{q}"], "delta_err": err,
+                            "sigmas": r[f"d_{q}"] / err if err > 0 else math.nan})
+        return out
+
+    def effects_csv(self, path: str | os.PathLike) -> Path:
+        """:meth:`effects` as CSV (atomic): the knob effects the results page reads."""
+        effects = self.effects()
+        names = ["quantity", "knob", "value", "group", "delta", "delta_err", "sigmas"]
+        return self._write(path, names, [[e[k] for k in names] for e in effects])
+
+    def headlines(self, source: str, scale: str) -> list[Headline]:
+        """The default's quantities as :class:`bridges.results.Headline` rows of
+        ``simulation.<φ>``."""
+        d, p = self.default, self.parameters
+        how = (f"default reconstruction, N={p['n']}, {d['configurations']} configurations "
+               f"({p['runs']} runs x {p['configs']}, burn-in {p['equilibrate']}), tol 1e-3, "
+               f"lowest centroid; alpha MLE n=2..10, tau MLE n>=7, nu unweighted LSQ "
+               f"(fits.nu); bootstrap over configurations")
+        names = {"fraction": "fraction_in_bridges", "linear_share": "linear_share_10"}
+        return [Headline(f"simulation.{self.phi:g}", names.get(q, q), d[q], d[f"{q}_err"],
+                         how, source, scale) for q in QUANTITIES]
+
+
+def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, seed,
+                  executor, cache, progress):
+    n = s.n or n
+    base = ShakeSettings(box=tuple(s.box_scale * side for side in box_for(n)))
+    amplitude, settings = settings_for_phi(phi, base, branch=s.branch)
+    changes = {}
+    for name, value in s.settings:
+        # "x2": a multiple of the calibrated value (the MC phase differs between branches)
+        changes[name] = (2.0 * getattr(settings, name) if value == "x2" else value)
+    settings = replace(settings, **changes)
+    return ensemble.run(amplitude=amplitude, runs=runs, configs=configs, every=every,
+                        equilibrate=max(every, round(equilibrate * s.equilibrate_scale)),
+                        n=n, settings=settings, seed=seed, executor=executor, cache=cache,
+                        progress=progress, polydispersity=s.polydispersity)
+
+
+def _records(runs, analyses):
+    """Per configuration of an ensemble, per analysis: (table, Z, fraction, φ)."""
+    largest = max(a[0] for a in analyses)
+    out = {a: [] for a in analyses}
+    for configuration in runs:
+        packing = configuration.packing()
+        try:
+            phi = packing.packing_fraction(margin=3.0)
+        except ValueError:  # a bed too shallow for a bulk region
+            phi = math.nan
+        # one neighbour search per configuration, filtered to every tolerance
+        found = _analyse(packing, analyses, contact_network(packing, tol=largest))
+        for a, (table, z, fraction) in found.items():
+            out[a].append((table, z, fraction, phi))
+    return out
+
+
+def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: int,
+          equilibrate: int, n_boot: int = 200, seed: int = 0, executor=None, cache=True,
+          progress: bool = False) -> FidelityStudy:
+    """Change one choice at a time from the default reconstruction at target ``phi``.
+
+    Parameters
+    ----------
+    phi : float
+        Target packing fraction (:func:`bridges.settings_for_phi`).
+    knobs : sequence of Knob
+        Default :data:`KNOBS`.
+    n, runs, configs, every, equilibrate, seed, executor, cache, progress
+        Of the default ensemble (:func:`bridges.ensemble.run`); simulation knobs change
+        them as they say.
+    n_boot : int
+        Bootstrap replicates over configurations.
+
+    Returns
+    -------
+    FidelityStudy
+    """
+    knobs = tuple(knobs)
+    if not all(isinstance(k, Knob) for k in knobs):
+        raise TypeError("knobs must be Knob objects (bridges.fidelity.knob)")
+    n_boot = check.count(n_boot, "n_boot", 2)
+    common = {"n": n, "runs": runs, "configs": configs, "every": every,
+              "equilibrate": equilibrate, "seed": seed, "executor": executor,
+              "cache": cache, "progress": progress}
+    default = Measurement()
+    base = _ensemble_for(phi, Simulation(), **common)
+    measured = [k for k in knobs if k.group == "measurement"]
+    analyses = list(dict.fromkeys([default.analysis] + [k.measurement.analysis
+                                                        for k in measured]))
+    records = _records(base, analyses)
+    rng = np.random.default_rng(seed)
+    count = len(base)
+    picks = [rng.integers(0, count, count) for _ in range(n_boot)]
+    reference = _bootstrap(records[default.analysis], default, picks)
+    reference_err = _spread(reference)
+
+    def row(k_group, k_name, k_value, values, boot, paired):
+        out = {"group": k_group, "knob": k_name, "value": k_value,
+               "configurations": len(paired[1])}
+        errors = _spread(boot)
+        delta_err = (_spread(boot - reference) if paired[0]
+                     else np.hypot(errors, reference_err))
+        for j, q in enumerate(QUANTITIES):
+            out[q], out[f"{q}_err"] = values[q], float(errors[j])
+            out[f"d_{q}"] = values[q] - default_values[q]
+            out[f"d_{q}_err"] = float(delta_err[j])
+        return out
+
+    default_values = measure(records[default.analysis], default)
+    rows = [row("default", "default", "", default_values, reference,
+                (True, records[default.analysis]))]
+    rows[0].update({f"d_{q}_err": 0.0 for q in QUANTITIES})
+    for k in knobs:
+        if k.group == "measurement":
+            chosen = records[k.measurement.analysis]
+            values = measure(chosen, k.measurement)
+            rows.append(row(k.group, k.name, k.value, values,
+                            _bootstrap(chosen, k.measurement, picks), (True, chosen)))
+            continue
+        runs_k = _ensemble_for(phi, k.simulation, **common)
+        chosen = _records(runs_k, [default.analysis])[default.analysis]
+        own = [rng.integers(0, len(chosen), len(chosen)) for _ in range(n_boot)]
+        rows.append(row(k.group, k.name, k.value, measure(chosen, default),
+                        _bootstrap(chosen, default, own), (False, chosen)))
+    parameters = {"n": n, "runs": runs, "configs": configs, "every": every,
+                  "equilibrate": equilibrate, "seed": seed, "n_boot": n_boot}
+    return FidelityStudy(float(phi), tuple(rows), ensemble.burn_in(base), parameters)
+
+
+# --------------------------------------------------------------------------------- plot
+def tornado(result: FidelityStudy, quantity: str, ax=None, top: int | None = None):
+    """Tornado plot of one quantity: each knob's change from the default, with its error
+    bar, largest on top. Draws only (the numbers are :meth:`FidelityStudy.effects`).
+
+    Returns the matplotlib Axes.
+    """
+    check.choice(quantity, tuple(QUANTITIES), "quantity")
+    import matplotlib.pyplot as plt
+
+    effects = [e for e in result.effects() if e["quantity"] == quantity][:top]
+    if ax is None:
+        ax = plt.figure(figsize=(5.5, 0.28 * max(len(effects), 4) + 1)).gca()
+    y = np.arange(len(effects))[::-1]
+    colours = ["tab:blue" if e["group"] == "measurement" else "tab:orange" for e in effects]
+    ax.barh(y, [e["delta"] for e in effects], xerr=[e["delta_err"] for e in effects],
+            color=colours, alpha=0.8, error_kw={"lw": 1})
+    ax.set_yticks(y, [f"{e['knob']}: {e['value']}" for e in effects], fontsize=7)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel(f"Δ{QUANTITIES[quantity]} from the default "
+                  f"({result.default[quantity]:.3g})")
+    ax.set_title("blue: measurement, orange: simulation", fontsize=8)
+    return ax
