@@ -505,7 +505,9 @@ class _RunChain:
         else:
             start = load(self.store.path("states", self.keys[start_cycle]))
         args = (self.n, self.condition.amplitude, self.condition.settings, self.seed, start,
-                start_cycle, target - start_cycle, self.polydispersity)
+                start_cycle, target - start_cycle)
+        if self.polydispersity:  # the task of a monodisperse run keeps its signature
+            args += (self.polydispersity,)
         return _segment, args, (f"{self.condition}, run {self.run}, cycles "
                                 f"{start_cycle}-{target}")
 

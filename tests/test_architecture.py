@@ -13,7 +13,7 @@ import bridges as br
 
 PACKAGE = Path(br.__file__).resolve().parent
 PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
-                     "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
+                     "bridges.fidelity", "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
                      "bridges.views", "bridges.ensemble", "bridges.results")
 
 

@@ -1,0 +1,11 @@
+scale: paper
+phi: 0.59
+n_grains: 1630
+runs: 8
+configs: 4
+every: 50
+equilibrate: 300
+n_boot: 300
+simulation_knobs: all
+seconds_per_cycle: 0.15
+workers: 2

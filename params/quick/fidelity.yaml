@@ -1,0 +1,11 @@
+scale: quick
+phi: 0.59
+n_grains: 500
+runs: 3
+configs: 3
+every: 20
+equilibrate: 60
+n_boot: 100
+simulation_knobs: ["MC branch=other", "settling eps=1e-4", "MC sweeps=0", "polydispersity=17%", "burn-in=x2"]
+seconds_per_cycle: 0.08
+workers: 2

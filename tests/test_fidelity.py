@@ -1,0 +1,177 @@
+"""The fidelity study (issue 14): linear rules, the ν recipe, stationarity, the study."""
+
+import math
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges import fidelity, fits
+from bridges.shaking import stationarity
+
+
+# ------------------------------------------------------------------------ linear rules
+def _chain_packing():
+    """Two grains resting on each other and on four fixed grains (a linear dimer)."""
+    h = np.sqrt(0.5)
+    centres = [[0, 0, h], [1, 0, h], [-0.5, -0.5, 0], [-0.5, 0.5, 0],
+               [1.5, -0.5, 0], [1.5, 0.5, 0]]
+    return br.Packing(centres, 0.5, fixed=[False, False, True, True, True, True])
+
+
+@pytest.fixture(scope="module")
+def shaken():
+    return br.simulate(n=300, amplitude=0.05, cycles=3, seed=4,
+                       settings=br.ShakeSettings(box=(5.0, 5.0)))
+
+
+def test_linear_rules_relabel_without_changing_the_bridges(shaken):
+    found = {rule: br.find_bridges(shaken, tol=1e-3, linear_rule=rule)
+             for rule in ("path", "base", "loops")}
+    path, base, loops = found["path"], found["base"], found["loops"]
+    for other in (base, loops):
+        assert np.array_equal(other.label, path.label)
+        assert np.array_equal(other.table()["end_to_end"], path.table()["end_to_end"],
+                              equal_nan=True)
+    # every simple path is loop-free; "loops" only adds trees
+    assert np.all(loops.linear[path.linear])
+    assert loops.n_linear >= path.n_linear
+    # "base": n + 2 distinct base particles
+    table = base.table()
+    assert np.array_equal(base.linear, table["n_base"] == table["size"] + 2)
+    assert path.linear_rule == "path" and loops.linear_rule == "loops"
+
+
+def test_linear_rule_default_is_the_path_and_bad_rules_are_refused():
+    p = _chain_packing()
+    assert [b.kind for b in br.find_bridges(p, tol=1e-6)] == ["linear"]
+    assert [b.kind for b in br.find_bridges(p, tol=1e-6, linear_rule="base")] == ["linear"]
+    with pytest.raises(ValueError, match="linear_rule"):
+        br.find_bridges(p, tol=1e-6, linear_rule="tree")
+    with pytest.raises(TypeError, match="linear_rule"):
+        br.find_bridges(p, tol=1e-6, linear_rule=1)
+
+
+# -------------------------------------------------------------------------- ν recipe
+def _tables(rng, configurations=20, per=150, nu=0.6):
+    tables = []
+    for _ in range(configurations):
+        size = rng.integers(2, 10, per)
+        r = (size - 1.0) ** nu * np.exp(0.15 * rng.standard_normal(per))
+        r[size == 2] = 1.0 + 1e-6 * rng.standard_normal(np.sum(size == 2))  # a contact
+        tables.append({"size": size, "kind": np.array(["linear"] * per), "end_to_end": r})
+    return tables
+
+
+def test_nu_is_not_pinned_by_the_near_exact_dimer():
+    tables = _tables(np.random.default_rng(1))
+    moments = br.stats.mean_square(tables, "end_to_end")
+    pinned = fits.scaling(moments.links, moments.rms,
+                          weights=(moments.rms / moments.rms_err) ** 2, sigma_floor=0)
+    honest = fits.nu(tables)
+    floored = fits.nu(tables, weighting="counting")
+    assert honest.method == "lsq" and floored.method == "wls"
+    # the pinned line passes through R_2 = 1 exactly
+    assert abs(pinned.params["log_prefactor"]) < 1e-5
+    boot = fits.bootstrap(fits.nu, tables, n_boot=100, seed=2)
+    assert abs(honest.value - 0.6) < 4 * boot.stderr
+    assert floored.params["sigma_floor"] == fits.NU_SIGMA_FLOOR
+
+
+def test_nu_leaves_out_rare_sizes_and_nan_lengths():
+    table = {"size": np.array([2] * 12 + [3] * 12 + [4] * 12 + [5] * 3),
+             "kind": np.array(["linear"] * 39),
+             "end_to_end": np.array([1.0] * 12 + [1.5] * 12 + [1.9] * 12 + [9.0] * 3)}
+    fit = fits.nu(table)
+    assert fit.n_used == 3 and fit.n_max == 3  # links 1..3; the size seen 3 times is out
+    table["end_to_end"] = table["end_to_end"].copy()
+    table["end_to_end"][-1] = np.nan
+    assert fits.nu(table).value == fit.value
+    with pytest.raises(ValueError, match="at least 3 points"):  # n = 2, 3: two points
+        fits.nu(table, n_max=3)
+
+
+@pytest.mark.parametrize(("call", "error", "match"), [
+    (lambda: fits.scaling([1, 2, 3], [1, 2, 3]), TypeError, "weights"),
+    (lambda: fits.scaling([1, 2, 3], [1, 2, 3], weights=[1, 1, 1]), ValueError,
+     "sigma_floor"),
+    (lambda: fits.scaling([1, 2, 3], [1, 2, 3], weights=None, sigma_floor=0.1), ValueError,
+     "sigma_floor"),
+    (lambda: fits.nu({"size": [2], "kind": ["linear"], "end_to_end": [1.0]},
+                     weighting="x"), ValueError, "weighting"),
+])
+def test_scaling_and_nu_refuse_unsaid_choices(call, error, match):
+    with pytest.raises(error, match=match):
+        call()
+
+
+def test_sigma_floor_caps_the_weights():
+    x = np.array([1.0, 2.0, 4.0, 8.0])
+    y = x**0.6 * np.array([1.0, 1.05, 0.97, 1.02])
+    pinned = fits.scaling(x, y, weights=[1e12, 1, 1, 1], sigma_floor=0)
+    capped = fits.scaling(x, y, weights=[1e12, 1, 1, 1], sigma_floor=1.0)
+    plain = fits.scaling(x, y, weights=[1, 1, 1, 1], sigma_floor=0)
+    assert capped.value == pytest.approx(plain.value)
+    assert pinned.value != pytest.approx(plain.value)
+
+
+# ----------------------------------------------------------------------- stationarity
+def test_stationarity_finds_the_end_of_a_transient():
+    cycles = np.arange(0, 600, 5)
+    rng = np.random.default_rng(3)
+    phi = 0.6 - 0.05 * np.exp(-cycles / 50) + 0.001 * rng.standard_normal((4, len(cycles)))
+    result = stationarity(cycles, phi)
+    assert 100 <= result.burn_in <= 350
+    assert result.reached_before(400) and not result.reached_before(50)
+    assert result.steady_phi == pytest.approx(0.6, abs=0.002)
+
+
+def test_stationarity_refuses_a_series_still_drifting():
+    cycles = np.arange(0, 300, 5)
+    phi = 0.55 + 1e-4 * cycles + 1e-4 * np.random.default_rng(0).standard_normal(len(cycles))
+    result = stationarity(cycles, phi)
+    assert result.burn_in is None and math.isnan(result.steady_phi)
+    assert not result.reached_before(300)
+
+
+def test_stationarity_checks_its_input():
+    with pytest.raises(ValueError, match="increasing"):
+        stationarity(np.array([0, 5, 5, 10]), [1.0, 1.0, 1.0, 1.0], min_points=4)
+    with pytest.raises(ValueError, match="shape"):
+        stationarity(np.arange(5), np.ones(4))
+
+
+# ------------------------------------------------------------------------- the study
+def test_knobs_are_unique_and_cover_the_issue():
+    keys = [k.key for k in fidelity.KNOBS]
+    assert len(keys) == len(set(keys))
+    names = {k.name for k in fidelity.KNOBS}
+    for wanted in ("contact tol", "triplet rule", "linear rule", "alpha fit", "tau fit",
+                   "nu range", "settling steps", "settling eps", "settling scheme",
+                   "MC sweeps", "MC step", "MC bias", "MC branch", "burn-in", "system size",
+                   "box aspect", "base roughness", "polydispersity"):
+        assert wanted in names
+    with pytest.raises(ValueError, match="not both"):
+        fidelity.knob("x", "y", tol=1e-2, n=100)
+
+
+def test_box_keeps_the_paper_bed_height():
+    assert fidelity.box_for(1630) == (10.0, 10.0)
+    assert fidelity.box_for(6520)[0] == pytest.approx(20.0)
+
+
+@pytest.mark.slow
+def test_study_runs_end_to_end(tmp_path):
+    knobs = [k for k in fidelity.KNOBS if k.key in ("contact tol=0.01", "alpha fit=LSQ every bin",
+                                                    "polydispersity=17%")]
+    result = fidelity.study(0.59, knobs, n=300, runs=2, configs=2, every=5, equilibrate=15,
+                            n_boot=20, executor=br.ensemble.SerialExecutor(), cache=tmp_path)
+    assert [r["knob"] for r in result.rows] == ["default", "contact tol", "alpha fit",
+                                                "polydispersity"]
+    # a measurement knob on the same configurations: the fraction is paired, exact zero
+    assert result.rows[2]["d_fraction"] == 0.0
+    assert result.rows[1]["z"] > result.default["z"]
+    assert result.to_csv(tmp_path / "t.csv").read_text().count("\n") == 5
+    assert result.effects_csv(tmp_path / "e.csv").is_file()
+    names = {h.quantity for h in result.headlines("fidelity", "quick")}
+    assert {"alpha", "tau", "nu", "fraction_in_bridges", "linear_share_10"} <= names
