@@ -298,6 +298,7 @@ class FidelityStudy:
         writer.writerow(header)
         writer.writerows(lines)
         path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_write(path, "w") as handle:
             handle.write(buffer.getvalue())
         return path
