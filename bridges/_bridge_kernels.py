@@ -51,6 +51,17 @@ def _place(grain, anchor, k, stamp, position, centres, lx, ly):
 
 
 @njit(cache=True)
+def _wraps(grain, anchor, position, centres, lx, ly):
+    """Whether the placed ``grain`` sits at another periodic image than the minimum image
+    from the placed ``anchor`` says: the bridge then closes on itself around the box."""
+    if lx <= 0.0:
+        return False
+    step = _image(centres[grain] - centres[anchor], lx, ly)
+    return (abs(position[anchor, 0] + step[0] - position[grain, 0]) > 0.5 * lx
+            or abs(position[anchor, 1] + step[1] - position[grain, 1]) > 0.5 * ly)
+
+
+@njit(cache=True)
 def _triple(a, b, c):
     """a . (b x c)."""
     return (a[0] * (b[1] * c[2] - b[2] * c[1])
@@ -198,6 +209,18 @@ def _angle_to_vertical(vector):
 
 
 @njit(cache=True)
+def _extent(position, members, base, axis):
+    """Width along ``axis`` of the unwrapped members and base particles."""
+    low = np.inf
+    high = -np.inf
+    for group in (members, base):
+        for grain in group:
+            low = min(low, position[grain, axis])
+            high = max(high, position[grain, axis])
+    return high - low
+
+
+@njit(cache=True)
 def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_members,
                        adj_indptr, adj, linear, axis, area_weighted, extension):
     """Descriptors of every bridge, on coordinates unwrapped across the periodic boundary.
@@ -207,9 +230,11 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     stabilisation edges, ``linear[k]`` whether the backbone of bridge ``k`` is a simple path.
 
     Returns ``(ordered_members, base_indptr, base, base_extension, theta, end_to_end,
-    link_indptr, link_angles)``: members in path order for linear bridges (from the end with
-    the smaller index), sorted otherwise; base particles in chain order; per-triangle tilt
-    angles of the normals that make up the main axis.
+    link_indptr, link_angles, spans_box)``: members in path order for linear bridges (from
+    the end with the smaller index), sorted otherwise; base particles in chain order;
+    per-triangle tilt angles of the normals that make up the main axis; whether the bridge
+    spans the box (unwrapped members and base wider than half the box in x or y, or a member
+    or base particle reached at two different images).
     """
     n_bridges = bridge_indptr.shape[0] - 1
     n = centres.shape[0]
@@ -224,6 +249,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     base_extension = np.full(n_bridges, np.nan)
     theta = np.full(n_bridges, np.nan)
     end_to_end = np.full(n_bridges, np.nan)
+    spans_box = np.zeros(n_bridges, dtype=np.bool_)
     queue = np.empty(bridge_members.shape[0], dtype=np.int64)
     n_base_total = 0
     n_links_total = 0
@@ -245,6 +271,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 if _place(other, current, k, stamp, position, centres, lx, ly):
                     queue[tail] = other
                     tail += 1
+                elif _wraps(other, current, position, centres, lx, ly):
+                    spans_box[k] = True
         # member order: along the path for linear bridges
         if linear[k]:
             first = -1
@@ -283,7 +311,9 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             for t in range(3):
                 support = triplets[member, t]
                 if support >= 0 and label[support] != k:
-                    _place(support, member, k, stamp, position, centres, lx, ly)
+                    if (not _place(support, member, k, stamp, position, centres, lx, ly)
+                            and _wraps(support, member, position, centres, lx, ly)):
+                        spans_box[k] = True
                     chosen[n_chosen] = support
                     n_chosen += 1
             if n_chosen == 2 and linear[k]:
@@ -304,6 +334,11 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 n_base_total += 1
         base_indptr[k + 1] = n_base_total
         n_base = n_base_total - base_start
+        if lx > 0.0 and not spans_box[k]:
+            spans_box[k] = (_extent(position, ordered[start:start + size],
+                                    base[base_start:n_base_total], 0) > 0.5 * lx
+                            or _extent(position, ordered[start:start + size],
+                                       base[base_start:n_base_total], 1) > 0.5 * ly)
         # main axis as a sum of upward triangle normals
         main_axis = np.zeros(3)
         link_start = n_links_total
@@ -363,4 +398,4 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 total += d[0] ** 2 + d[1] ** 2 + d[2] ** 2 - along * along
             base_extension[k] = np.sqrt(max(total / n_base, 0.0))
     return (ordered, base_indptr, base[:n_base_total].copy(), base_extension, theta,
-            end_to_end, link_indptr, link_angles[:n_links_total].copy())
+            end_to_end, link_indptr, link_angles[:n_links_total].copy(), spans_box)

@@ -188,6 +188,12 @@ class BridgeSet:
         return self.n_in_bridges / self.n_mobile if self.n_mobile else 0.0
 
     @property
+    def spans_box(self) -> np.ndarray:
+        """Boolean per bridge: wider than half the periodic box, or wrapping around it
+        (:mod:`bridges._descriptors`); its b, Θ and R depend on the unwrapping."""
+        return self._d["spans_box"].copy()
+
+    @property
     def n_unsupported(self) -> int:
         """Grains with no stabilising triplet (excluded from bridges)."""
         return len(self.supports.unsupported)
@@ -232,6 +238,7 @@ class BridgeSet:
             "grains in bridges": self.n_in_bridges,
             "fraction in bridges": self.fraction_in_bridges,
             "largest bridge": int(sizes.max()) if len(sizes) else 0,
+            "bridges spanning the box": int(self._d["spans_box"].sum()),
         }
 
     def table(self) -> BridgeTable:
@@ -248,6 +255,7 @@ class BridgeSet:
             "n_base": np.diff(d["base_indptr"]),
             "members": members,
             "base": base,
+            "spans_box": d["spans_box"],
         })
 
 

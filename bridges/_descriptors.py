@@ -36,6 +36,19 @@ centroid instead.
 
 R is the distance between the two end members of a linear bridge; complex bridges have none
 (NaN), nor do bridges with no valid triangle a Θ.
+
+**Bridges that span the box** (``spans_box``, a column of the bridge table). Where the box is
+periodic, a bridge is flagged when its unwrapped members and base particles are wider than
+half the box in x or in y, or when the unwrapping meets a member or a base particle a second
+time at another periodic image than the first (the bridge closes on itself around the box: it
+percolates). Minimum images are then ambiguous: another start of the breadth-first search
+gives another shape, so b, Θ and R of a flagged bridge are those of the unwrapping above
+(from its smallest member, members first, then each base particle from the first member that
+rests on it), reproducible but not a property of the packing; for a percolating bridge no
+unwrapping is right. The values are kept (not NaN), so that counts and sizes stay whole;
+leave the flagged bridges out of distributions of b, Θ and R with
+``bridges.stats.<function>(..., exclude_spanning=True)``. Bridges of a packing without a
+periodic box are never flagged.
 """
 
 from __future__ import annotations
@@ -94,7 +107,7 @@ def compute(centres, box, triplets, label, bridge_indptr, bridge_members, adj_in
     """Run the descriptor kernel of ``engine`` on validated arrays; a dict of arrays."""
     lx, ly = box if box is not None else (0.0, 0.0)
     names = ("ordered_members", "base_indptr", "base", "base_extension", "theta",
-             "end_to_end", "link_indptr", "link_angles")
+             "end_to_end", "link_indptr", "link_angles", "spans_box")
     results = implementation(engine, kernels, reference).bridge_descriptors(
         np.ascontiguousarray(centres, dtype=np.float64), float(lx), float(ly),
         np.ascontiguousarray(triplets, dtype=np.int64),

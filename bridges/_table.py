@@ -2,9 +2,15 @@
 
 Columns (design.md): ``size`` (int), ``kind`` (``"linear"`` or ``"complex"``),
 ``base_extension``, ``theta`` (radians), ``end_to_end`` (floats, NaN where undefined),
-``n_base`` (int), ``members`` and ``base`` (tuples of grain indices; space-separated in CSV).
-A table can be built from a :class:`~bridges.BridgeSet` or read back from its CSV, so that a
-user can enter the pipeline with their own bridge table.
+``n_base`` (int), ``members`` and ``base`` (tuples of grain indices; space-separated in CSV),
+``spans_box`` (bool: the bridge is wider than half the periodic box, or wraps around it; see
+:mod:`bridges._descriptors`). A table can be built from a :class:`~bridges.BridgeSet` or read
+back from its CSV, so that a user can enter the pipeline with their own bridge table.
+
+``spans_box`` is the one optional column: a table given without it (a CSV written before the
+column existed, or a hand-made table of measured bridges, where nothing is periodic) is read
+as spanning nothing, ``False`` on every row. Recompute the table with
+:func:`bridges.find_bridges` to flag the spanning bridges of a periodic packing.
 """
 
 from __future__ import annotations
@@ -21,10 +27,14 @@ from bridges._io import atomic_write
 
 __all__ = ["COLUMNS", "KINDS", "BridgeTable", "read_table"]
 
-COLUMNS = ("size", "kind", "base_extension", "theta", "end_to_end", "n_base", "members", "base")
+COLUMNS = ("size", "kind", "base_extension", "theta", "end_to_end", "n_base", "members", "base",
+           "spans_box")
 _INTEGER = ("size", "n_base")
 _FLOAT = ("base_extension", "theta", "end_to_end")
 _IDS = ("members", "base")
+_BOOL = ("spans_box",)
+# Columns a table may lack, and the value every row then takes (see the module docstring).
+_OPTIONAL = {"spans_box": False}
 KINDS = ("linear", "complex")
 
 
@@ -34,7 +44,8 @@ class BridgeTable:
     Parameters
     ----------
     columns : mapping of str to array-like
-        Every name of ``COLUMNS``; ``members`` and ``base`` are sequences of index sequences.
+        Every name of ``COLUMNS`` (``spans_box`` may be left out: all False);
+        ``members`` and ``base`` are sequences of index sequences.
 
     Examples
     --------
@@ -47,6 +58,10 @@ class BridgeTable:
 
     def __init__(self, columns):
         missing = [name for name in COLUMNS if name not in columns]
+        if missing and set(missing) <= set(_OPTIONAL):
+            rows = len(columns["size"])
+            columns = {**columns, **{name: np.full(rows, _OPTIONAL[name]) for name in missing}}
+            missing = []
         if missing:
             raise ValueError(f"bridge table lacks the columns {missing}")
         lengths = {name: len(columns[name]) for name in COLUMNS}
@@ -57,6 +72,11 @@ class BridgeTable:
             data[name] = np.asarray(columns[name], dtype=np.int64).reshape(-1)
         for name in _FLOAT:
             data[name] = np.asarray(columns[name], dtype=np.float64).reshape(-1)
+        for name in _BOOL:
+            flags = np.asarray(columns[name]).reshape(-1)
+            if flags.dtype != np.bool_:
+                raise ValueError(f"column {name!r} must be boolean, got {flags.dtype}")
+            data[name] = flags
         kinds = np.asarray(columns["kind"], dtype=object).reshape(-1)
         bad = [k for k in kinds if k not in KINDS]
         if bad:
@@ -117,8 +137,18 @@ class BridgeTable:
             handle.write(buffer.getvalue())
 
 
+def _flag(text: str) -> bool:
+    """A boolean CSV cell: ``True``/``False`` as written by :meth:`BridgeTable.to_csv`."""
+    if text not in ("True", "False"):
+        raise ValueError(f"expected True or False, got {text!r}")
+    return text == "True"
+
+
 def read_table(path: str | os.PathLike) -> BridgeTable:
     """Read a bridge table written by :meth:`BridgeTable.to_csv` (or by hand, same columns).
+
+    A file without the ``spans_box`` column (written before it existed) reads as spanning
+    nothing (see the module docstring).
 
     Raises
     ------
@@ -131,9 +161,9 @@ def read_table(path: str | os.PathLike) -> BridgeTable:
         if reader.fieldnames is None:
             raise ValueError(f"{path}: empty file, expected a header with {COLUMNS}")
         missing = [name for name in COLUMNS if name not in reader.fieldnames]
-        if missing:
+        if missing and not set(missing) <= set(_OPTIONAL):
             raise ValueError(f"{path}: missing columns {missing}")
-        columns = {name: [] for name in COLUMNS}
+        columns = {name: [] for name in COLUMNS if name not in missing}
         for line, row in enumerate(reader, start=2):
             try:
                 for name in _INTEGER:
@@ -142,6 +172,9 @@ def read_table(path: str | os.PathLike) -> BridgeTable:
                     columns[name].append(float(row[name]))
                 for name in _IDS:
                     columns[name].append(tuple(int(i) for i in row[name].split()))
+                for name in _BOOL:
+                    if name in columns:
+                        columns[name].append(_flag(row[name]))
             except (TypeError, ValueError) as error:
                 raise ValueError(f"{path}, line {line}: {error}") from None
             columns["kind"].append(row["kind"])

@@ -681,6 +681,7 @@ def _analyse_one(packing: Packing, tol: float, rule: str, axis: str) -> dict:
     arrays = {name: np.asarray(table[name]) for name in ("size", "base_extension", "theta",
                                                           "end_to_end", "n_base")}
     arrays["kind"] = np.asarray(table["kind"], dtype=str)
+    arrays["spans_box"] = np.asarray(table["spans_box"], dtype=bool)
     for name in ("members", "base"):
         rows = [np.asarray(ids, dtype=np.int64) for ids in table[name]]
         arrays[f"{name}_flat"] = (np.concatenate(rows) if rows
@@ -702,7 +703,7 @@ def _from_arrays(configuration: Configuration, arrays) -> AnalysedConfiguration:
         return [tuple(flat[a:b].tolist()) for a, b in itertools.pairwise(offsets)]
 
     columns = {name: arrays[name] for name in ("size", "kind", "base_extension", "theta",
-                                               "end_to_end", "n_base")}
+                                               "end_to_end", "n_base", "spans_box")}
     columns["members"], columns["base"] = split("members"), split("base")
     return AnalysedConfiguration(configuration, BridgeTable(columns),
                                  float(arrays["coordination"]),

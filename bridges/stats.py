@@ -11,7 +11,11 @@ bridges as independent. Bridges of one configuration are correlated, so for fitt
 use :func:`bridges.fits.bootstrap` over configurations (with :func:`by_configuration`).
 
 Angles are whatever the table holds (radians in ``bridges``). Every function takes ``kind``
-(``"linear"``, the default everywhere, ``"complex"`` or ``"all"``).
+(``"linear"``, the default everywhere, ``"complex"`` or ``"all"``), and the keyword
+``exclude_spanning`` (default False): True leaves out the bridges whose ``spans_box`` column
+is True, those wider than half the periodic box or wrapping around it, whose b, Θ and R
+depend on how they were unwrapped (:mod:`bridges._descriptors`). A table without that column
+cannot be filtered so (ValueError).
 """
 
 from __future__ import annotations
@@ -90,9 +94,11 @@ def _check_kind(kind: str) -> None:
         raise ValueError(f"kind must be 'linear', 'complex' or 'all', got {kind!r}")
 
 
-def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray], np.ndarray]:
-    """Columns ``names`` pooled over configurations, rows of ``kind`` only, validated
-    (aligned, finite); and the configuration of each selected row.
+def _gather(tables, names: tuple[str, ...], kind: str,
+            exclude_spanning: bool = False) -> tuple[list[np.ndarray], np.ndarray]:
+    """Columns ``names`` pooled over configurations, rows of ``kind`` only (and not spanning
+    the box if ``exclude_spanning``), validated (aligned, finite); and the configuration of
+    each selected row.
 
     The tables are read one by one (cheap) and validated once on the pooled arrays; an error
     names the configuration of the first bad row.
@@ -113,6 +119,12 @@ def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray]
                                  f"but {names[0]!r} has {len(read[0])}")
             raise ValueError(f"configuration {k}: columns {names[0]!r} and {name!r} have "
                              f"different lengths ({len(read[0])} and {len(values)})")
+        if exclude_spanning:
+            spans = _read(table, "spans_box", k)
+            if spans.dtype != np.bool_ or spans.shape != read[0].shape:
+                raise ValueError(f"column 'spans_box' of configuration {k} must be boolean "
+                                 f"with one row per bridge, got {spans.dtype} {spans.shape}")
+            read = [values[~spans] for values in read]
         for store, values in zip(columns, read, strict=True):
             store.append(values)
     configuration = np.repeat(np.arange(len(configurations)),
@@ -140,7 +152,8 @@ def _gather(tables, names: tuple[str, ...], kind: str) -> tuple[list[np.ndarray]
     return pooled, configuration
 
 
-def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray]:
+def by_configuration(tables, name: str, kind: str = "linear", *,
+                     exclude_spanning: bool = False) -> list[np.ndarray]:
     """Column ``name`` of the bridges of ``kind``, one array per configuration.
 
     The input of :func:`bridges.fits.bootstrap`, e.g.
@@ -148,20 +161,22 @@ def by_configuration(tables, name: str, kind: str = "linear") -> list[np.ndarray
     Non-finite values are refused (ValueError).
     """
     configurations = _configurations(tables)
-    (pooled,), configuration = _gather(configurations, (name,), kind)
+    (pooled,), configuration = _gather(configurations, (name,), kind, exclude_spanning)
     ends = np.cumsum(np.bincount(configuration, minlength=len(configurations)))
     return np.split(pooled, ends[:-1])
 
 
-def column(tables, name: str, kind: str = "linear") -> np.ndarray:
+def column(tables, name: str, kind: str = "linear", *,
+           exclude_spanning: bool = False) -> np.ndarray:
     """Column ``name`` of the bridges of ``kind`` pooled over configurations."""
-    return _gather(tables, (name,), kind)[0][0]
+    return _gather(tables, (name,), kind, exclude_spanning)[0][0]
 
 
-def _sizes_and(tables, name: str | None, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
+def _sizes_and(tables, name: str | None, kind: str,
+               exclude_spanning: bool) -> tuple[np.ndarray, np.ndarray | None]:
     """Pooled integer sizes (validated) and, if asked, the pooled column beside them."""
     names = ("size",) if name is None else ("size", name)
-    pooled, _ = _gather(tables, names, kind)
+    pooled, _ = _gather(tables, names, kind, exclude_spanning)
     sizes = pooled[0]
     if sizes.size == 0:
         raise ValueError(f"no {kind} bridges in the tables")
@@ -189,7 +204,8 @@ class SizeDistribution(check.FrozenArrays):
     kind: str
 
 
-def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistribution:
+def size_distribution(tables, kind: str = "linear", n_min: int = 2, *,
+                      exclude_spanning: bool = False) -> SizeDistribution:
     """P(n) of the bridges of ``kind`` ('linear', 'complex' or 'all'), normalised over n >= n_min.
 
     Examples
@@ -200,7 +216,7 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2) -> SizeDistr
     (array([2, 3, 4, 5]), array([2, 1, 0, 1]), array([0.5 , 0.25, 0.  , 0.25]))
     """
     _check_kind(kind)
-    sizes, _ = _sizes_and(tables, None, kind)
+    sizes, _ = _sizes_and(tables, None, kind, exclude_spanning)
     sizes = sizes[sizes >= n_min]
     if sizes.size == 0:
         raise ValueError(f"no {kind} bridges of size >= {n_min}")
@@ -311,7 +327,7 @@ def histogram(values, bins=20, range=None) -> Histogram:
 
 
 def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
-           scale_by_mean: bool = False) -> Histogram:
+           scale_by_mean: bool = False, *, exclude_spanning: bool = False) -> Histogram:
     """Pooled pdf of column ``name`` over all sizes, e.g. p(Θ) or p(b) against b/<b>.
 
     Parameters
@@ -344,7 +360,7 @@ def pooled(tables, name: str, kind: str = "linear", bins=20, range=None,
     (2.0, array([1, 2]))
     """
     _check_kind(kind)
-    values = column(tables, name, kind)
+    values = column(tables, name, kind, exclude_spanning=exclude_spanning)
     if values.size == 0:
         raise ValueError(f"no {kind} bridges in the tables")
     scale = 1.0
@@ -374,7 +390,7 @@ class ConditionalHistograms(check.FrozenArrays):
 
 
 def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
-                range=None) -> ConditionalHistograms:
+                range=None, *, exclude_spanning: bool = False) -> ConditionalHistograms:
     """p(value | n) of column ``name`` (e.g. p(b|n), p(Θ|n)) for each bridge size.
 
     Parameters
@@ -399,7 +415,7 @@ def conditional(tables, name: str, kind: str = "linear", sizes=None, bins=20,
            [0, 1]]))
     """
     _check_kind(kind)
-    all_sizes, values = _sizes_and(tables, name, kind)
+    all_sizes, values = _sizes_and(tables, name, kind, exclude_spanning)
     present = np.unique(all_sizes)
     if sizes is None:
         wanted = present
@@ -440,7 +456,8 @@ class SizeMoments(check.FrozenArrays):
         return self.n - 1
 
 
-def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> SizeMoments:
+def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2, *,
+                exclude_spanning: bool = False) -> SizeMoments:
     """<v²> of column ``name`` for each bridge size: <Θ²> against n, or R_n = rms end-to-end.
 
     Parameters
@@ -464,7 +481,7 @@ def mean_square(tables, name: str, kind: str = "linear", min_count: int = 2) -> 
     _check_kind(kind)
     if isinstance(min_count, bool) or int(min_count) != min_count or min_count < 2:
         raise ValueError(f"min_count must be an integer >= 2, got {min_count!r}")
-    sizes, values = _sizes_and(tables, name, kind)
+    sizes, values = _sizes_and(tables, name, kind, exclude_spanning)
     present, count = np.unique(sizes, return_counts=True)
     keep = count >= min_count
     if not keep.any():

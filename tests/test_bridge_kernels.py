@@ -51,6 +51,7 @@ def test_bridge_descriptors_match_reference(packing, tol, options):
     fast = bridges_from_supports(packing, details, options)
     slow = bridges_from_supports(packing, details, options, engine="python")
     assert len(fast) > 3 and fast.n_linear > 0
+    np.testing.assert_array_equal(fast.spans_box, slow.spans_box)
     for a, b in zip(fast, slow, strict=True):
         np.testing.assert_array_equal(a.members, b.members)
         np.testing.assert_array_equal(a.base, b.base)

@@ -79,6 +79,14 @@ def _better(candidate, best, tie_tol, eps_lam):
     return ids < best_ids
 
 
+def _wraps(position, centres, grain, anchor, lx, ly):
+    """The placed ``grain`` is not at the minimum image from ``anchor``: a wrap-around."""
+    if lx <= 0:
+        return False
+    step = position[anchor] + _image(centres[grain] - centres[anchor], lx, ly) - position[grain]
+    return bool(abs(step[0]) > lx / 2 or abs(step[1]) > ly / 2)
+
+
 def _nearer_first(p0, p1, reference):
     d0, d1 = np.linalg.norm(p0 - reference), np.linalg.norm(p1 - reference)
     if abs(d0 - d1) > 1e-9 * (d0 + d1):
@@ -107,11 +115,12 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                        adj_indptr, adj, linear, axis, area_weighted, extension):
     neighbours = {i: list(adj[adj_indptr[i]:adj_indptr[i + 1]]) for i in range(len(centres))}
     ordered_all, base_all, base_indptr, links_all, link_indptr = [], [], [0], [], [0]
-    base_extension, theta, end_to_end = [], [], []
+    base_extension, theta, end_to_end, spans_box = [], [], [], []
     for k in range(len(bridge_indptr) - 1):
         members = [int(m) for m in bridge_members[bridge_indptr[k]:bridge_indptr[k + 1]]]
         position = {members[0]: np.array(centres[members[0]], dtype=float)}
         queue = deque([members[0]])
+        wraps = False
         while queue:
             current = queue.popleft()
             for other in neighbours[current]:
@@ -119,6 +128,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                     position[other] = position[current] + _image(
                         centres[other] - centres[current], lx, ly)
                     queue.append(other)
+                else:
+                    wraps |= _wraps(position, centres, other, current, lx, ly)
         if linear[k]:
             ends = [m for m in members if len(neighbours[m]) <= 1]
             order = [ends[0]]
@@ -138,6 +149,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                     if support not in position:
                         position[support] = position[member] + _image(
                             centres[support] - centres[member], lx, ly)
+                    else:
+                        wraps |= _wraps(position, centres, support, member, lx, ly)
                     chosen.append(support)
             if len(chosen) == 2 and linear[k]:
                 neighbour = order[1] if q == 0 else order[q - 1]
@@ -148,6 +161,11 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                     chain.append(support)
         base = list(dict.fromkeys(chain))
         points = np.array([position[b] for b in base]).reshape(-1, 3)
+        if lx > 0 and not wraps:
+            every = np.array([position[g] for g in order + base])
+            width = every.max(axis=0) - every.min(axis=0)
+            wraps = bool(width[0] > lx / 2 or width[1] > ly / 2)
+        spans_box.append(wraps)
         if axis == AXIS_PCA:
             triangles = []
             if len(base) >= 3:
@@ -186,4 +204,4 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     return (np.array(ordered_all, dtype=np.int64), np.array(base_indptr, dtype=np.int64),
             np.array(base_all, dtype=np.int64), np.array(base_extension),
             np.array(theta), np.array(end_to_end), np.array(link_indptr, dtype=np.int64),
-            np.array(links_all, dtype=float))
+            np.array(links_all, dtype=float), np.array(spans_box, dtype=bool))
