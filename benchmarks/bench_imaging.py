@@ -21,18 +21,15 @@ import time
 import tracemalloc
 
 import numpy as np
-from scipy import ndimage
-from skimage import filters, segmentation
-from skimage.feature import peak_local_max
 
 import bridges as br
+from bridges.accuracy import plain_watershed
 from bridges.imaging import (
     Blur,
     Drift,
     GaussianNoise,
     PartialVolume,
     Scene,
-    Segmentation,
     _occupancy,
     compare,
 )
@@ -59,27 +56,6 @@ def peak_mib(function) -> float:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return peak / 2**20
-
-
-def plain_recipe(volume: np.ndarray, h: float, origin) -> Segmentation:
-    """The scikit-image documentation recipe, packaged for scoring."""
-    binary = volume > filters.threshold_otsu(volume)
-    distance = ndimage.distance_transform_edt(binary)
-    peaks = peak_local_max(distance, min_distance=PLAIN_MIN_DISTANCE,
-                           labels=binary.astype(np.int32), exclude_border=False)
-    markers = np.zeros(volume.shape, dtype=np.int32)
-    markers[tuple(peaks.T)] = np.arange(1, len(peaks) + 1)
-    labels = segmentation.watershed(-distance, markers, mask=binary).astype(np.int32)
-    ids = np.arange(1, int(labels.max()) + 1)
-    zyx = np.array(ndimage.center_of_mass(binary, labels, ids)).reshape(-1, 3)
-    radii = np.cbrt(3 * ndimage.sum_labels(binary, labels, ids) / (4 * np.pi))
-    centres = zyx[:, ::-1]
-    upper = np.array(volume.shape[::-1]) - 0.5
-    cut = np.any((centres - radii[:, None] < -0.5) | (centres + radii[:, None] > upper), axis=1)
-    return Segmentation(packing=br.Packing(np.asarray(origin) + centres * h, radii * h),
-                        cut=cut, fitted=np.zeros(len(ids), dtype=bool), label_ids=ids,
-                        labels=labels, voxel_size=h, origin=np.asarray(origin),
-                        blur=float("nan"), radius_estimate=float("nan"))
 
 
 def partial_volume_table() -> list[str]:
@@ -141,7 +117,8 @@ def main() -> None:
                 br.segment_grains(v, h, origin=o, refine="centroid"), False),
             ("  same, calibrated contact rule", None, True),
             (f"plain skimage (min_distance={PLAIN_MIN_DISTANCE})",
-             lambda v=volume, h=h, o=origin: plain_recipe(v, h, o), False),
+             lambda v=volume, h=h, o=origin: plain_watershed(v, h, o, PLAIN_MIN_DISTANCE),
+             False),
         ]
         result = None
         for name, run, calibrate in methods:

@@ -1,28 +1,52 @@
 """bridges: find and measure bridges (arches of mutually stabilising grains) in 3D packings.
 
 The public API is listed in ``__all__``; everything else is internal.
+
+Names are imported on first use (PEP 562): ``import bridges`` costs little, so that
+``bridges --version`` and ``bridges info`` start quickly, and scikit-image, scipy.optimize
+and the numba kernels load only when something needs them.
 """
 
-from bridges import datasets, ensemble, fits, paths, results, stats
-from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
-from bridges._compare import bridge_agreement, match_grains
-from bridges._contacts import (
-    ContactNetwork,
-    Overlaps,
-    contact_network,
-    contacts,
-    overlaps,
-    pair_distances,
-    touches_floor,
-)
-from bridges._descriptors import DescriptorOptions
-from bridges._io import save_figure
-from bridges._packing import Packing, load
-from bridges._supports import FLOOR, NO_SUPPORT, Supports, support_details, supports
-from bridges._table import BridgeTable, read_table
+import importlib
+
 from bridges._version import __version__
-from bridges.imaging import Scene, read_volume, render, segment, segment_grains
-from bridges.shaking import ShakeSettings, amplitude_for_phi, settings_for_phi, shake, simulate
+
+# Where each public name lives; a public module maps to None.
+_HOMES = {
+    **dict.fromkeys(("accuracy", "datasets", "ensemble", "fits", "imaging", "paths",
+                     "results", "shaking", "stats")),
+    **dict.fromkeys(("Bridge", "BridgeSet", "find_bridges", "mutual_pairs"), "_clusters"),
+    **dict.fromkeys(("bridge_agreement", "match_grains"), "_compare"),
+    **dict.fromkeys(("ContactNetwork", "Overlaps", "contact_network", "contacts", "overlaps",
+                     "pair_distances", "touches_floor"), "_contacts"),
+    "DescriptorOptions": "_descriptors",
+    "save_figure": "_io",
+    **dict.fromkeys(("Packing", "load"), "_packing"),
+    **dict.fromkeys(("FLOOR", "NO_SUPPORT", "Supports", "support_details", "supports"),
+                    "_supports"),
+    **dict.fromkeys(("BridgeTable", "read_table"), "_table"),
+    **dict.fromkeys(("Scene", "read_volume", "render", "segment", "segment_grains"),
+                    "imaging"),
+    **dict.fromkeys(("ShakeSettings", "amplitude_for_phi", "settings_for_phi", "shake",
+                     "simulate"), "shaking"),
+}
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'bridges' has no attribute {name!r}")
+    home = _HOMES[name]
+    if home is None:
+        value = importlib.import_module(f"bridges.{name}")
+    else:
+        value = getattr(importlib.import_module(f"bridges.{home}"), name)
+    globals()[name] = value  # later look-ups bypass __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "FLOOR",

@@ -9,10 +9,16 @@ the switch is documented but not advertised in the examples.
 
 from __future__ import annotations
 
+import sys
 from types import ModuleType
 
 ENGINES = ("numba", "python")
 DEFAULT_ENGINE = "numba"
+
+# Kernel modules whose cache was checked in this process, and whether the notice was shown:
+# a fresh install spends tens of seconds compiling, which deserves one line, once.
+_checked: set[str] = set()
+_announced = False
 
 
 def check_engine(engine) -> str:
@@ -24,6 +30,37 @@ def check_engine(engine) -> str:
     return engine
 
 
+def _will_compile(dispatcher) -> bool:
+    """Whether calling a ``@njit(cache=True)`` dispatcher compiles: nothing compiled in this
+    process and no valid entry in its on-disk cache (a stale entry, after the source
+    changed, does not count). Read from numba's cache index, a private API: if that changes,
+    the answer is False and the notice is merely skipped."""
+    try:
+        return not dispatcher.signatures and not dispatcher._cache._cache_file._load_index()
+    except (AttributeError, OSError, EOFError, ValueError):
+        return False
+
+
+def announce_compilation(kernels: ModuleType) -> None:
+    """Print one line to stderr, once per process, when ``kernels`` are about to compile."""
+    global _announced
+    if _announced or kernels.__name__ in _checked:
+        return
+    _checked.add(kernels.__name__)
+    dispatchers = [obj for obj in vars(kernels).values()
+                   if hasattr(obj, "py_func") and hasattr(obj, "_cache")]
+    if any(_will_compile(d) for d in dispatchers):
+        _announced = True
+        print("bridges: compiling numba kernels for this machine on first use (tens of "
+              "seconds, once; cached for later runs)", file=sys.stderr, flush=True)
+
+
 def implementation(engine, kernels: ModuleType, reference: ModuleType) -> ModuleType:
-    """The module that runs ``engine``: ``kernels`` for numba, ``reference`` for python."""
-    return kernels if check_engine(engine) == "numba" else reference
+    """The module that runs ``engine``: ``kernels`` for numba, ``reference`` for python.
+
+    Choosing the kernels announces their compilation when it is about to happen
+    (:func:`announce_compilation`)."""
+    if check_engine(engine) == "numba":
+        announce_compilation(kernels)
+        return kernels
+    return reference

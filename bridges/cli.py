@@ -18,10 +18,13 @@ import sys
 import numpy as np
 
 import bridges
-from bridges._descriptors import AXES
-from bridges._supports import RULES
 
 DEFAULT_INFO_TOL = 0.01
+# The names of bridges._supports.RULES and bridges._descriptors.AXES, spelt out so that
+# building the parser does not load the numba kernels those modules import (checked equal
+# by tests/test_first_run.py).
+RULE_NAMES = ("lowest-centroid", "lowest-separation")
+AXIS_NAMES = ("chain", "member-triangles", "pca")
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -266,9 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
     analyse.add_argument("file", help="packing file, .npz or .csv (x, y, z, r)")
     analyse.add_argument("--tol", type=float, required=True,
                          help="relative contact gap tolerance (required: it sets Z)")
-    analyse.add_argument("--rule", choices=sorted(RULES),
+    analyse.add_argument("--rule", choices=RULE_NAMES,
                          default="lowest-centroid", help="stabilising-triplet rule")
-    analyse.add_argument("--axis", choices=sorted(AXES), default="chain",
+    analyse.add_argument("--axis", choices=AXIS_NAMES, default="chain",
                          help="main-axis construction for theta")
     analyse.add_argument("-o", "--output", help="write the bridge table as CSV")
     analyse.set_defaults(run=_analyse)
@@ -337,9 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     ens.add_argument("--tol", type=float, nargs="+", default=[1e-3],
                      help="relative contact gap tolerances of the analysis (default 0.001)")
-    ens.add_argument("--rule", choices=sorted(RULES), default="lowest-centroid",
+    ens.add_argument("--rule", choices=RULE_NAMES, default="lowest-centroid",
                      help="stabilising-triplet rule")
-    ens.add_argument("--axis", choices=sorted(AXES), default="chain",
+    ens.add_argument("--axis", choices=AXIS_NAMES, default="chain",
                      help="main-axis construction for theta")
     where = ens.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None,

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import optimize, special
 
 from bridges import _validate as check
 from bridges._hurwitz import log_moments
@@ -109,6 +108,8 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
     >>> print(exponential(sizes))
     α = 0.5018 ± 0.0036 (mle, n=2..∞, 20000 bridges)
     """
+    from scipy import optimize, special
+    
     check.choice(method, ("mle", "lsq"), "method")
     used, n_min, n_max = _sizes(sizes, n_min, n_max)
     count = len(used)
@@ -199,6 +200,8 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
     >>> fit.method, fit.n_used
     ('mle', 5000)
     """
+    from scipy import optimize
+    
     check.choice(method, ("mle", "lsq"), "method")
     used, n_min, _ = _sizes(sizes, n_min, None)
     count = len(used)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import optimize
 
 from bridges.fits._fit import Fit, _real_array, _weights
 
@@ -134,6 +133,8 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
     >>> [round(fit.params[k], 6) for k in ("a", "sigma0", "sigma_eq")]
     [0.4, 0.5, 0.3]
     """
+    from scipy import optimize
+    
     s = _real_array(s, "s")
     y = _real_array(theta2_values, "theta2_values")
     if len(s) != len(y):

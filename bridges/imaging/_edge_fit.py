@@ -7,9 +7,7 @@ of it, whose faces then cut grains like the scan's own). Lengths in voxels; cent
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import cKDTree
-from skimage import morphology
 
 from bridges.imaging import _occupancy
 
@@ -191,6 +189,9 @@ class EdgeFit:
         unit ball) larger than a twentieth of a grain becomes a grain at its centroid, with the
         typical radius, and a label of its own. Returns how many were added.
         """
+        from scipy import ndimage
+        from skimage import morphology
+        
         residual = normalised - self.model_image()
         candidates = ndimage.binary_opening(residual > _RESIDUAL_LEVEL,
                                             structure=morphology.ball(1))

@@ -10,8 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage
-from skimage import filters, morphology
 
 __all__ = ["BACKGROUND", "DENOISE", "denoise", "grey_levels", "normalise"]
 
@@ -22,6 +20,9 @@ BACKGROUND = ("none", "linear", "quadratic")
 
 def denoise(volume: np.ndarray, method: str) -> np.ndarray:
     """The image binarisation sees (the edge fit uses the unfiltered grey levels)."""
+    from scipy import ndimage
+    from skimage import morphology
+    
     ball = morphology.ball(1)
     if method == "median":
         return ndimage.median_filter(volume, size=3)
@@ -82,6 +83,9 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
     A polynomial of ``degree`` in (z, y, x) is fitted to the raw grey levels of each core on
     a strided subsample; degree 0 is one global level per phase.
     """
+    from scipy import ndimage
+    from skimage import filters
+    
     stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
     design = _design(smooth.shape, degree, stride)
     grain = smooth > filters.threshold_otsu(smooth)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import erf
 
 from bridges._geometry import sphere_box_volume
 
@@ -131,4 +130,6 @@ def _phi(t):
 
 
 def _Phi(t):
+    from scipy.special import erf
+    
     return 0.5 * (1.0 + erf(t / _SQRT2))

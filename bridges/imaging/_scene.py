@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-from scipy import ndimage
 
 from bridges import _validate as check
 
@@ -92,6 +91,8 @@ class Blur:
         check.positive(self.sigma, "blur sigma")
 
     def apply(self, volume: np.ndarray, scene: Scene) -> np.ndarray:
+        from scipy import ndimage
+
         return ndimage.gaussian_filter(volume, sigma=float(self.sigma), mode="nearest",
                                        output=np.float32)
 

@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from bridges import _validate as check
 from bridges._contacts import contact_network
@@ -124,6 +123,8 @@ class Segmentation:
         This is contact by label adjacency, the common shortcut: every pair whose binarised
         images merge (gaps up to about the blur width) counts, so it over-counts contacts.
         """
+        from scipy import ndimage
+        
         labels = self.labels
         big = np.iinfo(np.int32).max
         lowest = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=3)

@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from bridges import _validate as check
 from bridges.imaging._grey import BACKGROUND, DENOISE, grey_levels
@@ -107,6 +106,8 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     >>> int(stages.labels.max()), stages.binary.dtype.name
     (2, 'bool')
     """
+    from scipy import ndimage
+    
     image = _check_volume(volume)
     h = float(voxel_size)
     if not (math.isfinite(h) and h > 0):

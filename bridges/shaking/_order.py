@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import sph_harm_y
 
 from bridges._contacts import contact_network
 from bridges._geometry import minimum_image
@@ -66,6 +65,8 @@ def bond_order(packing: Packing, ell: int = 6, cutoff: float = 1.4, margin: floa
     ValueError
         For a non-positive ``ell`` or a ``cutoff`` not above 1, or if the region is empty.
     """
+    from scipy.special import sph_harm_y
+    
     if int(ell) != ell or ell < 1:
         raise ValueError(f"ell must be a positive integer, got {ell!r}")
     if not np.isfinite(cutoff) or cutoff <= 1.0:
