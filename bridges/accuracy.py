@@ -22,16 +22,16 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from bridges import fits, stats
+from bridges._clusters import find_bridges
 from bridges._compare import match_grains
 from bridges._contacts import contact_network, overlaps
-from bridges._clusters import find_bridges
 from bridges._io import atomic_write
 from bridges._packing import Packing
 from bridges._supports import support_details
 from bridges.imaging._evaluate import compare
+from bridges.imaging._render import render
 from bridges.imaging._scene import Blur, GaussianNoise, PartialVolume, Scene
 from bridges.imaging._segment import Segmentation, segment_grains
-from bridges.imaging._render import render
 from bridges.shaking._simulate import ShakeSettings, shake, simulate
 
 __all__ = ["configurations_cost", "contact_tolerance", "fit_methods", "partial_volume_cost",
@@ -194,7 +194,7 @@ def segmentation_cost(truth: Packing, cases: Sequence[tuple[float, float]], exte
     rows = []
     for vpd, noise in cases:
         h = diameter / vpd
-        size = int(round(extent * vpd))
+        size = round(extent * vpd)
         origin = tuple(middle - 0.5 * (size - 1) * h)
         lo, hi = np.asarray(origin) - 0.5 * h, np.asarray(origin) + (size - 0.5) * h
         interior = np.all((truth.centres - truth.radii[:, None] > lo)
@@ -204,12 +204,12 @@ def segmentation_cost(truth: Packing, cases: Sequence[tuple[float, float]], exte
             effects.append(GaussianNoise(noise, seed=1))
         volume = render(truth, Scene(voxel_size=h, shape=(size,) * 3, origin=origin,
                                      effects=effects))
-        methods = {"fit": lambda: segment_grains(volume, h, origin=origin, refine="fit"),
-                   "centroid": lambda: segment_grains(volume, h, origin=origin,
-                                                      refine="centroid"),
-                   "plain scikit-image": lambda: plain_watershed(volume, h, origin)}
+        methods = {"fit": lambda v, h, o: segment_grains(v, h, origin=o, refine="fit"),
+                   "centroid": lambda v, h, o: segment_grains(v, h, origin=o,
+                                                              refine="centroid"),
+                   "plain scikit-image": plain_watershed}
         for method, run in methods.items():
-            found, seconds = _timed(run)
+            found, seconds = _timed(lambda run=run, v=volume, h=h, o=origin: run(v, h, o))
             score = compare(truth, found, tol=tol)
             rows.append({
                 "voxels_per_diameter": float(vpd), "noise": float(noise),
@@ -313,8 +313,8 @@ def shaking_cost(n: int, amplitude: float, settings: ShakeSettings, cycles: int,
                               settings=settings), 0.0
     states, done = [], 0
     for length in sorted(burn_in):
-        packing, seconds = _timed(lambda p=packing, c=length - done: shake(
-            p, amplitude, cycles=c, seed=seed, settings=settings, start_cycle=done))
+        packing, seconds = _timed(lambda p=packing, c=length - done, d=done: shake(
+            p, amplitude, cycles=c, seed=seed, settings=settings, start_cycle=d))
         spent += seconds
         done = length
         states.append((length, packing.packing_fraction(margin=margin), spent,
@@ -359,7 +359,7 @@ def fit_methods(alpha: float, tau: float, bridges: int, repeats: int,
             ("tau", tau, lambda: _zeta(rng, tau, bridges), fits.power_law)):
         samples = [draw() for _ in range(repeats)]
         for method in ("mle", "lsq"):
-            values, seconds = _timed(lambda fit=fit, method=method: [
+            values, seconds = _timed(lambda fit=fit, method=method, samples=samples: [
                 _or_nan(lambda s=s: fit(s, method=method))[0] for s in samples])
             values = np.asarray(values)
             rows.append({"law": law, "method": method, "setting": 0, "truth": truth,
@@ -406,8 +406,8 @@ def contact_tolerance(packings: Sequence[Packing], tolerances: Sequence[float],
             return sets, z
         (sets, z), seconds = _timed(analyse)
         tables = [bs.table() for bs in sets]
-        alpha = _or_nan(lambda: fits.exponential(stats.column(tables, "size")))
-        tau = _or_nan(lambda: fits.power_law(stats.column(tables, "size", "all"), n_min=7))
+        alpha = _or_nan(lambda t=tables: fits.exponential(stats.column(t, "size")))
+        tau = _or_nan(lambda t=tables: fits.power_law(stats.column(t, "size", "all"), n_min=7))
         rows.append({"tol": float(tol), "Z": float(z), "alpha": alpha[0],
                      "alpha_stderr": alpha[1], "tau": tau[0], "tau_stderr": tau[1],
                      "linear": sum(bs.n_linear for bs in sets),

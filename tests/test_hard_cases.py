@@ -64,7 +64,7 @@ def _square_seat(noise=0.0, angle=0.0, rng=None):
                         [-0.5, -0.5, 0.5], [0.5, -0.5, 0.5]]) @ _rotation_z(angle).T
     if noise:
         centres = centres + rng.normal(scale=noise, size=centres.shape)
-    return br.Packing(centres + [5.0, 5.0, 0.0], 0.5, floor=0.0,
+    return br.Packing(centres + np.array([5.0, 5.0, 0.0]), 0.5, floor=0.0,
                       fixed=[False, True, True, True, True])
 
 
@@ -86,7 +86,7 @@ def test_coplanar_contact_normals_give_no_support():
     # A grain between three grains at its own height: the normals are horizontal, the
     # triplet degenerate (det = 0), skipped, and the grain unsupported.
     ring = [[np.cos(t), np.sin(t), 0.0] for t in (0.0, 2 * np.pi / 3, 4 * np.pi / 3)]
-    centres = np.array([[0.0, 0.0, 0.0], *ring]) + [5.0, 5.0, 3.0]
+    centres = np.array([[0.0, 0.0, 0.0], *ring]) + np.array([5.0, 5.0, 3.0])
     p = br.Packing(centres, 0.5, floor=0.0, fixed=[False, True, True, True])
     details = br.support_details(p, tol=1e-6)
     assert details.n_stabilising[0] == 0

@@ -109,7 +109,7 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
     α = 0.5018 ± 0.0036 (mle, n=2..∞, 20000 bridges)
     """
     from scipy import optimize, special
-    
+
     check.choice(method, ("mle", "lsq"), "method")
     used, n_min, n_max = _sizes(sizes, n_min, n_max)
     count = len(used)
@@ -201,7 +201,7 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
     ('mle', 5000)
     """
     from scipy import optimize
-    
+
     check.choice(method, ("mle", "lsq"), "method")
     used, n_min, _ = _sizes(sizes, n_min, None)
     count = len(used)

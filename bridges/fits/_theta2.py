@@ -134,7 +134,7 @@ def fit_theta2(s, theta2_values, weights=None) -> Fit:
     [0.4, 0.5, 0.3]
     """
     from scipy import optimize
-    
+
     s = _real_array(s, "s")
     y = _real_array(theta2_values, "theta2_values")
     if len(s) != len(y):

@@ -191,7 +191,7 @@ class EdgeFit:
         """
         from scipy import ndimage
         from skimage import morphology
-        
+
         residual = normalised - self.model_image()
         candidates = ndimage.binary_opening(residual > _RESIDUAL_LEVEL,
                                             structure=morphology.ball(1))

@@ -22,7 +22,7 @@ def denoise(volume: np.ndarray, method: str) -> np.ndarray:
     """The image binarisation sees (the edge fit uses the unfiltered grey levels)."""
     from scipy import ndimage
     from skimage import morphology
-    
+
     ball = morphology.ball(1)
     if method == "median":
         return ndimage.median_filter(volume, size=3)
@@ -85,7 +85,7 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
     """
     from scipy import ndimage
     from skimage import filters
-    
+
     stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
     design = _design(smooth.shape, degree, stride)
     grain = smooth > filters.threshold_otsu(smooth)

@@ -25,7 +25,7 @@ _PEAK_HEIGHT = 0.3
 def estimate_radius(distance: np.ndarray) -> float:
     """Typical grain radius (voxels): the median height of the distance-map peaks."""
     from scipy import ndimage
-    
+
     top = float(distance.max())
     peaks = (distance == ndimage.maximum_filter(distance, size=5)) & (distance >= 0.5 * top)
     return float(np.median(distance[peaks]))
@@ -36,7 +36,7 @@ def place_markers(distance, binary, method, radius, depth, min_distance) -> np.n
     from scipy import ndimage
     from skimage import morphology
     from skimage.feature import peak_local_max
-    
+
     if method == "h-maxima":
         maxima = morphology.h_maxima(distance, depth)
         markers, _ = ndimage.label(maxima & binary, structure=np.ones((3, 3, 3)))
@@ -59,7 +59,7 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
     """
     from scipy import ndimage
     from skimage import segmentation
-    
+
     distance = ndimage.distance_transform_edt(binary).astype(np.float32)
     r_voxels = estimate_radius(distance) if radius is None else radius
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
@@ -77,7 +77,7 @@ def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float):
     level (``normalised`` clipped to [0, 1]). Returns ``(label_ids, centres, radii)``.
     """
     from scipy import ndimage
-    
+
     ids = np.arange(1, int(labels.max()) + 1)
     sizes = ndimage.sum_labels(np.ones_like(labels), labels, ids)
     ids = ids[sizes >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * radius**3]

@@ -131,5 +131,5 @@ def _phi(t):
 
 def _Phi(t):
     from scipy.special import erf
-    
+
     return 0.5 * (1.0 + erf(t / _SQRT2))

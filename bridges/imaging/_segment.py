@@ -124,7 +124,7 @@ class Segmentation:
         images merge (gaps up to about the blur width) counts, so it over-counts contacts.
         """
         from scipy import ndimage
-        
+
         labels = self.labels
         big = np.iinfo(np.int32).max
         lowest = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=3)

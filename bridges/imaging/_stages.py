@@ -107,7 +107,7 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     (2, 'bool')
     """
     from scipy import ndimage
-    
+
     image = _check_volume(volume)
     h = float(voxel_size)
     if not (math.isfinite(h) and h > 0):

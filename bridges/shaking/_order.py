@@ -66,7 +66,7 @@ def bond_order(packing: Packing, ell: int = 6, cutoff: float = 1.4, margin: floa
         For a non-positive ``ell`` or a ``cutoff`` not above 1, or if the region is empty.
     """
     from scipy.special import sph_harm_y
-    
+
     if int(ell) != ell or ell < 1:
         raise ValueError(f"ell must be a positive integer, got {ell!r}")
     if not np.isfinite(cutoff) or cutoff <= 1.0:
