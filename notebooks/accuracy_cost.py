@@ -151,9 +151,11 @@ for law in ("alpha", "tau"):
 curve(axes[1, 1], [r for r in curves["fits"] if r["method"] == "bootstrap"], "cpu_seconds",
       "spread", "bootstrap stderr spread")
 axes[1, 1].set(title="fits on known laws", ylabel="spread")
-curve(axes[1, 2], curves["tolerance"], "cpu_seconds", "alpha", "α")
-curve(axes[1, 2], curves["tolerance"], "cpu_seconds", "Z", "Z")
-axes[1, 2].set(title="contact tolerance 3e-4..2e-2", ylabel="value (not an error)")
+curve(axes[1, 2], curves["tolerance"], "tol", "alpha", "α")
+curve(axes[1, 2], curves["tolerance"], "tol", "Z", "Z")
+seconds = max(r["cpu_seconds"] for r in curves["tolerance"])
+axes[1, 2].set(title=f"contact tolerance (≤ {seconds:.2g} CPU s each, one search)",
+               ylabel="value (not an error)", xlabel="tol (relative gap)")
 for ax in axes.flat:
     ax.set_xscale("log")
     ax.set_yscale("log")
