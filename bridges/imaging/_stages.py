@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from bridges.imaging._grey import BACKGROUND, grey_levels
 from bridges.imaging._grey import denoise as _denoise
@@ -104,6 +103,8 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     >>> int(stages.labels.max()), stages.binary.dtype.name
     (2, 'bool')
     """
+    from scipy import ndimage
+
     image, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
                                      markers)
 
