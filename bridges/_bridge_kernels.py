@@ -202,6 +202,17 @@ def _upward_normal(p0, p1, p2, area_weighted):
 
 
 @njit(cache=True)
+def _local_normal(anchor, a, b, c, position, centres, lx, ly, area_weighted):
+    """Upward normal of the triangle a, b, c, its vertices taken at their minimum images
+    relative to ``anchor``: the same whichever member first placed a grain, so that a
+    triangle never takes a vertex from another periodic image (numbering-independent)."""
+    p = position[anchor]
+    return _upward_normal(p + _image(centres[a] - centres[anchor], lx, ly),
+                          p + _image(centres[b] - centres[anchor], lx, ly),
+                          p + _image(centres[c] - centres[anchor], lx, ly), area_weighted)
+
+
+@njit(cache=True)
 def _angle_to_vertical(vector):
     length = np.sqrt(vector[0] ** 2 + vector[1] ** 2 + vector[2] ** 2)
     if length == 0.0:
@@ -321,8 +332,12 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 # The support nearer the neighbouring member sits on that side: second for
                 # the first member, first for every later one.
                 neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
-                reference = position[neighbour]
-                if _nearer_first(position[chosen[0]], position[chosen[1]], reference) == (q == 0):
+                # images relative to the member: the same whoever placed the grains first
+                here = position[member]
+                if _nearer_first(here + _image(centres[chosen[0]] - centres[member], lx, ly),
+                                 here + _image(centres[chosen[1]] - centres[member], lx, ly),
+                                 here + _image(centres[neighbour] - centres[member], lx, ly)
+                                 ) == (q == 0):
                     chosen[0], chosen[1] = chosen[1], chosen[0]
             for t in range(n_chosen):
                 if n_chain == 0 or chain[n_chain - 1] != chosen[t]:
@@ -345,8 +360,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         link_start = n_links_total
         if axis == AXIS_CHAIN and linear[k]:
             for t in range(n_chain - 2):
-                normal = _upward_normal(position[chain[t]], position[chain[t + 1]],
-                                        position[chain[t + 2]], area_weighted)
+                normal = _local_normal(chain[t], chain[t], chain[t + 1], chain[t + 2],
+                                       position, centres, lx, ly, area_weighted)
                 if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
                     main_axis += normal
                     link_angles[n_links_total] = _angle_to_vertical(normal)
@@ -368,9 +383,9 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             # one triangle per member, of its three supports (members or base)
             for q in range(size):
                 member = ordered[start + q]
-                normal = _upward_normal(position[triplets[member, 0]],
-                                        position[triplets[member, 1]],
-                                        position[triplets[member, 2]], area_weighted)
+                normal = _local_normal(member, triplets[member, 0], triplets[member, 1],
+                                       triplets[member, 2], position, centres, lx, ly,
+                                       area_weighted)
                 if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
                     main_axis += normal
                     link_angles[n_links_total] = _angle_to_vertical(normal)

@@ -311,10 +311,13 @@ def _signature(bs, relabel=None):
     """Bridges as comparable values, in terms of the original grain indices."""
     relabel = np.arange(len(bs.packing)) if relabel is None else relabel
     out = {}
-    for bridge in bs:
+    for bridge, spans in zip(bs, bs.spans_box, strict=True):
         members = frozenset(relabel[bridge.members].tolist())
-        out[members] = (bridge.kind, frozenset(relabel[bridge.base].tolist()),
-                        bridge.base_extension, bridge.theta, bridge.end_to_end)
+        # b, Θ and R of a bridge flagged spans_box depend on where its unwrapping starts
+        # (documented in bridges._descriptors): only its membership is compared
+        descriptors = ((np.nan,) * 3 if spans else
+                       (bridge.base_extension, bridge.theta, bridge.end_to_end))
+        out[members] = (bridge.kind, frozenset(relabel[bridge.base].tolist()), *descriptors)
     return out
 
 
@@ -323,7 +326,7 @@ def _assert_same(a, b):
     for key in a:
         assert a[key][:2] == b[key][:2]
         np.testing.assert_allclose(np.array(a[key][2:]), np.array(b[key][2:]),
-                                   rtol=1e-9, atol=1e-9)
+                                   rtol=1e-9, atol=1e-9, equal_nan=True)
 
 
 @given(chain_scenes(), st.floats(-100, 100), st.floats(-100, 100))

@@ -347,3 +347,29 @@ def test_slices_are_stacked_in_natural_order(tmp_path):
     for k in (1, 2, 10):
         tifffile.imwrite(tmp_path / f"slice_{k}.tif", np.full((2, 2), k, dtype=np.uint8))
     assert br.read_volume(tmp_path)[:, 0, 0].tolist() == [1, 2, 10]
+
+
+# ----------------------------------------------- 6. descriptors independent of numbering
+@pytest.mark.parametrize("axis", ["chain", "member-triangles", "pca"])
+@pytest.mark.parametrize("seed", [3, 448])
+def test_descriptors_do_not_depend_on_the_numbering_of_grains(axis, seed):
+    packing = br.datasets.jittered_fcc((4, 4, 3), 0.06, seed)
+    order = np.random.default_rng(seed).permutation(len(packing))
+    permuted = br.Packing(packing.centres[order], packing.radii[order], box=packing.box,
+                          floor=packing.floor)
+
+    def described(bs, relabel):
+        return {frozenset(relabel[b.members].tolist()): (spans, b.theta, b.base_extension)
+                for b, spans in zip(bs, bs.spans_box, strict=True)}
+
+    first = described(br.find_bridges(packing, tol=0.02, axis=axis), np.arange(len(order)))
+    second = described(br.find_bridges(permuted, tol=0.02, axis=axis), order)
+    assert first.keys() == second.keys()
+    compared = 0
+    for members, (spans, theta, extension) in first.items():
+        assert second[members][0] == spans  # the flag itself never depends on numbering
+        if not spans:  # a flagged bridge's b and Θ depend on its unwrapping, by definition
+            np.testing.assert_allclose(second[members][1:], (theta, extension), rtol=1e-9,
+                                       atol=1e-12, equal_nan=True)
+            compared += 1
+    assert compared > 3

@@ -156,7 +156,10 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                     chosen.append(support)
             if len(chosen) == 2 and linear[k]:
                 neighbour = order[1] if q == 0 else order[q - 1]
-                if _nearer_first(*(position[c] for c in chosen), position[neighbour]) == (q == 0):
+                # images relative to the member: the same whoever placed the grains first
+                near = [position[member] + _image(centres[g] - centres[member], lx, ly)
+                        for g in (*chosen, neighbour)]
+                if _nearer_first(*near) == (q == 0):
                     chosen.reverse()
             for support in chosen:
                 if not chain or chain[-1] != support:
@@ -177,11 +180,16 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
             else:
                 main_axis = np.zeros(3)
         else:
+            # each triangle's vertices at their minimum images relative to one grain (its
+            # first base particle, or the member it holds), whoever placed them first
+            def local(anchor, vertices):
+                return [position[anchor] + _image(centres[int(v)] - centres[anchor], lx, ly)
+                        for v in vertices]
+
             if axis == AXIS_CHAIN and linear[k]:
-                triangles = [np.array([position[b] for b in chain[t:t + 3]])
-                             for t in range(len(chain) - 2)]
+                triangles = [local(chain[t], chain[t:t + 3]) for t in range(len(chain) - 2)]
             else:
-                triangles = [np.array([position[int(s)] for s in triplets[m]]) for m in order]
+                triangles = [local(m, triplets[m]) for m in order]
             normals = [_upward_normal(*tri, area_weighted) for tri in triangles]
             normals = [nm for nm in normals if nm is not None]
             main_axis = np.sum(normals, axis=0) if normals else np.zeros(3)
