@@ -293,17 +293,10 @@ def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict
                                  [line] if distribution is not None else
                                  [line, f"No distribution to draw: {reason}."]))
 
-    moments, reason = _attempt(lambda: _moments(tables, "end_to_end"))
-    fit, why = _attempt(lambda: _fit_nu(tables)) if moments is not None else (None, reason)
-    line, error = _fit_line("ν", fit, why, errors, _fit_nu)
-    quoted["nu"] = line
-    figure = None
-    if moments is not None:
-        figure, ax = _axes()
-        _end_to_end_panel(ax, moments, fit, error)
-        plot.describe(ax, **described, where="lower right")
-    sections.append(_section("R_n, the rms end-to-end distance of linear bridges (ν)",
-                             figure, [line]))
+    sections.append(_moment_section(
+        tables, errors, described, quoted, "end_to_end", "ν", "nu", _fit_nu,
+        lambda ax, moments, fit, error: _end_to_end_panel(ax, moments, fit, error),
+        "R_n, the rms end-to-end distance of linear bridges (ν)", []))
 
     for name, symbol, unit, angle in (("base_extension", "b", "d", False),
                                       ("theta", r"\Theta", "", True)):
@@ -328,19 +321,29 @@ def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict
             f"Sizes with at least {MIN_PER_SIZE} linear bridges (at most {MAX_SIZES_SHOWN}); "
             f"the black line pools every size."]))
 
-    moments, reason = _attempt(lambda: _moments(tables, "theta"))
-    fit, why = _attempt(lambda: _fit_eq1(tables)) if moments is not None else (None, reason)
-    line, error = _fit_line("a of Eq. 1", fit, why, errors, _fit_eq1)
-    quoted["a"] = line
+    sections.append(_moment_section(
+        tables, errors, described, quoted, "theta", "a of Eq. 1", "a", _fit_eq1,
+        lambda ax, moments, fit, error: plot.theta2(moments, fit, ax=ax, error=error),
+        "<Θ²>(n) of linear bridges and the fit of Eq. 1",
+        ["Eq. 1 is fitted against s = n − 1; its fit can have two minima in a of similar "
+         "depth, so read the bootstrap interval where there is one."]))
+    return sections
+
+
+def _moment_section(tables, errors: _Errors, described: dict, quoted: dict, column: str,
+                    symbol: str, key: str, fitter, panel, title: str, notes: list[str]) -> str:
+    """A section of a size moment (R_n or <Θ²>) and its fit: drawn when the moments exist,
+    the fit quoted, or the reason it could not be made said in words."""
+    moments, reason = _attempt(lambda: _moments(tables, column))
+    fit, why = _attempt(lambda: fitter(tables)) if moments is not None else (None, reason)
+    line, error = _fit_line(symbol, fit, why, errors, fitter)
+    quoted[key] = line
     figure = None
     if moments is not None:
         figure, ax = _axes()
-        plot.theta2(moments, fit, ax=ax, error=error)
+        panel(ax, moments, fit, error)
         plot.describe(ax, **described, where="lower right")
-    sections.append(_section("<Θ²>(n) of linear bridges and the fit of Eq. 1", figure, [
-        line, "Eq. 1 is fitted against s = n − 1; its fit can have two minima in a of "
-              "similar depth, so read the bootstrap interval where there is one."]))
-    return sections
+    return _section(title, figure, [line, *notes])
 
 
 def _page(paths, tol, rule, rows, total, how, sections) -> str:

@@ -289,6 +289,16 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _shaking_arguments(parser: argparse.ArgumentParser, seed_help: str) -> None:
+    """The options of the shaking simulation that ``simulate`` and ``ensemble`` share."""
+    parser.add_argument("--seed", type=int, default=0, help=seed_help)
+    parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0),
+                        metavar=("LX", "LY"), help="lateral periodic box in diameters "
+                        "(default 10 10)")
+    parser.add_argument("--settling", choices=("collective", "sequential"),
+                        default="collective")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``bridges`` command."""
     parser = argparse.ArgumentParser(
@@ -351,10 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
                      "(amplitude and MC settings from the calibration table)")
     sim.add_argument("--amplitude", type=float, help="dilation amplitude A")
     sim.add_argument("--cycles", type=int, required=True, help="total cycles of the run")
-    sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sim.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0), metavar=("LX", "LY"),
-                     help="lateral periodic box in diameters (default 10 10)")
-    sim.add_argument("--settling", choices=("collective", "sequential"), default="collective")
+    _shaking_arguments(sim, seed_help="random seed (default 0)")
     sim.add_argument("--every", type=int, default=100,
                      help="save the state every this many cycles (default 100)")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -374,10 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--equilibrate", type=int, default=None,
                      help="cycles before the first configuration (default --every)")
     ens.add_argument("--n", type=int, default=1630, help="mobile grains (default 1630)")
-    ens.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0), metavar=("LX", "LY"),
-                     help="lateral periodic box in diameters (default 10 10)")
-    ens.add_argument("--settling", choices=("collective", "sequential"), default="collective")
-    ens.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    _shaking_arguments(ens, seed_help="root seed (default 0)")
     ens.add_argument("--tol", type=float, nargs="+", default=[1e-3],
                      help="relative contact gap tolerances of the analysis (default 0.001)")
     ens.add_argument("--rule", choices=RULE_NAMES, default="lowest-centroid",

@@ -182,7 +182,7 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         else:
             # each triangle's vertices at their minimum images relative to one grain (its
             # first base particle, or the member it holds), whoever placed them first
-            def local(anchor, vertices):
+            def local(anchor, vertices, position=position):
                 return [position[anchor] + _image(centres[int(v)] - centres[anchor], lx, ly)
                         for v in vertices]
 
