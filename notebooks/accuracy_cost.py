@@ -46,8 +46,6 @@ boot_sizes = [50, 200, 1000]
 # %%
 import time
 
-import matplotlib.pyplot as plt
-
 import bridges as br
 from bridges import accuracy
 from bridges.paths import FIGURES
@@ -121,48 +119,7 @@ for name, rows in curves.items():
 
 
 # %%
-def curve(ax, rows, x, y, label, **style):
-    rows = [r for r in rows if r[y] == r[y]]  # NaN-free
-    line, = ax.plot([r[x] for r in rows], [abs(r[y]) for r in rows], "o-", label=label,
-                    **style)
-    for r in rows:
-        if r["default"]:
-            ax.plot(r[x], abs(r[y]), "*", ms=14, color=line.get_color())
-
-
-fig, axes = plt.subplots(2, 3, figsize=(15, 9))
-for name in ("alpha", "tau", "nu"):
-    curve(axes[0, 0], curves["configurations"], "cpu_seconds", f"{name}_stderr", name)
-axes[0, 0].set(title="configurations per φ", ylabel="bootstrap stderr")
-for method in ("fit", "centroid", "plain scikit-image"):
-    rows = [r for r in curves["segmentation"] if r["method"] == method and r["noise"] == 0.08]
-    curve(axes[0, 1], rows, "cpu_seconds", "centre_rms_voxels", method)
-axes[0, 1].set(title="segmentation, 6..10 voxels/d", ylabel="centre rms error (voxels)")
-curve(axes[0, 2], curves["partial_volume"], "cpu_seconds", "rms_error", "vs exact")
-axes[0, 2].set(title="partial-volume model", ylabel="rms voxel error (contrast)")
-for knob in ("mc_sweeps", "contact_eps", "burn_in"):
-    rows = [r for r in curves["shaking"] if r["knob"] == knob]
-    curve(axes[1, 0], rows, "cpu_seconds", "phi_error", knob)
-axes[1, 0].set(title="shaking (error 0 at the costliest: off the log axis)",
-               ylabel="|φ - φ(costliest)|")
-for law in ("alpha", "tau"):
-    rows = [r for r in curves["fits"] if r["law"] == law and r["method"] != "bootstrap"]
-    curve(axes[1, 1], rows, "cpu_seconds", "spread", f"{law}: mle / lsq spread")
-curve(axes[1, 1], [r for r in curves["fits"] if r["method"] == "bootstrap"], "cpu_seconds",
-      "spread", "bootstrap stderr spread")
-axes[1, 1].set(title="fits on known laws", ylabel="spread")
-curve(axes[1, 2], curves["tolerance"], "tol", "alpha", "α")
-curve(axes[1, 2], curves["tolerance"], "tol", "Z", "Z")
-seconds = max(r["cpu_seconds"] for r in curves["tolerance"])
-axes[1, 2].set(title=f"contact tolerance (≤ {seconds:.2g} CPU s each, one search)",
-               ylabel="value (not an error)", xlabel="tol (relative gap)")
-for ax in axes.flat:
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.legend(fontsize=8)
-    if not ax.get_xlabel():
-        ax.set_xlabel("CPU s")
-fig.tight_layout()
+fig = accuracy.summary_figure(curves, noise=segmentation_cases[0][1])
 br.save_figure(fig, FIGURES / "accuracy_cost.png")
 
 # %%

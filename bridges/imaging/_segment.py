@@ -114,7 +114,8 @@ class Segmentation:
         """
         packing = self.packing
         if calibrate:
-            packing = Packing(packing.centres, packing.radii * (1.0 + self.contact_offset()))
+            packing = Packing(packing.centres, packing.radii * (1.0 + self.contact_offset()),
+                              max_overlap=None)
         return contact_network(packing, tol=tol).pairs
 
     def label_adjacency(self) -> np.ndarray:
@@ -297,7 +298,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                       normal_equations)
         sigma = fit.run(normalised, estimate_blur=blur is None, sweeps=sweeps)
         centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
-    packing = Packing(origin + centres * h, radii * h)
+    # a scan gives what it gives: spheres of an over-split grain may overlap deeply, and
+    # bridges.overlaps() reports them rather than the constructor refusing the result
+    packing = Packing(origin + centres * h, radii * h, max_overlap=None)
     return Segmentation(packing=packing, cut=cut_by_faces(centres, radii, image.shape),
                         fitted=fitted, label_ids=ids, labels=labels, voxel_size=h,
                         origin=origin, blur=sigma, radius_estimate=r_voxels)
