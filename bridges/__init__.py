@@ -3,7 +3,7 @@
 The public API is listed in ``__all__``; everything else is internal.
 """
 
-from bridges import datasets, ensemble, fits, paths, results, stats
+from bridges import datasets, ensemble, experiment, fits, paths, results, stats
 from bridges._clusters import Bridge, BridgeSet, find_bridges, mutual_pairs
 from bridges._compare import bridge_agreement, match_grains
 from bridges._contacts import (
@@ -44,6 +44,7 @@ __all__ = [
     "contacts",
     "datasets",
     "ensemble",
+    "experiment",
     "find_bridges",
     "fits",
     "load",

@@ -1,7 +1,8 @@
 """Calibrate the shaking amplitude against the steady-state packing fraction.
 
     python scripts/calibrate.py [--n 1630] [--cycles 600] [--burn 300] [--every 20]
-        [--seed 1] [--rows default] [-o bridges/data/shaking_calibration.csv]
+        [--seed 1] [--rows default] [--diameter-sd 0] [--box 10 10]
+        [-o bridges/data/shaking_calibration.csv]
 
 For each row (amplitude and MC phase settings) the run shakes for ``--cycles`` cycles,
 discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing fraction
@@ -12,6 +13,12 @@ tests/shaking_reference.py, which agrees with it grain for grain). Rows run in t
 order given, each from the previous row's final state (the first from a fresh deposit), so
 high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
 which the columns phi_early/phi_late (first and second half of the samples) check.
+
+Each size distribution of the grains (``--diameter-sd``, the relative standard deviation
+of the diameters, see bridges.ShakeSettings) has rows of its own: a run replaces the rows
+and the header lines of its distribution and keeps those of the others, so the
+monodisperse rows and the "experiment" bead distributions live in one table, each with the
+scale it was made at.
 
 The amplitude is calibrated against phi only: never against bridge statistics.
 The table is written atomically with its scale and settings in '#' header lines.
@@ -51,29 +58,67 @@ ROWS = {
         (0.02, 400, 0.02, 0.5),
         (0.012, 400, 0.02, 0.5),
     ],
+    # the "experiment" beads (200 +- 15 um at phi 0.623, 300 +- 50 um at phi 0.597): the
+    # strong MC branch only, over amplitudes wide enough to bracket both
+    "experiment": [
+        (0.3, 400, 0.02, 0.5),
+        (0.15, 400, 0.02, 0.5),
+        (0.06, 400, 0.02, 0.5),
+        (0.03, 400, 0.02, 0.5),
+        (0.012, 400, 0.02, 0.5),
+    ],
     "smoke": [(0.3, 20, 0.1, 0.3), (0.03, 20, 0.1, 0.3)],
 }
-COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "phi", "phi_sem", "phi_early",
-           "phi_late", "q6_global", "q6_local", "solid_fraction", "mutual_fraction", "samples"]
+COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "diameter_sd", "phi", "phi_sem",
+           "phi_early", "phi_late", "q6_global", "q6_local", "solid_fraction",
+           "mutual_fraction", "samples"]
+TITLE = "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction"
+DEFINITIONS = ("# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
+               "mobile grains in bridges (mutually stabilising; contact tol = contact_eps, "
+               "lowest centroid); diameter_sd: relative standard deviation of the diameters")
+
+
+def _prefix(sd: float) -> str:
+    return f"# diameter_sd={sd:.6g}: "
+
+
+def kept_rows(path: Path, sd: float) -> tuple[list[str], list[str]]:
+    """Header lines and data lines of the other size distributions in an existing table."""
+    if not path.is_file():
+        return [], []
+    lines = path.read_text(encoding="utf-8").splitlines()
+    own = _prefix(sd)
+    header = [line for line in lines if line.startswith("# diameter_sd=")
+              and not line.startswith(own)]
+    rows = [line for line in lines if line and not line.startswith("#")]
+    if not rows:
+        return header, []
+    names = rows[0].split(",")
+    if names != COLUMNS:
+        raise SystemExit(f"{path}: columns {names}, expected {COLUMNS}")
+    column = names.index("diameter_sd")
+    others = [row for row in rows[1:] if abs(float(row.split(",")[column]) - sd) > 1e-6]
+    return header, others
 
 
 def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None:
-    """(Re)write the table atomically with the rows done so far."""
+    """(Re)write the table atomically with the rows done so far, beside the rows of the
+    other size distributions."""
     settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
-                              if k not in ("mc_sweeps", "mc_step", "mc_bias"))
-    lines = [
-        "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction",
-        f"# produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
-        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows}",
-        f"# scale: n={args.n} mobile grains, {args.cycles} cycles per row (first {args.burn} "
-        f"discarded), sampled every {args.every}; rows chained in order from one deposit; "
-        f"{len(table)} of {rows_total} rows done",
-        f"# other settings: {settings_text}",
-        "# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
-        "mobile grains in bridges (mutually stabilising; contact tol = contact_eps, lowest "
-        "centroid)",
-        ",".join(COLUMNS),
+                              if k not in ("mc_sweeps", "mc_step", "mc_bias", "diameter_sd"))
+    own = _prefix(args.diameter_sd)
+    header, others = kept_rows(args.output, args.diameter_sd)
+    header += [
+        f"{own}produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
+        f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows} "
+        f"--diameter-sd {args.diameter_sd:.6g} --box {args.box[0]:g} {args.box[1]:g}",
+        f"{own}scale: n={args.n} mobile grains, {args.cycles} cycles per row (first "
+        f"{args.burn} discarded), sampled every {args.every}; rows chained in order from one "
+        f"deposit; {len(table)} of {rows_total} rows done",
+        f"{own}other settings: {settings_text}",
     ]
+    header.sort(key=lambda line: float(line.split("=")[1].split(":")[0]))
+    lines = [TITLE, *header, DEFINITIONS, ",".join(COLUMNS), *others]
     lines += [",".join(f"{value:.6g}" for value in record) for record in table]
     with atomic_write(args.output, "w") as handle:
         handle.write("\n".join(lines) + "\n")
@@ -87,13 +132,16 @@ def main(argv=None) -> int:
     parser.add_argument("--every", type=int, default=20)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--rows", choices=sorted(ROWS), default="default")
+    parser.add_argument("--diameter-sd", type=float, default=0.0,
+                        help="relative standard deviation of the grain diameters")
+    parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0))
     parser.add_argument("-o", "--output", type=Path,
                         default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
     args = parser.parse_args(argv)
     if not 0 <= args.burn < args.cycles:
         parser.error("need 0 <= --burn < --cycles")
 
-    base = ShakeSettings()
+    base = ShakeSettings(box=tuple(args.box), diameter_sd=args.diameter_sd)
     packing = deposit(args.n, args.seed, base)
     print(f"deposit: {args.n} grains", flush=True)
     table = []
@@ -116,7 +164,7 @@ def main(argv=None) -> int:
                       flush=True)
         phis = np.array(phis)
         half = len(phis) // 2
-        record = [amplitude, sweeps, step, bias, phis.mean(),
+        record = [amplitude, sweeps, step, bias, args.diameter_sd, phis.mean(),
                   phis.std(ddof=1) / np.sqrt(len(phis)) if len(phis) > 1 else np.nan,
                   phis[:half].mean() if half else np.nan, phis[half:].mean(),
                   np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),

@@ -14,7 +14,8 @@ import bridges as br
 PACKAGE = Path(br.__file__).resolve().parent
 PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
                      "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
-                     "bridges.views", "bridges.ensemble", "bridges.results")
+                     "bridges.views", "bridges.ensemble", "bridges.results",
+                     "bridges.experiment")
 
 
 def _module_name(path: Path) -> str:

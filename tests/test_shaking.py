@@ -320,3 +320,21 @@ def test_every_kind_of_seed_runs(seed):
 def test_bad_seeds_are_refused(seed, error):
     with pytest.raises(error, match="seed"):
         deposit(10, seed, SMALL)
+
+
+def test_diameter_sd_draws_a_truncated_gaussian_of_mean_one():
+    settings = br.ShakeSettings(box=(6.0, 6.0), diameter_sd=0.15)
+    bed = deposit(300, 2, settings)
+    diameters = 2 * bed.radii[~bed.fixed]
+    assert abs(diameters.mean() - 1) < 0.03
+    assert 0.12 < diameters.std() < 0.17
+    assert np.all(np.abs(diameters - 1) <= 3 * 0.15)
+    assert np.array_equal(deposit(300, 2, settings).radii, bed.radii)  # seeded
+    given = deposit(20, 2, settings, diameters=np.full(20, 0.9))
+    assert np.all(given.radii[~given.fixed] == 0.45)  # explicit diameters win
+
+
+@pytest.mark.parametrize("bad", [-0.1, 0.34, float("nan")])
+def test_diameter_sd_is_checked(bad):
+    with pytest.raises(ValueError, match="diameter_sd"):
+        br.ShakeSettings(diameter_sd=bad)

@@ -70,3 +70,66 @@ def test_bond_order_of_fcc_and_of_a_shaken_bed():
     assert disordered.q_global < 0.15 and disordered.solid_fraction < 0.2
     with pytest.raises(ValueError, match="ell"):
         bond_order(bed, ell=0)
+
+
+POLY_TABLE = """# test table with two size distributions
+amplitude,mc_sweeps,mc_step,mc_bias,diameter_sd,phi
+0.1,20,0.1,0.3,0,0.57
+0.01,20,0.1,0.3,0,0.59
+0.1,20,0.1,0.3,0.1,0.58
+0.01,20,0.1,0.3,0.1,0.61
+"""
+
+
+def test_rows_are_chosen_by_the_size_distribution(tmp_path):
+    path = tmp_path / "table.csv"
+    path.write_text(POLY_TABLE)
+    mono, _ = settings_for_phi(0.58, path=path)
+    poly, settings = settings_for_phi(0.58, br.ShakeSettings(diameter_sd=0.1), path=path)
+    assert mono == pytest.approx(np.sqrt(0.1 * 0.01))
+    assert poly == pytest.approx(0.1)
+    assert settings.diameter_sd == 0.1
+    with pytest.raises(ValueError, match="outside the calibrated range"):
+        settings_for_phi(0.60, path=path)  # only the polydisperse rows reach it
+    assert settings_for_phi(0.60, br.ShakeSettings(diameter_sd=0.1), path=path)[0] < 0.1
+    with pytest.raises(ValueError, match="no rows for diameter_sd = 0.2"):
+        settings_for_phi(0.58, br.ShakeSettings(diameter_sd=0.2), path=path)
+    with pytest.raises(TypeError, match="ShakeSettings"):
+        settings_for_phi(0.58, {"diameter_sd": 0.1}, path=path)
+
+
+def test_a_table_without_the_column_is_monodisperse(table_path):
+    assert settings_for_phi(0.58, path=table_path)[0] == pytest.approx(np.sqrt(0.1 * 0.01))
+    with pytest.raises(ValueError, match="no rows"):
+        settings_for_phi(0.58, br.ShakeSettings(diameter_sd=0.1), path=table_path)
+
+
+def test_stored_table_has_rows_for_the_experiment_beads():
+    from bridges.experiment import BEADS
+
+    for beads in BEADS.values():
+        amplitude, settings = settings_for_phi(
+            beads.phi, br.ShakeSettings(diameter_sd=beads.diameter_sd))
+        assert amplitude > 0 and settings.diameter_sd == beads.diameter_sd
+    header = "\n".join(calibration_table()["header"])
+    assert "--diameter-sd 0.075" in header
+
+
+def test_calibration_script_keeps_the_other_distributions_rows(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "scripts" / "calibrate.py"
+    spec = importlib.util.spec_from_file_location("calibrate", script)
+    calibrate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(calibrate)
+    output = tmp_path / "table.csv"
+    for sd in (0.0, 0.1):
+        assert calibrate.main(["--n", "200", "--box", "4", "4", "--cycles", "2", "--burn", "0",
+                               "--every", "1", "--rows", "smoke", "--diameter-sd", str(sd),
+                               "-o", str(output)]) == 0
+    table = calibration_table(output)
+    assert sorted(table["diameter_sd"].tolist()) == [0.0, 0.0, 0.1, 0.1]
+    header = "\n".join(table["header"])
+    assert header.count("produced by") == 2
+    assert "# diameter_sd=0: " in header and "# diameter_sd=0.1: " in header

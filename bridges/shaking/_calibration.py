@@ -3,6 +3,10 @@
 The table (``bridges/data/shaking_calibration.csv``) lists, per row, an amplitude and the MC
 phase settings it was run with, and the measured steady-state bulk packing fraction, its
 standard error and the order parameters. Its ``#`` header records the scale it was made at.
+Rows carry the size distribution of the grains they were run with (column ``diameter_sd``,
+see :class:`bridges.ShakeSettings`; a table without the column is monodisperse), and a φ is
+looked up among the rows of the distribution asked for only: polydisperse grains pack
+denser at the same amplitude.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ __all__ = ["amplitude_for_phi", "calibration_table", "settings_for_phi"]
 
 TABLE = Path(__file__).resolve().parent.parent / "data" / "shaking_calibration.csv"
 _MC_COLUMNS = ("mc_sweeps", "mc_step", "mc_bias")
+# Rows of one size distribution: diameter_sd equal to this absolute precision.
+_SD_MATCH = 1e-6
 
 
 @lru_cache(maxsize=4)
@@ -48,7 +54,8 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
                      path: str | os.PathLike | None = None) -> tuple[float, ShakeSettings]:
     """Amplitude and MC settings that give a steady-state bulk packing fraction ``phi``.
 
-    Rows of the table sharing the same MC settings form one branch; the first branch (in
+    Only the rows of the size distribution of ``settings`` (its ``diameter_sd``) are used.
+    Among them, rows sharing the same MC settings form one branch; the first branch (in
     table order) whose packing fractions bracket ``phi`` is used, and ``log(amplitude)`` is
     interpolated linearly in phi between its two bracketing rows.
 
@@ -57,7 +64,8 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
     phi : float
     settings : ShakeSettings, optional
         Settings to start from; the branch's ``mc_sweeps``, ``mc_step`` and ``mc_bias``
-        replace its own. The table was made with the defaults of every other setting.
+        replace its own. Its ``diameter_sd`` selects the rows. The table's header says
+        with which other settings each distribution's rows were made.
     path : path-like, optional
         Another table in the same format.
 
@@ -69,10 +77,24 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
     Raises
     ------
     ValueError
-        If no branch of the table reaches ``phi`` (the message gives the range covered).
+        If no branch of the table reaches ``phi`` (the message gives the range covered), or
+        the table has no row of this size distribution.
+    TypeError
+        If ``settings`` is not a ShakeSettings.
     """
     phi = float(phi)
+    settings = settings if settings is not None else ShakeSettings()
+    if not isinstance(settings, ShakeSettings):
+        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
+                        f"{type(settings).__name__}")
     table = calibration_table(path)
+    sd = table.get("diameter_sd", np.zeros_like(table["phi"]))
+    rows = np.abs(sd - settings.diameter_sd) <= _SD_MATCH
+    if not rows.any():
+        raise ValueError(f"the calibration table has no rows for diameter_sd = "
+                         f"{settings.diameter_sd:g} (it has {sorted(set(sd.tolist()))}); "
+                         f"run scripts/calibrate.py --diameter-sd {settings.diameter_sd:g}")
+    table = {name: column[rows] for name, column in table.items() if name != "header"}
     keys = np.column_stack([table[name] for name in _MC_COLUMNS])
     _, first = np.unique(keys, axis=0, return_index=True)
     for start in sorted(first):
@@ -83,11 +105,12 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
         if len(phis) >= 2 and phis[0] <= phi <= phis[-1]:
             amplitude = float(np.exp(np.interp(phi, phis, np.log(amplitudes))))
             sweeps, step, bias = keys[start]
-            chosen = replace(settings or ShakeSettings(), mc_sweeps=int(sweeps),
+            chosen = replace(settings, mc_sweeps=int(sweeps),
                              mc_step=float(step), mc_bias=float(bias))
             return amplitude, chosen
     raise ValueError(f"phi = {phi} is outside the calibrated range "
-                     f"[{table['phi'].min():.4f}, {table['phi'].max():.4f}]")
+                     f"[{table['phi'].min():.4f}, {table['phi'].max():.4f}] of diameter_sd "
+                     f"{settings.diameter_sd:g}")
 
 
 def amplitude_for_phi(phi: float, path: str | os.PathLike | None = None) -> float:

@@ -88,6 +88,12 @@ class ShakeSettings:
         (the default 200 comes close to the 2D saturation coverage of about 0.547).
     gas_spacing : float
         Lattice spacing, in largest diameters, of the dilute start before the first deposit.
+    diameter_sd : float
+        Relative standard deviation of the mobile grains' diameters in a new simulation:
+        a Gaussian about 1 truncated at three standard deviations (0, the default, for
+        monodisperse grains; the paper's beads are 200 +- 15 um, 0.075, and 300 +- 50 um,
+        1/6). It selects the calibration rows of :func:`bridges.settings_for_phi`; diameters
+        passed to :func:`deposit` or :func:`simulate` replace the draw.
     """
 
     box: tuple[float, float] = (10.0, 10.0)
@@ -102,6 +108,7 @@ class ShakeSettings:
     base_diameter: float = 1.0
     base_attempts: float = 200.0
     gas_spacing: float = 1.2
+    diameter_sd: float = 0.0
 
     def __post_init__(self):
         box = tuple(float(length) for length in np.ravel(self.box))
@@ -126,6 +133,9 @@ class ShakeSettings:
             raise ValueError(f"contact_eps must be well below 0.1, got {self.contact_eps}")
         if not np.isfinite(self.gas_spacing) or self.gas_spacing <= 1.0:
             raise ValueError(f"gas_spacing must exceed 1, got {self.gas_spacing!r}")
+        # three standard deviations below 1 must stay a positive diameter
+        if not np.isfinite(self.diameter_sd) or not 0.0 <= self.diameter_sd < 1.0 / 3.0:
+            raise ValueError(f"diameter_sd must lie in [0, 1/3), got {self.diameter_sd!r}")
         if self.settling not in SETTLING_MODES:
             raise ValueError(f"settling must be one of {SETTLING_MODES}, got {self.settling!r}")
 
@@ -191,13 +201,23 @@ def _check_packing(packing: Packing) -> None:
                          f"{deepest:.3g})")
 
 
+def _truncated_normal_diameters(rng: np.random.Generator, n: int, sd: float) -> np.ndarray:
+    """``n`` diameters from a Gaussian of mean 1 and standard deviation ``sd``, truncated
+    at 1 +- 3 sd by redrawing (so the mean stays 1)."""
+    values = rng.normal(1.0, sd, n)
+    while np.any(outside := np.abs(values - 1.0) > 3.0 * sd):
+        values[outside] = rng.normal(1.0, sd, int(outside.sum()))
+    return values
+
+
 # ----------------------------------------------------------------------------- public API
-def _diameters(n: int, diameters, entropy: int) -> np.ndarray:
-    if diameters is None:
+def _diameters(n: int, diameters, entropy: int, sd: float = 0.0) -> np.ndarray:
+    if diameters is None and sd == 0.0:
         return np.ones(n)
-    if callable(diameters):
+    if diameters is None or callable(diameters):
         rng = np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(_KEY_DIAMETERS,)))
-        diameters = diameters(rng, n)
+        diameters = (_truncated_normal_diameters(rng, n, sd) if diameters is None
+                     else diameters(rng, n))
     values = np.asarray(diameters, dtype=float)
     if values.shape != (n,):
         raise ValueError(f"diameters must have shape ({n},), got {values.shape}")
@@ -223,7 +243,8 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None,
     diameters : array_like (n,) or callable, optional
         Mobile grain diameters, or ``f(rng, n)`` drawing them from a distribution with the
         run's generator (e.g. ``lambda rng, n: rng.normal(1, 1 / 6, n)`` for the paper's
-        300 +- 50 um beads). Default: all 1.
+        300 +- 50 um beads). Default: drawn as ``settings.diameter_sd`` says (all 1 for
+        the default 0).
 
     Returns
     -------
@@ -235,7 +256,7 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None,
     if n == 0:
         raise ValueError("n must be at least 1")
     entropy = check.entropy(seed)
-    radii = 0.5 * _diameters(n, diameters, entropy)
+    radii = 0.5 * _diameters(n, diameters, entropy, settings.diameter_sd)
     lx, ly = settings.box
     d_base = settings.base_diameter
     attempts = int(settings.base_attempts * lx * ly)
@@ -372,7 +393,8 @@ def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
         As in :func:`shake`. The amplitude that gives a target packing fraction comes from
         :func:`bridges.amplitude_for_phi`.
     diameters : array_like or callable, optional
-        As in :func:`deposit`; default monodisperse, diameter 1.
+        As in :func:`deposit`; default drawn as ``settings.diameter_sd`` says
+        (monodisperse, diameter 1, for the default 0).
 
     Returns
     -------

@@ -1,0 +1,389 @@
+"""The paper's systems at one parameter scale, computed once and shared by the figure notebooks.
+
+Two kinds of system (issue 12):
+
+- **Simulations** at φ = 0.58, 0.59, 0.60, 0.62: an ensemble of shaken monodisperse packings
+  (:func:`bridges.ensemble.run`) with the parameters of the :class:`Scale`, so that every
+  notebook analyses the same cached configurations (:func:`simulations`).
+- **"Experiment" systems**, since no scan of the paper is public: shaken packings of beads
+  like the paper's (:data:`BEADS`: 200 ± 15 µm at φ ≈ 0.623, 300 ± 50 µm at φ ≈ 0.597; their
+  amplitudes come from calibration rows of their own size distribution), rendered with the
+  scene of ``params/scenes/experiment_<name>.toml``, segmented with
+  :func:`bridges.segment_grains` and analysed like a measured packing (:func:`scans`,
+  :func:`experiment_tables`). The true packing of each scan is analysed the same way beside
+  it, so that what imaging does to the numbers shows.
+
+A scan is one packing, so its error bars come from a bootstrap over lateral blocks of the
+analysed region (``Scale.blocks`` per side) of every scan: bridges of neighbouring blocks
+are weakly correlated, which makes these error bars somewhat optimistic.
+
+The shaken packings are cached by :mod:`bridges.ensemble`; the segmented scans beside them
+(``<cache>/scans/<key>.npz``, atomic, read with ``allow_pickle=False``) under a digest of the
+state, the scene, the voxel size and the source of the rendering and segmentation code.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bridges import ensemble, paths
+from bridges._clusters import find_bridges
+from bridges._packing import Packing, load
+from bridges._table import BridgeTable
+from bridges.imaging import Scene, render, segment_grains
+from bridges.shaking import ShakeSettings
+
+__all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan",
+           "experiment_tables", "scale", "scans", "simulations"]
+
+
+@dataclass(frozen=True)
+class Beads:
+    """A bead system of the paper's experiment.
+
+    Attributes
+    ----------
+    name : str
+        ``"mono"`` or ``"poly"``.
+    diameter_um, sd_um : float
+        Mean diameter and its standard deviation, µm.
+    count : int
+        Beads in the paper's scan.
+    phi : float
+        The paper's packing fraction, the target of the shaking.
+    """
+
+    name: str
+    diameter_um: float
+    sd_um: float
+    count: int
+    phi: float
+
+    @property
+    def diameter_sd(self) -> float:
+        """Relative standard deviation of the diameters (:class:`bridges.ShakeSettings`)."""
+        return self.sd_um / self.diameter_um
+
+    @property
+    def system(self) -> str:
+        """The name of the system in :mod:`bridges.results`, e.g. ``"experiment.mono"``."""
+        return f"experiment.{self.name}"
+
+    @property
+    def scene_file(self) -> Path:
+        """The scene of its scans, ``params/scenes/experiment_<name>.toml``."""
+        return paths.ROOT / "params" / "scenes" / f"experiment_{self.name}.toml"
+
+
+BEADS = {"mono": Beads("mono", 200.0, 15.0, 18000, 0.623),
+         "poly": Beads("poly", 300.0, 50.0, 5000, 0.597)}
+"""The paper's two bead systems (its text: glass beads, µCT at 6.88 µm voxels)."""
+
+
+@dataclass(frozen=True)
+class Scale:
+    """Every parameter of the shared systems at one scale (``"quick"`` or ``"paper"``).
+
+    Attributes
+    ----------
+    name : str
+    phis : tuple of float
+        Target packing fractions of the simulations.
+    n, box : int, float
+        Mobile grains and lateral box (diameters) of a simulated packing.
+    runs, configs, every, equilibrate, seed : int
+        The ensemble (:func:`bridges.ensemble.run`).
+    beads : int or None
+        Beads per scan; None for the paper's counts.
+    scans : int
+        Independent scans per bead system.
+    scan_equilibrate : int
+        Shaking cycles of a scanned packing after its first deposit.
+    voxels_per_diameter : float or None
+        Resolution of the scans per mean bead diameter; None for the scene's (the paper's).
+    blocks : int
+        Lateral blocks per side of each scan for the bootstrap.
+    margin : float
+        Width (mean diameters) of the band along the scan's side faces whose grains may not
+        be bridge members: their neighbours beyond the face are not in the scan.
+    """
+
+    name: str
+    phis: tuple[float, ...]
+    n: int
+    box: float
+    runs: int
+    configs: int
+    every: int
+    equilibrate: int
+    seed: int
+    beads: int | None
+    scans: int
+    scan_equilibrate: int
+    voxels_per_diameter: float | None
+    blocks: int
+    margin: float
+
+    def bead_count(self, beads: Beads) -> int:
+        """Beads per scan of a system at this scale."""
+        return beads.count if self.beads is None else self.beads
+
+    def scan_box(self, beads: Beads) -> float:
+        """Lateral box of a scanned packing: as wide as the bed is high (a cubic sample)."""
+        mean_volume = math.pi / 6 * (1 + 3 * beads.diameter_sd**2)  # <d³> of the Gaussian
+        return (self.bead_count(beads) * mean_volume / beads.phi) ** (1 / 3)
+
+    def grain_cycles(self) -> int:
+        """Grain-cycles of shaking the whole scale takes from an empty cache."""
+        simulations = len(self.phis) * self.runs * self.n * (
+            self.equilibrate + (self.configs - 1) * self.every)
+        experiment = sum(self.scans * self.bead_count(b) * self.scan_equilibrate
+                         for b in BEADS.values())
+        return simulations + experiment
+
+    def expected_minutes(self, workers: int = 2) -> float:
+        """Rough wall time of the shaking from an empty cache, in minutes.
+
+        From the cost measured on this project's 2-core machine, about 2.5e-4 s per grain and
+        cycle on one core (the strong MC phase of the high-φ rows costs about twice the
+        default's); rendering and segmentation come on top.
+        """
+        return self.grain_cycles() * 2.5e-4 / max(int(workers), 1) / 60
+
+
+SCALES = {
+    # quick: minutes on two cores; small packings and few configurations, so the numbers
+    # carry large error bars and their φ falls short of the targets (short equilibration)
+    "quick": Scale("quick", (0.58, 0.59, 0.60, 0.62), n=500, box=6.0, runs=4, configs=3,
+                   every=25, equilibrate=100, seed=0, beads=1000, scans=2,
+                   scan_equilibrate=120, voxels_per_diameter=10.0, blocks=2, margin=1.0),
+    # paper: 1630 grains, 100 starts x 2 configurations 500 cycles apart (~200 per φ), the
+    # paper's bead counts at the scanner's resolution
+    "paper": Scale("paper", (0.58, 0.59, 0.60, 0.62), n=1630, box=10.0, runs=100, configs=2,
+                   every=500, equilibrate=2000, seed=0, beads=None, scans=1,
+                   scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0),
+}
+"""The two parameter scales of the reports."""
+
+
+def scale(name) -> Scale:
+    """The :class:`Scale` called ``name`` (a key of :data:`SCALES`), or a Scale itself."""
+    if isinstance(name, Scale):
+        return name
+    if not isinstance(name, str):
+        raise TypeError(f"scale must be a name or a Scale, got {type(name).__name__}")
+    if name not in SCALES:
+        raise ValueError(f"scale must be one of {sorted(SCALES)}, got {name!r}")
+    return SCALES[name]
+
+
+# --------------------------------------------------------------------------- simulations
+def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=None,
+                cache=True, progress: bool = False) -> ensemble.EnsembleTables:
+    """The simulated ensemble of a scale, analysed at ``tol`` and ``rule`` (both cached).
+
+    Parameters
+    ----------
+    scale_ : str or Scale
+    tol : float
+        Relative contact gap tolerance.
+    rule : str
+        Stabilising-triplet rule.
+    executor, cache, progress
+        As in :func:`bridges.ensemble.run`.
+
+    Returns
+    -------
+    bridges.ensemble.EnsembleTables
+    """
+    s = scale(scale_)
+    runs = ensemble.run(phi=list(s.phis), runs=s.runs, configs=s.configs, every=s.every,
+                        equilibrate=s.equilibrate, n=s.n,
+                        settings=ShakeSettings(box=(s.box, s.box)), seed=s.seed,
+                        executor=executor, cache=cache, progress=progress)
+    return ensemble.analyse(runs, tol=tol, rule=rule, executor=executor, cache=cache,
+                            progress=progress)
+
+
+# --------------------------------------------------------------------------------- scans
+@dataclass(frozen=True, eq=False)
+class Scan:
+    """One synthetic scan of a shaken bead packing and the grains segmented from it.
+
+    Attributes
+    ----------
+    beads : Beads
+    truth : Packing
+        The shaken packing (periodic, floor at 0, base grains fixed).
+    found : Packing
+        Centres and radii recovered from the scan (no box, no floor).
+    cut : ndarray of bool
+        Recovered grains cut by a face of the scan.
+    voxel_size : float
+        Voxel edge, in mean bead diameters.
+    shape : tuple of int
+        Scan shape (nz, ny, nx).
+    key : str
+        Its cache key.
+    """
+
+    beads: Beads
+    truth: Packing
+    found: Packing
+    cut: np.ndarray
+    voxel_size: float
+    shape: tuple[int, int, int]
+    key: str
+
+
+def _scene(beads: Beads, s: Scale) -> Scene:
+    scene = Scene.from_toml(beads.scene_file)
+    if s.voxels_per_diameter is not None:
+        scene = dataclasses.replace(scene, voxel_size=1.0 / s.voxels_per_diameter)
+    return scene
+
+
+def _scan_key(state_key: str, scene: Scene) -> str:
+    source = ensemble._source_digest([render, segment_grains, Scene])
+    return ensemble._digest({"what": "scan", **ensemble._versions(), "source": source,
+                             "state": state_key, "scene": repr(scene)})
+
+
+def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -> list[Scan]:
+    """The scans of a bead system at a scale: shaken, rendered, segmented, all cached.
+
+    Parameters
+    ----------
+    beads : str or Beads
+        ``"mono"``, ``"poly"`` or a :class:`Beads`.
+    scale_ : str or Scale
+    executor, cache, progress
+        As in :func:`bridges.ensemble.run` (the shaking runs on the executor; rendering and
+        segmentation in this process).
+
+    Returns
+    -------
+    list of Scan
+    """
+    if isinstance(beads, str):
+        if beads not in BEADS:
+            raise ValueError(f"beads must be one of {sorted(BEADS)}, got {beads!r}")
+        beads = BEADS[beads]
+    if not isinstance(beads, Beads):
+        raise TypeError(f"beads must be a name or a Beads, got {type(beads).__name__}")
+    s = scale(scale_)
+    box = s.scan_box(beads)
+    settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
+    runs = ensemble.run(phi=beads.phi, runs=s.scans, configs=1, every=s.scan_equilibrate,
+                        n=s.bead_count(beads), settings=settings, seed=s.seed,
+                        executor=executor, cache=cache, progress=progress)
+    scene = _scene(beads, s)
+    directory = runs.cache / "scans" if runs.cache is not None else None
+    found = []
+    for configuration in runs:
+        truth = configuration.packing()
+        origin, shape = scene.grid(truth.centres, truth.radii)
+        key = _scan_key(configuration.key, scene)
+        path = directory / f"{key}.npz" if directory is not None else None
+        if path is not None and path.is_file():
+            packing = load(path)
+            with np.load(path, allow_pickle=False) as archive:
+                cut = archive["cut"]
+        else:
+            volume = render(truth, scene)
+            segmentation = segment_grains(volume, scene.voxel_size, origin=origin)
+            packing, cut = segmentation.packing, segmentation.cut
+            if path is not None:
+                directory.mkdir(parents=True, exist_ok=True)
+                packing.save(path, extra={"cut": cut, "scan_key": np.array(key)})
+        found.append(Scan(beads, truth, packing, np.asarray(cut, dtype=bool),
+                          scene.voxel_size, tuple(int(k) for k in shape), key))
+    return found
+
+
+# ------------------------------------------------------------------------------ analysis
+@dataclass(frozen=True, eq=False)
+class ExperimentTables:
+    """The bridges of a bead system's scans, as blocks for the bootstrap.
+
+    Attributes
+    ----------
+    beads : Beads
+    tol : float
+    rule : str
+    found, truth : list of bridges.BridgeTable
+        One table per lateral block of each scan: the segmented grains, and the true packing
+        analysed the same way (as a measured packing: no box, the floor at 0).
+    scans : list of Scan
+    """
+
+    beads: Beads
+    tol: float
+    rule: str
+    found: list
+    truth: list
+    scans: list
+
+    def tables(self, which: str) -> list:
+        """``found`` or ``truth``."""
+        if which not in ("found", "truth"):
+            raise ValueError(f"which must be 'found' or 'truth', got {which!r}")
+        return self.found if which == "found" else self.truth
+
+
+def _interior_blocks(packing: Packing, table: BridgeTable, box: float, margin: float,
+                     blocks: int) -> list[BridgeTable]:
+    """The bridges whose members all lie at least ``margin`` inside the side faces, split
+    into ``blocks`` x ``blocks`` lateral blocks by the centroid of their members."""
+    centres = packing.centres
+    inside = np.array([np.all((centres[list(m), :2] >= margin)
+                              & (centres[list(m), :2] <= box - margin)) for m in table["members"]],
+                      dtype=bool)
+    kept = table.select(inside) if len(table) else table
+    if not len(kept):
+        return [kept] * blocks**2
+    centroid = np.array([centres[list(m), :2].mean(axis=0) for m in kept["members"]])
+    cell = np.clip(((centroid - margin) / (box - 2 * margin) * blocks).astype(int),
+                   0, blocks - 1)
+    index = cell[:, 0] * blocks + cell[:, 1]
+    return [kept.select(index == k) for k in range(blocks**2)]
+
+
+def experiment_tables(beads, scale_, *, tol: float, rule: str = "lowest-centroid",
+                      executor=None, cache=True, progress: bool = False) -> ExperimentTables:
+    """The bridges of a bead system's scans and of their true packings, in blocks.
+
+    Both are analysed as measured packings: no periodicity, a floor at the container's
+    bottom (z = 0), and only bridges whose members lie ``Scale.margin`` inside the scan's
+    side faces.
+
+    Parameters
+    ----------
+    beads : str or Beads
+    scale_ : str or Scale
+    tol : float
+        Relative contact gap tolerance (the paper gives none for its scans).
+    rule : str
+        Stabilising-triplet rule.
+    executor, cache, progress
+        As in :func:`scans`.
+
+    Returns
+    -------
+    ExperimentTables
+    """
+    s = scale(scale_)
+    taken = scans(beads, s, executor=executor, cache=cache, progress=progress)
+    found, truth = [], []
+    for scan in taken:
+        box = scan.truth.box[0]
+        for packing, into in ((scan.found, found), (scan.truth, truth)):
+            measured = Packing(packing.centres, packing.radii, box=None, floor=0.0)
+            table = find_bridges(measured, tol=tol, rule=rule).table()
+            into.extend(_interior_blocks(measured, table, box, s.margin, s.blocks))
+    return ExperimentTables(taken[0].beads, float(tol), rule, found, truth, taken)

@@ -1,0 +1,130 @@
+"""The paper's fits taken straight from bridge tables, in the form :func:`bootstrap` resamples.
+
+Each function takes a bridge table or a list of them (one per configuration, as
+:func:`bridges.ensemble.analyse` gives) and returns a :class:`Fit`, so that
+``bootstrap(alpha, configurations)`` puts an error bar over configurations on it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bridges import stats
+from bridges.fits._fit import Fit
+from bridges.fits._size_laws import exponential, power_law, scaling
+from bridges.fits._theta2 import fit_theta2
+
+__all__ = ["alpha", "eq1", "nu", "tau"]
+
+
+def alpha(tables, n_min: int = 2, n_max: int | None = 10, method: str = "mle",
+          kind: str = "linear") -> Fit:
+    """α of P_lin(n) ∝ e^{-αn} (:func:`exponential`) of the bridges of ``kind``.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a list of them (configurations).
+    n_min, n_max : int
+        Fit range, by default the paper's n = 2..10 (algorithms.md §2).
+    method : {"mle", "lsq"}
+    kind : {"linear", "all"}
+        Linear bridges (the paper) or every bridge (the alternative reading of P_lin).
+
+    Returns
+    -------
+    Fit
+
+    Examples
+    --------
+    >>> table = {"size": [2, 2, 2, 3, 3, 4], "kind": ["linear"] * 6}
+    >>> round(alpha(table, n_max=None).value, 3)
+    0.693
+    """
+    return exponential(stats.column(tables, "size", kind), n_min, n_max, method)
+
+
+def tau(tables, n_min: int = 7, method: str = "mle") -> Fit:
+    """τ of P(n) ∝ n^{-τ} of all bridges with n >= ``n_min`` (:func:`power_law`).
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a list of them (configurations).
+    n_min : int
+        Lower cut, the paper's 7.
+    method : {"mle", "lsq"}
+
+    Returns
+    -------
+    Fit
+    """
+    return power_law(stats.column(tables, "size", "all"), n_min, method)
+
+
+def nu(tables, n_min: int = 2, weighted: bool = False, min_count: int = 2) -> Fit:
+    """ν of R_n ∝ (n - 1)^ν of linear bridges, R_n the rms end-to-end length.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a list of them (configurations).
+    n_min : int
+        Smallest size fitted: 2 (every size), or 3 to drop the dimers, whose R_2 is the
+        contact distance itself.
+    weighted : bool
+        False (default): ordinary least squares in log-log, the paper's plot. True: weights
+        from the counting errors of R_n, (R_n / σ_R)²; R_2 of a dimer is the same for every
+        dimer to ~1e-4, so its weight pins the line (issue 14): shown as the alternative.
+    min_count : int
+        Sizes seen fewer times are left out (:func:`bridges.stats.mean_square`).
+
+    Returns
+    -------
+    Fit
+
+    Raises
+    ------
+    ValueError
+        Fewer than 3 sizes to fit, or a zero error bar with ``weighted=True``.
+    """
+    moments = stats.mean_square(tables, "end_to_end", "linear", min_count)
+    keep = moments.n >= n_min
+    if keep.sum() < 3:
+        raise ValueError(f"ν needs at least 3 sizes n >= {n_min} seen {min_count} times, "
+                         f"got {int(keep.sum())}")
+    rms, error = moments.rms[keep], moments.rms_err[keep]
+    weights = None
+    if weighted:
+        if np.any(error <= 0):
+            raise ValueError("a size has a zero error bar on R_n: no weighted fit")
+        weights = (rms / error) ** 2
+    return scaling(moments.links[keep], rms, weights)
+
+
+def eq1(tables, n_max: int = 10, s_offset: int = 1, weighted: bool = True,
+        min_count: int = 2) -> Fit:
+    """Eq. 1 fitted to <Θ²>(n) of linear bridges (:func:`fit_theta2`).
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a list of them (configurations).
+    n_max : int
+        Largest size fitted (the paper's plots stop near 10).
+    s_offset : int
+        s = n - s_offset: 1 (links, the default reading, algorithms.md §3) or 0 (s = n).
+    weighted : bool
+        Weights 1 / stderr² of each <Θ²> (default); False for ordinary least squares.
+    min_count : int
+        Sizes seen fewer times are left out.
+
+    Returns
+    -------
+    Fit
+        ``value`` = a; ``params`` as :func:`fit_theta2`.
+    """
+    moments = stats.mean_square(tables, "theta", "linear", min_count)
+    keep = (moments.n <= n_max) & (moments.mean_square_err > 0)
+    weights = 1.0 / moments.mean_square_err[keep] ** 2 if weighted else None
+    return fit_theta2(moments.n[keep] - s_offset, moments.mean_square[keep], weights)

@@ -1,0 +1,101 @@
+"""bridges.experiment: the shared systems of the figure notebooks, their scans and blocks."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges import experiment
+from bridges.experiment import BEADS, SCALES, Beads
+
+# A monodisperse stand-in for the beads (the stored table's monodisperse rows reach 0.59)
+# and a scale small enough for seconds: one scan of 120 grains at 9 voxels per diameter.
+TINY_BEADS = Beads("mono", 200.0, 0.0, 120, 0.59)
+TINY = dataclasses.replace(SCALES["quick"], name="tiny", phis=(0.58,), n=120, box=4.0,
+                           runs=2, configs=1, every=2, equilibrate=2, beads=120, scans=1,
+                           scan_equilibrate=2, voxels_per_diameter=9.0, blocks=2,
+                           margin=0.5)
+
+
+def test_beads_and_scales():
+    assert BEADS["mono"].diameter_sd == pytest.approx(0.075)
+    assert BEADS["poly"].diameter_sd == pytest.approx(1 / 6)
+    assert BEADS["poly"].system == "experiment.poly"
+    assert BEADS["mono"].scene_file.is_file() and BEADS["poly"].scene_file.is_file()
+    assert experiment.scale("quick") is SCALES["quick"]
+    assert experiment.scale(TINY) is TINY
+    with pytest.raises(ValueError, match="scale must be one of"):
+        experiment.scale("huge")
+    with pytest.raises(TypeError):
+        experiment.scale(3)
+    paper = SCALES["paper"]
+    assert paper.n == 1630 and paper.runs * paper.configs == 200
+    assert paper.bead_count(BEADS["mono"]) == 18000
+    # a cubic sample: box^3 * phi = the beads' volume
+    box = paper.scan_box(BEADS["mono"])
+    assert box**3 * 0.623 == pytest.approx(18000 * np.pi / 6 * (1 + 3 * 0.075**2))
+    assert paper.expected_minutes() > 10 * SCALES["quick"].expected_minutes()
+
+
+def test_interior_blocks_keep_bridges_inside_the_margin_and_split_them():
+    centres = np.array([[0.2, 2, 1], [1, 1, 1], [1.5, 1, 1], [3, 3, 1], [3.5, 3, 1],
+                        [3.9, 2, 1]], dtype=float)
+    packing = br.Packing(centres, 0.5)
+    table = br.BridgeTable({"size": [2, 2, 2], "kind": ["linear"] * 3,
+                            "base_extension": [1.0] * 3, "theta": [0.1] * 3,
+                            "end_to_end": [1.0] * 3, "n_base": [4] * 3,
+                            "members": [(0, 1), (1, 2), (3, 4)], "base": [(5,)] * 3})
+    blocks = experiment._interior_blocks(packing, table, box=4.0, margin=0.5, blocks=2)
+    assert len(blocks) == 4
+    assert [len(b) for b in blocks] == [1, 0, 0, 1]  # (0, 1) leaves: grain 0 is in the margin
+    assert blocks[0]["members"][0] == (1, 2)
+
+
+@pytest.fixture(scope="module")
+def tiny_tables(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("cache")
+    serial = br.ensemble.SerialExecutor()
+    first = experiment.experiment_tables(TINY_BEADS, TINY, tol=0.02, executor=serial,
+                                         cache=cache)
+    return first, cache
+
+
+def test_scans_are_segmented_cached_and_analysed_beside_the_truth(tiny_tables):
+    tables, cache = tiny_tables
+    assert len(tables.scans) == 1 and len(tables.found) == len(tables.truth) == 4
+    scan = tables.scans[0]
+    assert scan.voxel_size == pytest.approx(1 / 9)
+    # most grains are recovered (the faces cut some)
+    assert 0.8 * len(scan.truth) < len(scan.found) < 1.2 * len(scan.truth)
+    assert scan.found.box is None
+    assert len(list((cache / "scans").glob("*.npz"))) == 1
+    assert sum(len(t) for t in tables.truth) > 0
+    # a second call reads every scan from the cache: nothing is rendered or shaken again
+    refuse = Refuse()
+    again = experiment.scans(TINY_BEADS, TINY, executor=refuse, cache=cache)
+    assert [s.key for s in again] == [s.key for s in tables.scans]
+    np.testing.assert_array_equal(again[0].found.centres, scan.found.centres)
+    assert tables.tables("found") is tables.found
+    with pytest.raises(ValueError):
+        tables.tables("both")
+
+
+class Refuse(br.ensemble.SerialExecutor):
+    def submit(self, fn, /, *args, **kwargs):
+        raise AssertionError("computed although everything is cached")
+
+
+def test_scans_refuse_unknown_beads():
+    with pytest.raises(ValueError, match="beads must be one of"):
+        experiment.scans("glass", TINY)
+    with pytest.raises(TypeError):
+        experiment.scans(3, TINY)
+
+
+def test_simulations_are_the_scales_ensemble(tmp_path):
+    tables = experiment.simulations(TINY, tol=1e-3, executor=br.ensemble.SerialExecutor(),
+                                    cache=tmp_path)
+    assert tables.conditions == (0.58,)
+    assert len(tables[0.58]) == 2
+    assert tables.ensemble.n == 120
