@@ -32,14 +32,17 @@ from pathlib import Path
 import numpy as np
 
 from bridges import ensemble, paths
+from bridges.fits import bootstrap
+from bridges.results import Headline
 from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
 from bridges.imaging import Scene, render, segment_grains
-from bridges.shaking import ShakeSettings
+from bridges.shaking import ShakeSettings, calibrated_range
 
-__all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan",
-           "experiment_tables", "scale", "scans", "simulations"]
+__all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
+           "bootstrapped", "experiment_tables", "headline", "scale", "scans", "simulations",
+           "systems"]
 
 
 @dataclass(frozen=True)
@@ -230,6 +233,9 @@ class Scan:
         Scan shape (nz, ny, nx).
     key : str
         Its cache key.
+    target_phi : float
+        The φ it was shaken to: the beads' φ, or the nearest end of the calibrated range of
+        their size distribution when that does not reach it (see :func:`scans`).
     """
 
     beads: Beads
@@ -239,6 +245,7 @@ class Scan:
     voxel_size: float
     shape: tuple[int, int, int]
     key: str
+    target_phi: float
 
 
 def _scene(beads: Beads, s: Scale) -> Scene:
@@ -269,6 +276,13 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     Returns
     -------
     list of Scan
+
+    Notes
+    -----
+    The shaking targets the beads' φ through the calibration rows of their size
+    distribution. Where those rows do not reach it (the 200 ± 15 µm beads saturate near
+    0.62 in the stored calibration), the nearest calibrated φ is the target instead and
+    ``Scan.target_phi`` says so; the φ reached is measured, never assumed.
     """
     if isinstance(beads, str):
         if beads not in BEADS:
@@ -279,7 +293,8 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     s = scale(scale_)
     box = s.scan_box(beads)
     settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
-    runs = ensemble.run(phi=beads.phi, runs=s.scans, configs=1, every=s.scan_equilibrate,
+    target = float(np.clip(beads.phi, *calibrated_range(settings)))
+    runs = ensemble.run(phi=target, runs=s.scans, configs=1, every=s.scan_equilibrate,
                         n=s.bead_count(beads), settings=settings, seed=s.seed,
                         executor=executor, cache=cache, progress=progress)
     scene = _scene(beads, s)
@@ -302,7 +317,7 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
                 directory.mkdir(parents=True, exist_ok=True)
                 packing.save(path, extra={"cut": cut, "scan_key": np.array(key)})
         found.append(Scan(beads, truth, packing, np.asarray(cut, dtype=bool),
-                          scene.voxel_size, tuple(int(k) for k in shape), key))
+                          scene.voxel_size, tuple(int(k) for k in shape), key, target))
     return found
 
 
@@ -387,3 +402,145 @@ def experiment_tables(beads, scale_, *, tol: float, rule: str = "lowest-centroid
             table = find_bridges(measured, tol=tol, rule=rule).table()
             into.extend(_interior_blocks(measured, table, box, s.margin, s.blocks))
     return ExperimentTables(taken[0].beads, float(tol), rule, found, truth, taken)
+
+
+# ------------------------------------------------------------------------------- systems
+@dataclass(frozen=True, eq=False)
+class System:
+    """One system of the figures: its bridge tables, one per configuration (or block).
+
+    Attributes
+    ----------
+    key : str
+        Its name in :mod:`bridges.results` (``"simulation.0.58"``, ``"experiment.mono"``,
+        ``"experiment.mono:truth"``...).
+    label : str
+        Legend text.
+    configurations : list
+        Bridge tables (or analysed configurations), the input of :mod:`bridges.stats` and
+        :func:`bridges.fits.bootstrap`.
+    tol : float
+    rule : str
+    colour : str
+        Its colour in :mod:`bridges.plot` (a scan and its truth share one).
+    marker : str
+        Filled ``"o"`` for simulations and scans, open-looking ``"s"`` for the truth.
+    phi, phi_err : float
+        Measured bulk packing fraction and its standard error (NaN for one value).
+    target : float
+        The φ aimed at (a scan's ``target_phi``).
+    """
+
+    key: str
+    label: str
+    configurations: list
+    tol: float
+    rule: str
+    colour: str
+    marker: str
+    phi: float
+    phi_err: float
+    target: float
+
+    @property
+    def experiment(self) -> bool:
+        """Whether it is an "experiment" system (a scan or its truth)."""
+        return self.key.startswith("experiment.")
+
+
+def _mean_err(values) -> tuple[float, float]:
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2:
+        return float(values.mean()), math.nan
+    return float(values.mean()), float(values.std(ddof=1) / math.sqrt(len(values)))
+
+
+def _scan_phi(scan: Scan, packing: Packing, margin: float) -> float:
+    """Bulk packing fraction of the scan's analysed region (3 d above the floor and below
+    the surface, ``margin`` inside the side faces), the same region for scan and truth."""
+    lo, hi = scan.truth.analysis_region(3.0)
+    box = scan.truth.box[0]
+    region = (np.array([margin, margin, lo[2]]), np.array([box - margin, box - margin, hi[2]]))
+    return Packing(packing.centres, packing.radii).packing_fraction(region=region)
+
+
+def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid",
+            which=("simulation", "experiment"), executor=None, cache=True,
+            progress: bool = False) -> list[System]:
+    """Every system of a scale: the simulations at each φ, then each bead system's scan and
+    its true packing.
+
+    Parameters
+    ----------
+    scale_ : str or Scale
+    tol : float
+        Contact tolerance of the simulations.
+    tol_scan : float
+        Contact tolerance of the scans and of their truth (the paper gives none).
+    rule : str
+        Stabilising-triplet rule.
+    which : sequence of {"simulation", "experiment"}
+        Which kinds of system.
+    executor, cache, progress
+        As in :func:`bridges.ensemble.run`.
+
+    Returns
+    -------
+    list of System
+    """
+    from bridges.plot import colour  # plot imports matplotlib: only when systems are drawn
+
+    s = scale(scale_)
+    unknown = set(which) - {"simulation", "experiment"}
+    if unknown:
+        raise ValueError(f"which must name 'simulation' and/or 'experiment', got {unknown}")
+    found = []
+    if "simulation" in which:
+        tables = simulations(s, tol=tol, rule=rule, executor=executor, cache=cache,
+                             progress=progress)
+        for phi in s.phis:
+            chosen = tables[phi]
+            mean, err = _mean_err([c.packing_fraction for c in chosen])
+            found.append(System(f"simulation.{phi:.2f}", f"simulation φ = {phi:.2f}",
+                                chosen, tol, rule, colour(phi=phi), "o", mean, err, phi))
+    if "experiment" in which:
+        for name, beads in BEADS.items():
+            analysed = experiment_tables(beads, s, tol=tol_scan, rule=rule,
+                                         executor=executor, cache=cache, progress=progress)
+            for part, suffix, marker, words in (("found", "", "o", "scan"),
+                                                ("truth", ":truth", "s", "true packing")):
+                mean, err = _mean_err([_scan_phi(scan, getattr(scan, part), s.margin)
+                                       for scan in analysed.scans])
+                found.append(System(f"{beads.system}{suffix}", f"{name} {words}",
+                                    analysed.tables(part), tol_scan, rule,
+                                    colour(system=name), marker, mean, err,
+                                    analysed.scans[0].target_phi))
+    return found
+
+
+def bootstrapped(fit, system: System, n_boot: int, seed: int = 0, **kwargs):
+    """:func:`bridges.fits.bootstrap` of ``fit`` over a system's configurations, or the
+    reason in words why the data cannot support it (a str) instead of an error.
+
+    Returns
+    -------
+    bridges.fits.Bootstrap or str
+    """
+    try:
+        return bootstrap(fit, system.configurations, n_boot=n_boot, seed=seed, **kwargs)
+    except ValueError as error:
+        return f"no fit: {error}"
+
+
+def headline(system: System, quantity: str, result, method: str, source: str,
+             scale_name: str) -> list:
+    """The :class:`bridges.results.Headline` of a bootstrapped fit (none for a failed one).
+
+    ``method`` is completed with the contact tolerance, rule and number of configurations.
+    """
+    if isinstance(result, str):
+        return []
+    full = (f"{method}, tol {system.tol:g}, {system.rule}, bootstrap over "
+            f"{result.n_configurations} {'blocks' if system.experiment else 'configurations'}")
+    return [Headline(system.key, quantity, result.estimate.value, result.stderr, full, source,
+                     scale_name)]

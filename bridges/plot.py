@@ -33,17 +33,28 @@ from bridges._clusters import Bridge
 from bridges._packing import Packing
 from bridges.fits._fit import _format_pm
 from bridges.imaging import SegmentationStages
-from bridges.stats import ConditionalHistograms, Histogram, SizeDistribution, SizeMoments
+from bridges.stats import (
+    Ccdf,
+    ConditionalHistograms,
+    Histogram,
+    LinearShare,
+    SizeDistribution,
+    SizeMoments,
+)
 from bridges.views import unwrapped
 
 __all__ = [
     "ROLE_COLOURS",
     "base_extension_top",
     "bridge_3d",
+    "ccdf",
     "colour",
     "conditional",
     "describe",
+    "end_to_end",
     "label_slice",
+    "linear_share",
+    "log_pdf",
     "segmentation_steps",
     "size_distribution",
     "slice_circles",
@@ -359,6 +370,193 @@ def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None
                       f"σ₀ = {fit.params['sigma0']:.2f}, σ_eq = {fit.params['sigma_eq']:.2f}")
     ax.set_xlabel("bridge size $n$")
     ax.set_ylabel(r"$\langle\Theta^2\rangle$ (rad$^2$)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def log_pdf(histogram: Histogram, fit: fits.Fit | None = None, *, ax: Axes | None = None,
+            name: str = "b", label: str | None = None, color=None, marker: str = "o") -> Axes:
+    """A pooled pdf on a log axis against the scaled variable, e.g. log p(b) against b/<b>.
+
+    Parameters
+    ----------
+    histogram : bridges.stats.Histogram
+        From :func:`bridges.stats.pooled` (``scale_by_mean=True`` for x/<x>).
+    fit : Fit, optional
+        From :func:`bridges.fits.exponential_tail` of the same values, drawn over its range.
+    ax : Axes, optional
+    name : str
+        Symbol of the variable (TeX).
+    label : str, optional
+        Legend text of the data.
+    color, marker
+        Style of points and line.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``histogram`` is not a Histogram, or ``fit`` not a Fit.
+    ValueError
+        ``fit`` is not an exponential-tail fit.
+    """
+    if not isinstance(histogram, Histogram):
+        raise TypeError(f"histogram must be a bridges.stats.Histogram, got "
+                        f"{type(histogram).__name__}")
+    if fit is not None:
+        if not isinstance(fit, fits.Fit):
+            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
+        if "k" not in fit.params:
+            raise ValueError(f"fit must be an exponential tail (bridges.fits.exponential_tail),"
+                             f" got {fit.name}")
+    ax = _axes(ax)
+    seen = histogram.counts > 0
+    x, p, p_err = histogram.centres[seen], histogram.density[seen], histogram.density_err[seen]
+    points = ax.errorbar(x, p, yerr=(np.minimum(p_err, (1 - _LOG_FLOOR) * p), p_err),
+                         fmt=marker, ms=4, capsize=2, lw=1, color=color,
+                         label=label if label is not None else f"{histogram.total} values")
+    if fit is not None:
+        grid = np.linspace(fit.n_min, float(x.max()), 50)
+        ax.plot(grid, np.exp(fit.params["log_norm"] - fit.params["k"] * grid), "-",
+                color=points[0].get_color(), lw=1.5,
+                label=f"tail decay {_format_pm(fit.value, fit.stderr)}")
+    scaled = histogram.scale != 1.0
+    ax.set_yscale("log")
+    ax.set_xlabel(f"${name}/\\langle {name}\\rangle$" if scaled else f"${name}$")
+    ax.set_ylabel(f"$p({name}/\\langle {name}\\rangle)$" if scaled else f"$p({name})$")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def ccdf(tail: Ccdf, *, ax: Axes | None = None, scale: float = 1.0, name: str = "b",
+         label: str | None = None, color=None) -> Axes:
+    """A complementary CDF P(X >= x) as a step line on a log axis.
+
+    Parameters
+    ----------
+    tail : bridges.stats.Ccdf
+        From :func:`bridges.stats.ccdf`.
+    ax : Axes, optional
+    scale : float
+        Divide x by it (e.g. the mean, for x/<x>).
+    name : str
+        Symbol of the variable (TeX).
+    label : str, optional
+    color
+
+    Returns
+    -------
+    Axes
+    """
+    if not isinstance(tail, Ccdf):
+        raise TypeError(f"tail must be a bridges.stats.Ccdf, got {type(tail).__name__}")
+    ax = _axes(ax)
+    ax.step(tail.x / scale, tail.ccdf, where="post", color=color, label=label)
+    ax.set_yscale("log")
+    shown = f"{name}/\\langle {name}\\rangle" if scale != 1.0 else name
+    ax.set_xlabel(f"${shown}$")
+    ax.set_ylabel(f"$P(\\geq {shown})$")
+    if label is not None:
+        ax.legend(fontsize=8)
+    return ax
+
+
+def linear_share(share: LinearShare, *, ax: Axes | None = None, label: str | None = None,
+                 color=None, marker: str = "o") -> Axes:
+    """The share of linear bridges against bridge size, with binomial error bars.
+
+    Parameters
+    ----------
+    share : bridges.stats.LinearShare
+        From :func:`bridges.stats.linear_share`.
+    ax : Axes, optional
+    label : str, optional
+        Legend text.
+    color, marker
+        Style of the points.
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``share`` is not a LinearShare.
+    """
+    if not isinstance(share, LinearShare):
+        raise TypeError(f"share must be a bridges.stats.LinearShare, got "
+                        f"{type(share).__name__}")
+    ax = _axes(ax)
+    ax.errorbar(share.n, share.share, yerr=share.share_err, fmt=f"{marker}-", ms=3, lw=1,
+                capsize=1.5, color=color, label=label)
+    ax.axhline(0.5, color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("bridge size $n$")
+    ax.set_ylabel("share of linear bridges")
+    if label is not None:
+        ax.legend(fontsize=8)
+    return ax
+
+
+def end_to_end(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None = None,
+               label: str | None = None, color=None, marker: str = "o", error=None) -> Axes:
+    """ln R_n against ln(n - 1), R_n the rms end-to-end length, with the ν fit over its range.
+
+    Parameters
+    ----------
+    moments : bridges.stats.SizeMoments
+        ``bridges.stats.mean_square(tables, "end_to_end")``.
+    fit : Fit, optional
+        From :func:`bridges.fits.nu` (or :func:`bridges.fits.scaling` of ``moments.rms``
+        against ``moments.links``).
+    ax : Axes, optional
+    label : str, optional
+        Legend text of the data.
+    color, marker
+        Style of points and line.
+    error : float or (float, float), optional
+        Error bar or interval quoted for ν instead of ``fit.stderr`` (e.g. a bootstrap's).
+
+    Returns
+    -------
+    Axes
+
+    Raises
+    ------
+    TypeError
+        ``moments`` is not SizeMoments, or ``fit`` not a Fit.
+    ValueError
+        ``fit`` is not a scaling fit.
+    """
+    if not isinstance(moments, SizeMoments):
+        raise TypeError(f"moments must be a bridges.stats.SizeMoments, got "
+                        f"{type(moments).__name__}")
+    if fit is not None:
+        if not isinstance(fit, fits.Fit):
+            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
+        if "exponent" not in fit.params:
+            raise ValueError(f"fit must be a scaling fit (bridges.fits.nu), got {fit.name}")
+    ax = _axes(ax)
+    x = np.log(moments.links)
+    y = np.log(moments.rms)
+    # the error of ln R is σ_R / R
+    y_err = np.divide(moments.rms_err, moments.rms, out=np.zeros_like(moments.rms),
+                      where=moments.rms > 0)
+    points = ax.errorbar(x, y, yerr=y_err, fmt=marker, ms=4, capsize=2, color=color,
+                         label=label if label is not None else "linear bridges")
+    if fit is not None:
+        grid = np.linspace(np.log(fit.n_min), np.log(fit.n_max), 50)
+        ax.plot(grid, fit.params["log_prefactor"] + fit.params["exponent"] * grid, "-",
+                color=points[0].get_color(), lw=1.5,
+                label=f"ν = {_quoted(fit, error)} ({fit.method}, n - 1 = "
+                      f"{fit.n_min:g}..{fit.n_max:g})")
+    ax.set_xlabel(r"$\ln(n-1)$")
+    ax.set_ylabel(r"$\ln R_n$")
     ax.legend(fontsize=8)
     return ax
 

@@ -28,6 +28,7 @@ __all__ = [
     "Ccdf",
     "ConditionalHistograms",
     "Histogram",
+    "LinearShare",
     "SizeDistribution",
     "SizeMoments",
     "by_configuration",
@@ -35,6 +36,7 @@ __all__ = [
     "column",
     "conditional",
     "histogram",
+    "linear_share",
     "mean_square",
     "pooled",
     "size_distribution",
@@ -235,6 +237,49 @@ def ccdf(values) -> Ccdf:
     x, counts = np.unique(values, return_counts=True)
     tail = np.cumsum(counts[::-1])[::-1] / len(values)
     return Ccdf(x, tail, np.sqrt(tail * (1 - tail) / len(values)), len(values))
+
+
+@dataclass(frozen=True, eq=False)
+class LinearShare(check.FrozenArrays):
+    """The share of linear bridges among all bridges of each size, with binomial errors.
+
+    ``share = linear / total`` for every size with a bridge; ``share_err`` is
+    ``sqrt(share (1 - share) / total)``.
+    """
+
+    n: np.ndarray
+    linear: np.ndarray
+    total: np.ndarray
+    share: np.ndarray
+    share_err: np.ndarray
+
+
+def linear_share(tables, n_min: int = 2) -> LinearShare:
+    """The fraction of bridges of each size n >= ``n_min`` that are linear.
+
+    The paper: linear bridges predominate up to n ≈ 10, complex ones beyond.
+
+    Examples
+    --------
+    >>> table = {"size": [2, 2, 3, 3], "kind": ["linear", "linear", "linear", "complex"]}
+    >>> s = linear_share(table)
+    >>> s.n, s.share
+    (array([2, 3]), array([1. , 0.5]))
+    """
+    every, _ = _sizes_and(tables, None, "all")
+    every = every[every >= n_min]
+    if every.size == 0:
+        raise ValueError(f"no bridges of size >= {n_min}")
+    linear = _gather(tables, ("size",), "linear")[0][0].astype(np.int64)
+    linear = linear[linear >= n_min]
+    top = int(every.max()) + 1
+    total = np.bincount(every, minlength=top)[n_min:]
+    counts = np.bincount(linear, minlength=top)[n_min:]
+    seen = total > 0
+    n = np.arange(n_min, top)[seen]
+    total, counts = total[seen], counts[seen]
+    share = counts / total
+    return LinearShare(n, counts, total, share, np.sqrt(share * (1 - share) / total))
 
 
 # --------------------------------------------------------------------------- histograms

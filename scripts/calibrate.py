@@ -10,7 +10,8 @@ discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing
 samples, the fraction of mobile grains in bridges (``bridges.find_bridges`` at the settling's
 contact tolerance; the stored table was made with the independent test reference in
 tests/shaking_reference.py, which agrees with it grain for grain). Rows run in the
-order given, each from the previous row's final state (the first from a fresh deposit), so
+order given, each from the previous row's final state (the first from a fresh deposit; with
+``--fresh`` each from a fresh deposit of its own), so
 high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
 which the columns phi_early/phi_late (first and second half of the samples) check.
 
@@ -67,6 +68,13 @@ ROWS = {
         (0.03, 400, 0.02, 0.5),
         (0.012, 400, 0.02, 0.5),
     ],
+    # the 300 +- 50 um beads around their phi = 0.597, each row from a fresh deposit
+    # (--fresh): chained from the A = 0.3 row, the next row found overlaps in its start
+    "experiment-poly": [
+        (0.15, 400, 0.02, 0.5),
+        (0.06, 400, 0.02, 0.5),
+        (0.03, 400, 0.02, 0.5),
+    ],
     "smoke": [(0.3, 20, 0.1, 0.3), (0.03, 20, 0.1, 0.3)],
 }
 COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "diameter_sd", "phi", "phi_sem",
@@ -111,10 +119,12 @@ def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None
     header += [
         f"{own}produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
         f"--burn {args.burn} --every {args.every} --seed {args.seed} --rows {args.rows} "
-        f"--diameter-sd {args.diameter_sd:.6g} --box {args.box[0]:g} {args.box[1]:g}",
+        f"--diameter-sd {args.diameter_sd:.6g} --box {args.box[0]:g} {args.box[1]:g}"
+        f"{' --fresh' if args.fresh else ''}",
         f"{own}scale: n={args.n} mobile grains, {args.cycles} cycles per row (first "
-        f"{args.burn} discarded), sampled every {args.every}; rows chained in order from one "
-        f"deposit; {len(table)} of {rows_total} rows done",
+        f"{args.burn} discarded), sampled every {args.every}; "
+        f"{'each row from a fresh deposit' if args.fresh else 'rows chained in order from one deposit'}; "
+        f"{len(table)} of {rows_total} rows done",
         f"{own}other settings: {settings_text}",
     ]
     header.sort(key=lambda line: float(line.split("=")[1].split(":")[0]))
@@ -135,6 +145,8 @@ def main(argv=None) -> int:
     parser.add_argument("--diameter-sd", type=float, default=0.0,
                         help="relative standard deviation of the grain diameters")
     parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0))
+    parser.add_argument("--fresh", action="store_true",
+                        help="start every row from a fresh deposit instead of the last state")
     parser.add_argument("-o", "--output", type=Path,
                         default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
     args = parser.parse_args(argv)
@@ -149,6 +161,8 @@ def main(argv=None) -> int:
         settings = replace(base, mc_sweeps=sweeps, mc_step=step, mc_bias=bias)
         phis, orders, mutual = [], [], []
         seed = args.seed * 1000 + row
+        if args.fresh and row:
+            packing = deposit(args.n, seed, base)
         for cycle, state in shake_iter(packing, amplitude, args.cycles, seed, settings,
                                        every=args.every):
             packing = state

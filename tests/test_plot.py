@@ -268,3 +268,53 @@ def test_colours_and_descriptions():
     assert ax.texts[-1].get_text() == "tol 0.001, lowest-centroid, 20 configurations"
     with pytest.raises(ValueError, match="nothing to describe"):
         plot.describe(ax)
+
+
+def test_linear_share_draws_the_share_of_each_size():
+    table = {"size": [2, 2, 3, 3, 12], "kind": ["linear", "linear", "linear", "complex",
+                                                 "complex"]}
+    share = stats.linear_share(table)
+    ax = plot.linear_share(share, label="test")
+    line = ax.lines[0]
+    np.testing.assert_array_equal(line.get_xdata(), [2, 3, 12])
+    np.testing.assert_array_equal(line.get_ydata(), [1.0, 0.5, 0.0])
+    assert ax.get_xscale() == "log" and ax.get_legend() is not None
+    with pytest.raises(TypeError, match="LinearShare"):
+        plot.linear_share(table)
+
+
+def test_end_to_end_draws_ln_r_against_ln_links_and_the_nu_line():
+    sizes = np.repeat(np.arange(2, 9), 5)
+    r = (sizes - 1.0) ** 0.6 * np.tile([0.9, 0.95, 1.0, 1.05, 1.1], 7)
+    table = {"size": sizes, "kind": ["linear"] * len(sizes), "end_to_end": r}
+    moments = stats.mean_square(table, "end_to_end")
+    fit = fits.nu(table)
+    ax = plot.end_to_end(moments, fit, error=0.01)
+    points, line = ax.lines[0], ax.lines[-1]
+    np.testing.assert_allclose(points.get_xdata(), np.log(np.arange(1, 8)))
+    np.testing.assert_allclose(line.get_xdata()[[0, -1]], np.log([1, 7]))
+    assert any("ν = " in t.get_text() for t in ax.get_legend().get_texts())
+    with pytest.raises(ValueError, match="scaling fit"):
+        plot.end_to_end(moments, fits.alpha({"size": sizes, "kind": ["linear"] * 35}))
+    with pytest.raises(TypeError):
+        plot.end_to_end(table)
+
+
+def test_log_pdf_and_ccdf_of_scaled_base_extensions():
+    rng = np.random.default_rng(3)
+    table = {"size": [2] * 2000, "kind": ["linear"] * 2000,
+             "base_extension": rng.exponential(0.8, 2000)}
+    pooled = stats.pooled(table, "base_extension", bins=np.linspace(0, 4, 17),
+                          scale_by_mean=True)
+    fit = fits.exponential_tail(table, bins=np.linspace(0, 4, 17))
+    ax = plot.log_pdf(pooled, fit, label="b")
+    assert ax.get_yscale() == "log" and "langle" in ax.get_xlabel()
+    assert ax.lines[-1].get_xdata()[0] == pytest.approx(1.0)  # the fit starts at its x_min
+    assert np.all(ax.lines[0].get_ydata() > 0)
+    with pytest.raises(ValueError, match="exponential tail"):
+        plot.log_pdf(pooled, fits.alpha({"size": [2, 3, 3], "kind": ["linear"] * 3}))
+    values = stats.column(table, "base_extension")
+    ax = plot.ccdf(stats.ccdf(values), scale=values.mean(), label="b")
+    assert ax.lines[0].get_xdata().max() == pytest.approx(values.max() / values.mean())
+    with pytest.raises(TypeError):
+        plot.ccdf(values)

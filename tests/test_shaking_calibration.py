@@ -42,8 +42,9 @@ def test_stored_table_was_made_by_the_script_and_phi_falls_with_amplitude():
     table = calibration_table()
     header = "\n".join(table["header"])
     assert "python scripts/calibrate.py" in header and "scale: n=" in header
-    keys = np.column_stack([table["mc_sweeps"], table["mc_step"], table["mc_bias"]])
-    for key in np.unique(keys, axis=0):  # each MC setting is one branch of the table
+    keys = np.column_stack([table["diameter_sd"], table["mc_sweeps"], table["mc_step"],
+                            table["mc_bias"]])
+    for key in np.unique(keys, axis=0):  # each distribution and MC setting is one branch
         branch = np.all(keys == key, axis=1)
         phis = table["phi"][branch][np.argsort(table["amplitude"][branch])]
         assert len(phis) >= 2
@@ -108,8 +109,10 @@ def test_stored_table_has_rows_for_the_experiment_beads():
     from bridges.experiment import BEADS
 
     for beads in BEADS.values():
-        amplitude, settings = settings_for_phi(
-            beads.phi, br.ShakeSettings(diameter_sd=beads.diameter_sd))
+        wanted = br.ShakeSettings(diameter_sd=beads.diameter_sd)
+        low, high = br.shaking.calibrated_range(wanted)
+        assert low < beads.phi - 0.02 and high > beads.phi - 0.005  # reached, or nearly
+        amplitude, settings = settings_for_phi(np.clip(beads.phi, low, high), wanted)
         assert amplitude > 0 and settings.diameter_sd == beads.diameter_sd
     header = "\n".join(calibration_table()["header"])
     assert "--diameter-sd 0.075" in header
@@ -133,3 +136,13 @@ def test_calibration_script_keeps_the_other_distributions_rows(tmp_path):
     header = "\n".join(table["header"])
     assert header.count("produced by") == 2
     assert "# diameter_sd=0: " in header and "# diameter_sd=0.1: " in header
+
+
+def test_calibrated_range_of_each_distribution(tmp_path):
+    path = tmp_path / "table.csv"
+    path.write_text(POLY_TABLE)
+    assert br.shaking.calibrated_range(path=path) == (0.57, 0.59)
+    assert br.shaking.calibrated_range(br.ShakeSettings(diameter_sd=0.1), path=path) == (0.58,
+                                                                                         0.61)
+    with pytest.raises(ValueError, match="no rows"):
+        br.shaking.calibrated_range(br.ShakeSettings(diameter_sd=0.3), path=path)

@@ -266,3 +266,18 @@ def test_by_configuration_keeps_empty_configurations(tables):
 def test_bad_input_is_refused_with_a_message(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_linear_share_counts_each_size():
+    from bridges import stats
+
+    first = {"size": [2, 2, 7], "kind": ["linear", "linear", "complex"]}
+    second = {"size": [2, 7, 7, 7], "kind": ["complex", "linear", "complex", "complex"]}
+    share = stats.linear_share([first, second])
+    np.testing.assert_array_equal(share.n, [2, 7])
+    np.testing.assert_array_equal(share.linear, [2, 1])
+    np.testing.assert_array_equal(share.total, [3, 4])
+    np.testing.assert_allclose(share.share_err, np.sqrt([2 / 9 / 3, 3 / 16 / 4]))
+    assert stats.linear_share([first, second], n_min=3).n.tolist() == [7]
+    with pytest.raises(ValueError, match="no bridges of size >= 8"):
+        stats.linear_share(first, n_min=8)

@@ -12,7 +12,8 @@ quote the bootstrap stderr, with the analytic one beside it as a check.
   (Clauset, Shalizi & Newman 2009) by default, ``method="lsq"`` on a log-binned histogram.
 - :func:`scaling`: ν of y ∝ x^ν by weighted least squares in log-log.
 - :func:`theta2`: Eq. 1, <Θ²>(s), evaluated stably for every a·s >= 0; :func:`fit_theta2`.
-- :func:`alpha`, :func:`tau`, :func:`nu`, :func:`eq1`: the same fits taken from bridge tables
+- :func:`alpha`, :func:`tau`, :func:`nu`, :func:`eq1`, :func:`exponential_tail` (of p(b)):
+  the same fits taken from bridge tables
   (one per configuration), the form :func:`bootstrap` resamples.
 """
 
@@ -20,7 +21,7 @@ quote the bootstrap stderr, with the analytic one beside it as a check.
 from bridges.fits._bootstrap import Bootstrap, bootstrap
 from bridges.fits._fit import Fit
 from bridges.fits._size_laws import exponential, power_law, scaling
-from bridges.fits._tables import alpha, eq1, nu, tau
+from bridges.fits._tables import alpha, eq1, exponential_tail, nu, tau
 from bridges.fits._theta2 import fit_theta2, theta2
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "bootstrap",
     "eq1",
     "exponential",
+    "exponential_tail",
     "fit_theta2",
     "nu",
     "power_law",

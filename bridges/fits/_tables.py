@@ -11,10 +11,10 @@ import numpy as np
 
 from bridges import stats
 from bridges.fits._fit import Fit
-from bridges.fits._size_laws import exponential, power_law, scaling
+from bridges.fits._size_laws import _line, exponential, power_law, scaling
 from bridges.fits._theta2 import fit_theta2
 
-__all__ = ["alpha", "eq1", "nu", "tau"]
+__all__ = ["alpha", "eq1", "exponential_tail", "nu", "tau"]
 
 
 def alpha(tables, n_min: int = 2, n_max: int | None = 10, method: str = "mle",
@@ -38,8 +38,8 @@ def alpha(tables, n_min: int = 2, n_max: int | None = 10, method: str = "mle",
     Examples
     --------
     >>> table = {"size": [2, 2, 2, 3, 3, 4], "kind": ["linear"] * 6}
-    >>> round(alpha(table, n_max=None).value, 3)
-    0.693
+    >>> round(alpha(table, n_max=None).value, 3)  # ln(1 + 1 / mean(n - 2))
+    0.916
     """
     return exponential(stats.column(tables, "size", kind), n_min, n_max, method)
 
@@ -128,3 +128,56 @@ def eq1(tables, n_max: int = 10, s_offset: int = 1, weighted: bool = True,
     keep = (moments.n <= n_max) & (moments.mean_square_err > 0)
     weights = 1.0 / moments.mean_square_err[keep] ** 2 if weighted else None
     return fit_theta2(moments.n[keep] - s_offset, moments.mean_square[keep], weights)
+
+
+def exponential_tail(tables, name: str = "base_extension", bins=20, x_min: float = 1.0,
+                     kind: str = "linear") -> Fit:
+    """Decay rate k of the pooled tail ln p(x/<x>) ≈ c − k x/<x> for x/<x> >= ``x_min``.
+
+    The paper's Fig. 5 (b, d): log p(b) against b/<b> with an exponential tail. Ordinary
+    least squares of ln density on the non-empty bins of
+    :func:`bridges.stats.pooled` (``scale_by_mean=True``) whose centres are >= ``x_min``.
+
+    Parameters
+    ----------
+    tables
+        A bridge table or a list of them (configurations).
+    name : str
+        Column, by default ``"base_extension"``.
+    bins : int or array_like
+        Bins of x/<x>, as in :func:`bridges.stats.pooled`. Sparse far-tail bins (a count or
+        two) bias the slope low, as for any least squares on logarithms of counts.
+    x_min : float
+        Start of the tail.
+    kind : {"linear", "complex", "all"}
+
+    Returns
+    -------
+    Fit
+        ``value`` = k; ``params``: ``k``, ``log_norm`` (ln p = log_norm − k x/<x>).
+
+    Raises
+    ------
+    ValueError
+        Fewer than 3 non-empty tail bins.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> table = {"size": [2] * 5000, "kind": ["linear"] * 5000,
+    ...          "base_extension": rng.exponential(1.0, 5000)}
+    >>> round(exponential_tail(table, bins=np.linspace(0, 4, 17)).value, 2)
+    1.04
+    """
+    histogram = stats.pooled(tables, name, kind, bins=bins, scale_by_mean=True)
+    keep = (histogram.centres >= x_min) & (histogram.counts > 0)
+    if keep.sum() < 3:
+        raise ValueError(f"the tail x/<x> >= {x_min} has {int(keep.sum())} non-empty bins; "
+                         "a fit needs 3")
+    slope, intercept, covariance, _ = _line(histogram.centres[keep],
+                                            np.log(histogram.density[keep]), None)
+    return Fit("k", -slope, float(np.sqrt(covariance[0, 0])),
+               {"k": -slope, "log_norm": intercept}, ("k", "log_norm"),
+               covariance * np.array([[1, -1], [-1, 1]]), "lsq",
+               int(histogram.counts[keep].sum()), float(x_min), float(histogram.edges[-1]),
+               variable=f"{name}/<{name}>")

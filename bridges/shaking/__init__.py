@@ -2,11 +2,17 @@
 
 :func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it; the
 calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
-:func:`amplitude_for_phi`) maps a target packing fraction to its settings; :func:`bond_order`
+:func:`amplitude_for_phi`, :func:`calibrated_range`) maps a target packing fraction to its
+settings; :func:`bond_order`
 flags crystallisation. Implementations live in private modules.
 """
 
-from bridges.shaking._calibration import amplitude_for_phi, calibration_table, settings_for_phi
+from bridges.shaking._calibration import (
+    amplitude_for_phi,
+    calibrated_range,
+    calibration_table,
+    settings_for_phi,
+)
 from bridges.shaking._order import BondOrder, bond_order
 from bridges.shaking._simulate import (
     SETTLING_MODES,
@@ -20,5 +26,6 @@ from bridges.shaking._simulate import (
 )
 
 __all__ = ["SETTLING_MODES", "BondOrder", "ShakeSettings", "amplitude_for_phi", "bond_order",
-           "calibration_table", "deposit", "load_state", "save_state", "settings_for_phi",
+           "calibrated_range", "calibration_table", "deposit", "load_state", "save_state",
+           "settings_for_phi",
            "shake", "shake_iter", "simulate"]

@@ -20,7 +20,7 @@ import numpy as np
 
 from bridges.shaking._simulate import ShakeSettings
 
-__all__ = ["amplitude_for_phi", "calibration_table", "settings_for_phi"]
+__all__ = ["amplitude_for_phi", "calibrated_range", "calibration_table", "settings_for_phi"]
 
 TABLE = Path(__file__).resolve().parent.parent / "data" / "shaking_calibration.csv"
 _MC_COLUMNS = ("mc_sweeps", "mc_step", "mc_bias")
@@ -39,6 +39,50 @@ def _read(path: str) -> tuple[tuple[str, ...], dict[str, np.ndarray]]:
     names = rows[0].split(",")
     data = np.array([[float(value) for value in row.split(",")] for row in rows[1:]])
     return header, {name: data[:, k] for k, name in enumerate(names)}
+
+
+def _settings(settings) -> ShakeSettings:
+    settings = settings if settings is not None else ShakeSettings()
+    if not isinstance(settings, ShakeSettings):
+        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
+                        f"{type(settings).__name__}")
+    return settings
+
+
+def _rows(table: dict, settings: ShakeSettings) -> dict[str, np.ndarray]:
+    """The columns of the rows of the size distribution of ``settings``."""
+    sd = table.get("diameter_sd", np.zeros_like(table["phi"]))
+    rows = np.abs(sd - settings.diameter_sd) <= _SD_MATCH
+    if not rows.any():
+        raise ValueError(f"the calibration table has no rows for diameter_sd = "
+                         f"{settings.diameter_sd:g} (it has {sorted(set(sd.tolist()))}); "
+                         f"run scripts/calibrate.py --diameter-sd {settings.diameter_sd:g}")
+    return {name: column[rows] for name, column in table.items() if name != "header"}
+
+
+def calibrated_range(settings: ShakeSettings | None = None,
+                     path: str | os.PathLike | None = None) -> tuple[float, float]:
+    """Lowest and highest steady-state φ of the calibration rows of a size distribution.
+
+    Parameters
+    ----------
+    settings : ShakeSettings, optional
+        Its ``diameter_sd`` selects the rows (default monodisperse).
+    path : path-like, optional
+        Another table in the same format.
+
+    Returns
+    -------
+    (float, float)
+
+    Examples
+    --------
+    >>> low, high = calibrated_range()
+    >>> low < 0.58 and high > 0.62
+    True
+    """
+    table = _rows(calibration_table(path), _settings(settings))
+    return float(table["phi"].min()), float(table["phi"].max())
 
 
 def calibration_table(path: str | os.PathLike | None = None) -> dict[str, np.ndarray]:
@@ -83,18 +127,8 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
         If ``settings`` is not a ShakeSettings.
     """
     phi = float(phi)
-    settings = settings if settings is not None else ShakeSettings()
-    if not isinstance(settings, ShakeSettings):
-        raise TypeError(f"settings must be a bridges.ShakeSettings, got "
-                        f"{type(settings).__name__}")
-    table = calibration_table(path)
-    sd = table.get("diameter_sd", np.zeros_like(table["phi"]))
-    rows = np.abs(sd - settings.diameter_sd) <= _SD_MATCH
-    if not rows.any():
-        raise ValueError(f"the calibration table has no rows for diameter_sd = "
-                         f"{settings.diameter_sd:g} (it has {sorted(set(sd.tolist()))}); "
-                         f"run scripts/calibrate.py --diameter-sd {settings.diameter_sd:g}")
-    table = {name: column[rows] for name, column in table.items() if name != "header"}
+    settings = _settings(settings)
+    table = _rows(calibration_table(path), settings)
     keys = np.column_stack([table[name] for name in _MC_COLUMNS])
     _, first = np.unique(keys, axis=0, return_index=True)
     for start in sorted(first):

@@ -1,0 +1,138 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Figure 3: size distributions of linear bridges (α) and of all bridges (τ)
+#
+# The paper's Fig. 3: (a) P_lin(n) of the experiments with exponential fits (α), (b) P(n) of
+# all bridges with power laws for n ≥ 7 (τ), (c), (d) the same for simulations at
+# φ = 0.58, 0.59, 0.60, 0.62. The "experiment" systems here are synthetic scans of shaken
+# bead packings like the paper's (`bridges.experiment`), each shown beside its true
+# packing (squares), analysed the same way; the simulations are the shared ensemble of the
+# scale. All come from `bridges.experiment.systems`, computed once and cached for every
+# figure notebook.
+#
+# Readings (algorithms.md §2): lowest-centroid triplets (`rule`); a bridge is linear when its
+# backbone of mutual-stabilisation bonds is a simple path; α is the maximum-likelihood fit of
+# the exponential law truncated to n = 2..10, τ that of the discrete power law for n ≥ 7;
+# the paper's fit method is not stated. Error bars: bootstrap over configurations (over
+# lateral blocks of the scans). The scans have no stated contact threshold (§4): `tol_scan`.
+# The effect of the main alternatives on α is tabulated below: every bridge counted in
+# P_lin, least squares on ln P, and the lowest-separation rule.
+
+# %% tags=["parameters"]
+scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
+tol = 1e-3                # contact tolerance of the simulations
+tol_scan = 0.02           # contact tolerance of the scans and their true packings
+rule = "lowest-centroid"  # the paper's triplet rule
+n_boot = 200              # bootstrap replicates
+
+# %%
+import matplotlib.pyplot as plt
+
+import bridges as br
+from bridges import experiment, plot, stats
+from bridges.fits import alpha, tau
+from bridges.paths import FIGURES
+
+S = experiment.scale(scale)
+print(f"scale {S.name}: simulations of {S.n} grains, {S.runs} runs x {S.configs} "
+      f"configurations per phi; scans of {S.beads or 'the paper'} beads at "
+      f"{S.voxels_per_diameter or 'the scene'} voxels per diameter; shaking from an empty "
+      f"cache about {S.expected_minutes():.0f} min on 2 cores")
+systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
+for s in systems:
+    print(f"{s.label:<24} phi {s.phi:.3f}, {len(s.configurations)} configurations, "
+          f"{sum(len(stats.column([c], 'size', 'all')) for c in s.configurations)} bridges")
+
+# %% [markdown]
+# ## Fits, with bootstrap error bars over configurations
+
+# %%
+results = {}
+for s in systems:
+    results[s.key] = {"alpha": experiment.bootstrapped(alpha, s, n_boot),
+                      "tau": experiment.bootstrapped(tau, s, n_boot)}
+    shares = stats.linear_share(s.configurations)
+    at10 = shares.share[shares.n == 10]
+    results[s.key]["share10"] = float(at10[0]) if len(at10) else float("nan")
+    quoted = {k: (v if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}")
+              for k, v in results[s.key].items() if k != "share10"}
+    print(f"{s.label:<24} α = {quoted['alpha']}, τ = {quoted['tau']}, linear share at "
+          f"n = 10: {results[s.key]['share10']:.2f}")
+
+# %% [markdown]
+# ## The figure
+
+# %%
+figure, axes = plt.subplots(2, 3, figsize=(16, 9.5), constrained_layout=True)
+panels = {(True, "linear"): axes[0, 0], (True, "all"): axes[0, 1],
+          (False, "linear"): axes[1, 0], (False, "all"): axes[1, 1]}
+for s in systems:
+    for kind, fit_name in (("linear", "alpha"), ("all", "tau")):
+        ax = panels[(s.experiment, kind)]
+        result = results[s.key][fit_name]
+        fit = None if isinstance(result, str) else result.estimate
+        plot.size_distribution(stats.size_distribution(s.configurations, kind), fit, ax=ax,
+                               log_x=kind == "all", label=s.label, color=s.colour,
+                               marker=s.marker,
+                               error=None if fit is None else result.stderr)
+    plot.linear_share(stats.linear_share(s.configurations),
+                      ax=axes[0 if s.experiment else 1, 2], label=s.label, color=s.colour,
+                      marker=s.marker)
+titles = {(0, 0): "(a) scans: linear bridges", (0, 1): "(b) scans: all bridges",
+          (1, 0): "(c) simulations: linear bridges", (1, 1): "(d) simulations: all bridges",
+          (0, 2): "scans: share of linear bridges", (1, 2): "simulations: share of linear"}
+for (row, col), title in titles.items():
+    axes[row, col].set_title(title)
+    experimental = row == 0
+    n_conf = sum(len(s.configurations) for s in systems if s.experiment == experimental)
+    plot.describe(axes[row, col], tol=tol_scan if experimental else tol, rule=rule,
+                  configurations=n_conf, where="lower left")
+br.save_figure(figure, FIGURES / "fig3_size_distributions.png", dpi=110)
+plt.show()
+
+# %% [markdown]
+# ## The main alternatives and their effect on α
+# Each line changes one reading: every bridge (linear and complex) in P_lin; least squares
+# on ln P over n = 2..10 instead of maximum likelihood; the lowest-separation rule (the
+# ensemble's tables at that rule are cached beside the others).
+
+# %%
+other_rule = "lowest-separation" if rule == "lowest-centroid" else "lowest-centroid"
+others = {s.key: s for s in experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=other_rule)}
+print(f"{'system':<24} {'α default':>16} {'α all bridges':>16} {'α lsq':>16} "
+      f"{'α ' + other_rule:>20}")
+for s in systems:
+    variants = [results[s.key]["alpha"],
+                experiment.bootstrapped(alpha, s, n_boot, kind="all"),
+                experiment.bootstrapped(alpha, s, n_boot, method="lsq"),
+                experiment.bootstrapped(alpha, others[s.key], n_boot)]
+    cells = [v if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}"
+             for v in variants]
+    print(f"{s.label:<24} " + " ".join(f"{c[:20]:>16}" for c in cells))
+
+# %%
+headlines = []
+for s in systems:
+    headlines += experiment.headline(s, "alpha", results[s.key]["alpha"],
+                                     "MLE n = 2..10 (linear)", "fig3_size_distributions", S.name)
+    headlines += experiment.headline(s, "tau", results[s.key]["tau"], "MLE n >= 7 (all)",
+                                     "fig3_size_distributions", S.name)
+    headlines.append(br.results.Headline(s.key, "phi", s.phi, s.phi_err,
+                                         "bulk slab, margin 3 d", "fig3_size_distributions",
+                                         S.name))
+    headlines.append(br.results.Headline(s.key, "linear_share_n10", results[s.key]["share10"],
+                                         float("nan"), f"tol {s.tol:g}, {s.rule}",
+                                         "fig3_size_distributions", S.name))
+print(br.results.record("fig3_size_distributions", headlines))

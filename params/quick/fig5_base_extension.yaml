@@ -1,0 +1,7 @@
+scale: quick
+tol: 0.001
+tol_scan: 0.02
+rule: lowest-centroid
+n_boot: 200
+sizes: [2, 3, 4, 6]
+bins: 20
