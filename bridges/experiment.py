@@ -518,16 +518,28 @@ def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid
     return found
 
 
-def bootstrapped(fit, system: System, n_boot: int, seed: int = 0, **kwargs):
+def bootstrapped(fit, system, n_boot: int, seed: int = 0, **kwargs):
     """:func:`bridges.fits.bootstrap` of ``fit`` over a system's configurations, or the
     reason in words why the data cannot support it (a str) instead of an error.
+
+    Parameters
+    ----------
+    fit : callable
+        e.g. :func:`bridges.fits.alpha`.
+    system : System or list
+        A system, or its list of configurations.
+    n_boot, seed
+        As in :func:`bridges.fits.bootstrap`.
+    **kwargs
+        Passed on to ``fit``.
 
     Returns
     -------
     bridges.fits.Bootstrap or str
     """
+    configurations = system.configurations if isinstance(system, System) else system
     try:
-        return bootstrap(fit, system.configurations, n_boot=n_boot, seed=seed, **kwargs)
+        return bootstrap(fit, configurations, n_boot=n_boot, seed=seed, **kwargs)
     except ValueError as error:
         return f"no fit: {error}"
 

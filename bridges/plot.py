@@ -318,7 +318,8 @@ def conditional(histograms: ConditionalHistograms, *, name: str, unit: str = "",
 
 
 def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None = None,
-           s_offset: int = 1, label: str | None = None, color=None, error=None) -> Axes:
+           s_offset: int = 1, label: str | None = None, color=None, error=None,
+           marker: str = "o") -> Axes:
     """<Θ²> against bridge size n, with the Eq. 1 fit over its range.
 
     Parameters
@@ -337,6 +338,8 @@ def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None
     error : float or (float, float), optional
         Error bar, or interval, quoted for ``a`` in the legend instead of ``fit.stderr``
         (Eq. 1's fit can be bimodal in ``a``: quote a bootstrap interval).
+    marker : str
+        Marker of the points.
 
     Returns
     -------
@@ -360,7 +363,7 @@ def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None
                              f"{fit.name}")
     ax = _axes(ax)
     points = ax.errorbar(moments.n, moments.mean_square, yerr=moments.mean_square_err,
-                         fmt="o", ms=4, capsize=2, color=color,
+                         fmt=marker, ms=4, capsize=2, color=color,
                          label=label if label is not None else "linear bridges")
     if fit is not None:
         s = np.linspace(fit.n_min, fit.n_max, 200)

@@ -98,15 +98,16 @@ for (row, col), title in titles.items():
     experimental = row == 0
     n_conf = sum(len(s.configurations) for s in systems if s.experiment == experimental)
     plot.describe(axes[row, col], tol=tol_scan if experimental else tol, rule=rule,
-                  configurations=n_conf, where="lower left")
+                  configurations=n_conf, where="upper right" if col == 2 else "lower left")
 br.save_figure(figure, FIGURES / "fig3_size_distributions.png", dpi=110)
 plt.show()
 
 # %% [markdown]
 # ## The main alternatives and their effect on α
-# Each line changes one reading: every bridge (linear and complex) in P_lin; least squares
-# on ln P over n = 2..10 instead of maximum likelihood; the lowest-separation rule (the
-# ensemble's tables at that rule are cached beside the others).
+# Each column changes one reading: every bridge (linear and complex) in P_lin; least
+# squares on ln P over n = 2..10 instead of maximum likelihood; the lowest-separation rule
+# (the ensemble's tables at that rule are cached beside the others). Then the scans and
+# their true packings at the simulations' contact tolerance.
 
 # %%
 other_rule = "lowest-separation" if rule == "lowest-centroid" else "lowest-centroid"
@@ -118,9 +119,18 @@ for s in systems:
                 experiment.bootstrapped(alpha, s, n_boot, kind="all"),
                 experiment.bootstrapped(alpha, s, n_boot, method="lsq"),
                 experiment.bootstrapped(alpha, others[s.key], n_boot)]
-    cells = [v if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}"
+    cells = ["no fit" if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}"
              for v in variants]
-    print(f"{s.label:<24} " + " ".join(f"{c[:20]:>16}" for c in cells))
+    print(f"{s.label:<24} " + " ".join(f"{c:>16}" for c in cells))
+# imaging forces a coarser contact tolerance on the scans: the true packings at the
+# simulations' tolerance separate the effect of the tolerance from that of the imaging
+for name in experiment.BEADS:
+    strict = experiment.experiment_tables(name, S, tol=tol, rule=rule)
+    for part in ("found", "truth"):
+        result = experiment.bootstrapped(alpha, strict.tables(part), n_boot)
+        quoted = result if isinstance(result, str) else (
+            f"{result.estimate.value:.3f} ± {result.stderr:.3f}")
+        print(f"{name} {part}: α at tol {tol:g} (instead of {tol_scan:g}) = {quoted}")
 
 # %%
 headlines = []

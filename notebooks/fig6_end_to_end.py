@@ -56,9 +56,14 @@ results = {s.key: {name: experiment.bootstrapped(nu, s, n_boot, **kwargs)
                    for name, kwargs in variants.items()} for s in systems}
 print(f"{'system':<24}" + "".join(f"{'ν ' + name:>22}" for name in variants))
 for s in systems:
-    cells = [r if isinstance(r, str) else f"{r.estimate.value:.3f} ± {r.stderr:.3f}"
+    # a failed fit says why below the table
+    cells = ["no fit" if isinstance(r, str) else f"{r.estimate.value:.3f} ± {r.stderr:.3f}"
              for r in results[s.key].values()]
-    print(f"{s.label:<24}" + "".join(f"{c[:21]:>22}" for c in cells))
+    print(f"{s.label:<24}" + "".join(f"{c:>22}" for c in cells))
+for s in systems:
+    for name, r in results[s.key].items():
+        if isinstance(r, str):
+            print(f"{s.label}, ν {name}: {r}")
 
 # %% [markdown]
 # ## The figure

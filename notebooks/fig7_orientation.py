@@ -93,7 +93,7 @@ for row, experimental in enumerate((True, False)):
         result = results[s.key][1]
         fit = None if isinstance(result, str) else result.estimate
         plot.theta2(stats.mean_square(s.configurations, "theta"), fit, ax=axes[row, 1],
-                    label=s.label, color=s.colour,
+                    label=s.label, color=s.colour, marker=s.marker,
                     error=None if fit is None else result.interval())
     axes[row, 1].set_title(f"({'bd'[row]}) <Θ²>(n) with Eq. 1 (s = n − 1)")
     for ax in axes[row]:

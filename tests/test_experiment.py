@@ -99,3 +99,29 @@ def test_simulations_are_the_scales_ensemble(tmp_path):
     assert tables.conditions == (0.58,)
     assert len(tables[0.58]) == 2
     assert tables.ensemble.n == 120
+
+
+def _system(configurations, key="experiment.mono:truth"):
+    return experiment.System(key, "test", configurations, 0.02, "lowest-centroid", "k", "s",
+                             0.6, 0.001, 0.62)
+
+
+def test_bootstrapped_fits_become_headlines_and_failures_become_words():
+    rng = np.random.default_rng(4)
+    configurations = [{"size": 1 + rng.geometric(0.45, 300), "kind": ["linear"] * 300}
+                      for _ in range(6)]
+    system = _system(configurations)
+    assert system.experiment
+    result = experiment.bootstrapped(br.fits.alpha, system, n_boot=30)
+    same = experiment.bootstrapped(br.fits.alpha, configurations, n_boot=30)
+    assert result.estimate.value == same.estimate.value and result.stderr == same.stderr
+    (row,) = experiment.headline(system, "alpha", result, "MLE n = 2..10", "test", "quick")
+    assert row.system == "experiment.mono:truth" and row.value == result.estimate.value
+    assert "bootstrap over 6 blocks" in row.method and "tol 0.02" in row.method
+    failed = experiment.bootstrapped(br.fits.tau, system, n_boot=30, n_min=1000)
+    assert isinstance(failed, str) and failed.startswith("no fit")
+    assert experiment.headline(system, "tau", failed, "MLE", "test", "quick") == []
+    simulated = _system(configurations, key="simulation.0.58")
+    assert not simulated.experiment
+    assert "configurations" in experiment.headline(simulated, "alpha", result, "m", "t",
+                                                   "quick")[0].method

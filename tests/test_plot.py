@@ -153,6 +153,7 @@ def test_theta2_draws_points_and_the_eq1_curve_against_n():
     assert any(text.startswith("Eq. 1: a =") and "interval 0.3–0.5" in text
                for text in _legend(ax))
     assert "rad" in ax.get_ylabel()
+    assert plot.theta2(moments, marker="s").lines[0].get_marker() == "s"
     with pytest.raises(ValueError, match=r"Eq\. 1 fit"):
         plot.theta2(moments, fits.exponential([2, 3, 3, 4]))
     with pytest.raises(TypeError, match="SizeMoments"):
