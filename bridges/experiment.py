@@ -32,12 +32,12 @@ from pathlib import Path
 import numpy as np
 
 from bridges import ensemble, paths
-from bridges.fits import bootstrap
-from bridges.results import Headline
 from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
+from bridges.fits import bootstrap
 from bridges.imaging import Scene, render, segment_grains
+from bridges.results import Headline
 from bridges.shaking import ShakeSettings, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
@@ -294,7 +294,9 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     box = s.scan_box(beads)
     settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
     target = float(np.clip(beads.phi, *calibrated_range(settings)))
-    runs = ensemble.run(phi=target, runs=s.scans, configs=1, every=s.scan_equilibrate,
+    # checkpoints every 500 cycles at most, so that a long paper-scale run resumes
+    runs = ensemble.run(phi=target, runs=s.scans, configs=1,
+                        every=min(500, s.scan_equilibrate), equilibrate=s.scan_equilibrate,
                         n=s.bead_count(beads), settings=settings, seed=s.seed,
                         executor=executor, cache=cache, progress=progress)
     scene = _scene(beads, s)

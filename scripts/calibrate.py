@@ -115,6 +115,8 @@ def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None
     settings_text = ", ".join(f"{k}={v}" for k, v in asdict(base).items()
                               if k not in ("mc_sweeps", "mc_step", "mc_bias", "diameter_sd"))
     own = _prefix(args.diameter_sd)
+    start = ("each row from a fresh deposit" if args.fresh
+             else "rows chained in order from one deposit")
     header, others = kept_rows(args.output, args.diameter_sd)
     header += [
         f"{own}produced by: python scripts/calibrate.py --n {args.n} --cycles {args.cycles} "
@@ -123,7 +125,7 @@ def write_table(args, base: ShakeSettings, table: list, rows_total: int) -> None
         f"{' --fresh' if args.fresh else ''}",
         f"{own}scale: n={args.n} mobile grains, {args.cycles} cycles per row (first "
         f"{args.burn} discarded), sampled every {args.every}; "
-        f"{'each row from a fresh deposit' if args.fresh else 'rows chained in order from one deposit'}; "
+        f"{start}; "
         f"{len(table)} of {rows_total} rows done",
         f"{own}other settings: {settings_text}",
     ]

@@ -93,7 +93,7 @@ def test_rows_are_chosen_by_the_size_distribution(tmp_path):
     with pytest.raises(ValueError, match="outside the calibrated range"):
         settings_for_phi(0.60, path=path)  # only the polydisperse rows reach it
     assert settings_for_phi(0.60, br.ShakeSettings(diameter_sd=0.1), path=path)[0] < 0.1
-    with pytest.raises(ValueError, match="no rows for diameter_sd = 0.2"):
+    with pytest.raises(ValueError, match=r"no rows for diameter_sd = 0\.2"):
         settings_for_phi(0.58, br.ShakeSettings(diameter_sd=0.2), path=path)
     with pytest.raises(TypeError, match="ShakeSettings"):
         settings_for_phi(0.58, {"diameter_sd": 0.1}, path=path)
