@@ -38,6 +38,8 @@ rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 
 # %%
+import math
+
 import matplotlib.pyplot as plt
 
 import bridges as br
@@ -64,12 +66,13 @@ for s in systems:
     results[s.key] = {"alpha": experiment.bootstrapped(alpha, s, n_boot),
                       "tau": experiment.bootstrapped(tau, s, n_boot)}
     shares = stats.linear_share(s.configurations)
-    at10 = shares.share[shares.n == 10]
-    results[s.key]["share10"] = float(at10[0]) if len(at10) else float("nan")
+    at10 = shares.n == 10
+    results[s.key]["share10"] = ((float(shares.share[at10][0]), float(shares.share_err[at10][0]))
+                                 if at10.any() else (float("nan"), float("nan")))
     quoted = {k: (v if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}")
               for k, v in results[s.key].items() if k != "share10"}
     print(f"{s.label:<24} α = {quoted['alpha']}, τ = {quoted['tau']}, linear share at "
-          f"n = 10: {results[s.key]['share10']:.2f}")
+          f"n = 10: {results[s.key]['share10'][0]:.2f}")
 
 # %% [markdown]
 # ## The figure
@@ -142,7 +145,9 @@ for s in systems:
     headlines.append(br.results.Headline(s.key, "phi", s.phi, s.phi_err,
                                          "bulk slab, margin 3 d", "fig3_size_distributions",
                                          S.name))
-    headlines.append(br.results.Headline(s.key, "linear_share_n10", results[s.key]["share10"],
-                                         float("nan"), f"tol {s.tol:g}, {s.rule}",
-                                         "fig3_size_distributions", S.name))
+    if not math.isnan(results[s.key]["share10"][0]):  # NaN: no bridge of n = 10
+        headlines.append(br.results.Headline(s.key, "linear_share_n10",
+                                             *results[s.key]["share10"],
+                                             f"binomial error, tol {s.tol:g}, {s.rule}",
+                                             "fig3_size_distributions", S.name))
 print(br.results.record("fig3_size_distributions", headlines))

@@ -2,7 +2,7 @@ scale: quick
 tol: 0.001
 tol_scan: 0.02
 rule: lowest-centroid
-n_boot: 100
+n_boot: 60
 sizes: [2, 3, 4, 6]
 n_max: 10
 bins: 18
