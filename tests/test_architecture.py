@@ -15,7 +15,8 @@ PACKAGE = Path(br.__file__).resolve().parent
 PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
                      "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
                      "bridges.views", "bridges.ensemble", "bridges.results",
-                     "bridges.reports", "bridges.interactive", "bridges.fidelity")
+                     "bridges.reports", "bridges.interactive", "bridges.fidelity",
+                     "bridges.experiment")
 
 
 def _module_name(path: Path) -> str:

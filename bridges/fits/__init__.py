@@ -16,6 +16,9 @@ quote the bootstrap stderr, with the analytic one beside it as a check.
   unweighted, sizes seen at least :data:`NU_MIN_COUNT` times (``weighting="counting"`` for
   the floored weighted variant).
 - :func:`theta2`: Eq. 1, <Θ²>(s), evaluated stably for every a·s >= 0; :func:`fit_theta2`.
+- :func:`alpha`, :func:`tau`, :func:`eq1`, :func:`exponential_tail` (of p(b)), like :func:`nu`:
+  the same fits taken from bridge tables
+  (one per configuration), the form :func:`bootstrap` resamples.
 """
 
 
@@ -23,6 +26,7 @@ from bridges.fits._bootstrap import Bootstrap, bootstrap
 from bridges.fits._fit import Fit
 from bridges.fits._nu import NU_MIN_COUNT, NU_SIGMA_FLOOR, nu
 from bridges.fits._size_laws import exponential, power_law, scaling
+from bridges.fits._tables import alpha, eq1, exponential_tail, tau
 from bridges.fits._theta2 import fit_theta2, theta2
 
 __all__ = [
@@ -30,11 +34,15 @@ __all__ = [
     "NU_SIGMA_FLOOR",
     "Bootstrap",
     "Fit",
+    "alpha",
     "bootstrap",
+    "eq1",
     "exponential",
+    "exponential_tail",
     "fit_theta2",
     "nu",
     "power_law",
     "scaling",
+    "tau",
     "theta2",
 ]

@@ -21,7 +21,7 @@ NU_SIGMA_FLOOR = 0.01
 WEIGHTINGS = ("none", "counting")
 
 
-def nu(tables, *, weighting: str = "none", n_max: int | None = None,
+def nu(tables, *, weighting: str = "none", n_min: int = 2, n_max: int | None = None,
        min_count: int = NU_MIN_COUNT, sigma_floor: float = NU_SIGMA_FLOOR,
        kind: str = "linear") -> Fit:
     """ν of R_n ∝ (n - 1)^ν, R_n the rms end-to-end length of linear bridges of size n.
@@ -44,6 +44,9 @@ def nu(tables, *, weighting: str = "none", n_max: int | None = None,
     weighting : {"none", "counting"}
         ``"none"`` (default): ordinary least squares. ``"counting"``: weights (R/σ_R)²
         from the spread of R_n over bridges, capped at ``sigma_floor**-2``.
+    n_min : int
+        Smallest size in the fit: 2 (every size, default) or 3 to drop the dimers, whose R_2
+        is the contact distance itself.
     n_max : int, optional
         Largest size in the fit (the ν fit range); default every size.
     min_count : int
@@ -77,7 +80,7 @@ def nu(tables, *, weighting: str = "none", n_max: int | None = None,
                     else {name: np.asarray(table[name])[finite]
                           for name in ("size", "kind", "end_to_end")})
     moments = stats.mean_square(kept, "end_to_end", kind=kind, min_count=min_count)
-    keep = moments.n >= 2
+    keep = moments.n >= check.count(n_min, "n_min", 2)
     if n_max is not None:
         keep &= moments.n <= check.count(n_max, "n_max", 3)
     links, rms, rms_err = moments.links[keep], moments.rms[keep], moments.rms_err[keep]
@@ -85,6 +88,7 @@ def nu(tables, *, weighting: str = "none", n_max: int | None = None,
         return scaling(links, rms, weights=None)
     if not sigma_floor > 0:
         raise ValueError(f"sigma_floor must be > 0 for counting weights, got {sigma_floor!r}")
-    with np.errstate(divide="ignore"):
-        weights = np.where(rms_err > 0, (rms / rms_err) ** 2, np.inf)
+    # a size with no spread (dimers: R is the contact distance) takes the capped weight
+    weights = np.where(rms_err > 0, (rms / np.where(rms_err > 0, rms_err, 1.0)) ** 2,
+                       sigma_floor ** -2.0)
     return scaling(links, rms, weights=weights, sigma_floor=sigma_floor)

@@ -2,12 +2,17 @@
 
 :func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it; the
 calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
-:func:`amplitude_for_phi`) maps a target packing fraction to its settings; :func:`bond_order`
-flags crystallisation; :func:`stationarity` finds the burn-in of a φ series.
-Implementations live in private modules.
+:func:`amplitude_for_phi`, :func:`calibrated_range`) maps a target packing fraction to its
+settings; :func:`bond_order` flags crystallisation; :func:`stationarity` finds the burn-in of
+a φ series. Implementations live in private modules.
 """
 
-from bridges.shaking._calibration import amplitude_for_phi, calibration_table, settings_for_phi
+from bridges.shaking._calibration import (
+    amplitude_for_phi,
+    calibrated_range,
+    calibration_table,
+    settings_for_phi,
+)
 from bridges.shaking._order import BondOrder, bond_order
 from bridges.shaking._simulate import (
     SETTLING_MODES,
@@ -28,6 +33,7 @@ __all__ = [
     "Stationarity",
     "amplitude_for_phi",
     "bond_order",
+    "calibrated_range",
     "calibration_table",
     "deposit",
     "load_state",
