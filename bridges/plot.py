@@ -175,6 +175,25 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
 _P_LABELS = {"linear": r"$P_{lin}(n)$", "complex": r"$P_{comp}(n)$", "all": r"$P(n)$"}
 
 
+
+def _check_data(value, kind: type, name: str) -> None:
+    """TypeError unless ``value`` is the result object a panel draws."""
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a bridges.stats.{kind.__name__}, got "
+                        f"{type(value).__name__}")
+
+
+def _check_fit(fit, params: tuple[str, ...], what: str) -> bool:
+    """Whether there is a fit to draw; TypeError for a non-Fit, ValueError for a fit of
+    another law (one that has none of ``params``)."""
+    if fit is None:
+        return False
+    if not isinstance(fit, fits.Fit):
+        raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
+    if not any(name in fit.params for name in params):
+        raise ValueError(f"fit must be {what}, got {fit.name}")
+    return True
+
 def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = None, *,
                       ax: Axes | None = None, log_x: bool = False, label: str | None = None,
                       color=None, marker: str = "o", error=None) -> Axes:
@@ -212,14 +231,8 @@ def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = Non
         The fit is neither exponential nor power law, or used more bridges than the
         distribution holds.
     """
-    if not isinstance(distribution, SizeDistribution):
-        raise TypeError(f"distribution must be a bridges.stats.SizeDistribution, got "
-                        f"{type(distribution).__name__}")
-    if fit is not None:
-        if not isinstance(fit, fits.Fit):
-            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
-        if "alpha" not in fit.params and "tau" not in fit.params:
-            raise ValueError(f"fit must be exponential (α) or power law (τ), got {fit.name}")
+    _check_data(distribution, SizeDistribution, "distribution")
+    if _check_fit(fit, ("alpha", "tau"), "exponential (α) or power law (τ)"):
         if fit.n_used > distribution.total:
             raise ValueError(f"the fit used {fit.n_used} bridges but the distribution holds "
                              f"{distribution.total}: they are not of the same bridges")
@@ -352,15 +365,8 @@ def theta2(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | None
     ValueError
         ``fit`` is not an Eq. 1 fit.
     """
-    if not isinstance(moments, SizeMoments):
-        raise TypeError(f"moments must be a bridges.stats.SizeMoments, got "
-                        f"{type(moments).__name__}")
-    if fit is not None:
-        if not isinstance(fit, fits.Fit):
-            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
-        if not {"a", "sigma0", "sigma_eq"} <= set(fit.params):
-            raise ValueError(f"fit must be an Eq. 1 fit (bridges.fits.fit_theta2), got "
-                             f"{fit.name}")
+    _check_data(moments, SizeMoments, "moments")
+    _check_fit(fit, ("a",), "an Eq. 1 fit (bridges.fits.fit_theta2)")
     ax = _axes(ax)
     points = ax.errorbar(moments.n, moments.mean_square, yerr=moments.mean_square_err,
                          fmt=marker, ms=4, capsize=2, color=color,
@@ -406,15 +412,8 @@ def log_pdf(histogram: Histogram, fit: fits.Fit | None = None, *, ax: Axes | Non
     ValueError
         ``fit`` is not an exponential-tail fit.
     """
-    if not isinstance(histogram, Histogram):
-        raise TypeError(f"histogram must be a bridges.stats.Histogram, got "
-                        f"{type(histogram).__name__}")
-    if fit is not None:
-        if not isinstance(fit, fits.Fit):
-            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
-        if "k" not in fit.params:
-            raise ValueError(f"fit must be an exponential tail (bridges.fits.exponential_tail),"
-                             f" got {fit.name}")
+    _check_data(histogram, Histogram, "histogram")
+    _check_fit(fit, ("k",), "an exponential tail (bridges.fits.exponential_tail)")
     ax = _axes(ax)
     seen = histogram.counts > 0
     x, p, p_err = histogram.centres[seen], histogram.density[seen], histogram.density_err[seen]
@@ -536,14 +535,8 @@ def end_to_end(moments: SizeMoments, fit: fits.Fit | None = None, *, ax: Axes | 
     ValueError
         ``fit`` is not a scaling fit.
     """
-    if not isinstance(moments, SizeMoments):
-        raise TypeError(f"moments must be a bridges.stats.SizeMoments, got "
-                        f"{type(moments).__name__}")
-    if fit is not None:
-        if not isinstance(fit, fits.Fit):
-            raise TypeError(f"fit must be a bridges.fits.Fit, got {type(fit).__name__}")
-        if "exponent" not in fit.params:
-            raise ValueError(f"fit must be a scaling fit (bridges.fits.nu), got {fit.name}")
+    _check_data(moments, SizeMoments, "moments")
+    _check_fit(fit, ("exponent",), "a scaling fit (bridges.fits.nu)")
     ax = _axes(ax)
     x = np.log(moments.links)
     y = np.log(moments.rms)
