@@ -52,11 +52,14 @@ def test_cone_residual_matches_nnls(k, seed):
     normals[:, 2] += rng.uniform(-0.5, 1.5)  # mostly pointing up, as supports do
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     g = np.empty(3)
-    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g)
-    expected, _ = reference.cone_residual(normals)
+    active = np.empty(2, dtype=np.int64)
+    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g, active)
+    expected, _, supports = reference.cone_residual(normals)
     np.testing.assert_allclose(g, expected, atol=1e-9)
     if held:
         assert np.linalg.norm(expected) < 1e-9
+    elif np.linalg.norm(expected) > 1e-6:  # a clear descent: the same supports
+        assert sorted(active[active >= 0]) == sorted(supports)
     if k:
         residual = nnls(normals.T, np.array([0.0, 0.0, 1.0]))[1]
         assert held or residual > 1e-9
@@ -67,12 +70,13 @@ def small_polydisperse_bed():
     return deposit(40, 5, SMALL, diameters=lambda rng, n: rng.uniform(0.7, 1.3, n))
 
 
+@pytest.mark.parametrize("events", [False, True])
 @pytest.mark.parametrize("sequential", [False, True])
 @pytest.mark.parametrize("amplitude", [0.0, 0.1])
 @pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
-def test_cycle_matches_reference(request, bed, sequential, amplitude):
+def test_cycle_matches_reference(request, bed, sequential, amplitude, events):
     _check_cycle_against_reference(request.getfixturevalue(bed), sequential, amplitude,
-                                   mc=(5, 0.1, 0.3))
+                                   mc=(5, 0.1, 0.3), events=events)
 
 
 def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
@@ -80,21 +84,21 @@ def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
     _check_cycle_against_reference(small_bed, False, 0.05, mc=(60, 0.03, 0.5))
 
 
-def _check_cycle_against_reference(bed, sequential, amplitude, mc):
+def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False):
     pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
     stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
     state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000,
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, events, 1000,
             _Run(bed, SMALL).capacity)
     kernels.shake_cycle(pos, radii, mobile, *args, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
     reference.shake_cycle(expected, radii, mobile, *args, expected_state, expected_stats)
     np.testing.assert_array_equal(stats, expected_stats)
     assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
-    assert stats[kernels.STAT_MOVES] > 20
+    assert stats[kernels.STAT_MOVES] > (5 if events else 20)  # one event move does many steps
     assert state[0] == expected_state[0]  # both drew the same numbers of the stream
     np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
 

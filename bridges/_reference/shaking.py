@@ -79,14 +79,97 @@ def _first_hit(rel, reach, offset, u, smax, z, r) -> float:
     return t_min
 
 
-def cone_residual(normals: np.ndarray) -> tuple[np.ndarray, bool]:
-    """z minus its projection onto the cone of the normals (rows), and whether it is ~0."""
+def cone_residual(normals: np.ndarray) -> tuple[np.ndarray, bool, np.ndarray]:
+    """z minus its projection onto the cone of the normals (rows), whether it is ~0, and
+    the rows with a positive weight in the projection (the supports of the descent)."""
     z_hat = np.array([0.0, 0.0, 1.0])
     if len(normals) == 0:
-        return z_hat, False
+        return z_hat, False, np.zeros(0, dtype=int)
     weights, _ = nnls(normals.T, z_hat)
     g = z_hat - normals.T @ weights
-    return g, bool(np.linalg.norm(g) <= _RESIDUAL_TOL)
+    return g, bool(np.linalg.norm(g) <= _RESIDUAL_TOL), np.flatnonzero(weights > 0.0)
+
+
+def _crossing(p, q, s, theta_max):
+    """First angle in [0, theta_max] at which p + q cos t + s sin t decreases through 0
+    (elementwise; theta_max where it does not; 0 where it is negative at every angle, or not
+    positive and decreasing at t = 0)."""
+    p, q, s = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (p, q, s)))
+    amp = np.hypot(q, s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.mod(np.arctan2(s, q) + np.arccos(np.clip(-p / amp, -1.0, 1.0)), 2.0 * np.pi)
+    falling = (p <= -amp) | ((p + q <= 0.0) & (s < 0.0))
+    theta = np.where(p >= amp, theta_max, np.where(falling, 0.0, root))
+    return np.minimum(theta, theta_max)
+
+
+def _roll_along_circle(centre, rho, e1, e2, theta_max, rel, reach, supports, z, r) -> float:
+    """How far (angle) the grain's centre can go along centre + rho (cos t e1 + sin t e2)
+    before it meets a grain other than its supports, or the floor."""
+    theta = float(_crossing(z + centre[2] - r, rho * e1[2], rho * e2[2], theta_max))
+    others = np.setdiff1d(np.arange(len(rel)), supports)
+    d = centre - rel[others]
+    p = _square_norm(d) + rho * rho - reach[others] ** 2
+    q = 2.0 * rho * (d @ e1)
+    s = 2.0 * rho * (d @ e2)
+    hits = _crossing(p, q, s, theta)
+    approaching = -s > 2.0 * rho * reach[others] * k.APPROACH_TOL
+    if np.any(approaching & (p + q <= 0.0)):
+        return 0.0
+    ahead = approaching | (hits * rho >= k.EVENT_TOL)
+    return float(min(theta, hits[ahead].min())) if ahead.any() else theta
+
+
+def _groove(ca, cb, na, nb, u):
+    """Circle (centre, radius, axes) of a grain rolling on two supports at ca and cb
+    (vectors from the grain), and the angles at which the multiplier of a, that of b and
+    dz/dt reach 0 (the support lost, the circle's lowest point), at most pi."""
+    axis = (cb - ca) / np.linalg.norm(cb - ca)
+    centre = ca - (ca @ axis) * axis
+    rho = np.linalg.norm(centre)
+    e1 = -centre / rho
+    e2 = np.cross(axis, e1)
+    if e2 @ u < 0.0:
+        e2 = -e2
+    cab = na @ nb
+    da, db = np.linalg.norm(ca), np.linalg.norm(cb)
+    # The multipliers along the circle, up to positive factors, and -dz/dt, each as
+    # p + q cos t + s sin t.
+    ha, hb = (centre[2] - ca[2]) / da, (centre[2] - cb[2]) / db
+    wa, wb = 1.0 / da - cab / db, 1.0 / db - cab / da
+    limits = _crossing([ha - cab * hb, hb - cab * ha, 0.0],
+                       [rho * e1[2] * wa, rho * e1[2] * wb, -e2[2]],
+                       [rho * e2[2] * wa, rho * e2[2] * wb, e1[2]], np.pi)
+    return centre, rho, e1, e2, limits
+
+
+def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.ndarray:
+    """Reference of ``_kernels.event_offset``; ``supports`` index ``normals`` and the rows
+    ``touching`` of ``rel``."""
+    supports = list(supports)
+    if len(supports) == 2:
+        a, b = supports
+        centre, rho, e1, e2, limits = _groove(rel[touching[a]], rel[touching[b]], normals[a],
+                                              normals[b], u)
+        lost = limits[:2] * rho < k.EVENT_TOL
+        if lost.any():
+            supports = [b] if lost[0] else [a]
+        else:
+            theta = _roll_along_circle(centre, rho, e1, e2, min(cap / rho, limits.min()), rel,
+                                       reach, touching[[a, b]], z, r)
+            return centre + rho * (np.cos(theta) * e1 + np.sin(theta) * e2)
+    if len(supports) == 1:
+        centre = rel[touching[supports[0]]]
+        rho = np.sqrt(_square_norm(centre[None])[0])
+        e1 = normals[supports[0]]
+        e2 = u - (u @ e1) * e1
+        e2 /= np.linalg.norm(e2)
+        limit = float(_crossing(0.0, e1[2], e2[2], np.pi))
+        if limit * rho >= k.EVENT_TOL:
+            theta = _roll_along_circle(centre, rho, e1, e2, min(cap / rho, limit), rel, reach,
+                                       touching[supports], z, r)
+            return centre + rho * (np.cos(theta) * e1 + np.sin(theta) * e2)
+    return _first_hit(rel, reach, np.zeros(3), u, cap, z, r) * u
 
 
 def lift(i, pos, radii, absent, lx, ly) -> None:
@@ -104,7 +187,8 @@ def lift(i, pos, radii, absent, lx, ly) -> None:
         pos[i, 2] = max(pos[i, 2], float(clear.max()))
 
 
-def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirty) -> int:
+def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, events,
+          dirty) -> int:
     """Reference of ``_kernels.visit``."""
     ri = radii[i]
     x = pos[i].copy()
@@ -116,16 +200,21 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
     dist2 = _square_norm(rel)
     touching = dist2 < (reach * (1.0 + eps)) ** 2
     normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
-    g, stable = cone_residual(normals)
+    g, stable, supports = cone_residual(normals)
     if stable:
         return k.VISIT_STABLE
     u = -g / np.sqrt(g @ g)
-    step = roll_step if touching.any() else fall_step
-    offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
-    if touching.any():
-        drop = _first_hit(rel, reach, offset, np.array([0.0, 0.0, -1.0]), roll_step,
-                          x[2] + offset[2], ri)
-        offset[2] -= drop
+    offset = np.zeros(3)
+    if events:
+        offset = _event_offset(rel, reach, np.flatnonzero(touching), normals, supports, u,
+                               fall_step, x[2], ri)
+    if offset @ offset < k.EVENT_TOL ** 2:
+        step = roll_step if touching.any() else fall_step
+        offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
+        if touching.any():
+            drop = _first_hit(rel, reach, offset, np.array([0.0, 0.0, -1.0]), roll_step,
+                              x[2] + offset[2], ri)
+            offset[2] -= drop
     moved = np.array([_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly),
                       max(x[2] + offset[2], ri)])
     if np.array_equal(moved, x):
@@ -136,12 +225,13 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, dirt
 
 
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-                fall_step, roll_step, eps, sequential, max_sweeps, cell_capacity, state, stats):
+                fall_step, roll_step, eps, sequential, events, max_sweeps, cell_capacity,
+                state, stats):
     """Reference of ``_kernels.shake_cycle``, same arguments: changes ``pos`` and the generator
     ``state`` in place and fills ``stats``. ``cell_capacity`` is unused (no cell lists)."""
     rng = SplitMix64(int(state[0]))
     counts = _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-                    fall_step, roll_step, eps, sequential, max_sweeps, rng)
+                    fall_step, roll_step, eps, sequential, events, max_sweeps, rng)
     state[0] = rng.state
     stats[:] = 0.0
     for key, column in (("mc_accepted", k.STAT_MC_ACCEPTED), ("sweeps", k.STAT_SWEEPS),
@@ -151,7 +241,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
 
 
 def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-           fall_step, roll_step, eps, sequential, max_sweeps, rng: SplitMix64) -> dict:
+           fall_step, roll_step, eps, sequential, events, max_sweeps, rng: SplitMix64) -> dict:
     """One cycle on ``pos`` in place; the counts of the kernel's stats."""
     n = len(radii)
     pos[mobile, 2] *= 1.0 + amplitude
@@ -193,7 +283,7 @@ def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                 dirty[i] = False
                 visits += 1
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
-                                eps, dirty)
+                                eps, events, dirty)
                 stuck[i] = outcome == k.VISIT_STUCK
                 if outcome != k.VISIT_MOVED:
                     break

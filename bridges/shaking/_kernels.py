@@ -35,6 +35,9 @@ APPROACH_TOL = 1e-6
 # short is held up to rounding, as the nnls test of the same cone would say.
 RESIDUAL_TOL = 1e-9
 MAX_CONTACTS = 32
+# An event move shorter than this (in d) is degenerate, e.g. a roll about a contact that is
+# lost at its start: "events" settling then takes the collision-limited step of "steps".
+EVENT_TOL = 1e-9
 # Verlet skin of the MC phase beyond the longest trial move, in largest diameters: a wider
 # one means fewer rebuilds but longer rows.
 MC_SKIN = 0.25
@@ -247,12 +250,16 @@ def is_free_in_row(i, x, y, z, pos, radii, lx, ly, row, k):
 
 # --------------------------------------------------------------------------------- geometry
 @njit(cache=True)
-def cone_residual(normals, k, g):
+def cone_residual(normals, k, g, active):
     """g = z - (projection of z onto the cone of normals[:k]); True when a triplet holds z.
 
     The projection onto a polyhedral cone in 3D lies in the span of at most three generators
-    with non-negative weights, so the nearest of those candidates is exact.
+    with non-negative weights, so the nearest of those candidates is exact. When no triplet
+    holds z, ``active`` (2,) gets the contacts the projection lies on (-1 for none): the
+    supports a grain falls freely from (none), rolls on (one) or rolls in the groove of (two).
     """
+    active[0] = -1
+    active[1] = -1
     for a in range(k):
         for b in range(a + 1, k):
             # (n_b x n_c) and friends give Cramer's rule for N lambda = z.
@@ -284,6 +291,8 @@ def cone_residual(normals, k, g):
                 g[0] = -za * normals[a, 0]
                 g[1] = -za * normals[a, 1]
                 g[2] = 1.0 - za * normals[a, 2]
+                active[0] = a
+                active[1] = -1
         for b in range(a + 1, k):
             zb = normals[b, 2]
             cab = normals[a, 0] * normals[b, 0] + normals[a, 1] * normals[b, 1] + za * zb
@@ -303,6 +312,8 @@ def cone_residual(normals, k, g):
                 g[0] = gx
                 g[1] = gy
                 g[2] = gz
+                active[0] = a
+                active[1] = b
     return False
 
 
@@ -337,16 +348,168 @@ def first_hit(rel, reach, m, ox, oy, oz, ux, uy, uz, smax, z, r):
     return t_min
 
 
+@njit(cache=True)
+def first_crossing(p, q, s, theta_max):
+    """Smallest angle t in [0, theta_max] at which p + q cos(t) + s sin(t) falls through 0.
+
+    theta_max when it does not fall through 0 within it; 0 when it is negative everywhere,
+    or not positive at t = 0 and decreasing there (a rounding away from the crossing it is
+    at, which would otherwise be found one turn later).
+    """
+    amp = np.sqrt(q * q + s * s)
+    if p >= amp:
+        return theta_max
+    if p <= -amp or (p + q <= 0.0 and s < 0.0):
+        return 0.0
+    # p + amp cos(t - t0) with t0 = atan2(s, q) decreases through 0 at t0 + acos(-p / amp).
+    theta = np.arctan2(s, q) + np.arccos(-p / amp)
+    if theta < 0.0:
+        theta += 2.0 * np.pi
+    elif theta >= 2.0 * np.pi:
+        theta -= 2.0 * np.pi
+    return min(theta, theta_max)
+
+
+@njit(cache=True)
+def circle_hit(frame, rho, theta_max, rel, reach, m, a, b, z, r):
+    """Largest angle t <= theta_max that the grain can roll along its circle, hitting nothing.
+
+    The centre moves on frame[0] + rho (cos t frame[1] + sin t frame[2]) (circle centre and
+    orthonormal axes, relative to the grain's centre, which is at t = 0); rel/reach are the
+    candidates as in :func:`first_hit`, except slots a and b (the supports it rolls on, at a
+    constant distance); the floor is the plane z = r for the centre, whose height is z.
+    """
+    ox, oy, oz = frame[0, 0], frame[0, 1], frame[0, 2]
+    theta = first_crossing(z + oz - r, rho * frame[1, 2], rho * frame[2, 2], theta_max)
+    for c in range(m):
+        if c == a or c == b:
+            continue
+        dx, dy, dz = ox - rel[c, 0], oy - rel[c, 1], oz - rel[c, 2]
+        p = dx * dx + dy * dy + dz * dz + rho * rho - reach[c] * reach[c]
+        q = 2.0 * rho * (frame[1, 0] * dx + frame[1, 1] * dy + frame[1, 2] * dz)
+        s = 2.0 * rho * (frame[2, 0] * dx + frame[2, 1] * dy + frame[2, 2] * dz)
+        t = first_crossing(p, q, s, theta)
+        # s / (2 rho reach) is the rate at which the gap opens per unit of arc at the start.
+        if -s > 2.0 * rho * reach[c] * APPROACH_TOL:
+            if p + q <= 0.0:  # touching it and moving into it: blocked
+                return 0.0
+        elif t * rho < EVENT_TOL:
+            # Leaving (or grazing) a grain it touches: the crossing found is the one it
+            # is at, not one ahead.
+            continue
+        theta = t
+    return theta
+
+
+@njit(cache=True)
+def groove_frame(a, b, slot, normals, rel, ux, uy, uz, frame):
+    """Circle of a grain rolling in the groove of contacts a and b (frame: centre, axes).
+
+    Returns its radius and the angles at which the multipliers of a and b in the cone test
+    reach 0, and at which the circle reaches its lowest point (each at most pi).
+    """
+    ca, cb = slot[a], slot[b]
+    ex, ey, ez = rel[cb, 0] - rel[ca, 0], rel[cb, 1] - rel[ca, 1], rel[cb, 2] - rel[ca, 2]
+    length = np.sqrt(ex * ex + ey * ey + ez * ez)
+    ex, ey, ez = ex / length, ey / length, ez / length
+    along = -(rel[ca, 0] * ex + rel[ca, 1] * ey + rel[ca, 2] * ez)
+    mx, my, mz = rel[ca, 0] + along * ex, rel[ca, 1] + along * ey, rel[ca, 2] + along * ez
+    rho = np.sqrt(mx * mx + my * my + mz * mz)
+    frame[0, 0], frame[0, 1], frame[0, 2] = mx, my, mz
+    frame[1, 0], frame[1, 1], frame[1, 2] = -mx / rho, -my / rho, -mz / rho
+    # e2 = axis x e1, turned the way the grain descends.
+    fx = ey * frame[1, 2] - ez * frame[1, 1]
+    fy = ez * frame[1, 0] - ex * frame[1, 2]
+    fz = ex * frame[1, 1] - ey * frame[1, 0]
+    if fx * ux + fy * uy + fz * uz < 0.0:
+        fx, fy, fz = -fx, -fy, -fz
+    frame[2, 0], frame[2, 1], frame[2, 2] = fx, fy, fz
+    # On this circle n_a . n_b is constant and each multiplier is proportional to
+    # n_a.z - (n_a . n_b) n_b.z, linear in (1, cos t, sin t).
+    da = np.sqrt(rel[ca, 0] ** 2 + rel[ca, 1] ** 2 + rel[ca, 2] ** 2)
+    db = np.sqrt(rel[cb, 0] ** 2 + rel[cb, 1] ** 2 + rel[cb, 2] ** 2)
+    cab = (normals[a, 0] * normals[b, 0] + normals[a, 1] * normals[b, 1]
+           + normals[a, 2] * normals[b, 2])
+    ha, hb = (mz - rel[ca, 2]) / da, (mz - rel[cb, 2]) / db
+    wa, wb = 1.0 / da - cab / db, 1.0 / db - cab / da
+    e1z = frame[1, 2]
+    lost_a = first_crossing(ha - cab * hb, rho * e1z * wa, rho * fz * wa, np.pi)
+    lost_b = first_crossing(hb - cab * ha, rho * e1z * wb, rho * fz * wb, np.pi)
+    # The lowest point, where dz/dt = rho (fz cos t - e1z sin t) stops being negative.
+    lowest = first_crossing(0.0, -fz, e1z, np.pi)
+    return rho, lost_a, lost_b, lowest
+
+
+@njit(cache=True)
+def meridian_frame(a, slot, normals, rel, ux, uy, uz, frame):
+    """Great circle of a grain rolling on contact a, in the vertical plane of its descent u
+    (frame: centre, axes); returns its radius and the angle at which the centre reaches the
+    support's equator (the multiplier z.n reaches 0)."""
+    ca = slot[a]
+    rho = np.sqrt(rel[ca, 0] ** 2 + rel[ca, 1] ** 2 + rel[ca, 2] ** 2)
+    for axis in range(3):
+        frame[0, axis] = rel[ca, axis]
+        frame[1, axis] = normals[a, axis]
+    # u is tangent up to rounding (or, from a groove, up to a vanishing multiplier).
+    dot = ux * normals[a, 0] + uy * normals[a, 1] + uz * normals[a, 2]
+    fx, fy, fz = ux - dot * normals[a, 0], uy - dot * normals[a, 1], uz - dot * normals[a, 2]
+    norm = np.sqrt(fx * fx + fy * fy + fz * fz)
+    frame[2, 0], frame[2, 1], frame[2, 2] = fx / norm, fy / norm, fz / norm
+    return rho, first_crossing(0.0, normals[a, 2], frame[2, 2], np.pi)
+
+
+@njit(cache=True)
+def event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, cap, z, r, frame):
+    """Move of a grain along its descent (unit u) to its next contact event, at most ``cap``.
+
+    Rolling on two supports follows the circle about the line through their centres until
+    one multiplier of the cone test reaches 0 or the circle's lowest point; rolling on one
+    follows the great circle about it (the exact steepest descent path) until the centre
+    reaches the support's equator; free fall is a straight line. Each stops at the first
+    new contact (grain or floor). ``active`` and ``slot`` give the supports (contact index,
+    -1 for none) and their rows in ``rel``. A support whose multiplier is 0 at the start
+    (a marginal choice of the cone test) is dropped, so that the grain still moves.
+    """
+    a, b = active[0], active[1]
+    if b >= 0:
+        rho, lost_a, lost_b, lowest = groove_frame(a, b, slot, normals, rel, ux, uy, uz, frame)
+        if lost_a * rho < EVENT_TOL:
+            a, b = b, -1
+        elif lost_b * rho < EVENT_TOL:
+            b = -1
+        else:
+            theta_max = min(cap / rho, lost_a, lost_b, lowest)
+            theta = circle_hit(frame, rho, theta_max, rel, reach, m, slot[a], slot[b], z, r)
+            return circle_point(frame, rho, theta)
+    if a >= 0:
+        rho, lost = meridian_frame(a, slot, normals, rel, ux, uy, uz, frame)
+        if lost * rho >= EVENT_TOL:
+            theta_max = min(cap / rho, lost)
+            theta = circle_hit(frame, rho, theta_max, rel, reach, m, slot[a], -1, z, r)
+            return circle_point(frame, rho, theta)
+    t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, cap, z, r)
+    return t * ux, t * uy, t * uz
+
+
+@njit(cache=True)
+def circle_point(frame, rho, theta):
+    """Offset of the point at angle theta on the circle of ``frame``."""
+    cos_t, sin_t = rho * np.cos(theta), rho * np.sin(theta)
+    return (frame[0, 0] + cos_t * frame[1, 0] + sin_t * frame[2, 0],
+            frame[0, 1] + cos_t * frame[1, 1] + sin_t * frame[2, 1],
+            frame[0, 2] + cos_t * frame[1, 2] + sin_t * frame[2, 2])
+
 # --------------------------------------------------------------------------- one grain move
 @njit(cache=True)
 def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_hi,
-               nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, normals):
+               nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, slot,
+               normals):
     """Grains that grain i at (x, y, z) could hit within ``travel``, and its contacts.
 
     Looks in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi], which the
     caller makes wide enough; grains flagged ``absent`` are ignored. Fills rel/reach (m
-    candidates: vector to them, sum of radii) and contact/normals (k contacts: index, unit
-    normal from them to i); returns (m, k).
+    candidates: vector to them, sum of radii) and contact/slot/normals (k contacts: index,
+    row in rel, unit normal from them to i); returns (m, k).
     """
     ri = radii[i]
     m_all = gather(x, y, w, z_lo, z_hi, nx, ny, nz, hx, hy, hz, members, count, buf)
@@ -368,6 +531,7 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_h
             normals[k, 1] = -cy / d
             normals[k, 2] = -cz / d
             contact[k] = j
+            slot[k] = m
             k += 1
         rel[m, 0] = cx
         rel[m, 1] = cy
@@ -378,38 +542,45 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_h
 
 
 @njit(cache=True)
-def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, dirty,
-          nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
-          buf, rel, reach, contact, normals, g):
-    """Test grain i for stability; if unstable, one drop-and-roll step (see simulate.py)."""
+def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, events,
+          dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+          buf, rel, reach, contact, slot, normals, g, active, frame):
+    """Test grain i for stability; if unstable, one drop-and-roll move (see simulate.py)."""
     ri = radii[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     if z - ri <= eps * 2.0 * ri:
         return VISIT_STABLE
-    # A rolling grain moves at most 2 roll_step (step and drop): look that far first.
+    # A rolling grain moves at most 2 roll_step (step and drop), or fall_step along its
+    # path to the next event: look that far first.
+    travel = max(fall_step, 2.0 * roll_step) if events else 2.0 * roll_step
     touch = ri + rmax + 2.0 * eps * rmax
-    w = touch + 2.0 * roll_step
-    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, 2.0 * roll_step, w, z - w,
-                      z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
-                      contact, normals)
+    w = touch + travel
+    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z - w, z + w,
+                      nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, slot,
+                      normals)
     if k == 0:
         # Free fall, straight down: only grains below can be in the way.
         m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
                           z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members, count,
-                          buf, rel, reach, contact, normals)
-    if cone_residual(normals, k, g):
+                          buf, rel, reach, contact, slot, normals)
+    if cone_residual(normals, k, g, active):
         return VISIT_STABLE
     norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
     if norm <= RESIDUAL_TOL:
         return VISIT_STABLE
     ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
-    step = fall_step if k == 0 else roll_step
-    t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
-    ox, oy, oz = t * ux, t * uy, t * uz
-    if k > 0:
-        # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
-        drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
-        oz -= drop
+    ox, oy, oz = 0.0, 0.0, 0.0
+    if events:
+        ox, oy, oz = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, fall_step,
+                                  z, ri, frame)
+    if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
+        step = fall_step if k == 0 else roll_step
+        t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
+        ox, oy, oz = t * ux, t * uy, t * uz
+        if k > 0:
+            # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
+            drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
+            oz -= drop
     # A landing on the floor rounds to either side of it: land exactly on it.
     new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), max(z + oz, ri)
     if new_x == x and new_y == y and new_z == z:  # blocked, or a step below rounding
@@ -463,8 +634,13 @@ def lift(i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, c
 # ------------------------------------------------------------------------------ the cycle
 @njit(cache=True)
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-                fall_step, roll_step, eps, sequential, max_sweeps, cell_capacity, state, stats):
-    """One cycle: dilation by (1 + amplitude), mc_sweeps MC sweeps, then settling."""
+                fall_step, roll_step, eps, sequential, events, max_sweeps, cell_capacity,
+                state, stats):
+    """One cycle: dilation by (1 + amplitude), mc_sweeps MC sweeps, then settling.
+
+    Settling moves are collision-limited steps, or with ``events`` exact moves to the next
+    contact event (:func:`event_offset`).
+    """
     n = len(radii)
     for s in range(len(stats)):
         stats[s] = 0.0
@@ -564,8 +740,11 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     rel = np.empty((len(buf), 3))
     reach = np.empty(len(buf))
     contact = np.empty(MAX_CONTACTS, np.int64)
+    slot = np.empty(MAX_CONTACTS, np.int64)
     normals = np.empty((MAX_CONTACTS, 3))
     g = np.empty(3)
+    active = np.empty(2, np.int64)
+    frame = np.empty((3, 3))
     dirty = mobile.copy()
     # Sequential settling: grains still waiting for their turn are not there yet.
     absent = np.zeros(n, np.bool_)
@@ -607,8 +786,9 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 dirty[i] = False
                 visits += 1
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
-                                roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members, count,
-                                cell_of, slot_of, buf, rel, reach, contact, normals, g)
+                                roll_step, eps, events, dirty, nx, ny, nz, hx, hy, hz,
+                                members, count, cell_of, slot_of, buf, rel, reach, contact,
+                                slot, normals, g, active, frame)
                 stuck[i] = outcome == VISIT_STUCK
                 if outcome != VISIT_MOVED:
                     break

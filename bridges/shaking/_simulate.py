@@ -13,7 +13,16 @@ One cycle (all micro-parameters are a reconstruction, hence :class:`ShakeSetting
    non-negative least squares of z-hat on its contact normals (free fall, rolling on one
    grain, rolling in a groove), by at most ``fall_step`` when free and ``roll_step`` when
    touching, stopped at the first collision; after a roll it drops vertically back onto its
-   supports. In ``"collective"`` settling (default) every unstable grain takes one step per
+   supports (``settle_moves="steps"``, default). With ``settle_moves="events"`` a move goes
+   instead exactly along the descent path to the grain's next contact event, by at most
+   ``fall_step`` along the path: straight down in free fall, along the great circle about
+   its support when rolling on one grain (until its centre reaches the support's equator),
+   along the circle about the line of centres when rolling in a groove (until a multiplier
+   of the cone test reaches 0 or the circle's lowest point), stopped at the first new
+   contact. A roll of ~1 d then takes one visit instead of ~20 steps of 0.05 d, but grains
+   advance event by event rather than in small simultaneous steps: a different
+   reconstruction of the settling, to be compared on its statistics (README, simulation).
+   In ``"collective"`` settling (default) every unstable grain takes one step per
    sweep, in random order, so that grains come to rest together and can hold one another
    (mutual stabilisation, bridges). In ``"sequential"`` settling unstable grains settle one
    at a time, lowest first, each to rest before the next moves, and grains still waiting for
@@ -48,6 +57,7 @@ __all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "sha
            "simulate"]
 
 SETTLING_MODES = ("collective", "sequential")
+SETTLE_MOVES = ("steps", "events")
 # Keys of a saved run's resumable state inside its .npz (beside the Packing's own arrays).
 _STATE_PREFIX = "shake_"
 # Spawn keys of the streams derived from the user's seed.
@@ -79,6 +89,10 @@ class ShakeSettings:
         a grain touches the floor when its gap to it is below ``eps * 2 r``. Default 1e-3.
     settling : {"collective", "sequential"}
         Settling schedule, see the module docstring. Default ``"collective"``.
+    settle_moves : {"steps", "events"}
+        Settling moves: collision-limited steps of ``fall_step`` / ``roll_step`` (default,
+        the calibrated reconstruction), or exact moves along the descent path to the next
+        contact event, at most ``fall_step`` long (faster; see the module docstring).
     max_settle_sweeps : int
         Safety bound on settling sweeps per cycle; reaching it raises ``RuntimeError``.
     base_diameter : float
@@ -98,6 +112,7 @@ class ShakeSettings:
     roll_step: float = 0.05
     contact_eps: float = 1e-3
     settling: str = "collective"
+    settle_moves: str = "steps"
     max_settle_sweeps: int = 100_000
     base_diameter: float = 1.0
     base_attempts: float = 200.0
@@ -128,6 +143,9 @@ class ShakeSettings:
             raise ValueError(f"gas_spacing must exceed 1, got {self.gas_spacing!r}")
         if self.settling not in SETTLING_MODES:
             raise ValueError(f"settling must be one of {SETTLING_MODES}, got {self.settling!r}")
+        if self.settle_moves not in SETTLE_MOVES:
+            raise ValueError(f"settle_moves must be one of {SETTLE_MOVES}, got "
+                             f"{self.settle_moves!r}")
 
 
 # ------------------------------------------------------------------------------ randomness
@@ -163,7 +181,7 @@ class _Run:
             self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
             s.mc_sweeps if mc_sweeps is None else mc_sweeps, s.mc_step, s.mc_bias,
             s.fall_step, s.roll_step, s.contact_eps, s.settling == "sequential",
-            s.max_settle_sweeps, self.capacity, state, self.stats)
+            s.settle_moves == "events", s.max_settle_sweeps, self.capacity, state, self.stats)
         if self.stats[_kernels.STAT_OVERFLOW]:
             raise RuntimeError("internal error: cell list capacity exceeded")
         if self.stats[_kernels.STAT_STUCK]:
