@@ -103,16 +103,34 @@ def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False)
     np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("moves, most_moves", [("steps", 60), ("events", 6)])
+def test_a_grain_rolls_off_a_sphere_to_the_floor(moves, most_moves):
+    # Off the top of a fixed grain: along its meridian to its equator, at floor height; an
+    # arc of 1.52 d, in moves of at most fall_step = 0.3 d when exact.
+    top = np.array([2.0 + 0.05, 2.0, 0.5 + np.sqrt(1.0 - 0.05**2)])
+    packing = br.Packing([[2.0, 2.0, 0.5], top], 0.5, box=(4.0, 4.0), floor=0.0,
+                         fixed=[True, False])
+    engine = _Run(packing, ShakeSettings(box=(4.0, 4.0), settle_moves=moves))
+    engine.cycle(0.0, np.array([1], dtype=np.uint64), mc_sweeps=0)
+    assert 1 <= engine.stats[kernels.STAT_MOVES] <= most_moves
+    end = engine.pos[1]
+    assert end[2] == pytest.approx(0.5, abs=1e-3)
+    if moves == "events":
+        np.testing.assert_allclose(end, [3.0, 2.0, 0.5], rtol=0, atol=1e-12)
+
+
 # ---------------------------------------------------------------------------- guarantees
 def _check_state(packing):
     assert br.overlaps(packing).max_depth <= 1e-9
     assert len(unstable_grains(packing)) == 0
 
 
-def test_every_cycle_ends_stable_without_overlaps(medium_bed):
+@pytest.mark.parametrize("moves", ["steps", "events"])
+def test_every_cycle_ends_stable_without_overlaps(medium_bed, moves):
     _check_state(medium_bed)
     seen = []
-    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=MEDIUM):
+    settings = ShakeSettings(box=(5.0, 5.0), settle_moves=moves)
+    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=settings):
         _check_state(state)
         seen.append(cycle)
     assert seen == [1, 2, 3, 4]
@@ -143,13 +161,15 @@ def test_the_mc_phase_moves_grains(medium_bed):
 
 
 # --------------------------------------------------------------------------- determinism
-def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed):
-    once = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
-    again = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+@pytest.mark.parametrize("moves", ["steps", "events"])
+def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed, moves):
+    settings = ShakeSettings(box=(5.0, 5.0), settle_moves=moves)
+    once = shake(medium_bed, 0.1, 4, seed=11, settings=settings)
+    again = shake(medium_bed, 0.1, 4, seed=11, settings=settings)
     assert once == again
-    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=MEDIUM)
-    half = shake(medium_bed, 0.1, 2, seed=11, settings=MEDIUM)
-    assert shake(half, 0.1, 2, seed=11, settings=MEDIUM, start_cycle=2) == once
+    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=settings)
+    half = shake(medium_bed, 0.1, 2, seed=11, settings=settings)
+    assert shake(half, 0.1, 2, seed=11, settings=settings, start_cycle=2) == once
 
 
 def test_simulate_is_reproducible_and_takes_a_generator():
@@ -240,7 +260,7 @@ def test_packing_save_extra_arrays(tmp_path, small_bed):
 # ---------------------------------------------------------------------------- validation
 @pytest.mark.parametrize("change", [
     {"mc_sweeps": -1}, {"mc_step": 0.0}, {"mc_bias": 1.5}, {"roll_step": 0.5},
-    {"settling": "both"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
+    {"settling": "both"}, {"settle_moves": "jumps"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
 ])
 def test_bad_settings_are_refused(change):
     with pytest.raises(ValueError):
@@ -284,8 +304,9 @@ def test_paper_size_cycles_are_stable():
     assert start.packing_fraction() < packing.packing_fraction() < 0.64
 
 
+@pytest.mark.parametrize("moves", ["steps", "events"])
 @pytest.mark.parametrize("name", ["stalled_state", "stuck_state"])
-def test_states_that_once_failed_settle(name):
+def test_states_that_once_failed_settle(name, moves):
     # States (with the cycle's random state) on which settling once failed: a grain pinched
     # between two nearly opposite contacts made zero-length moves for ever (stalled), or
     # was blocked by the rounding of its direction into one of them (stuck).
@@ -296,7 +317,7 @@ def test_states_that_once_failed_settle(name):
         amplitude = float(archive["amplitude"]) if "amplitude" in archive else 0.3
         sweeps, step, bias = archive["mc"] if "mc" in archive else (20, 0.1, 0.3)
     settings = ShakeSettings(max_settle_sweeps=2000, mc_sweeps=int(sweeps),
-                             mc_step=float(step), mc_bias=float(bias))
+                             mc_step=float(step), mc_bias=float(bias), settle_moves=moves)
     engine = _Run(packing, settings)
     engine.cycle(amplitude, state)
     _check_state(engine.packing())
