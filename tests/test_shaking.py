@@ -260,7 +260,8 @@ def test_packing_save_extra_arrays(tmp_path, small_bed):
 # ---------------------------------------------------------------------------- validation
 @pytest.mark.parametrize("change", [
     {"mc_sweeps": -1}, {"mc_step": 0.0}, {"mc_bias": 1.5}, {"roll_step": 0.5},
-    {"settling": "both"}, {"settle_moves": "jumps"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
+    {"settling": "both"}, {"settle_moves": "jumps"}, {"box": (1.0, -2.0)},
+    {"contact_eps": 0.2}, {"gas_spacing": 1.0},
 ])
 def test_bad_settings_are_refused(change):
     with pytest.raises(ValueError):

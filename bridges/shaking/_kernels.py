@@ -39,8 +39,9 @@ MAX_CONTACTS = 32
 # lost at its start: "events" settling then takes the collision-limited step of "steps".
 EVENT_TOL = 1e-9
 # Verlet skin of the MC phase beyond the longest trial move, in largest diameters: a wider
-# one means fewer rebuilds but longer rows.
-MC_SKIN = 0.25
+# one means fewer rebuilds but longer rows. Any value gives the same result; 0.5 beat 0.25
+# (by 10-30 % on the MC phase, most on the 400-sweep branch at A ~ 0.1) and 0.75 or 1.
+MC_SKIN = 0.5
 
 # Layout of the stats array filled by shake_cycle (STUCK: unstable grains that could not
 # move at their last visit; LEFT: grains still to settle when max_sweeps ran out).

@@ -80,7 +80,8 @@ class ShakeSettings:
     mc_bias : float
         Downward bias ``beta`` of the MC trial moves, in ``[0, 1]``. Default 0.3.
     fall_step : float
-        Longest settling step of a grain without contacts. Default 0.3.
+        Longest settling step of a grain without contacts (with ``settle_moves="events"``:
+        longest move of any grain along its path). Default 0.3.
     roll_step : float
         Longest settling step of a grain with contacts, and of its drop back onto its
         supports. Default 0.05. At most ``fall_step``.
