@@ -469,7 +469,8 @@ def event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, cap, z, r, fr
     reaches the support's equator; free fall is a straight line. Each stops at the first
     new contact (grain or floor). ``active`` and ``slot`` give the supports (contact index,
     -1 for none) and their rows in ``rel``. A support whose multiplier is 0 at the start
-    (a marginal choice of the cone test) is dropped, so that the grain still moves.
+    (a marginal choice of the cone test) is dropped, so that the grain still moves. Returns
+    the offset and whether the move is ``cap`` long (no event within it).
     """
     a, b = active[0], active[1]
     if b >= 0:
@@ -481,24 +482,25 @@ def event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, cap, z, r, fr
         else:
             theta_max = min(cap / rho, lost_a, lost_b, lowest)
             theta = circle_hit(frame, rho, theta_max, rel, reach, m, slot[a], slot[b], z, r)
-            return circle_point(frame, rho, theta)
+            return circle_point(frame, rho, theta, cap)
     if a >= 0:
         rho, lost = meridian_frame(a, slot, normals, rel, ux, uy, uz, frame)
         if lost * rho >= EVENT_TOL:
             theta_max = min(cap / rho, lost)
             theta = circle_hit(frame, rho, theta_max, rel, reach, m, slot[a], -1, z, r)
-            return circle_point(frame, rho, theta)
+            return circle_point(frame, rho, theta, cap)
     t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, cap, z, r)
-    return t * ux, t * uy, t * uz
+    return t * ux, t * uy, t * uz, t == cap
 
 
 @njit(cache=True)
-def circle_point(frame, rho, theta):
-    """Offset of the point at angle theta on the circle of ``frame``."""
+def circle_point(frame, rho, theta, cap):
+    """Offset of the point at angle theta on the circle of ``frame``, and whether the arc to
+    it is ``cap`` long (a move that ended at its longest, before any event)."""
     cos_t, sin_t = rho * np.cos(theta), rho * np.sin(theta)
     return (frame[0, 0] + cos_t * frame[1, 0] + sin_t * frame[2, 0],
             frame[0, 1] + cos_t * frame[1, 1] + sin_t * frame[2, 1],
-            frame[0, 2] + cos_t * frame[1, 2] + sin_t * frame[2, 2])
+            frame[0, 2] + cos_t * frame[1, 2] + sin_t * frame[2, 2], theta == cap / rho)
 
 # --------------------------------------------------------------------------- one grain move
 @njit(cache=True)
@@ -551,29 +553,35 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     if z - ri <= eps * 2.0 * ri:
         return VISIT_STABLE
-    # A rolling grain moves at most 2 roll_step (step and drop), or fall_step along its
-    # path to the next event: look that far first.
-    travel = max(fall_step, 2.0 * roll_step) if events else 2.0 * roll_step
     touch = ri + rmax + 2.0 * eps * rmax
-    w = touch + travel
-    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z - w, z + w,
-                      nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact, slot,
-                      normals)
-    if k == 0:
-        # Free fall, straight down: only grains below can be in the way.
-        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
-                          z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members, count,
-                          buf, rel, reach, contact, slot, normals)
-    if cone_residual(normals, k, g, active):
-        return VISIT_STABLE
-    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-    if norm <= RESIDUAL_TOL:
-        return VISIT_STABLE
-    ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
-    ox, oy, oz = 0.0, 0.0, 0.0
-    if events:
-        ox, oy, oz = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, fall_step,
-                                  z, ri, frame)
+    # A rolling grain moves at most 2 roll_step (step and drop): look that far first. An
+    # event move that gets that far without meeting its event looks again, fall_step far.
+    travel = 2.0 * roll_step
+    while True:
+        w = touch + travel
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z - w,
+                          z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                          contact, slot, normals)
+        if k == 0:
+            # Free fall, straight down: only grains below can be in the way.
+            m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
+                              z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members,
+                              count, buf, rel, reach, contact, slot, normals)
+        if cone_residual(normals, k, g, active):
+            return VISIT_STABLE
+        norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+        if norm <= RESIDUAL_TOL:
+            return VISIT_STABLE
+        ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
+        ox, oy, oz = 0.0, 0.0, 0.0
+        if not events:
+            break
+        cap = fall_step if k == 0 else travel
+        ox, oy, oz, capped = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz,
+                                          cap, z, ri, frame)
+        if not capped or cap >= fall_step:
+            break
+        travel = fall_step
     if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
         step = fall_step if k == 0 else roll_step
         t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
