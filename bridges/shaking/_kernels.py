@@ -545,57 +545,127 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_h
 
 
 @njit(cache=True)
-def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, events,
-          dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
-          buf, rel, reach, contact, slot, normals, g, active, frame):
-    """Test grain i for stability; if unstable, one drop-and-roll move (see simulate.py)."""
+def event_move(i, x, y, z, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps, m, k,
+               ux, uy, uz, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
+               slot, normals, g, active):
+    """Offset of grain i to its next contact event (:func:`event_offset`), its contact count
+    and whether it is held after all; (0, 0, 0) when that move is degenerate. ``m``, ``k``,
+    ``u`` and the arrays hold what :func:`visit` found within 2 roll_step (fall_step below a
+    grain in free fall); a roll that gets that far without an event looks again, as far as
+    fall_step."""
+    ri = radii[i]
+    # Allocated here, not passed down: one more array argument of visit slows every visit
+    # of "steps" settling by ~15 % (numba).
+    frame = np.empty((3, 3))
+    cap = fall_step if k == 0 else 2.0 * roll_step
+    ox, oy, oz, capped = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, cap,
+                                      z, ri, frame)
+    if capped and cap < fall_step:
+        w = ri + rmax + 2.0 * eps * rmax + fall_step
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, w, z - w,
+                          z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                          contact, slot, normals)
+        # The same contacts as before, maybe met in another order: the same verdict but
+        # for a marginal grain.
+        if cone_residual(normals, k, g, active):
+            return 0.0, 0.0, 0.0, k, True
+        norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+        if norm <= RESIDUAL_TOL:
+            return 0.0, 0.0, 0.0, k, True
+        ox, oy, oz, capped = event_offset(active, slot, normals, rel, reach, m, -g[0] / norm,
+                                          -g[1] / norm, -g[2] / norm, fall_step, z, ri, frame)
+    return ox, oy, oz, k, False
+
+
+@njit(cache=True)
+def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, dirty,
+          nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+          buf, rel, reach, contact, slot, normals, g, active):
+    """Test grain i for stability; if unstable, one drop-and-roll step (see simulate.py)."""
     ri = radii[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     if z - ri <= eps * 2.0 * ri:
         return VISIT_STABLE
+    # A rolling grain moves at most 2 roll_step (step and drop): look that far first.
     touch = ri + rmax + 2.0 * eps * rmax
-    # A rolling grain moves at most 2 roll_step (step and drop): look that far first. An
-    # event move that gets that far without meeting its event looks again, fall_step far.
-    travel = 2.0 * roll_step
-    while True:
-        w = touch + travel
-        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z - w,
-                          z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
-                          contact, slot, normals)
-        if k == 0:
-            # Free fall, straight down: only grains below can be in the way.
-            m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
-                              z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members,
-                              count, buf, rel, reach, contact, slot, normals)
-        if cone_residual(normals, k, g, active):
-            return VISIT_STABLE
-        norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-        if norm <= RESIDUAL_TOL:
-            return VISIT_STABLE
-        ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
-        ox, oy, oz = 0.0, 0.0, 0.0
-        if not events:
-            break
-        cap = fall_step if k == 0 else travel
-        ox, oy, oz, capped = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz,
-                                          cap, z, ri, frame)
-        if not capped or cap >= fall_step:
-            break
-        travel = fall_step
-    if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
-        step = fall_step if k == 0 else roll_step
-        t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
-        ox, oy, oz = t * ux, t * uy, t * uz
-        if k > 0:
-            # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
-            drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
-            oz -= drop
+    w = touch + 2.0 * roll_step
+    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, 2.0 * roll_step, w, z - w,
+                      z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                      contact, slot, normals)
+    if k == 0:
+        # Free fall, straight down: only grains below can be in the way.
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
+                          z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members, count,
+                          buf, rel, reach, contact, slot, normals)
+    if cone_residual(normals, k, g, active):
+        return VISIT_STABLE
+    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    if norm <= RESIDUAL_TOL:
+        return VISIT_STABLE
+    ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
+    step = fall_step if k == 0 else roll_step
+    t = first_hit(rel, reach, m, 0.0, 0.0, 0.0, ux, uy, uz, step, z, ri)
+    ox, oy, oz = t * ux, t * uy, t * uz
+    if k > 0:
+        # Rolling along a tangent leaves the supports by O(step^2): drop back onto them.
+        drop = first_hit(rel, reach, m, ox, oy, oz, 0.0, 0.0, -1.0, roll_step, z + oz, ri)
+        oz -= drop
     # A landing on the floor rounds to either side of it: land exactly on it.
     new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), max(z + oz, ri)
     if new_x == x and new_y == y and new_z == z:  # blocked, or a step below rounding
         return VISIT_STUCK
     pos[i, 0], pos[i, 1], pos[i, 2] = new_x, new_y, new_z
     # Settling only goes down, into cells emptied by the dilation: no overflow.
+    move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of)
+    for s in range(k):
+        j = contact[s]
+        if mobile[j]:
+            dirty[j] = True
+    return VISIT_MOVED
+
+
+@njit(cache=True)
+def visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps,
+                 dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+                 buf, rel, reach, contact, slot, normals, g, active):
+    """:func:`visit` with an exact move to the next contact event (``settle_moves="events"``);
+    a degenerate event move (:data:`EVENT_TOL`) is replaced by the step of :func:`visit`.
+
+    A function of its own rather than a flag of visit: a flag, or one more array argument,
+    slowed every visit of "steps" settling by 15-25 % (numba), hence the repeated search.
+    """
+    ri = radii[i]
+    x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+    if z - ri <= eps * 2.0 * ri:
+        return VISIT_STABLE
+    touch = ri + rmax + 2.0 * eps * rmax
+    w = touch + 2.0 * roll_step
+    m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, 2.0 * roll_step, w, z - w,
+                      z + w, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                      contact, slot, normals)
+    if k == 0:
+        m, k = neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, fall_step, touch,
+                          z - touch - fall_step, z, nx, ny, nz, hx, hy, hz, members, count,
+                          buf, rel, reach, contact, slot, normals)
+    if cone_residual(normals, k, g, active):
+        return VISIT_STABLE
+    norm = np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    if norm <= RESIDUAL_TOL:
+        return VISIT_STABLE
+    ox, oy, oz, k, held = event_move(i, x, y, z, pos, radii, absent, lx, ly, rmax, fall_step,
+                                     roll_step, eps, m, k, -g[0] / norm, -g[1] / norm,
+                                     -g[2] / norm, nx, ny, nz, hx, hy, hz, members, count, buf,
+                                     rel, reach, contact, slot, normals, g, active)
+    if held:
+        return VISIT_STABLE
+    if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
+        return visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps,
+                     dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of, buf,
+                     rel, reach, contact, slot, normals, g, active)
+    new_x, new_y, new_z = wrap(x + ox, lx), wrap(y + oy, ly), max(z + oz, ri)
+    if new_x == x and new_y == y and new_z == z:
+        return VISIT_STUCK
+    pos[i, 0], pos[i, 1], pos[i, 2] = new_x, new_y, new_z
     move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of)
     for s in range(k):
         j = contact[s]
@@ -753,7 +823,6 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     normals = np.empty((MAX_CONTACTS, 3))
     g = np.empty(3)
     active = np.empty(2, np.int64)
-    frame = np.empty((3, 3))
     dirty = mobile.copy()
     # Sequential settling: grains still waiting for their turn are not there yet.
     absent = np.zeros(n, np.bool_)
@@ -794,10 +863,16 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
             while True:
                 dirty[i] = False
                 visits += 1
-                outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
-                                roll_step, eps, events, dirty, nx, ny, nz, hx, hy, hz,
-                                members, count, cell_of, slot_of, buf, rel, reach, contact,
-                                slot, normals, g, active, frame)
+                if events:
+                    outcome = visit_events(i, pos, radii, mobile, absent, lx, ly, rmax,
+                                           fall_step, roll_step, eps, dirty, nx, ny, nz, hx,
+                                           hy, hz, members, count, cell_of, slot_of, buf, rel,
+                                           reach, contact, slot, normals, g, active)
+                else:
+                    outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
+                                    roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members,
+                                    count, cell_of, slot_of, buf, rel, reach, contact, slot,
+                                    normals, g, active)
                 stuck[i] = outcome == VISIT_STUCK
                 if outcome != VISIT_MOVED:
                     break
