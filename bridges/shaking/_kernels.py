@@ -547,16 +547,13 @@ def neighbours(i, x, y, z, pos, radii, absent, lx, ly, eps, travel, w, z_lo, z_h
 @njit(cache=True)
 def event_move(i, x, y, z, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps, m, k,
                ux, uy, uz, nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach, contact,
-               slot, normals, g, active):
+               slot, normals, g, active, frame):
     """Offset of grain i to its next contact event (:func:`event_offset`), its contact count
     and whether it is held after all; (0, 0, 0) when that move is degenerate. ``m``, ``k``,
     ``u`` and the arrays hold what :func:`visit` found within 2 roll_step (fall_step below a
     grain in free fall); a roll that gets that far without an event looks again, as far as
     fall_step."""
     ri = radii[i]
-    # Allocated here, not passed down: one more array argument of visit slows every visit
-    # of "steps" settling by ~15 % (numba).
-    frame = np.empty((3, 3))
     cap = fall_step if k == 0 else 2.0 * roll_step
     ox, oy, oz, capped = event_offset(active, slot, normals, rel, reach, m, ux, uy, uz, cap,
                                       z, ri, frame)
@@ -627,7 +624,7 @@ def visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps
 @njit(cache=True)
 def visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps,
                  dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
-                 buf, rel, reach, contact, slot, normals, g, active):
+                 buf, rel, reach, contact, slot, normals, g, active, frame):
     """:func:`visit` with an exact move to the next contact event (``settle_moves="events"``);
     a degenerate event move (:data:`EVENT_TOL`) is replaced by the step of :func:`visit`.
 
@@ -655,7 +652,7 @@ def visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_st
     ox, oy, oz, k, held = event_move(i, x, y, z, pos, radii, absent, lx, ly, rmax, fall_step,
                                      roll_step, eps, m, k, -g[0] / norm, -g[1] / norm,
                                      -g[2] / norm, nx, ny, nz, hx, hy, hz, members, count, buf,
-                                     rel, reach, contact, slot, normals, g, active)
+                                     rel, reach, contact, slot, normals, g, active, frame)
     if held:
         return VISIT_STABLE
     if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
@@ -823,6 +820,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     normals = np.empty((MAX_CONTACTS, 3))
     g = np.empty(3)
     active = np.empty(2, np.int64)
+    frame = np.empty((3, 3))
     dirty = mobile.copy()
     # Sequential settling: grains still waiting for their turn are not there yet.
     absent = np.zeros(n, np.bool_)
@@ -867,7 +865,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                     outcome = visit_events(i, pos, radii, mobile, absent, lx, ly, rmax,
                                            fall_step, roll_step, eps, dirty, nx, ny, nz, hx,
                                            hy, hz, members, count, cell_of, slot_of, buf, rel,
-                                           reach, contact, slot, normals, g, active)
+                                           reach, contact, slot, normals, g, active, frame)
                 else:
                     outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
                                     roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members,
