@@ -52,11 +52,14 @@ def test_cone_residual_matches_nnls(k, seed):
     normals[:, 2] += rng.uniform(-0.5, 1.5)  # mostly pointing up, as supports do
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     g = np.empty(3)
-    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g)
-    expected, _ = reference.cone_residual(normals)
+    active = np.empty(2, dtype=np.int64)
+    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g, active)
+    expected, _, supports = reference.cone_residual(normals)
     np.testing.assert_allclose(g, expected, atol=1e-9)
     if held:
         assert np.linalg.norm(expected) < 1e-9
+    elif np.linalg.norm(expected) > 1e-6:  # a clear descent: the same supports
+        assert sorted(active[active >= 0]) == sorted(supports)
     if k:
         residual = nnls(normals.T, np.array([0.0, 0.0, 1.0]))[1]
         assert held or residual > 1e-9
@@ -67,12 +70,13 @@ def small_polydisperse_bed():
     return deposit(40, 5, SMALL, diameters=lambda rng, n: rng.uniform(0.7, 1.3, n))
 
 
+@pytest.mark.parametrize("events", [False, True])
 @pytest.mark.parametrize("sequential", [False, True])
 @pytest.mark.parametrize("amplitude", [0.0, 0.1])
 @pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
-def test_cycle_matches_reference(request, bed, sequential, amplitude):
+def test_cycle_matches_reference(request, bed, sequential, amplitude, events):
     _check_cycle_against_reference(request.getfixturevalue(bed), sequential, amplitude,
-                                   mc=(5, 0.1, 0.3))
+                                   mc=(5, 0.1, 0.3), events=events)
 
 
 def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
@@ -80,23 +84,39 @@ def test_long_mc_phase_of_small_steps_matches_reference(small_bed):
     _check_cycle_against_reference(small_bed, False, 0.05, mc=(60, 0.03, 0.5))
 
 
-def _check_cycle_against_reference(bed, sequential, amplitude, mc):
+def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False):
     pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
     stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
     state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, 1000,
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, events, 1000,
             _Run(bed, SMALL).capacity)
     kernels.shake_cycle(pos, radii, mobile, *args, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
     reference.shake_cycle(expected, radii, mobile, *args, expected_state, expected_stats)
     np.testing.assert_array_equal(stats, expected_stats)
     assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
-    assert stats[kernels.STAT_MOVES] > 20
+    assert stats[kernels.STAT_MOVES] > (5 if events else 20)  # one event move does many steps
     assert state[0] == expected_state[0]  # both drew the same numbers of the stream
     np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("moves, most_moves", [("steps", 60), ("events", 6)])
+def test_a_grain_rolls_off_a_sphere_to_the_floor(moves, most_moves):
+    # Off the top of a fixed grain: along its meridian to its equator, at floor height; an
+    # arc of 1.52 d, in moves of at most fall_step = 0.3 d when exact.
+    top = np.array([2.0 + 0.05, 2.0, 0.5 + np.sqrt(1.0 - 0.05**2)])
+    packing = br.Packing([[2.0, 2.0, 0.5], top], 0.5, box=(4.0, 4.0), floor=0.0,
+                         fixed=[True, False])
+    engine = _Run(packing, ShakeSettings(box=(4.0, 4.0), settle_moves=moves))
+    engine.cycle(0.0, np.array([1], dtype=np.uint64), mc_sweeps=0)
+    assert 1 <= engine.stats[kernels.STAT_MOVES] <= most_moves
+    end = engine.pos[1]
+    assert end[2] == pytest.approx(0.5, abs=1e-3)
+    if moves == "events":
+        np.testing.assert_allclose(end, [3.0, 2.0, 0.5], rtol=0, atol=1e-12)
 
 
 # ---------------------------------------------------------------------------- guarantees
@@ -105,10 +125,12 @@ def _check_state(packing):
     assert len(unstable_grains(packing)) == 0
 
 
-def test_every_cycle_ends_stable_without_overlaps(medium_bed):
+@pytest.mark.parametrize("moves", ["steps", "events"])
+def test_every_cycle_ends_stable_without_overlaps(medium_bed, moves):
     _check_state(medium_bed)
     seen = []
-    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=MEDIUM):
+    settings = ShakeSettings(box=(5.0, 5.0), settle_moves=moves)
+    for cycle, state in shake_iter(medium_bed, 0.1, 4, seed=5, settings=settings):
         _check_state(state)
         seen.append(cycle)
     assert seen == [1, 2, 3, 4]
@@ -139,13 +161,15 @@ def test_the_mc_phase_moves_grains(medium_bed):
 
 
 # --------------------------------------------------------------------------- determinism
-def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed):
-    once = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
-    again = shake(medium_bed, 0.1, 4, seed=11, settings=MEDIUM)
+@pytest.mark.parametrize("moves", ["steps", "events"])
+def test_same_seed_same_packing_and_resuming_is_seamless(medium_bed, moves):
+    settings = ShakeSettings(box=(5.0, 5.0), settle_moves=moves)
+    once = shake(medium_bed, 0.1, 4, seed=11, settings=settings)
+    again = shake(medium_bed, 0.1, 4, seed=11, settings=settings)
     assert once == again
-    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=MEDIUM)
-    half = shake(medium_bed, 0.1, 2, seed=11, settings=MEDIUM)
-    assert shake(half, 0.1, 2, seed=11, settings=MEDIUM, start_cycle=2) == once
+    assert once != shake(medium_bed, 0.1, 4, seed=12, settings=settings)
+    half = shake(medium_bed, 0.1, 2, seed=11, settings=settings)
+    assert shake(half, 0.1, 2, seed=11, settings=settings, start_cycle=2) == once
 
 
 def test_simulate_is_reproducible_and_takes_a_generator():
@@ -236,7 +260,8 @@ def test_packing_save_extra_arrays(tmp_path, small_bed):
 # ---------------------------------------------------------------------------- validation
 @pytest.mark.parametrize("change", [
     {"mc_sweeps": -1}, {"mc_step": 0.0}, {"mc_bias": 1.5}, {"roll_step": 0.5},
-    {"settling": "both"}, {"box": (1.0, -2.0)}, {"contact_eps": 0.2}, {"gas_spacing": 1.0},
+    {"settling": "both"}, {"settle_moves": "jumps"}, {"box": (1.0, -2.0)},
+    {"contact_eps": 0.2}, {"gas_spacing": 1.0},
 ])
 def test_bad_settings_are_refused(change):
     with pytest.raises(ValueError):
@@ -280,8 +305,9 @@ def test_paper_size_cycles_are_stable():
     assert start.packing_fraction() < packing.packing_fraction() < 0.64
 
 
+@pytest.mark.parametrize("moves", ["steps", "events"])
 @pytest.mark.parametrize("name", ["stalled_state", "stuck_state"])
-def test_states_that_once_failed_settle(name):
+def test_states_that_once_failed_settle(name, moves):
     # States (with the cycle's random state) on which settling once failed: a grain pinched
     # between two nearly opposite contacts made zero-length moves for ever (stalled), or
     # was blocked by the rounding of its direction into one of them (stuck).
@@ -292,7 +318,7 @@ def test_states_that_once_failed_settle(name):
         amplitude = float(archive["amplitude"]) if "amplitude" in archive else 0.3
         sweeps, step, bias = archive["mc"] if "mc" in archive else (20, 0.1, 0.3)
     settings = ShakeSettings(max_settle_sweeps=2000, mc_sweeps=int(sweeps),
-                             mc_step=float(step), mc_bias=float(bias))
+                             mc_step=float(step), mc_bias=float(bias), settle_moves=moves)
     engine = _Run(packing, settings)
     engine.cycle(amplitude, state)
     _check_state(engine.packing())
