@@ -270,11 +270,15 @@ def test_an_unreadable_input_is_one_line(tmp_path):
 
 
 def test_ctrl_c_is_status_130_without_a_traceback(tmp_path):
+    state = tmp_path / "s.npz"
     child = subprocess.Popen(
         [sys.executable, "-m", "bridges.cli", "simulate", "--n", "400", "--amplitude", "0.05",
-         "--cycles", "100000", "--quiet", "-o", str(tmp_path / "s.npz")],
+         "--cycles", "100000", "--every", "1", "--quiet", "-o", str(state)],
         stderr=subprocess.PIPE, text=True)
-    time.sleep(5)
+    # interrupt once the run is under way (its first saved state), not during start-up
+    deadline = time.monotonic() + 240
+    while not state.exists() and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
     child.send_signal(signal.SIGINT)
     _, stderr = child.communicate(timeout=120)
     assert child.returncode == 130 and "Traceback" not in stderr
