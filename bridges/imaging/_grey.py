@@ -1,19 +1,21 @@
 """Grey-level stage of the segmentation: noise removal, and the void and grain levels.
 
 The levels are smooth polynomial fields in (z, y, x) fitted to the cores of each phase, which
-takes slow drift and cupping out of the image before binarisation. Fitted once on a whole
-scan, they can normalise any block of it.
+takes slow drift and cupping out of the image before binarisation. They are held as
+:class:`GreyLevels`, polynomials in the whole scan's coordinates: fitted once (on the scan, or
+on a binned copy of a scan too large to hold), they normalise any block of it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
 from skimage import filters, morphology
 
-__all__ = ["BACKGROUND", "DENOISE", "denoise", "grey_levels", "normalise"]
+__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "denoise", "grey_levels", "normalise"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 # The degree of the polynomial level fields is the index of the name.
@@ -50,29 +52,75 @@ def _terms(z, y, x, degree: int) -> list:
     return terms
 
 
-def _axes(shape, stride: int = 1):
-    """Coordinates in [-1, 1] along (z, y, x), shaped to broadcast, every ``stride``-th."""
-    return [np.linspace(-1.0, 1.0, n, dtype=np.float32)[::stride].reshape(
-        [-1 if a == axis else 1 for a in range(3)]) for axis, n in enumerate(shape)]
+def _axes(scan_shape, positions):
+    """Coordinates in [-1, 1] of the whole scan (voxel 0 at -1, the last at 1) of the voxel
+    ``positions`` (fractional for binned voxels) along (z, y, x), float32, shaped to broadcast.
+    """
+    # i * step - 1, as numpy.linspace(-1, 1, n) computes it: a block's coordinates are the
+    # very numbers of the whole scan's.
+    return [(np.asarray(p, dtype=np.float64) * (2.0 / (n - 1)) - 1.0).astype(np.float32)
+            .reshape([-1 if a == axis else 1 for a in range(3)])
+            for axis, (n, p) in enumerate(zip(scan_shape, positions, strict=True))]
 
 
-def _design(shape, degree: int, stride: int) -> np.ndarray:
-    """Least-squares design matrix of the polynomial on a strided grid, one row a voxel."""
-    z, y, x = _axes(shape, stride)
+def _design(axes, degree: int) -> np.ndarray:
+    """Least-squares design matrix of the polynomial on a grid, one row a voxel."""
+    z, y, x = axes
     return np.stack([np.broadcast_to(t, (z.size, y.size, x.size)).ravel()
                      for t in _terms(z, y, x, degree)], axis=1).astype(np.float64)
 
 
-def _evaluate(coefficients, shape, degree: int) -> np.ndarray:
-    """The polynomial on the full grid, float32."""
-    z, y, x = _axes(shape)
-    value = np.zeros(shape, dtype=np.float32)
+def _evaluate(coefficients, axes, degree: int) -> np.ndarray:
+    """The polynomial on a grid, float32."""
+    z, y, x = axes
+    value = np.zeros((z.size, y.size, x.size), dtype=np.float32)
     for c, term in zip(coefficients, _terms(z, y, x, degree), strict=True):
         value += np.float32(c) * term
     return value
 
 
-def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
+@dataclass(frozen=True)
+class GreyLevels:
+    """Void and grain grey-level fields of a scan, as polynomials in its coordinates.
+
+    Attributes
+    ----------
+    void, solid : ndarray
+        Coefficients of the void and grain polynomials (monomials of :func:`_terms`) in the
+        whole scan's coordinates, [-1, 1] along each axis.
+    degree : int
+        Degree of the polynomials (0, 1 or 2).
+    typical : float
+        Typical grain - void contrast; away from the grains, where the polynomials
+        extrapolate, the contrast is kept within a factor of 1.5 of it.
+    shape : tuple of int
+        Shape (nz, ny, nx) of the whole scan.
+    """
+
+    void: np.ndarray
+    solid: np.ndarray
+    degree: int
+    typical: float
+    shape: tuple
+
+    def fields(self, corner=(0, 0, 0), shape=None):
+        """The void level and grain - void contrast (float32) on the box of ``shape`` voxels
+        (default: the whole scan) whose first voxel is ``corner`` (z, y, x) of the scan."""
+        shape = self.shape if shape is None else shape
+        return self.fields_at(_axes(self.shape, [c + np.arange(n)
+                                                 for c, n in zip(corner, shape, strict=True)]))
+
+    def fields_at(self, axes):
+        """The void level and contrast on the grid of coordinate ``axes`` (of :func:`_axes`)."""
+        void = _evaluate(self.void, axes, self.degree)
+        solid = _evaluate(self.solid, axes, self.degree)
+        solid = void + np.clip(solid - void, np.float32(self.typical / 1.5),
+                               np.float32(self.typical * 1.5))
+        return void, solid - void
+
+
+def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=None,
+                binning: int = 1) -> GreyLevels:
     """Smooth void and grain grey-level fields (z, y, x), by least squares on phase cores.
 
     Grain and void are classified (Otsu on the first pass, then the normalised image at 1/2).
@@ -81,11 +129,18 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
     thinner), so that edge voxels and interstices closed by the blur do not bias the levels.
     A polynomial of ``degree`` in (z, y, x) is fitted to the raw grey levels of each core on
     a strided subsample; degree 0 is one global level per phase.
+
+    ``smooth`` and ``raw`` are the scan, or a copy of the scan of ``scan_shape`` binned by
+    ``binning`` voxels along each axis (binned voxel i covers voxels binning * i to
+    binning * (i + 1) - 1); the levels are in the scan's coordinates either way.
     """
+    scan_shape = smooth.shape if scan_shape is None else tuple(scan_shape)
     stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
-    design = _design(smooth.shape, degree, stride)
+    centres = [binning * np.arange(n) + (binning - 1) / 2 for n in smooth.shape]
+    here = _axes(scan_shape, centres)
+    design = _design(_axes(scan_shape, [c[::stride] for c in centres]), degree)
     grain = smooth > filters.threshold_otsu(smooth)
-    fields = None
+    levels = None
     for _ in range(2):
         if grain.all() or not grain.any():
             raise ValueError("volume has no contrast between grain and void")
@@ -93,36 +148,40 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int):
         depth_out = ndimage.distance_transform_edt(~grain)
         cores = (depth_out >= min(2.0, max(1.0, 0.5 * depth_out.max())),
                  depth_in >= max(1.5, 0.5 * np.percentile(depth_in[grain], 99)))
-        fields = []
+        coefficients = []
         for core in cores:
             pick = core[::stride, ::stride, ::stride].ravel()
             if pick.sum() < 4 * design.shape[1]:
                 raise ValueError("volume has too few grain or void voxels to set grey levels")
             values = raw[::stride, ::stride, ::stride].ravel()[pick]
-            coefficients, *_ = np.linalg.lstsq(design[pick], values, rcond=None)
-            fields.append(_evaluate(coefficients, smooth.shape, degree))
-        void, solid = fields
-        typical = float(np.median((solid - void)[cores[1]]))
+            coefficients.append(np.linalg.lstsq(design[pick], values, rcond=None)[0])
+        unclipped = _evaluate(coefficients[1], here, degree) - _evaluate(coefficients[0], here,
+                                                                         degree)
+        typical = float(np.median(unclipped[cores[1]]))
+        del unclipped
         if not typical > 0:
             raise ValueError("grains are not brighter than the void")
-        # Far from any grain the polynomial extrapolates; keep the contrast within a factor
-        # of 1.5 of its typical value there so that no void region flips to grain.
-        solid = void + np.clip(solid - void, typical / 1.5, typical * 1.5)
-        grain = (smooth - void) / (solid - void) > 0.5
-    return void, solid
+        levels = GreyLevels(*coefficients, degree=degree, typical=typical, shape=scan_shape)
+        void, contrast = levels.fields_at(here)
+        grain = (smooth - void) / contrast > 0.5
+    return levels
 
 
-def normalise(image: np.ndarray, method: str, background: str):
+def normalise(image: np.ndarray, method: str, background: str, *,
+              levels: GreyLevels | None = None, corner=(0, 0, 0)):
     """The grey-level stage: void and contrast fields, normalised image and binary grains.
 
     ``method`` names the filter of :func:`denoise` (binarisation only), ``background`` the
-    degree of the level fields. Returns ``(void, contrast, normalised, binary)``: the void
-    level and grain - void contrast fields, the unfiltered image scaled to void 0 and grain 1,
-    and the filtered image's grain phase (normalised above 1/2).
+    degree of the level fields, fitted here unless ``levels`` gives them (a block of a scan
+    whose first voxel is ``corner``). Returns ``(void, contrast, normalised, binary)``: the
+    void level and grain - void contrast fields, the unfiltered image scaled to void 0 and
+    grain 1, and the filtered image's grain phase (normalised above 1/2).
     """
     smooth = denoise(image, method)
-    void, solid = grey_levels(smooth, image, BACKGROUND.index(background))
-    contrast = solid - void
+    if levels is None:
+        levels = grey_levels(smooth, image, BACKGROUND.index(background))
+        corner = (0, 0, 0)
+    void, contrast = levels.fields(corner, image.shape)
     normalised = (image - void) / contrast
     binary = (smooth - void) / contrast > 0.5
     if not binary.any():

@@ -110,8 +110,8 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     # The grey-level stage of segment_grains (bridges.imaging._grey.normalise), keeping the
     # filtered image that binarisation sees.
     smooth = _denoise(image, denoise)
-    void, solid = grey_levels(smooth, image, BACKGROUND.index(background))
-    normalised = ((smooth - void) / (solid - void)).astype(np.float32)
+    void, contrast = grey_levels(smooth, image, BACKGROUND.index(background)).fields()
+    normalised = ((smooth - void) / contrast).astype(np.float32)
     binary = normalised > 0.5
     if not binary.any():
         raise ValueError("no grain voxels after binarisation")
