@@ -15,7 +15,7 @@ import numpy as np
 from scipy import ndimage
 from skimage import filters, morphology
 
-__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "denoise", "grey_levels", "normalise"]
+__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "binned_axes", "denoise", "grey_levels", "normalise"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 # The degree of the polynomial level fields is the index of the name.
@@ -61,6 +61,13 @@ def _axes(scan_shape, positions):
     return [(np.asarray(p, dtype=np.float64) * (2.0 / (n - 1)) - 1.0).astype(np.float32)
             .reshape([-1 if a == axis else 1 for a in range(3)])
             for axis, (n, p) in enumerate(zip(scan_shape, positions, strict=True))]
+
+
+def binned_axes(scan_shape, shape, binning: int = 1):
+    """Coordinates (of :func:`_axes`) of the voxels of a copy of the scan of ``scan_shape``
+    binned by ``binning`` along each axis, of ``shape``: binned voxel i covers voxels
+    binning * i to binning * (i + 1) - 1."""
+    return _axes(scan_shape, [binning * np.arange(n) + (binning - 1) / 2 for n in shape])
 
 
 def _design(axes, degree: int) -> np.ndarray:
@@ -131,14 +138,13 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
     a strided subsample; degree 0 is one global level per phase.
 
     ``smooth`` and ``raw`` are the scan, or a copy of the scan of ``scan_shape`` binned by
-    ``binning`` voxels along each axis (binned voxel i covers voxels binning * i to
-    binning * (i + 1) - 1); the levels are in the scan's coordinates either way.
+    ``binning`` voxels along each axis (see :func:`binned_axes`); the levels are in the
+    scan's coordinates either way.
     """
     scan_shape = smooth.shape if scan_shape is None else tuple(scan_shape)
     stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
-    centres = [binning * np.arange(n) + (binning - 1) / 2 for n in smooth.shape]
-    here = _axes(scan_shape, centres)
-    design = _design(_axes(scan_shape, [c[::stride] for c in centres]), degree)
+    here = binned_axes(scan_shape, smooth.shape, binning)
+    design = _design([axis[::stride, ::stride, ::stride] for axis in here], degree)
     grain = smooth > filters.threshold_otsu(smooth)
     levels = None
     for _ in range(2):
@@ -175,7 +181,8 @@ def normalise(image: np.ndarray, method: str, background: str, *,
     degree of the level fields, fitted here unless ``levels`` gives them (a block of a scan
     whose first voxel is ``corner``). Returns ``(void, contrast, normalised, binary)``: the
     void level and grain - void contrast fields, the unfiltered image scaled to void 0 and
-    grain 1, and the filtered image's grain phase (normalised above 1/2).
+    grain 1, and the filtered image's grain phase (normalised above 1/2; a block may hold
+    none).
     """
     smooth = denoise(image, method)
     if levels is None:
@@ -184,6 +191,4 @@ def normalise(image: np.ndarray, method: str, background: str, *,
     void, contrast = levels.fields(corner, image.shape)
     normalised = (image - void) / contrast
     binary = (smooth - void) / contrast > 0.5
-    if not binary.any():
-        raise ValueError("no grain voxels after binarisation")
     return void, contrast, normalised, binary

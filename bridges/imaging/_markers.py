@@ -11,7 +11,7 @@ from scipy import ndimage
 from skimage import morphology, segmentation
 from skimage.feature import peak_local_max
 
-__all__ = ["MARKERS", "estimate_radius", "label_spheres", "place_markers", "watershed_labels"]
+__all__ = ["MARKERS", "distance_map", "estimate_radius", "label_spheres", "place_markers", "watershed_labels"]
 
 MARKERS = ("h-maxima", "peaks")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
@@ -23,6 +23,11 @@ _MARKER_DEPTH = 0.2
 _MARKER_SPACING = 0.6
 # Peaks lower than this fraction of the radius are necks between grains, not grain centres.
 _PEAK_HEIGHT = 0.3
+
+
+def distance_map(binary: np.ndarray) -> np.ndarray:
+    """Euclidean distance (voxels, float32) of each grain voxel to the void."""
+    return ndimage.distance_transform_edt(binary).astype(np.float32)
 
 
 def estimate_radius(distance: np.ndarray) -> float:
@@ -54,7 +59,7 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
     map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it. Returns the
     labels (int32, 0 for void and ridges) and the radius used.
     """
-    distance = ndimage.distance_transform_edt(binary).astype(np.float32)
+    distance = distance_map(binary)
     r_voxels = estimate_radius(distance) if radius is None else radius
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)

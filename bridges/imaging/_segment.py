@@ -23,20 +23,18 @@ from scipy import ndimage
 
 from bridges import _validate as check
 from bridges._contacts import contact_network
-from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._engine import DEFAULT_ENGINE, check_engine
 from bridges._packing import Packing
-from bridges._reference import imaging as _reference
-from bridges.imaging import _fit_kernels
-from bridges.imaging._edge_fit import EdgeFit, cut_by_faces
-from bridges.imaging._grey import BACKGROUND, DENOISE, normalise
-from bridges.imaging._markers import MARKERS, label_spheres, watershed_labels
+from bridges.imaging import _blocks
+from bridges.imaging._edge_fit import cut_by_faces
+from bridges.imaging._grey import BACKGROUND, DENOISE
+from bridges.imaging._markers import MARKERS
+from bridges.imaging._pipeline import Options, run_stages
 
 __all__ = ["Segmentation", "segment", "segment_grains"]
 
 _REFINE = ("fit", "centroid")
 _CUT_RADIUS = ("prior", "fit")
-# Edge width (voxels) the fit starts from when it estimates it: a PSF of about a voxel.
-_START_BLUR = 1.0
 
 
 @dataclass(frozen=True)
@@ -58,7 +56,8 @@ class Segmentation:
     label_ids : ndarray of int, shape (N,)
         Watershed label of each grain in ``labels``.
     labels : ndarray of int32, shape (nz, ny, nx)
-        Watershed labels; 0 is void and ridge lines.
+        Watershed labels; 0 is void and ridge lines. Block-wise, grain i is labelled
+        ``label_ids[i] = i + 1`` and labels too small to be grains are 0.
     voxel_size : float
     origin : ndarray, shape (3,)
         Position (x, y, z) of the centre of voxel (0, 0, 0).
@@ -138,8 +137,9 @@ class Segmentation:
         return np.unique(pairs, axis=0).reshape(-1, 2)
 
 
-def _check_volume(volume) -> np.ndarray:
-    array = np.asanyarray(volume)
+def _check_array(volume):
+    """The volume as an array (a memory map stays one), its type and shape checked."""
+    array = volume if isinstance(volume, np.ndarray) else np.asanyarray(volume)
     if array.dtype.kind not in "iuf":
         raise ValueError(f"volume must hold real numbers (integer or float), got dtype "
                          f"{array.dtype}")
@@ -147,7 +147,12 @@ def _check_volume(volume) -> np.ndarray:
         raise ValueError(f"volume must be 3-D (z, y, x), got {array.ndim}-D shape {array.shape}")
     if min(array.shape) < 3:
         raise ValueError(f"volume must be at least 3 voxels along each axis, got {array.shape}")
-    array = np.ascontiguousarray(array, dtype=np.float32)
+    return array
+
+
+def _check_volume(volume) -> np.ndarray:
+    """The whole volume as float32, checked finite and not constant."""
+    array = np.ascontiguousarray(_check_array(volume), dtype=np.float32)
     if not np.all(np.isfinite(array)):
         raise ValueError("volume contains NaN or infinite values")
     if array.max() == array.min():
@@ -155,10 +160,12 @@ def _check_volume(volume) -> np.ndarray:
     return array
 
 
-def _check_common(volume, voxel_size, radius, origin, denoise, background, markers):
-    """The checks :func:`segment_grains` and ``segmentation_stages`` share: the float volume,
-    the voxel size and the origin as numbers."""
-    image = _check_volume(volume)
+def _check_common(volume, voxel_size, radius, origin, denoise, background, markers,
+                  whole=True):
+    """The checks :func:`segment_grains` and ``segmentation_stages`` share: the float volume
+    (``whole``; else the array, read block by block later), the voxel size and the origin as
+    numbers."""
+    image = _check_volume(volume) if whole else _check_array(volume)
     h = float(voxel_size)
     if not (math.isfinite(h) and h > 0):
         raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
@@ -179,7 +186,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
                    sweeps: int = 2, cut_radius: str = "prior",
-                   engine: str = DEFAULT_ENGINE) -> Segmentation:
+                   engine: str = DEFAULT_ENGINE, memory_limit=None, executor=None,
+                   progress: bool = True, _block_shape=None,
+                   _keep_labels: bool = True) -> Segmentation:
     """Find spherical grains in a tomogram: marker-based watershed, then sub-voxel spheres.
 
     Steps: (1) noise removal for binarisation (``denoise``); (2) grain and void grey levels as
@@ -240,6 +249,20 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         (:mod:`bridges.imaging._fit_kernels`, the default) or its plain-NumPy reference
         (:mod:`bridges._reference.imaging`), several times slower, for checking the kernel.
         Both give the same spheres to rounding.
+    memory_limit : int, str or None
+        Memory the segmentation may use, in bytes or as text ("8GB", "512MiB", "8G"; K, M, G,
+        T are powers of 1000, KiB, MiB, GiB, TiB of 1024). None: half the machine's memory.
+        A volume whose segmentation needs more (about
+        ``bridges.imaging._blocks.BYTES_PER_VOXEL`` bytes a voxel) is segmented block-wise,
+        see Notes; a limit too small for one grain and its fit window raises ValueError.
+    executor : concurrent.futures.Executor or None
+        Where the blocks run, e.g. a ``ProcessPoolExecutor`` or a dask client's
+        ``get_executor()``; None: a process pool over every core when there is more than one
+        block. The result does not depend on it. The limit is shared by the pool's
+        ``max_workers`` blocks at a time (other executors count as one: a dask worker has
+        memory of its own).
+    progress : bool
+        Show a progress bar over the blocks (block-wise only).
 
     Returns
     -------
@@ -251,11 +274,27 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     ValueError
         Not a 3-D volume of real numbers; empty, constant or non-finite; bad options.
     TypeError
-        ``engine`` is not a string.
+        ``engine`` is not a string, ``executor`` not an Executor.
 
     See Also
     --------
     segment : the same, returning the Packing only.
+
+    Notes
+    -----
+    Block-wise, the volume (an array, or a memory map from :func:`read_volume`) is cut into
+    blocks whose cores tile it, each with an overlap of a grain and its fit window on every
+    side (:func:`bridges.imaging._blocks.overlap`); no step holds the whole volume. What must
+    be one value for the whole scan is set once, before the blocks: the grey levels
+    (fitted to the volume itself when it fits the limit, else to a copy binned by the
+    smallest factor that fits, read slab by slab) and the expected radius (from the same
+    image). Each block is then segmented on its own, by the passes of the whole-volume
+    segmentation (``blur=None``: each block estimates the edge width from its grains; the
+    result's ``blur`` is the blocks' median), and each grain is kept by the block whose core
+    holds its centre: grains on block faces, edges and corners are found once, in the order
+    of the blocks. Where a block's overlap reaches across the scan the grains are the
+    whole-volume segmentation's to rounding; elsewhere they differ by what the fit's few
+    sweeps leave unconverged (a few thousandths of a voxel, see the benchmarks).
 
     Examples
     --------
@@ -274,32 +313,30 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     >>> print(np.round(result.radii, 2), bool(result.cut.any()), bool(result.fitted.all()))
     [1. 1.] False True
     """
-    image, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
-                                     markers)
+    array, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
+                                     markers, whole=False)
     check.choice(refine, _REFINE, "refine")
     check.choice(cut_radius, _CUT_RADIUS, "cut_radius")
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
         raise ValueError(f"sweeps must be a positive int, got {sweeps!r}")
     if blur is not None and not (math.isfinite(blur) and blur > 0):
         raise ValueError(f"blur must be positive and finite, got {blur!r}")
-    normal_equations = implementation(engine, _fit_kernels, _reference).normal_equations
-
-    void, contrast, normalised, binary = normalise(image, denoise, background)
-    labels, r_voxels = watershed_labels(binary, markers, None if radius is None else radius / h,
-                                        marker_depth, min_distance)
-    del binary
-    ids, centres, radii = label_spheres(normalised, labels, r_voxels)
-    fitted = np.zeros(len(ids), dtype=bool)
-    sigma = _START_BLUR if blur is None else float(blur)
-    if refine == "fit" and len(ids):
-        fit = EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma, cut_radius,
-                      normal_equations)
-        sigma = fit.run(normalised, estimate_blur=blur is None, sweeps=sweeps)
-        centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
-    packing = Packing(origin + centres * h, radii * h)
-    return Segmentation(packing=packing, cut=cut_by_faces(centres, radii, image.shape),
-                        fitted=fitted, label_ids=ids, labels=labels, voxel_size=h,
-                        origin=origin, blur=sigma, radius_estimate=r_voxels)
+    options = Options(denoise=denoise, background=background, markers=markers,
+                      marker_depth=marker_depth, min_distance=min_distance, refine=refine,
+                      blur=blur, sweeps=sweeps, cut_radius=cut_radius,
+                      engine=check_engine(engine))
+    r_voxels = None if radius is None else radius / h
+    limit = _blocks.memory_bytes(memory_limit)
+    if _block_shape is None and _blocks.fits_whole(array.shape, limit):
+        stages = run_stages(_check_volume(array), options, r_voxels)
+    else:
+        stages = _blocks.segment_blocks(array, options, r_voxels, limit, executor, progress,
+                                        _block_shape, _keep_labels)
+    centres, radii = stages.centres, stages.radii
+    return Segmentation(packing=Packing(origin + centres * h, radii * h),
+                        cut=cut_by_faces(centres, radii, array.shape), fitted=stages.fitted,
+                        label_ids=stages.label_ids, labels=stages.labels, voxel_size=h,
+                        origin=origin, blur=stages.blur, radius_estimate=stages.radius)
 
 
 def segment(volume, voxel_size: float = 1.0, radius: float | None = None, *,
@@ -321,4 +358,6 @@ def segment(volume, voxel_size: float = 1.0, radius: float | None = None, *,
     >>> len(found)
     2
     """
-    return segment_grains(volume, voxel_size, radius, engine=engine, **options).packing
+    # The Packing needs no labels: block-wise, the scan's label image is never assembled.
+    return segment_grains(volume, voxel_size, radius, engine=engine, _keep_labels=False,
+                          **options).packing

@@ -1,0 +1,292 @@
+"""Block-wise segmentation: a scan larger than the memory limit, segmented block by block.
+
+The blocks' cores tile the scan; each block adds an overlap on every side wide enough for a
+grain and its fit window (:func:`overlap`), so that a grain whose centre lies in a core is
+segmented whole, with its neighbours, by that block. Each block keeps the grains whose centre
+lies in its core: a grain is found once wherever the block faces cut it.
+
+What must be one value for the whole scan is set before the blocks run, by
+:func:`scan_constants`: the grey levels (fitted to the scan, or to a binned copy of a scan too
+large to hold) and the expected radius. The edge width (``blur=None``) is estimated by each
+block from its grains, by the same passes as the whole-volume fit. Blocks are read from the volume (an
+array or a memory map) one at a time, as they are handed to the executor.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+from tqdm.auto import tqdm
+
+from bridges.ensemble import SerialExecutor, executor as local_executor
+from bridges.imaging._edge_fit import _SHELL_MARGIN, _SHELL_SIGMAS, _TAIL_SIGMAS
+from bridges.imaging._grey import BACKGROUND, binned_axes, denoise, grey_levels
+from bridges.imaging._markers import distance_map, estimate_radius
+from bridges.imaging._pipeline import START_BLUR, Options, Stages, run_stages
+
+__all__ = ["BYTES_PER_VOXEL", "fits_whole", "memory_bytes", "overlap", "segment_blocks"]
+
+# Peak memory of the whole-volume segmentation per voxel (tracemalloc peak of segment_grains,
+# measured by benchmarks/bench_blocks.py, rounded up).
+BYTES_PER_VOXEL = 100
+# Without a limit: half the machine's memory.
+_DEFAULT_SHARE = 0.5
+_UNITS = {"": 1, "B": 1, "K": 1e3, "KB": 1e3, "M": 1e6, "MB": 1e6, "G": 1e9, "GB": 1e9,
+          "T": 1e12, "TB": 1e12, "KIB": 2**10, "MIB": 2**20, "GIB": 2**30, "TIB": 2**40}
+
+
+def memory_bytes(limit) -> int:
+    """The memory limit in bytes: an int, text such as "8GB", "512MiB", "8G", or None."""
+    if limit is None:
+        return int(_DEFAULT_SHARE * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    if isinstance(limit, str):
+        match = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][0-9]+)?)\s*([A-Za-z]*)\s*", limit)
+        if not match or match.group(2).upper() not in _UNITS:
+            raise ValueError(f"memory_limit must be bytes or text such as '8GB' or '512MiB', "
+                             f"got {limit!r}")
+        value = float(match.group(1)) * _UNITS[match.group(2).upper()]
+    elif isinstance(limit, int | float | np.integer | np.floating) and not isinstance(limit, bool):
+        value = float(limit)
+    else:
+        raise TypeError(f"memory_limit must be an int, a string or None, "
+                        f"got {type(limit).__name__}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"memory_limit must be positive, got {limit!r}")
+    return int(value)
+
+
+def fits_whole(shape, limit: int) -> bool:
+    """The whole-volume segmentation of ``shape`` fits ``limit`` bytes."""
+    return math.prod(shape) * BYTES_PER_VOXEL <= limit
+
+
+def overlap(radius: float, blur: float) -> int:
+    """Voxels each block adds on every side of its core: a grain and its fit window.
+
+    A grain whose centre is in the core reaches ``radius`` past it, and its fit reads a shell
+    of 3 edge widths and 1.5 voxels beyond its surface; its neighbours' blurred tails (6 edge
+    widths beyond their surfaces) are part of its model, so the neighbours that touch it must
+    be whole too: two diameters, the shell and the tails, and a voxel for rounding.
+    """
+    return math.ceil(4 * radius + (_SHELL_SIGMAS + _TAIL_SIGMAS) * blur + _SHELL_MARGIN + 1)
+
+
+@dataclass(frozen=True)
+class Block:
+    """One block: its core [core_start, core_stop) and its extent [start, stop), (z, y, x)."""
+
+    core_start: tuple
+    core_stop: tuple
+    start: tuple
+    stop: tuple
+
+    def read(self, volume) -> np.ndarray:
+        """The block's voxels, float32 (a memory map reads only these)."""
+        window = tuple(slice(a, b) for a, b in zip(self.start, self.stop, strict=True))
+        return np.ascontiguousarray(volume[window], dtype=np.float32)
+
+
+def plan(shape, core) -> list[Block]:
+    """Blocks whose cores of at most ``core`` voxels (z, y, x) tile ``shape``; extents unset."""
+    edges = [np.linspace(0, n, math.ceil(n / c) + 1).round().astype(int)
+             for n, c in zip(shape, core, strict=True)]
+    blocks = []
+    for k in range(len(edges[0]) - 1):
+        for j in range(len(edges[1]) - 1):
+            for i in range(len(edges[2]) - 1):
+                lo = (int(edges[0][k]), int(edges[1][j]), int(edges[2][i]))
+                hi = (int(edges[0][k + 1]), int(edges[1][j + 1]), int(edges[2][i + 1]))
+                blocks.append(Block(lo, hi, lo, hi))
+    return blocks
+
+
+def with_overlap(blocks: list[Block], width: int, shape) -> list[Block]:
+    """The blocks with ``width`` voxels added on every side, within the scan."""
+    return [Block(b.core_start, b.core_stop,
+                  tuple(max(0, a - width) for a in b.core_start),
+                  tuple(min(n, a + width) for a, n in zip(b.core_stop, shape, strict=True)))
+            for b in blocks]
+
+
+def core_edge(limit: int, width: int, shape) -> int:
+    """Edge of the cubic cores whose blocks (core and overlap) fit ``limit`` bytes."""
+    voxels = limit / BYTES_PER_VOXEL
+    edge = math.floor(voxels ** (1 / 3)) - 2 * width
+    if edge < 1:
+        need = (2 * width + 1) ** 3 * BYTES_PER_VOXEL
+        raise ValueError(f"memory_limit of {limit} bytes cannot hold one grain and its fit "
+                         f"window ({2 * width + 1}^3 voxels, about {need / 2**20:.0f} MiB); "
+                         f"give at least {need} bytes")
+    return min(edge, max(shape))
+
+
+def _binned(volume, factor: int) -> np.ndarray:
+    """Mean of ``factor``^3 cells of the volume (the remainder at the far faces dropped),
+    float32, read ``factor`` slices at a time."""
+    nz, ny, nx = (n // factor for n in volume.shape)
+    out = np.empty((nz, ny, nx), dtype=np.float32)
+    for k in range(nz):
+        slab = np.asarray(volume[k * factor:(k + 1) * factor, :ny * factor, :nx * factor],
+                          dtype=np.float32)
+        out[k] = slab.reshape(factor, ny, factor, nx, factor).mean(axis=(0, 2, 4))
+    return out
+
+
+def scan_constants(volume, options: Options, radius: float | None, limit: int):
+    """The grey levels and the expected radius (voxels) of the whole scan.
+
+    Fitted to the volume itself when it fits ``limit``; else to a copy binned by the smallest
+    integer factor that fits (the levels are smooth fields, and binning averages the noise
+    down; the radius is measured on the binned copy and scaled back).
+    """
+    factor = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
+    image = _binned(volume, factor) if factor > 1 else np.ascontiguousarray(volume,
+                                                                              dtype=np.float32)
+    if not np.all(np.isfinite(image)):
+        raise ValueError("volume contains NaN or infinite values")
+    smooth = denoise(image, options.denoise)
+    levels = grey_levels(smooth, image, BACKGROUND.index(options.background),
+                         scan_shape=volume.shape, binning=factor)
+    if radius is None:
+        void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, factor))
+        binary = (smooth - void) / contrast > 0.5
+        if not binary.any():
+            raise ValueError("no grain voxels after binarisation")
+        radius = factor * estimate_radius(distance_map(binary))
+    return levels, radius
+
+
+@dataclass(frozen=True)
+class BlockResult:
+    """The grains of one block: those its core owns, and (for the labels) every grain it
+    labelled with the core's labels; centres (x, y, z) in scan voxels."""
+
+    owned: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+    fitted: np.ndarray
+    label_ids: np.ndarray
+    blur: float
+    core_labels: np.ndarray | None
+
+
+def segment_block(image, block: Block, levels, radius: float, options: Options,
+                  keep_labels: bool) -> BlockResult:
+    """Segment one block (its voxels ``image``) and mark the grains its core owns."""
+    if not np.all(np.isfinite(image)):
+        raise ValueError("volume contains NaN or infinite values")
+    stages: Stages = run_stages(image, options, radius, levels, block.start)
+    centres = stages.centres + np.array(block.start[::-1], dtype=float)
+    # The voxel holding the centre (clipped to the scan: a cut grain's centre may lie outside).
+    voxel = np.floor(centres[:, ::-1] + 0.5).astype(int)
+    voxel = np.clip(voxel, 0, np.array(levels.shape) - 1)
+    owned = np.all((voxel >= block.core_start) & (voxel < block.core_stop), axis=1)
+    core_labels = None
+    if keep_labels:
+        window = tuple(slice(a - s, b - s) for a, b, s in zip(block.core_start, block.core_stop,
+                                                              block.start, strict=True))
+        core_labels = stages.labels[window].copy()
+    return BlockResult(owned=owned, centres=centres, radii=stages.radii, fitted=stages.fitted,
+                       label_ids=stages.label_ids, blur=stages.blur, core_labels=core_labels)
+
+
+def _concurrency(pool) -> int:
+    """Blocks that ``pool`` holds at once (ProcessPoolExecutor's workers; others one)."""
+    return int(getattr(pool, "_max_workers", 1) or 1)
+
+
+@contextlib.contextmanager
+def _executor(given, blocks: int) -> Iterator:
+    if given is None:
+        if blocks == 1:
+            yield SerialExecutor()
+        else:
+            with local_executor(workers=min(blocks, os.cpu_count() or 1)) as pool:
+                yield pool
+    elif hasattr(given, "submit") and hasattr(given, "shutdown"):
+        yield given
+    else:
+        raise TypeError(f"executor must be a concurrent.futures.Executor or None, "
+                        f"got {type(given).__name__}")
+
+
+def _run(pool, volume, blocks, levels, radius, options, keep_labels, progress) -> list:
+    """Every block's result, in block order; at most the pool's workers + 1 blocks are read
+    and in flight at a time, so the volume is never held whole."""
+    results = [None] * len(blocks)
+    window = 1 if isinstance(pool, SerialExecutor) else _concurrency(pool) + 1
+    pending = {}
+    queue = iter(enumerate(blocks))
+    with tqdm(total=len(blocks), disable=not progress, unit="block",
+              desc="segment") as bar:
+        def fill():
+            for index, block in queue:
+                future = pool.submit(segment_block, block.read(volume), block, levels, radius,
+                                     options, keep_labels)
+                pending[future] = index
+                if len(pending) >= window:
+                    return
+        fill()
+        while pending:
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for future in done:
+                results[pending.pop(future)] = future.result()
+                bar.update()
+            fill()
+    return results
+
+
+def segment_blocks(volume, options: Options, radius: float | None, limit: int, executor,
+                   progress: bool, block_shape=None, keep_labels: bool = True) -> Stages:
+    """The block-wise segmentation (see :func:`bridges.segment_grains`, Notes).
+
+    ``block_shape`` (z, y, x) forces the cores' shape (tests); otherwise cubes as large as
+    ``limit`` allows, shared by the executor's concurrent blocks.
+    """
+    shape = volume.shape
+    # The default pool has a worker per core at most.
+    share = limit // (os.cpu_count() or 1 if executor is None else _concurrency(executor))
+    levels, radius = scan_constants(volume, options, radius, share)
+    # The fit's edge width rarely exceeds twice the start (a PSF of two voxels).
+    width = overlap(radius, 2 * START_BLUR if options.blur is None else options.blur)
+    core = block_shape or (core_edge(share, width, shape),) * 3
+    blocks = with_overlap(plan(shape, core), width, shape)
+    with _executor(executor, len(blocks)) as pool:
+        results = _run(pool, volume, blocks, levels, radius, options, keep_labels, progress)
+    owned = [r.owned for r in results]
+    centres = np.concatenate([r.centres[o] for r, o in zip(results, owned, strict=True)])
+    radii = np.concatenate([r.radii[o] for r, o in zip(results, owned, strict=True)])
+    fitted = np.concatenate([r.fitted[o] for r, o in zip(results, owned, strict=True)])
+    ids = np.arange(1, len(radii) + 1)
+    # Each block estimates the edge width from its own grains (blur=None), so that its fit
+    # passes are those of the whole-volume segmentation; the scan's is their median.
+    blur = float(np.median([r.blur for r in results]))
+    labels = _assemble_labels(shape, blocks, results, centres, radius) if keep_labels else None
+    return Stages(labels=labels, label_ids=ids, centres=centres.reshape(-1, 3), radii=radii,
+                  fitted=fitted, blur=float(blur), radius=float(radius))
+
+
+def _assemble_labels(shape, blocks, results, centres, radius) -> np.ndarray:
+    """The scan's labels: each block's core labels renamed to the grain id (1 + index) of
+    the grain they belong to, wherever it is owned (the nearest kept centre)."""
+    labels = np.zeros(shape, dtype=np.int32)
+    tree = cKDTree(centres) if len(centres) else None
+    for block, result in zip(blocks, results, strict=True):
+        rename = np.zeros(int(result.core_labels.max(initial=0)) + 1, dtype=np.int32)
+        if tree is not None and len(result.label_ids):
+            distance, index = tree.query(result.centres)
+            same = distance < 0.5 * radius
+            inside = result.label_ids < len(rename)
+            rename[result.label_ids[same & inside]] = index[same & inside] + 1
+        window = tuple(slice(a, b) for a, b in zip(block.core_start, block.core_stop,
+                                                   strict=True))
+        labels[window] = rename[result.core_labels]
+    return labels
