@@ -37,6 +37,11 @@ __all__ = ["BYTES_PER_VOXEL", "fits_whole", "memory_bytes", "overlap", "segment_
 # Peak memory of the whole-volume segmentation per voxel (tracemalloc peak of segment_grains,
 # measured by benchmarks/bench_blocks.py, rounded up).
 BYTES_PER_VOXEL = 100
+# The overlap holds a grain whose centre is in the core and the neighbours touching it: two
+# radii (four make no difference on benchmarks/bench_blocks.py's scans beyond 2e-3 voxel).
+_OVERLAP_RADII = 2
+# Voxels across, at least, of the binned copy that sets a scan's grey levels.
+_MIN_BINNED = 16
 # Without a limit: half the machine's memory.
 _DEFAULT_SHARE = 0.5
 _UNITS = {"": 1, "B": 1, "K": 1e3, "KB": 1e3, "M": 1e6, "MB": 1e6, "G": 1e9, "GB": 1e9,
@@ -71,12 +76,13 @@ def fits_whole(shape, limit: int) -> bool:
 def overlap(radius: float, blur: float) -> int:
     """Voxels each block adds on every side of its core: a grain and its fit window.
 
-    A grain whose centre is in the core reaches ``radius`` past it, and its fit reads a shell
-    of 3 edge widths and 1.5 voxels beyond its surface; its neighbours' blurred tails (6 edge
-    widths beyond their surfaces) are part of its model, so the neighbours that touch it must
-    be whole too: two diameters, the shell and the tails, and a voxel for rounding.
+    A grain whose centre is in the core reaches ``radius`` past it, and the neighbours that
+    touch it twice that; its fit reads a shell of 3 edge widths and 1.5 voxels beyond its
+    surface, into which its neighbours' blurred tails reach (6 edge widths beyond their
+    surfaces): two radii, the shell and the tails, and a voxel for rounding.
     """
-    return math.ceil(4 * radius + (_SHELL_SIGMAS + _TAIL_SIGMAS) * blur + _SHELL_MARGIN + 1)
+    return math.ceil(_OVERLAP_RADII * radius + (_SHELL_SIGMAS + _TAIL_SIGMAS) * blur
+                     + _SHELL_MARGIN + 1)
 
 
 @dataclass(frozen=True)
@@ -148,6 +154,10 @@ def scan_constants(volume, options: Options, radius: float | None, limit: int):
     down; the radius is measured on the binned copy and scaled back).
     """
     factor = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
+    if min(volume.shape) < _MIN_BINNED * factor:
+        raise ValueError(f"memory_limit of {limit} bytes is too small to set the grey levels: "
+                         f"the scan binned to fit it would be {min(volume.shape) // factor} "
+                         f"voxels across (at least {_MIN_BINNED} needed)")
     image = _binned(volume, factor) if factor > 1 else np.ascontiguousarray(volume,
                                                                               dtype=np.float32)
     if not np.all(np.isfinite(image)):

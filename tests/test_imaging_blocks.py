@@ -1,0 +1,126 @@
+"""Block-wise segmentation: grains on block faces, edges and corners found once, the same as
+the whole-volume segmentation, whichever executor runs the blocks and whatever holds the scan.
+
+The scan (fixture ``block_scan``) is 40^3 voxels cut into eight block cores of 20^3; the
+overlaps reach across the scan, so every block sees every grain and the block-wise spheres
+must be the whole-volume ones to rounding, which isolates the keeping of each grain once.
+How far they differ where the overlaps do not reach across is measured by
+``benchmarks/bench_blocks.py``.
+"""
+
+import concurrent.futures as cf
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+from segmentation_fixtures import BLOCK_CORE
+
+import bridges as br
+from bridges.ensemble import SerialExecutor
+from bridges.imaging import _blocks, read_volume, segment_grains
+from bridges.imaging._pipeline import Options, run_stages
+
+CORES = (BLOCK_CORE,) * 3
+
+
+@pytest.fixture(scope="module")
+def block_wise(block_scan):
+    volume, _ = block_scan
+    return segment_grains(volume, _block_shape=CORES, executor=SerialExecutor(),
+                          progress=False)
+
+
+def _matches(expected, found):
+    """Index of the nearest expected grain of each found one, and the distance (voxels)."""
+    distance, index = cKDTree(expected.centres).query(found.centres)
+    return index, distance
+
+
+def test_grains_on_block_faces_edges_and_corners_are_found_once(block_scan, block_wise):
+    volume, whole = block_scan
+    assert len(whole) == 27
+    index, distance = _matches(whole, block_wise)
+    assert sorted(index) == list(range(27))  # none lost, none twice
+    # the fixture puts grains on both sides of every face between the cores
+    sides = block_wise.centres >= BLOCK_CORE - 0.5
+    on_face = np.abs(block_wise.centres - (BLOCK_CORE - 0.5)) < 0.5
+    assert sides[on_face].any() and not sides[on_face].all()
+    assert np.sum(on_face.all(axis=1)) == 1  # the grain at the corner of all eight cores
+    np.testing.assert_allclose(block_wise.centres, whole.centres[index], atol=1e-3)
+    np.testing.assert_allclose(block_wise.radii, whole.radii[index], atol=1e-3)
+    np.testing.assert_array_equal(block_wise.cut, whole.cut[index])
+    assert block_wise.blur == pytest.approx(whole.blur, abs=1e-3)
+
+
+def test_block_wise_labels_name_each_grain_by_its_index(block_scan, block_wise):
+    _, whole = block_scan
+    np.testing.assert_array_equal(block_wise.label_ids, np.arange(1, 28))
+    index, _ = _matches(whole, block_wise)
+    # the same voxels as the whole-volume labels, renamed
+    for grain, label in zip(index, block_wise.label_ids, strict=True):
+        np.testing.assert_array_equal(block_wise.labels == label,
+                                      whole.labels == whole.label_ids[grain])
+    assert len(block_wise.label_adjacency()) == len(whole.label_adjacency())
+
+
+def test_a_process_pool_on_a_memory_mapped_npy_gives_the_same_grains(block_scan, block_wise,
+                                                                      tmp_path):
+    volume, _ = block_scan
+    np.save(tmp_path / "scan.npy", volume)
+    mapped = read_volume(tmp_path / "scan.npy")
+    assert isinstance(mapped, np.memmap)
+    with cf.ProcessPoolExecutor(max_workers=2) as pool:
+        found = br.segment(mapped, 1.0, _block_shape=CORES, executor=pool, progress=False)
+    np.testing.assert_array_equal(found.centres, block_wise.centres)
+    np.testing.assert_array_equal(found.radii, block_wise.radii)
+
+
+def test_a_memory_limit_below_one_grain_and_its_window_is_refused(block_scan):
+    volume, _ = block_scan
+    with pytest.raises(ValueError, match="cannot hold one grain and its fit window"):
+        br.segment(volume, 1.0, 4.5, memory_limit="2MB", progress=False)
+    with pytest.raises(ValueError, match="too small to set the grey levels"):
+        br.segment(volume, 1.0, memory_limit=1000, progress=False)
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("8GB", 8e9), ("8G", 8e9), ("512MiB", 512 * 2**20), ("1.5 kb", 1500), (2**20, 2**20),
+])
+def test_memory_limits_are_read_in_bytes(text, expected):
+    assert _blocks.memory_bytes(text) == expected
+
+
+@pytest.mark.parametrize("limit, error", [
+    ("8 parsecs", ValueError), ("-1GB", ValueError), (0, ValueError), (True, TypeError),
+    ([8], TypeError),
+])
+def test_bad_memory_limits_are_refused(limit, error):
+    with pytest.raises(error, match="memory_limit"):
+        _blocks.memory_bytes(limit)
+
+
+def test_an_experiment_size_scan_is_planned_within_the_limit():
+    shape, limit, workers = (720, 720, 720), _blocks.memory_bytes("8GB"), 2
+    width = _blocks.overlap(14.5, 1.0)
+    edge = _blocks.core_edge(limit // workers, width, shape)
+    blocks = _blocks.with_overlap(_blocks.plan(shape, (edge,) * 3), width, shape)
+    extents = np.array([np.subtract(b.stop, b.start) for b in blocks])
+    assert np.prod(extents, axis=1).max() * _blocks.BYTES_PER_VOXEL * workers <= limit
+    # the cores tile the scan
+    cores = sum(np.prod(np.subtract(b.core_stop, b.core_start)) for b in blocks)
+    assert cores == np.prod(shape)
+
+
+def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
+    """A scan too large for the limit takes its levels from a copy binned by 2 (here forced):
+    the edge fit's local offset and contrast absorb the difference."""
+    volume, _, _, whole = coarse_scan
+    limit = volume.size * _blocks.BYTES_PER_VOXEL // 8
+    levels, radius = _blocks.scan_constants(volume, Options(), None, limit)
+    assert radius == pytest.approx(whole.radius_estimate, rel=0.1)
+    found = run_stages(volume, Options(), radius, levels)
+    distance, index = cKDTree((whole.centres - whole.origin) / whole.voxel_size).query(
+        found.centres)
+    assert sorted(index) == list(range(len(whole)))
+    assert distance.max() < 5e-3
+    np.testing.assert_allclose(found.radii, whole.radii[index] / whole.voxel_size, atol=5e-3)
