@@ -5,6 +5,7 @@
     bridges analyse FILE --tol TOL [--rule R] [-o bridges.csv]
     bridges render PACKING --scene SCENE.toml -o SCAN.tif
     bridges segment SCAN --voxel-size V -o CENTRES.csv [--radius R] [--origin X Y Z]
+        [--memory 8G] [--workers W]
     bridges simulate [--n N] (--phi PHI | --amplitude A) --cycles C [--seed S] -o OUT.npz
     bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
@@ -128,9 +129,14 @@ def _segment(args: argparse.Namespace) -> int:
     if voxel_size is None:
         raise ValueError(f"{args.scan}: give --voxel-size (no "
                          f"{bridges.imaging.geometry_path(args.scan).name} beside the scan)")
-    result = bridges.segment_grains(volume, voxel_size, args.radius, origin=origin,
-                                    denoise=args.denoise, markers=args.markers,
-                                    refine=args.refine)
+    from bridges import ensemble
+
+    # A scan larger than --memory is segmented block-wise, the blocks on --workers processes.
+    with ensemble.executor(workers=args.workers) as pool:
+        result = bridges.segment_grains(volume, voxel_size, args.radius, origin=origin,
+                                        denoise=args.denoise, markers=args.markers,
+                                        refine=args.refine, memory_limit=args.memory,
+                                        executor=pool, progress=not args.quiet)
     result.packing.save(args.output)
     n_contacts = len(result.contacts(tol=args.tol))
     print(f"wrote {args.output}: {len(result)} grains ({int(result.cut.sum())} cut by the "
@@ -341,6 +347,13 @@ def build_parser() -> argparse.ArgumentParser:
     segment.add_argument("--refine", default="fit", help="fit (default) or centroid")
     segment.add_argument("--tol", type=float, default=0.02,
                          help="relative contact gap tolerance for the summary (default 0.02)")
+    segment.add_argument("--memory", default=None, metavar="SIZE",
+                         help="memory the segmentation may use, e.g. 8G or 512MiB (default: "
+                              "half the machine's); a larger scan is segmented block-wise")
+    segment.add_argument("--workers", type=int, default=None,
+                         help="processes segmenting blocks at once, sharing --memory "
+                              "(default: every core)")
+    segment.add_argument("--quiet", action="store_true", help="no progress bar over the blocks")
     segment.set_defaults(run=_segment)
     sim = verbs.add_parser("simulate", help="shake a packing (hybrid MC); resumes from -o")
     sim.add_argument("--n", type=int, default=1630, help="mobile grains (default 1630)")

@@ -16,6 +16,7 @@ from scipy.spatial import cKDTree
 from segmentation_fixtures import BLOCK_CORE
 
 import bridges as br
+from bridges.cli import main
 from bridges.ensemble import SerialExecutor
 from bridges.imaging import _blocks, read_volume, segment_grains
 from bridges.imaging._pipeline import Options, run_stages
@@ -124,3 +125,18 @@ def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     assert sorted(index) == list(range(len(whole)))
     assert distance.max() < 5e-3
     np.testing.assert_allclose(found.radii, whole.radii[index] / whole.voxel_size, atol=5e-3)
+
+
+def test_the_command_line_takes_memory_and_workers(block_scan, tmp_path, capsys):
+    volume, whole = block_scan
+    np.save(tmp_path / "scan.npy", volume)
+    assert main(["segment", str(tmp_path / "scan.npy"), "--voxel-size", "1", "--memory", "8G",
+                 "--workers", "2", "-o", str(tmp_path / "found.csv")]) == 0
+    assert "27 grains" in capsys.readouterr().out
+    np.testing.assert_allclose(br.load(tmp_path / "found.csv").centres, whole.centres,
+                               atol=1e-6)
+    # 40^3 voxels need 6.4 MB whole, and so does any block of them (the overlaps reach across)
+    assert main(["segment", str(tmp_path / "scan.npy"), "--voxel-size", "1", "--memory", "5MB",
+                 "--workers", "1", "-o", str(tmp_path / "again.csv")]) == 2
+    assert "cannot hold one grain and its fit window" in capsys.readouterr().err
+    assert not (tmp_path / "again.csv").exists()

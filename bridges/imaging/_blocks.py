@@ -123,15 +123,20 @@ def with_overlap(blocks: list[Block], width: int, shape) -> list[Block]:
 
 
 def core_edge(limit: int, width: int, shape) -> int:
-    """Edge of the cubic cores whose blocks (core and overlap) fit ``limit`` bytes."""
-    voxels = limit / BYTES_PER_VOXEL
-    edge = math.floor(voxels ** (1 / 3)) - 2 * width
-    if edge < 1:
-        need = (2 * width + 1) ** 3 * BYTES_PER_VOXEL
+    """Edge of the largest cubic cores whose blocks (core and overlap, within the scan of
+    ``shape``) fit ``limit`` bytes; ValueError if not even a core of one voxel does."""
+    def need(edge):
+        return math.prod(min(edge + 2 * width, n) for n in shape) * BYTES_PER_VOXEL
+
+    if need(1) > limit:
         raise ValueError(f"memory_limit of {limit} bytes cannot hold one grain and its fit "
-                         f"window ({2 * width + 1}^3 voxels, about {need / 2**20:.0f} MiB); "
-                         f"give at least {need} bytes")
-    return min(edge, max(shape))
+                         f"window (a block of {2 * width + 1} voxels across at least, about "
+                         f"{need(1) / 2**20:.0f} MiB); give at least {need(1)} bytes")
+    low, high = 1, max(shape)
+    while low < high:  # the largest edge that fits: need() grows with the edge
+        middle = (low + high + 1) // 2
+        low, high = (middle, high) if need(middle) <= limit else (low, middle - 1)
+    return low
 
 
 def _binned(volume, factor: int) -> np.ndarray:
