@@ -355,6 +355,23 @@ def test_normal_equations_kernel_matches_its_numpy_reference(rng):
         np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("shape, levels", [((9, 11, 13), None), ((12, 12, 12), 4),
+                                           ((1, 20, 7), 3), ((5, 1, 1), None)])
+def test_reconstruction_kernel_matches_its_reference(rng, shape, levels):
+    """Random grey levels, and few levels (plateaus, where the propagation queue works)."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _morphology_kernels
+
+    mask = rng.random(shape).astype(np.float32)
+    if levels:
+        mask = np.floor(mask * levels).astype(np.float32)
+    seed = np.minimum(mask, rng.random(shape).astype(np.float32) * mask.max() * 0.7)
+    for seed_, mask_ in ((seed, mask), (-mask, -seed)):  # by dilation, and by erosion
+        np.testing.assert_array_equal(
+            _morphology_kernels.reconstruct_dilation(seed_, mask_),
+            imaging_reference.reconstruct_dilation(seed_, mask_))
+
+
 def test_the_kernel_and_the_reference_give_the_same_segmentation(pair_scan):
     volume, with_kernel = pair_scan
     with_reference = segment_grains(volume, engine="python")

@@ -1,13 +1,15 @@
-"""NumPy reference of :mod:`bridges.imaging._fit_kernels` (the edge fit's normal equations)."""
+"""NumPy references of the imaging kernels: :mod:`bridges.imaging._fit_kernels` (the edge fit's
+normal equations) and :mod:`bridges.imaging._morphology_kernels` (reconstruction)."""
 
 from __future__ import annotations
 
 import numpy as np
+from skimage import morphology
 
 from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
-__all__ = ["N_PARAMS", "normal_equations"]
+__all__ = ["N_PARAMS", "normal_equations", "reconstruct_dilation"]
 
 
 def normal_equations(points, values, others, local, params, scale):
@@ -27,3 +29,9 @@ def normal_equations(points, values, others, local, params, scale):
     normal = jacobian.T @ (weight[:, None] * jacobian)
     gradient = jacobian.T @ (weight * residual)
     return float(np.sum(np.log1p(ratio2))), normal, gradient
+
+
+def reconstruct_dilation(seed, mask):
+    """Reference of :func:`bridges.imaging._morphology_kernels.reconstruct_dilation`:
+    scikit-image's reconstruction by dilation (26-neighbourhood), float32."""
+    return morphology.reconstruction(seed, mask, method="dilation").astype(np.float32)

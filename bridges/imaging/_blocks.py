@@ -167,7 +167,7 @@ def scan_constants(volume, options: Options, radius: float | None, limit: int):
                                                                               dtype=np.float32)
     if not np.all(np.isfinite(image)):
         raise ValueError("volume contains NaN or infinite values")
-    smooth = denoise(image, options.denoise)
+    smooth = denoise(image, options.denoise, options.engine)
     levels = grey_levels(smooth, image, BACKGROUND.index(options.background),
                          scan_shape=volume.shape, binning=factor)
     if radius is None:

@@ -15,6 +15,10 @@ import numpy as np
 from scipy import ndimage
 from skimage import filters, morphology
 
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._reference import imaging as _reference
+from bridges.imaging import _morphology_kernels
+
 __all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "binned_axes", "denoise", "grey_levels", "normalise"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
@@ -22,8 +26,12 @@ DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 BACKGROUND = ("none", "linear", "quadratic")
 
 
-def denoise(volume: np.ndarray, method: str) -> np.ndarray:
-    """The image binarisation sees (the edge fit uses the unfiltered grey levels)."""
+def denoise(volume: np.ndarray, method: str, engine: str = DEFAULT_ENGINE) -> np.ndarray:
+    """The image binarisation sees (the edge fit uses the unfiltered grey levels).
+
+    ``engine`` runs the reconstructions of ``method='reconstruction'`` with the numba kernel
+    of :mod:`bridges.imaging._morphology_kernels` or scikit-image's (the same image).
+    """
     ball = morphology.ball(1)
     if method == "median":
         return ndimage.median_filter(volume, size=3)
@@ -35,10 +43,13 @@ def denoise(volume: np.ndarray, method: str) -> np.ndarray:
         # Opening then closing by reconstruction (erosion/dilation followed by a geodesic
         # reconstruction): removes specks smaller than the ball while keeping the grain
         # outlines, as in the paper's (MATLAB) recipe.
-        eroded = ndimage.grey_erosion(volume, footprint=ball)
-        opened = morphology.reconstruction(eroded, volume, method="dilation")
+        # Reconstruction by erosion is that by dilation of the negated images.
+        reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
+        image = np.ascontiguousarray(volume, dtype=np.float32)
+        eroded = ndimage.grey_erosion(image, footprint=ball)
+        opened = reconstruct(eroded, image)
         dilated = ndimage.grey_dilation(opened, footprint=ball)
-        return morphology.reconstruction(dilated, opened, method="erosion").astype(np.float32)
+        return -reconstruct(-dilated, -opened)
     return volume
 
 
@@ -174,17 +185,17 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
 
 
 def normalise(image: np.ndarray, method: str, background: str, *,
-              levels: GreyLevels | None = None, corner=(0, 0, 0)):
+              levels: GreyLevels | None = None, corner=(0, 0, 0), engine=DEFAULT_ENGINE):
     """The grey-level stage: void and contrast fields, normalised image and binary grains.
 
     ``method`` names the filter of :func:`denoise` (binarisation only), ``background`` the
     degree of the level fields, fitted here unless ``levels`` gives them (a block of a scan
-    whose first voxel is ``corner``). Returns ``(void, contrast, normalised, binary)``: the
+    whose first voxel is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void, contrast, normalised, binary)``: the
     void level and grain - void contrast fields, the unfiltered image scaled to void 0 and
     grain 1, and the filtered image's grain phase (normalised above 1/2; a block may hold
     none).
     """
-    smooth = denoise(image, method)
+    smooth = denoise(image, method, engine)
     if levels is None:
         levels = grey_levels(smooth, image, BACKGROUND.index(background))
         corner = (0, 0, 0)

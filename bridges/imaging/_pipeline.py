@@ -64,7 +64,8 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
     """
     normal_equations = implementation(options.engine, _fit_kernels, _reference).normal_equations
     void, contrast, normalised, binary = normalise(image, options.denoise, options.background,
-                                                   levels=levels, corner=corner)
+                                                   levels=levels, corner=corner,
+                                                   engine=options.engine)
     if not binary.any():
         if levels is None:
             raise ValueError("no grain voxels after binarisation")
