@@ -122,18 +122,26 @@ def with_overlap(blocks: list[Block], width: int, shape) -> list[Block]:
             for b in blocks]
 
 
+def _extent(n: int, core: int, width: int) -> int:
+    """Largest extent (core and overlaps, within the scan) of the blocks along an axis of
+    ``n`` voxels cut into cores of at most ``core``."""
+    edges = np.linspace(0, n, math.ceil(n / core) + 1).round().astype(int)
+    return int(np.max(np.minimum(edges[1:] + width, n) - np.maximum(edges[:-1] - width, 0)))
+
+
 def core_edge(limit: int, width: int, shape) -> int:
     """Edge of the largest cubic cores whose blocks (core and overlap, within the scan of
     ``shape``) fit ``limit`` bytes; ValueError if not even a core of one voxel does."""
     def need(edge):
-        return math.prod(min(edge + 2 * width, n) for n in shape) * BYTES_PER_VOXEL
+        return math.prod(_extent(n, edge, width) for n in shape) * BYTES_PER_VOXEL
 
     if need(1) > limit:
         raise ValueError(f"memory_limit of {limit} bytes cannot hold one grain and its fit "
                          f"window (a block of {2 * width + 1} voxels across at least, about "
                          f"{need(1) / 2**20:.0f} MiB); give at least {need(1)} bytes")
+    # The largest edge that fits, by bisection: larger cores make larger blocks.
     low, high = 1, max(shape)
-    while low < high:  # the largest edge that fits: need() grows with the edge
+    while low < high:
         middle = (low + high + 1) // 2
         low, high = (middle, high) if need(middle) <= limit else (low, middle - 1)
     return low

@@ -162,14 +162,25 @@ class EdgeFit:
         found = len(self.radii)
         if self.fitted.any() and self.add_missed(normalised, np.median(self.radii[self.fitted])):
             self.sweep(fix_sigma=True)
-            # Added grains whose fit failed were not grains.
-            keep = self.fitted | (np.arange(len(self.radii)) < found)
+            # Added grains whose fit failed were not grains; a grain whose fit failed inside
+            # a fitted one (a cap cut by a face, its label's centroid within the sphere an
+            # added grain fitted to the same cap) is that grain twice.
+            keep = self.fitted | ((np.arange(len(self.radii)) < found) & ~self._inside_fitted())
             self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
             for name in ("centres", "radii", "sigma", "fitted", "label_ids"):
                 setattr(self, name, getattr(self, name)[keep])
         for _ in range(sweeps - 1):
             self.sweep(fix_sigma=True)
         return float(self.sigma[0])
+
+    def _inside_fitted(self) -> np.ndarray:
+        """Grains whose centre lies inside another grain's fitted sphere."""
+        tree = cKDTree(self.centres)
+        inside = np.zeros(len(self.radii), dtype=bool)
+        for i in np.flatnonzero(self.fitted):
+            for j in tree.query_ball_point(self.centres[i], self.radii[i]):
+                inside[j] |= j != i
+        return inside
 
     def model_image(self) -> np.ndarray:
         """The fitted spheres' blurred occupancy, summed (void 0, grain 1)."""
