@@ -27,6 +27,7 @@ import sys
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 import bridges as br
 from bridges.ensemble import SerialExecutor
@@ -85,11 +86,10 @@ def run_one(config: dict) -> dict:
     if config["workers"] > 1:
         with cf.ProcessPoolExecutor(config["workers"]) as pool:
             result = br.segment_grains(volume, h, origin=origin, memory_limit=config["memory"],
-                                       executor=pool, progress=False, _keep_labels=False)
+                                       executor=pool, progress=False)
     else:
         result = br.segment_grains(volume, h, origin=origin, memory_limit=config["memory"],
-                                   executor=SerialExecutor(), progress=False,
-                                   _keep_labels=False)
+                                   executor=SerialExecutor(), progress=False)
     seconds = time.perf_counter() - start
     score = compare(truth, result, tol=0.02)
     kib = 1024  # ru_maxrss is in KiB on Linux
@@ -142,24 +142,23 @@ def main() -> None:
         h = 0.0344
         print(f"{name:<20} {r['seconds']:>8.1f} {size**3 / r['seconds'] / 1e6:>7.3f} "
               f"{r['self_mib']:>9.0f} {r['worker_mib']:>11.0f} {r['grains']:>7} "
-              f"{r['recovered']:>4}/{r['interior']:<5} {r['rms'] / h:>8.3f} {r['f1']:>6.3f}")
+              f"{r['recovered']:>4}/{r['interior']:<5} {r['rms']:>8.3f} {r['f1']:>6.3f}")
     whole, blocks = results["whole volume"], results["blocks, 1 worker"]
     a, b = np.array(whole["centres"]), np.array(blocks["centres"])
-    from scipy.spatial import cKDTree
     distance, index = cKDTree(a).query(b)
     dr = np.abs(np.array(blocks["radii"]) - np.array(whole["radii"])[index])
     print(f"\nblock-wise against whole: {len(b)} and {len(a)} grains, "
           f"{len(a) - len(set(index))} unmatched; centres differ by {np.median(distance) / h:.4f}"
           f" voxel (median), {distance.max() / h:.4f} (max); radii by {dr.max() / h:.4f} (max)")
-    _, voxels = planned_voxels(size, blocks and configs[1][1]["memory"], 1, 14.5, 2.0)
+    _, voxels = planned_voxels(size, configs[1][1]["memory"], 1, 14.5, 2.0)
     rate = voxels / blocks["seconds"]  # block voxels per second, one worker
     print(f"\nprojection to the paper's {PAPER_EDGE}^3 (~18 000 beads), memory_limit 8 GB:")
     for workers in (1, 2):
         n, total = planned_voxels(PAPER_EDGE, _blocks.memory_bytes("8GB"), workers, 14.5, 2.0)
         seconds = total / rate / workers
         print(f"  {workers} worker(s): {n} blocks, {total / 1e6:.0f} Mvox with overlaps, "
-              f"{seconds / 60:.0f} min at {rate / 1e6:.3f} Mvox/s per worker, peak ~"
-              f"{8 / workers * workers:.0f} GB by plan")
+              f"{seconds / 60:.0f} min at {rate / 1e6:.3f} Mvox/s per worker (blocks of at "
+              f"most {8 / workers:.0f} GB each by plan)")
 
 
 if __name__ == "__main__":

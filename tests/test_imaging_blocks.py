@@ -38,9 +38,9 @@ def _matches(expected, found):
 
 
 def test_grains_on_block_faces_edges_and_corners_are_found_once(block_scan, block_wise):
-    volume, whole = block_scan
+    _, whole = block_scan
     assert len(whole) == 27
-    index, distance = _matches(whole, block_wise)
+    index, _ = _matches(whole, block_wise)
     assert sorted(index) == list(range(27))  # none lost, none twice
     # the fixture puts grains on both sides of every face between the cores
     sides = block_wise.centres >= BLOCK_CORE - 0.5

@@ -8,8 +8,8 @@ lies in its core: a grain is found once wherever the block faces cut it.
 What must be one value for the whole scan is set before the blocks run, by
 :func:`scan_constants`: the grey levels (fitted to the scan, or to a binned copy of a scan too
 large to hold) and the expected radius. The edge width (``blur=None``) is estimated by each
-block from its grains, by the same passes as the whole-volume fit. Blocks are read from the volume (an
-array or a memory map) one at a time, as they are handed to the executor.
+block from its grains, by the same passes as the whole-volume fit. Blocks are read from the
+volume (an array or a memory map) one at a time, as they are handed to the executor.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tqdm.auto import tqdm
 
-from bridges.ensemble import SerialExecutor, executor as local_executor
+from bridges.ensemble import SerialExecutor
+from bridges.ensemble import executor as local_executor
 from bridges.imaging._edge_fit import _SHELL_MARGIN, _SHELL_SIGMAS, _TAIL_SIGMAS
 from bridges.imaging._grey import BACKGROUND, binned_axes, denoise, grey_levels
 from bridges.imaging._markers import distance_map, estimate_radius
@@ -276,7 +277,8 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
     """
     shape = volume.shape
     # The default pool has a worker per core at most.
-    share = limit // (os.cpu_count() or 1 if executor is None else _concurrency(executor))
+    workers = (os.cpu_count() or 1) if executor is None else _concurrency(executor)
+    share = limit // workers
     levels, radius = scan_constants(volume, options, radius, share)
     # The fit's edge width rarely exceeds twice the start (a PSF of two voxels).
     width = overlap(radius, 2 * START_BLUR if options.blur is None else options.blur)
@@ -290,8 +292,9 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
     fitted = np.concatenate([r.fitted[o] for r, o in zip(results, owned, strict=True)])
     ids = np.arange(1, len(radii) + 1)
     # Each block estimates the edge width from its own grains (blur=None), so that its fit
-    # passes are those of the whole-volume segmentation; the scan's is their median.
-    blur = float(np.median([r.blur for r in results]))
+    # passes are those of the whole-volume segmentation; the scan's is the median of the
+    # blocks that hold grains.
+    blur = float(np.median([r.blur for r in results if len(r.radii)] or [results[0].blur]))
     labels = _assemble_labels(shape, blocks, results, centres, radius) if keep_labels else None
     return Stages(labels=labels, label_ids=ids, centres=centres.reshape(-1, 3), radii=radii,
                   fitted=fitted, blur=float(blur), radius=float(radius))

@@ -19,7 +19,8 @@ from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 
-__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "binned_axes", "denoise", "grey_levels", "normalise"]
+__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "binned_axes", "denoise", "grey_levels",
+           "normalise"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 # The degree of the polynomial level fields is the index of the name.
@@ -190,10 +191,10 @@ def normalise(image: np.ndarray, method: str, background: str, *,
 
     ``method`` names the filter of :func:`denoise` (binarisation only), ``background`` the
     degree of the level fields, fitted here unless ``levels`` gives them (a block of a scan
-    whose first voxel is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void, contrast, normalised, binary)``: the
-    void level and grain - void contrast fields, the unfiltered image scaled to void 0 and
-    grain 1, and the filtered image's grain phase (normalised above 1/2; a block may hold
-    none).
+    whose first voxel is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void,
+    contrast, normalised, binary)``: the void level and grain - void contrast fields, the
+    unfiltered image scaled to void 0 and grain 1, and the filtered image's grain phase
+    (normalised above 1/2; a block may hold none).
     """
     smooth = denoise(image, method, engine)
     if levels is None:

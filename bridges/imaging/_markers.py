@@ -11,7 +11,8 @@ from scipy import ndimage
 from skimage import morphology, segmentation
 from skimage.feature import peak_local_max
 
-__all__ = ["MARKERS", "distance_map", "estimate_radius", "label_spheres", "place_markers", "watershed_labels"]
+__all__ = ["MARKERS", "distance_map", "estimate_radius", "label_spheres", "place_markers",
+           "watershed_labels"]
 
 MARKERS = ("h-maxima", "peaks")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
