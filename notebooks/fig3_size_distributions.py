@@ -17,18 +17,15 @@
 # The paper's Fig. 3: (a) P_lin(n) of the experiments with exponential fits (α), (b) P(n) of
 # all bridges with power laws for n ≥ 7 (τ), (c), (d) the same for simulations at
 # φ = 0.58, 0.59, 0.60, 0.62. The "experiment" systems here are synthetic scans of shaken
-# bead packings like the paper's (`bridges.experiment`), each shown beside its true
-# packing (squares), analysed the same way; the simulations are the shared ensemble of the
-# scale. All come from `bridges.experiment.systems`, computed once and cached for every
-# figure notebook.
+# bead packings like the paper's, each beside its true packing (squares); simulations and
+# scans come from `bridges.experiment.systems`, computed once, cached for every notebook.
 #
 # Readings (algorithms.md §2): lowest-centroid triplets (`rule`); a bridge is linear when its
 # backbone of mutual-stabilisation bonds is a simple path; α is the maximum-likelihood fit of
 # the exponential law truncated to n = 2..10, τ that of the discrete power law for n ≥ 7;
-# the paper's fit method is not stated. Error bars: bootstrap over configurations (over
-# lateral blocks of the scans). The scans have no stated contact threshold (§4): `tol_scan`.
-# The effect of the main alternatives on α is tabulated below: every bridge counted in
-# P_lin, least squares on ln P, and the lowest-separation rule.
+# the paper's fit method is not stated. Error bars: bootstrap over configurations (lateral
+# blocks of the scans); the scans' contact threshold (§4) is `tol_scan`. The effect on α of
+# every bridge in P_lin, least squares on ln P and the lowest-separation rule is below.
 
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
