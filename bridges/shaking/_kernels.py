@@ -629,7 +629,8 @@ def visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_st
     a degenerate event move (:data:`EVENT_TOL`) is replaced by the step of :func:`visit`.
 
     A function of its own rather than a flag of visit: a flag, or one more array argument,
-    slowed every visit of "steps" settling by 15-25 % (numba), hence the repeated search.
+    slowed every visit of "steps" settling by 15-25 % (numba), hence the repeated search;
+    moving that search into a helper both call cost 7 % per cycle at phi 0.58 (N = 1630).
     """
     ri = radii[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
