@@ -405,6 +405,78 @@ def test_reconstruction_kernel_matches_its_reference(rng, shape, levels):
             imaging_reference.reconstruct_dilation(seed_, mask_))
 
 
+@pytest.mark.parametrize("depth", [0.5, 1.0, 2.0, 3.5, 100.0])
+def test_h_maxima_are_scikit_images(rng, depth):
+    """A distance map with plateaus and close maxima, and noise: the same voxels whichever
+    engine reconstructs (and none when the depth exceeds the range)."""
+    from scipy import ndimage
+    from skimage import morphology
+
+    from bridges.imaging._markers import h_maxima
+
+    grains = rng.random((24, 26, 22)) < 0.55
+    distance = ndimage.distance_transform_edt(ndimage.binary_opening(grains)).astype(np.float32)
+    noisy = distance + rng.normal(0.0, 0.2, distance.shape).astype(np.float32)
+    for image in (distance, noisy):
+        expected = morphology.h_maxima(image, depth).astype(bool)
+        for engine in ("numba", "python"):
+            np.testing.assert_array_equal(h_maxima(image, depth, engine), expected)
+    assert h_maxima(distance, 1.0).any() and not h_maxima(distance, 100.0).any()
+
+
+def _touching_balls(rng, shape=(18, 20, 22), count=9):
+    """The distance map of overlapping random balls (necks between them: ridge lines), with
+    half-voxel ties, and one marker per ball centre."""
+    from scipy import ndimage
+
+    z, y, x = np.indices(shape)
+    centres = rng.uniform(3, np.array(shape) - 3, (count, 3))
+    inside = np.zeros(shape, dtype=bool)
+    for c in centres:
+        inside |= (z - c[0]) ** 2 + (y - c[1]) ** 2 + (x - c[2]) ** 2 < rng.uniform(9, 20)
+    distance = np.round(2 * ndimage.distance_transform_edt(inside)) / 2
+    markers = np.zeros(shape, dtype=np.int32)
+    for label, c in enumerate(np.round(centres).astype(int), start=1):
+        markers[tuple(c)] = label if inside[tuple(c)] else 0
+    return (-distance).astype(np.float32), markers, inside
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_watershed_kernel_matches_its_reference(seed):
+    """Same labels and ridges; no two different labels touch across a face; every grain voxel
+    is labelled or a ridge voxel beside two labels."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _morphology_kernels
+
+    image, markers, mask = _touching_balls(np.random.default_rng(seed))
+    labels = _morphology_kernels.watershed(image, markers, mask)
+    np.testing.assert_array_equal(labels, imaging_reference.watershed(image, markers, mask))
+    ridge = mask & (labels == 0)
+    assert ridge.any() and set(np.unique(labels[mask])) - {0} == set(np.unique(markers)) - {0}
+    padded = np.pad(labels, 1)
+    around = [np.roll(padded, shift, axis)[1:-1, 1:-1, 1:-1] for axis in range(3)
+              for shift in (-1, 1)]
+    for other in around:
+        assert not np.any((labels > 0) & (other > 0) & (labels != other))
+    distinct = [len(set(values) - {0}) for values in np.stack(around, axis=-1)[ridge]]
+    assert min(distinct) >= 2 or ridge.sum() == 0
+    assert np.all(labels[~mask & (markers == 0)] == 0)
+
+
+def test_watershed_kernel_edge_cases():
+    """No markers: nothing labelled; one marker fills its connected part of the mask only."""
+    from bridges.imaging import _morphology_kernels
+
+    mask = np.zeros((4, 5, 6), dtype=bool)
+    mask[:, :2] = mask[:, 3:] = True
+    image = np.zeros(mask.shape, dtype=np.float32)
+    markers = np.zeros(mask.shape, dtype=np.int32)
+    assert not _morphology_kernels.watershed(image, markers, mask).any()
+    markers[0, 0, 0] = 7
+    labels = _morphology_kernels.watershed(image, markers, mask)
+    assert np.all(labels[:, :2] == 7) and not labels[:, 2:].any()
+
+
 def test_the_kernel_and_the_reference_give_the_same_segmentation(pair_scan):
     volume, with_kernel = pair_scan
     with_reference = segment_grains(volume, engine="python")

@@ -1,5 +1,5 @@
 """NumPy references of the imaging kernels: :mod:`bridges.imaging._fit_kernels` (the edge fit's
-normal equations) and :mod:`bridges.imaging._morphology_kernels` (reconstruction)."""
+normal equations) and :mod:`bridges.imaging._morphology_kernels` (reconstruction, watershed)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
 __all__ = ["N_PARAMS", "neighbour_occupancy", "normal_equations", "reconstruct_dilation",
-           "shell_points"]
+           "shell_points", "watershed"]
 
 
 def normal_equations(points, values, others, local, params, scale):
@@ -57,3 +57,40 @@ def reconstruct_dilation(seed, mask):
     from skimage import morphology  # only when the reference runs: import stays light
 
     return morphology.reconstruction(seed, mask, method="dilation").astype(np.float32)
+
+
+def watershed(image, markers, mask):
+    """Pure-Python reference of :func:`bridges.imaging._morphology_kernels.watershed`: the
+    same flooding with :mod:`heapq` and (value, queueing time, voxel) entries."""
+    import heapq
+
+    shape = image.shape
+    labels = np.asarray(markers, dtype=np.int32).copy()
+    queued = labels > 0
+    values = np.asarray(image, dtype=np.float32)
+    heap, age = [], 0
+    for voxel in zip(*np.nonzero(queued), strict=True):  # raster order
+        heap.append((float(values[voxel]), age, voxel))
+        age += 1
+    heapq.heapify(heap)
+    steps = [(-1, 0, 0), (0, -1, 0), (0, 0, -1), (0, 0, 1), (0, 1, 0), (1, 0, 0)]
+
+    def neighbours(voxel):
+        for step in steps:
+            other = tuple(int(v + s) for v, s in zip(voxel, step, strict=True))
+            if all(0 <= o < n for o, n in zip(other, shape, strict=True)):
+                yield other
+
+    while heap:
+        _, _, voxel = heapq.heappop(heap)
+        if labels[voxel] == 0:
+            around = {int(labels[other]) for other in neighbours(voxel)} - {0}
+            if len(around) != 1:
+                continue  # a ridge voxel
+            labels[voxel] = around.pop()
+        for other in neighbours(voxel):
+            if mask[other] and not queued[other]:
+                queued[other] = True
+                heapq.heappush(heap, (float(values[other]), age, other))
+                age += 1
+    return labels

@@ -33,9 +33,15 @@ _TAIL_SIGMAS = 6
 _REACH_MARGIN = 2
 
 # --- one grain's fit: reweighted Gauss-Newton with Levenberg damping
-# Gauss-Newton iterations at most, and the centre step (voxels) that counts as converged.
+# Gauss-Newton iterations at most, and the centre step (voxels) that counts as converged: in
+# the passes that place the neighbours and set the edge width, whose grains are fitted again,
+# a rough one; in the final passes a fine one.
 _MAX_ITERATIONS = 12
 _CONVERGED_STEP = 1e-4
+_ROUGH_STEP = 1e-2
+# A later pass refits a grain only if it or a neighbour has moved (centre or radius) by more
+# than this (voxels) since its last fit: the others' fits would end where they are.
+_SETTLED_MOVE = 1e-4
 # Levenberg damping of the normal matrix's diagonal: starting value, the factor by which a
 # rejected step raises it and an accepted one lowers it, its floor (plain Gauss-Newton near
 # the minimum) and the ceiling at which no step lowers the cost and the fit stops.
@@ -125,10 +131,18 @@ class EdgeFit:
         self.centres, self.radii = centres.copy(), radii.copy()
         self.sigma = np.full(len(radii), sigma)
         self.fitted = np.zeros(len(radii), dtype=bool)
+        # When each grain was last fitted, and last moved, in fits done so far.
+        self.clock = 0
+        self.fitted_at = np.full(len(radii), -1)
+
+        self.moved_at = np.zeros(len(radii), dtype=int)
         self.shape = image.shape
 
-    def sweep(self, fix_sigma: bool) -> None:
-        """One pass of the fit over every grain, each against its neighbours' current spheres."""
+    def sweep(self, fix_sigma: bool, converged: float = _CONVERGED_STEP,
+              skip_settled: bool = False) -> None:
+        """One pass of the fit over every grain, each against its neighbours' current spheres,
+        to a centre step of ``converged`` voxels; ``skip_settled``: not the grains neither
+        they nor their neighbours have moved since their last fit."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
         self.cut = cut_by_faces(self.centres, self.radii, self.shape)
@@ -138,8 +152,17 @@ class EdgeFit:
         tree = cKDTree(self.centres)
         reach = 2 * self.radii.max() + _TAIL_SIGMAS * self.sigma.max() + _REACH_MARGIN
         for i in range(len(self.radii)):
-            neighbours = [j for j in tree.query_ball_point(self.centres[i], reach) if j != i]
-            self.fitted[i] = self._fit_one(i, np.array(neighbours, dtype=int), fix_sigma)
+            neighbours = np.array([j for j in tree.query_ball_point(self.centres[i], reach)
+                                   if j != i], dtype=int)
+            if skip_settled and self.fitted_at[i] > max(
+                    self.moved_at[i], self.moved_at[neighbours].max(initial=0)):
+                continue
+            before = np.append(self.centres[i], self.radii[i])
+            self.fitted[i] = self._fit_one(i, neighbours, fix_sigma, converged)
+            self.clock += 1
+            self.fitted_at[i] = self.clock
+            if np.abs(np.append(self.centres[i], self.radii[i]) - before).max() > _SETTLED_MOVE:
+                self.moved_at[i] = self.clock
 
     def run(self, normalised: np.ndarray, estimate_blur: bool, sweeps: int) -> float:
         """The whole refinement; returns the edge width used."""
@@ -147,10 +170,10 @@ class EdgeFit:
             # The edge width is fitted per grain once the neighbours are roughly in place,
             # then fixed at its median: one point-spread function for the whole scan. The fit
             # region's width follows the edge width, so this repeats until the median settles.
-            self.sweep(fix_sigma=True)
+            self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
             for _ in range(_BLUR_PASSES):
                 before = float(np.median(self.sigma))
-                self.sweep(fix_sigma=False)
+                self.sweep(fix_sigma=False, converged=_ROUGH_STEP)
                 good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
                 if good.any():
                     self.sigma[:] = np.median(self.sigma[good])
@@ -167,21 +190,31 @@ class EdgeFit:
             # sphere an added grain fitted to the same cap) is that grain twice.
             added = np.arange(len(self.radii)) >= found
             speck = added & (self.radii < _MIN_ADDED_RADIUS * typical)
-            keep = (self.fitted & ~speck) | (~added & ~self._inside_fitted())
-            self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
-            for name in ("centres", "radii", "sigma", "fitted", "label_ids"):
-                setattr(self, name, getattr(self, name)[keep])
+            self._keep((self.fitted & ~speck) | (~added & ~self._inside_fitted()))
         for _ in range(sweeps - 1):
-            self.sweep(fix_sigma=True)
+            self.sweep(fix_sigma=True, skip_settled=True)
+        # Two grains cannot hold each other's centre: the smaller of such a pair is a fragment
+        # of the larger one (a part of its region that the watershed split off).
+        self._keep(~self._inside_fitted(smaller_only=True))
         return float(self.sigma[0])
 
-    def _inside_fitted(self) -> np.ndarray:
-        """Grains whose centre lies inside another grain's fitted sphere."""
+    def _keep(self, keep: np.ndarray) -> None:
+        """Keep only the grains ``keep``; the others' labels become 0."""
+        if keep.all():
+            return
+        self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
+        for name in ("centres", "radii", "sigma", "fitted", "label_ids", "fitted_at",
+                     "moved_at"):
+            setattr(self, name, getattr(self, name)[keep])
+
+    def _inside_fitted(self, smaller_only: bool = False) -> np.ndarray:
+        """Grains whose centre lies inside another grain's fitted sphere (``smaller_only``: a
+        larger sphere)."""
         tree = cKDTree(self.centres)
         inside = np.zeros(len(self.radii), dtype=bool)
         for i in np.flatnonzero(self.fitted):
             for j in tree.query_ball_point(self.centres[i], self.radii[i]):
-                inside[j] |= j != i
+                inside[j] |= j != i and (not smaller_only or self.radii[j] < self.radii[i])
         return inside
 
     def model_image(self) -> np.ndarray:
@@ -229,9 +262,11 @@ class EdgeFit:
         self.radii = np.concatenate([self.radii, np.full(len(index), radius)])
         self.sigma = np.concatenate([self.sigma, np.full(len(index), np.median(self.sigma))])
         self.fitted = np.concatenate([self.fitted, np.zeros(len(index), dtype=bool)])
+        self.fitted_at = np.concatenate([self.fitted_at, np.full(len(index), -1)])
+        self.moved_at = np.concatenate([self.moved_at, np.full(len(index), self.clock)])
         return len(index)
 
-    def _fit_one(self, i, neighbours, fix_sigma) -> bool:
+    def _fit_one(self, i, neighbours, fix_sigma, converged) -> bool:
         """Fit grain ``i`` against its neighbours' spheres; False leaves it unchanged."""
         centre, radius, sigma = self.centres[i], self.radii[i], self.sigma[i]
         shell = _SHELL_SIGMAS * sigma + _SHELL_MARGIN
@@ -307,7 +342,7 @@ class EdgeFit:
             if trial_cost < cost:
                 params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
                 damping = max(damping / _DAMPING_FACTOR, _DAMPING_FLOOR)
-                if np.max(np.abs(step[_CENTRE])) < _CONVERGED_STEP:  # always free, first
+                if np.max(np.abs(step[_CENTRE])) < converged:  # always free, first
                     break
             else:
                 damping *= _DAMPING_FACTOR

@@ -26,53 +26,105 @@ import numpy as np
 N_PARAMS = 13
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)
+_PER_SQRT2 = 1.0 / _SQRT2
+_PER_SQRT2PI = 1.0 / _SQRT2PI
 # Beyond this many edge widths from its surface a blurred ball is 0 or 1 (_occupancy).
 _TAIL_SIGMAS = 6
+# Beyond this many edge widths, erf is 1 and the Gaussian density below 1e-17: the terms of
+# the far side of a ball's profile, at u = (radius + distance) / width, change it by less than
+# its rounding there (everywhere around a grain whose radius exceeds 9 edge widths).
+_FLAT = 9.0
+# Points per chunk of the normal equations' sums.
+_CHUNK = 64
 
 
 @numba.njit(cache=True, fastmath=False)
-def normal_equations(points, values, others, local, params, scale):
-    """Loss, J^T W J (13, 13) and J^T W r (13,) at ``params``, one pass over the points."""
-    normal = np.zeros((N_PARAMS, N_PARAMS))
-    gradient = np.zeros(N_PARAMS)
-    row = np.empty(N_PARAMS)
+def _far_side(u):
+    """erf(u / sqrt 2) and the Gaussian density at ``u``, the far side of a ball's profile."""
+    if u > _FLAT:
+        return 1.0, 0.0
+    return math.erf(u * _PER_SQRT2), math.exp(-0.5 * u * u) * _PER_SQRT2PI
+
+
+@numba.njit(cache=True, fastmath=False)
+def _chunk_rows(points, values, others, local, params, scale, start, stop, rows, weighted,
+                residuals):
+    """The Jacobian rows (columns of ``rows``), the same weighted, and the weighted residuals
+    of points ``start:stop``; returns their loss."""
     cost = 0.0
     cx, cy, cz, radius, sigma, a, b = params[0], params[1], params[2], params[3], params[4], \
         params[5], params[6]
-    for m in range(points.shape[0]):
+    # Divisions are the slowest arithmetic here: by the width once, by the distance once a
+    # point.
+    per_sigma = 1.0 / sigma
+    for m in range(start, stop):
+        k = m - start
         dx, dy, dz = points[m, 0] - cx, points[m, 1] - cy, points[m, 2] - cz
         r = max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-9)
-        t = (radius - r) / sigma
-        u = (radius + r) / sigma
-        phi_t = math.exp(-0.5 * t * t) / _SQRT2PI
-        phi_u = math.exp(-0.5 * u * u) / _SQRT2PI
-        f = 0.5 * (math.erf(t / _SQRT2) + math.erf(u / _SQRT2)) + sigma / r * (phi_u - phi_t)
-        d_rho = ((phi_u - phi_t) / sigma - sigma / (r * r) * (phi_u - phi_t)
-                 - (u * phi_u + t * phi_t) / r)
-        d_radius = (phi_t + phi_u) / sigma + (t * phi_t - u * phi_u) / r
-        d_sigma = (-(t * phi_t + u * phi_u) / sigma
-                   + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) / r)
+        per_r = 1.0 / r
+        t = (radius - r) * per_sigma
+        u = (radius + r) * per_sigma
+        phi_t = math.exp(-0.5 * t * t) * _PER_SQRT2PI
+        erf_u, phi_u = _far_side(u)
+        f = 0.5 * (math.erf(t * _PER_SQRT2) + erf_u) + sigma * per_r * (phi_u - phi_t)
+        d_rho = ((phi_u - phi_t) * per_sigma - sigma * per_r * per_r * (phi_u - phi_t)
+                 - (u * phi_u + t * phi_t) * per_r)
+        d_radius = (phi_t + phi_u) * per_sigma + (t * phi_t - u * phi_u) * per_r
+        d_sigma = (-(t * phi_t + u * phi_u) * per_sigma
+                   + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) * per_r)
         sx, sy, sz = local[m, 0], local[m, 1], local[m, 2]
         gain = a * (1.0 + sx * params[10] + sy * params[11] + sz * params[12])
         total = f + others[m]
-        radial = -gain * d_rho / r
-        row[0], row[1], row[2] = radial * dx, radial * dy, radial * dz
-        row[3] = gain * d_radius
-        row[4] = gain * d_sigma
-        row[5] = gain / a * total
-        row[6] = 1.0
-        row[7], row[8], row[9] = sx, sy, sz
-        row[10], row[11], row[12] = a * total * sx, a * total * sy, a * total * sz
+        radial = -gain * d_rho * per_r
+        rows[0, k], rows[1, k], rows[2, k] = radial * dx, radial * dy, radial * dz
+        rows[3, k] = gain * d_radius
+        rows[4, k] = gain * d_sigma
+        rows[5, k] = gain / a * total
+        rows[6, k] = 1.0
+        rows[7, k], rows[8, k], rows[9, k] = sx, sy, sz
+        rows[10, k], rows[11, k], rows[12, k] = a * total * sx, a * total * sy, a * total * sz
         residual = (b + sx * params[7] + sy * params[8] + sz * params[9] + gain * total
                     - values[m])
         ratio2 = (residual / scale) ** 2
         weight = 1.0 / (1.0 + ratio2)
         cost += math.log1p(ratio2)
+        residuals[k] = weight * residual
         for p in range(N_PARAMS):
-            wp = weight * row[p]
-            gradient[p] += wp * residual
-            for q in range(p, N_PARAMS):
-                normal[p, q] += wp * row[q]
+            weighted[p, k] = weight * rows[p, k]
+    return cost
+
+
+@numba.njit(cache=True, fastmath=True)
+def _accumulate(rows, weighted, residuals, n, normal, gradient):
+    """Add a chunk's J^T W J (upper triangle) and J^T W r: sums over contiguous points, which
+    the compiler vectorises (hence fastmath: the order of the additions within a chunk)."""
+    for p in range(N_PARAMS):
+        total = 0.0
+        for k in range(n):
+            total += rows[p, k] * residuals[k]
+        gradient[p] += total
+        for q in range(p, N_PARAMS):
+            total = 0.0
+            for k in range(n):
+                total += weighted[p, k] * rows[q, k]
+            normal[p, q] += total
+
+
+@numba.njit(cache=True, fastmath=False)
+def normal_equations(points, values, others, local, params, scale):
+    """Loss, J^T W J (13, 13) and J^T W r (13,) at ``params``, one pass over the points in
+    chunks of ``_CHUNK``."""
+    normal = np.zeros((N_PARAMS, N_PARAMS))
+    gradient = np.zeros(N_PARAMS)
+    rows = np.empty((N_PARAMS, _CHUNK))
+    weighted = np.empty((N_PARAMS, _CHUNK))
+    residuals = np.empty(_CHUNK)
+    cost = 0.0
+    for start in range(0, points.shape[0], _CHUNK):
+        stop = min(points.shape[0], start + _CHUNK)
+        cost += _chunk_rows(points, values, others, local, params, scale, start, stop, rows,
+                            weighted, residuals)
+        _accumulate(rows, weighted, residuals, stop - start, normal, gradient)
     for p in range(N_PARAMS):
         for q in range(p):
             normal[p, q] = normal[q, p]
@@ -95,10 +147,9 @@ def neighbour_occupancy(points, centres, radii, sigmas):
             if abs(rho - radius) < _TAIL_SIGMAS * sigma:
                 rho = max(rho, 1e-9)
                 t = (radius - rho) / sigma
-                u = (radius + rho) / sigma
-                total += (0.5 * (math.erf(t / _SQRT2) + math.erf(u / _SQRT2))
-                          + sigma / rho * (math.exp(-0.5 * u * u) - math.exp(-0.5 * t * t))
-                          / _SQRT2PI)
+                erf_u, phi_u = _far_side((radius + rho) / sigma)
+                total += (0.5 * (math.erf(t / _SQRT2) + erf_u)
+                          + sigma / rho * (phi_u - math.exp(-0.5 * t * t) / _SQRT2PI))
             elif rho <= radius - _TAIL_SIGMAS * sigma:
                 total += 1.0
         out[m] = total

@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MARKERS", "distance_map", "estimate_radius", "label_spheres", "place_markers",
-           "watershed_labels"]
+from bridges._engine import DEFAULT_ENGINE, implementation
+from bridges._reference import imaging as _reference
+from bridges.imaging import _morphology_kernels
+
+__all__ = ["MARKERS", "distance_map", "estimate_radius", "h_maxima", "label_spheres",
+           "place_markers", "watershed_labels"]
 
 MARKERS = ("h-maxima", "peaks")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
@@ -39,14 +43,31 @@ def estimate_radius(distance: np.ndarray) -> float:
     return float(np.median(distance[peaks]))
 
 
-def place_markers(distance, binary, method, radius, depth, min_distance) -> np.ndarray:
+def h_maxima(image: np.ndarray, depth: float, engine: str = DEFAULT_ENGINE) -> np.ndarray:
+    """The regional maxima of ``image`` (float32) at least ``depth`` high, as a bool mask.
+
+    scikit-image's ``morphology.h_maxima`` with its 26-neighbourhood, the same voxels, but
+    its reconstruction by dilation (which sorts every voxel) is the engine's
+    ``reconstruct_dilation`` (:mod:`bridges.imaging._morphology_kernels`).
+    """
+    image = np.ascontiguousarray(image, dtype=np.float32)
+    if depth > np.ptp(image):
+        return np.zeros(image.shape, dtype=bool)
+    # As scikit-image does, the seed lies below image - depth by twice the float resolution
+    # of each value, so that rounding cannot leave a seed voxel above it.
+    seed = image - np.float32(depth) - 2 * np.finfo(np.float32).resolution * np.abs(image)
+    reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
+    return image - reconstruct(seed, image) >= np.float32(depth)
+
+
+def place_markers(distance, binary, method, radius, depth, min_distance,
+                  engine: str = DEFAULT_ENGINE) -> np.ndarray:
     """Labelled markers (int32, 0 elsewhere) at the maxima of the distance map."""
     from scipy import ndimage
-    from skimage import morphology
     from skimage.feature import peak_local_max
 
     if method == "h-maxima":
-        maxima = morphology.h_maxima(distance, depth)
+        maxima = h_maxima(distance, depth, engine)
         markers, _ = ndimage.label(maxima & binary, structure=np.ones((3, 3, 3)))
         return markers
     points = peak_local_max(distance, min_distance=max(1, round(min_distance)),
@@ -58,22 +79,28 @@ def place_markers(distance, binary, method, radius, depth, min_distance) -> np.n
 
 
 def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
-                     marker_depth: float | None, min_distance: float | None):
+                     marker_depth: float | None, min_distance: float | None,
+                     engine: str = DEFAULT_ENGINE):
     """Watershed of the negated distance map inside ``binary``, with ridge lines.
 
+    The flooding is Meyer's (:func:`bridges.imaging._morphology_kernels.watershed`): a voxel
+    reached from two basins is a ridge voxel, as in MATLAB's ``watershed`` that the paper used.
+    (scikit-image's ``watershed_line=True`` draws much the same lines, 0.3 % of the voxels
+    labelled otherwise on a 29 voxels-per-diameter scan, but queues a voxel once per
+    labelled neighbour: 9 times slower there.)
+
     ``radius`` (voxels) is the expected grain radius, None to estimate it from the distance
-    map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it. Returns the
+    map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it; ``engine``
+    runs the h-maxima's reconstruction (:func:`h_maxima`). Returns the
     labels (int32, 0 for void and ridges) and the radius used.
     """
     distance = distance_map(binary)
     r_voxels = estimate_radius(distance) if radius is None else radius
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)
-    seeds = place_markers(distance, binary, method, r_voxels, depth, spacing)
-    from skimage import segmentation
-
-    labels = segmentation.watershed(-distance, seeds, mask=binary, watershed_line=True)
-    return labels.astype(np.int32), r_voxels
+    seeds = place_markers(distance, binary, method, r_voxels, depth, spacing, engine)
+    flood = implementation(engine, _morphology_kernels, _reference).watershed
+    return flood(-distance, seeds.astype(np.int32), binary), r_voxels
 
 
 def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float):

@@ -77,7 +77,7 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
                       blur=START_BLUR if options.blur is None else float(options.blur),
                       radius=radius)
     labels, r_voxels = watershed_labels(binary, options.markers, radius, options.marker_depth,
-                                        options.min_distance)
+                                        options.min_distance, options.engine)
     del binary
     ids, centres, radii = label_spheres(normalised, labels, r_voxels)
     fitted = np.zeros(len(ids), dtype=bool)
