@@ -106,7 +106,7 @@ def test_a_cap_cut_by_the_scans_face_is_fitted_whatever_sphere_it_starts_from():
         start_centres[k], start_radii[k] = centre, radius
         fit = EdgeFit(volume, void, contrast, labels.copy(), ids, start_centres, start_radii,
                       1.0, "prior", _fit_kernels)
-        fit.run(normalised, estimate_blur=True, sweeps=2)
+        fit.run(normalised, estimate_blur=True, sweeps=options.sweeps)
         return fit
 
     from_label, from_truth = fit_from(centres[k], radii[k]), fit_from(cap, 7.0)

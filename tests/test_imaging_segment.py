@@ -351,8 +351,10 @@ def test_normal_equations_kernel_matches_its_numpy_reference(rng):
     values = rng.random(300)
     others = rng.random(300) * 0.3
     local = (points - centre) / 4.3
-    kernel = _fit_kernels.normal_equations(points, values, others, local, params, 0.3)
-    reference = imaging_reference.normal_equations(points, values, others, local, params, 0.3)
+    weights = rng.uniform(0.0, 1.0, len(points))
+    kernel = _fit_kernels.normal_equations(points, values, others, local, weights, params, 0.3)
+    reference = imaging_reference.normal_equations(points, values, others, local, weights,
+                                                   params, 0.3)
     for got, expected in zip(kernel, reference, strict=True):
         np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 

@@ -12,7 +12,7 @@ __all__ = ["N_PARAMS", "neighbour_occupancy", "normal_equations", "reconstruct_d
            "shell_points", "watershed"]
 
 
-def normal_equations(points, values, others, local, params, scale):
+def normal_equations(points, values, others, local, weights, params, scale):
     """NumPy reference of :func:`bridges.imaging._fit_kernels.normal_equations`."""
     delta = points - params[:3]
     r = np.maximum(np.sqrt(np.einsum("ij,ij->i", delta, delta)), 1e-9)
@@ -25,10 +25,10 @@ def normal_equations(points, values, others, local, params, scale):
                           np.ones((len(r), 1)), local, (a * total)[:, None] * local])
     residual = b + local @ offset_trend + gain * total - values
     ratio2 = (residual / scale) ** 2
-    weight = 1.0 / (1.0 + ratio2)
+    weight = weights / (1.0 + ratio2)
     normal = jacobian.T @ (weight[:, None] * jacobian)
     gradient = jacobian.T @ (weight * residual)
-    return float(np.sum(np.log1p(ratio2))), normal, gradient
+    return float(np.sum(weights * np.log1p(ratio2))), normal, gradient
 
 
 def neighbour_occupancy(points, centres, radii, sigmas):

@@ -24,7 +24,7 @@ import os
 import re
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -255,7 +255,7 @@ def window_blur(volume, options: Options, levels, radius: float, limit: int) -> 
     image = window.read(volume)
     if not np.all(np.isfinite(image)):
         raise ValueError("volume contains NaN or infinite values")
-    return run_stages(image, options, radius, levels, window.start).blur
+    return run_stages(image, options, radius, levels, window.start, blur_only=True).blur
 
 
 @dataclass(frozen=True)
@@ -350,9 +350,11 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
     workers = (os.cpu_count() or 1) if executor is None else _concurrency(executor)
     share = block_share(limit, workers, isinstance(executor, SerialExecutor))
     levels, radius = scan_constants(volume, options, radius, share)
-    blur = options.blur if options.blur is not None else _BLUR_MARGIN * max(
-        START_BLUR, window_blur(volume, options, levels, radius, share))
-    width = overlap(radius, blur)
+    if options.blur is None:
+        # One edge width for the scan, fitted on its central window: every block fits its
+        # grains with it.
+        options = replace(options, blur=window_blur(volume, options, levels, radius, share))
+    width = overlap(radius, _BLUR_MARGIN * max(START_BLUR, options.blur))
     core = block_shape or core_shape(share, width, shape)
     blocks = with_overlap(plan(shape, core), width, shape)
     with _executor(executor, len(blocks)) as pool:
@@ -362,13 +364,9 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
     radii = np.concatenate([r.radii[o] for r, o in zip(results, owned, strict=True)])
     fitted = np.concatenate([r.fitted[o] for r, o in zip(results, owned, strict=True)])
     ids = np.arange(1, len(radii) + 1)
-    # Each block estimates the edge width from its own grains (blur=None), so that its fit
-    # passes are those of the whole-volume segmentation; the scan's is the median of the
-    # blocks that hold grains.
-    blur = float(np.median([r.blur for r in results if len(r.radii)] or [results[0].blur]))
     labels = _assemble_labels(shape, blocks, results, centres, radius) if keep_labels else None
     return Stages(labels=labels, label_ids=ids, centres=centres.reshape(-1, 3), radii=radii,
-                  fitted=fitted, blur=float(blur), radius=float(radius))
+                  fitted=fitted, blur=float(options.blur), radius=float(radius))
 
 
 def _assemble_labels(shape, blocks, results, centres, radius) -> np.ndarray:

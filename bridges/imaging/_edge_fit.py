@@ -22,6 +22,8 @@ _CENTRE, _RADIUS, _SIGMA, _CONTRAST = slice(0, 3), 3, 4, 5
 # in it to pin the offset and contrast even for a sharp edge.
 _SHELL_SIGMAS = 3.0
 _SHELL_MARGIN = 1.5
+# Width (voxels) over which the weight of the shell's voxels falls to 0 at its two faces.
+_SHELL_TAPER = 1.0
 # Fewer shell voxels than this (a grain nearly outside the volume) leave 13 parameters
 # poorly determined: the grain keeps its previous estimate.
 _MIN_SHELL_VOXELS = 50
@@ -122,21 +124,25 @@ class EdgeFit:
 
     def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
                  cut_radius, kernels):
-        self.image, self.labels, self.label_ids = image, labels, label_ids
+        self.image, self.labels = image, labels
         self.cut_radius = cut_radius
         self.normal_equations = kernels.normal_equations
         self.neighbour_occupancy = kernels.neighbour_occupancy
         self.shell_points = kernels.shell_points
         self.void, self.contrast = void, contrast
-        self.centres, self.radii = centres.copy(), radii.copy()
-        self.sigma = np.full(len(radii), sigma)
-        self.fitted = np.zeros(len(radii), dtype=bool)
+        self.shape = image.shape
+        self.first = (label_ids.copy(), centres.copy(), radii.copy())
+        self._start(sigma)
+
+    def _start(self, sigma: float) -> None:
+        """Every grain back at its first sphere, unfitted, with edge width ``sigma``."""
+        self.label_ids, self.centres, self.radii = (a.copy() for a in self.first)
+        self.sigma = np.full(len(self.radii), sigma)
+        self.fitted = np.zeros(len(self.radii), dtype=bool)
         # When each grain was last fitted, and last moved, in fits done so far.
         self.clock = 0
-        self.fitted_at = np.full(len(radii), -1)
-
-        self.moved_at = np.zeros(len(radii), dtype=int)
-        self.shape = image.shape
+        self.fitted_at = np.full(len(self.radii), -1)
+        self.moved_at = np.zeros(len(self.radii), dtype=int)
 
     def sweep(self, fix_sigma: bool, converged: float = _CONVERGED_STEP,
               skip_settled: bool = False) -> None:
@@ -164,21 +170,30 @@ class EdgeFit:
             if np.abs(np.append(self.centres[i], self.radii[i]) - before).max() > _SETTLED_MOVE:
                 self.moved_at[i] = self.clock
 
+    def estimate_blur(self) -> float:
+        """The scan's edge width: fitted per grain once the neighbours are roughly in place,
+        then fixed at its median (one point-spread function for the whole scan). The fit
+        region's width follows the edge width, so this repeats until the median settles."""
+        self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
+        for _ in range(_BLUR_PASSES):
+            before = float(np.median(self.sigma))
+            self.sweep(fix_sigma=False, converged=_ROUGH_STEP)
+            good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
+            if good.any():
+                self.sigma[:] = np.median(self.sigma[good])
+            if abs(self.sigma[0] - before) < _BLUR_SETTLED * before:
+                break
+        return float(self.sigma[0])
+
     def run(self, normalised: np.ndarray, estimate_blur: bool, sweeps: int) -> float:
         """The whole refinement; returns the edge width used."""
         if estimate_blur:
-            # The edge width is fitted per grain once the neighbours are roughly in place,
-            # then fixed at its median: one point-spread function for the whole scan. The fit
-            # region's width follows the edge width, so this repeats until the median settles.
-            self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
-            for _ in range(_BLUR_PASSES):
-                before = float(np.median(self.sigma))
-                self.sweep(fix_sigma=False, converged=_ROUGH_STEP)
-                good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
-                if good.any():
-                    self.sigma[:] = np.median(self.sigma[good])
-                if abs(self.sigma[0] - before) < _BLUR_SETTLED * before:
-                    break
+            sigma = self.estimate_blur()
+            # Then every grain is fitted from its first sphere with that edge width, as when
+            # the edge width is given (a block of a scan, with the scan's): the spheres depend
+            # on the edge width, not on the passes that found it.
+            self._start(sigma)
+        self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
         self.sweep(fix_sigma=True)
         found = len(self.radii)
         typical = float(np.median(self.radii[self.fitted])) if self.fitted.any() else None
@@ -286,6 +301,11 @@ class EdgeFit:
 
         # Local coordinates for the linear trends of offset and contrast.
         local = np.ascontiguousarray((points - centre) / radius)
+        # The shell's outermost voxel of each side enters the loss gradually, so that the loss
+        # does not jump when the sphere it is cut about moves a voxel in or out of it: the
+        # fit then ends where it ends whichever sphere it started from.
+        depth = shell - np.abs(np.sqrt(np.einsum("ij,ij->i", local, local)) * radius - radius)
+        weights = np.minimum(depth / _SHELL_TAPER, 1.0)
 
         # Start from the global grey-level fields at the grain's centre.
         at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))
@@ -306,8 +326,8 @@ class EdgeFit:
         stiffness = (scale / (_CUT_RADIUS_SPREAD * prior)) ** 2 if prior else 0.0
 
         def equations(p):
-            cost, normal, gradient = self.normal_equations(points, values, others, local, p,
-                                                           scale)
+            cost, normal, gradient = self.normal_equations(points, values, others, local,
+                                                           weights, p, scale)
             if prior:
                 cost += stiffness * (p[_RADIUS] - prior) ** 2 / scale**2
                 normal[_RADIUS, _RADIUS] += stiffness

@@ -7,13 +7,13 @@ Their NumPy references are the functions of the same names in
 Private module. Inputs are plain C-contiguous float64 arrays, validated by the caller:
 ``points`` (M, 3) voxel positions (x, y, z), ``values`` (M,) grey levels, ``others`` (M,)
 the neighbours' summed blurred occupancy, ``local`` (M, 3) positions relative to the grain
-in units of its starting radius, ``params`` (13,) = centre (3), radius, edge width, contrast
+in units of its starting radius, ``weights`` (M,) the points' weights in the loss, ``params`` (13,) = centre (3), radius, edge width, contrast
 a, offset b, offset trend g (3), contrast trend q (3), and the robust scale.
 
 The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
-``_occupancy.ball_profile``; the loss is the Cauchy loss sum log(1 + (residual / scale)^2).
-It returns that loss and the reweighted Gauss-Newton normal matrix J^T W J and
-gradient J^T W r, W = 1 / (1 + (r / scale)^2).
+``_occupancy.ball_profile``; the loss is the weighted Cauchy loss
+sum w log(1 + (residual / scale)^2). It returns that loss and the reweighted Gauss-Newton
+normal matrix J^T W J and gradient J^T W r, W = w / (1 + (r / scale)^2).
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ def _far_side(u):
 
 
 @numba.njit(cache=True, fastmath=False)
-def _chunk_rows(points, values, others, local, params, scale, start, stop, rows, weighted,
-                residuals):
+def _chunk_rows(points, values, others, local, weights, params, scale, start, stop, rows,
+                weighted, residuals):
     """The Jacobian rows (columns of ``rows``), the same weighted, and the weighted residuals
     of points ``start:stop``; returns their loss."""
     cost = 0.0
@@ -86,8 +86,8 @@ def _chunk_rows(points, values, others, local, params, scale, start, stop, rows,
         residual = (b + sx * params[7] + sy * params[8] + sz * params[9] + gain * total
                     - values[m])
         ratio2 = (residual / scale) ** 2
-        weight = 1.0 / (1.0 + ratio2)
-        cost += math.log1p(ratio2)
+        weight = weights[m] / (1.0 + ratio2)
+        cost += weights[m] * math.log1p(ratio2)
         residuals[k] = weight * residual
         for p in range(N_PARAMS):
             weighted[p, k] = weight * rows[p, k]
@@ -111,7 +111,7 @@ def _accumulate(rows, weighted, residuals, n, normal, gradient):
 
 
 @numba.njit(cache=True, fastmath=False)
-def normal_equations(points, values, others, local, params, scale):
+def normal_equations(points, values, others, local, weights, params, scale):
     """Loss, J^T W J (13, 13) and J^T W r (13,) at ``params``, one pass over the points in
     chunks of ``_CHUNK``."""
     normal = np.zeros((N_PARAMS, N_PARAMS))
@@ -122,8 +122,8 @@ def normal_equations(points, values, others, local, params, scale):
     cost = 0.0
     for start in range(0, points.shape[0], _CHUNK):
         stop = min(points.shape[0], start + _CHUNK)
-        cost += _chunk_rows(points, values, others, local, params, scale, start, stop, rows,
-                            weighted, residuals)
+        cost += _chunk_rows(points, values, others, local, weights, params, scale, start, stop,
+                            rows, weighted, residuals)
         _accumulate(rows, weighted, residuals, stop - start, normal, gradient)
     for p in range(N_PARAMS):
         for q in range(p):
@@ -136,23 +136,27 @@ def neighbour_occupancy(points, centres, radii, sigmas):
     """Summed blurred balls (``_occupancy.blurred_ball``) of the spheres ``centres`` (K, 3),
     ``radii``, ``sigmas`` (K,) at ``points`` (M, 3), added in the spheres' order."""
     out = np.zeros(points.shape[0])
-    for m in range(points.shape[0]):
-        total = 0.0
-        for n in range(centres.shape[0]):
+    for n in range(centres.shape[0]):
+        radius, sigma = radii[n], sigmas[n]
+        # Squared distances bound the profile's tail and plateau, so that most points need
+        # no square root.
+        outer = (radius + _TAIL_SIGMAS * sigma) ** 2
+        inner = (radius - _TAIL_SIGMAS * sigma) ** 2 if radius > _TAIL_SIGMAS * sigma else -1.0
+        for m in range(points.shape[0]):
             dx = points[m, 0] - centres[n, 0]
             dy = points[m, 1] - centres[n, 1]
             dz = points[m, 2] - centres[n, 2]
-            rho = math.sqrt(dx * dx + dy * dy + dz * dz)
-            radius, sigma = radii[n], sigmas[n]
-            if abs(rho - radius) < _TAIL_SIGMAS * sigma:
-                rho = max(rho, 1e-9)
-                t = (radius - rho) / sigma
-                erf_u, phi_u = _far_side((radius + rho) / sigma)
-                total += (0.5 * (math.erf(t / _SQRT2) + erf_u)
-                          + sigma / rho * (phi_u - math.exp(-0.5 * t * t) / _SQRT2PI))
-            elif rho <= radius - _TAIL_SIGMAS * sigma:
-                total += 1.0
-        out[m] = total
+            rho2 = dx * dx + dy * dy + dz * dz
+            if rho2 >= outer:
+                continue
+            if rho2 <= inner:
+                out[m] += 1.0
+                continue
+            rho = max(math.sqrt(rho2), 1e-9)
+            t = (radius - rho) / sigma
+            erf_u, phi_u = _far_side((radius + rho) / sigma)
+            out[m] += (0.5 * (math.erf(t * _PER_SQRT2) + erf_u)
+                       + sigma / rho * (phi_u - math.exp(-0.5 * t * t) * _PER_SQRT2PI))
     return out
 
 

@@ -52,31 +52,51 @@ def reconstruct_dilation(seed, mask):
     # queued twice).
     queue = np.empty(max(1024, out.size // 8), dtype=np.int64)
     head, count = 0, 0
+    # Each scan goes row by row. Of a voxel's 13 neighbours before it in the scan's order, 12
+    # lie in rows already done: their maximum is taken for the whole row at once (contiguous,
+    # so vectorised); the 13th, the voxel before it in its own row, follows in a second,
+    # sequential pass along the row. The maxima and minima are those of the voxel-by-voxel
+    # scan, in another order.
+    above = np.empty(nx, dtype=np.float32)
+    raising = np.empty(nx, dtype=np.bool_)
     for sweep in range(2):
-        first, last = (0, 13) if sweep == 0 else (13, 26)
+        # offsets[12] (the row's previous voxel) and offsets[13] (its next) are the in-row ones
+        first, last = (0, 12) if sweep == 0 else (14, 26)
         for zi in range(nz):
             for yi in range(ny):
                 z = zi + 1 if sweep == 0 else nz - zi
                 y = yi + 1 if sweep == 0 else ny - yi
-                row = (z * py + y) * px
-                for xi in range(nx):
-                    index = row + (xi + 1 if sweep == 0 else nx - xi)
-                    value = out[index]
-                    for n in range(first, last):
-                        value = max(value, out[index + offsets[n]])
-                    value = min(value, limit[index])
-                    out[index] = value
-                    if sweep == 1:
-                        # A neighbour still below this voxel and its mask can be raised.
-                        for n in range(first, last):
-                            other = index + offsets[n]
-                            if out[other] < value and out[other] < limit[other]:
-                                queue, head = _push(queue, head, count, index)
-                                count += 1
-                                break
+                row = (z * py + y) * px + 1
+                above[:] = out[row:row + nx]
+                for n in range(first, last):
+                    start = row + offsets[n]
+                    for xi in range(nx):
+                        above[xi] = max(above[xi], out[start + xi])
+                if sweep == 0:
+                    previous = out[row - 1]
+                    for xi in range(nx):
+                        previous = min(max(above[xi], previous), limit[row + xi])
+                        out[row + xi] = previous
+                    continue
+                following = out[row + nx]
+                for xi in range(nx - 1, -1, -1):
+                    following = min(max(above[xi], following), limit[row + xi])
+                    out[row + xi] = following
+                # A neighbour after the voxel, still below it and its mask, can be raised
+                # (marked for the row at once, as above, then queued).
+                raising[:] = False
+                for n in range(13, 26):
+                    start = row + offsets[n]
+                    for xi in range(nx):
+                        other = out[start + xi]
+                        raising[xi] |= (other < out[row + xi]) & (other < limit[start + xi])
+                for xi in range(nx - 1, -1, -1):
+                    if raising[xi]:
+                        queue, head = _push(queue, head, count, row + xi)
+                        count += 1
     while count > 0:
         index = queue[head]
-        head = (head + 1) % len(queue)
+        head = head + 1 if head + 1 < len(queue) else 0
         count -= 1
         value = out[index]
         for n in range(26):
@@ -97,54 +117,23 @@ def _push(queue, head, count, index):
         for k in range(count):
             grown[k] = queue[(head + k) % len(queue)]
         queue, head = grown, 0
-    queue[(head + count) % len(queue)] = index
+    tail = head + count
+    queue[tail if tail < len(queue) else tail - len(queue)] = index
     return queue, head
-
-
-@numba.njit(cache=True)
-def _sift_up(values, ages, items, child):
-    """Restore the heap order (smallest (value, age) first) from ``child`` upwards."""
-    while child > 0:
-        parent = (child - 1) // 2
-        if values[child] < values[parent] or (values[child] == values[parent]
-                                              and ages[child] < ages[parent]):
-            values[child], values[parent] = values[parent], values[child]
-            ages[child], ages[parent] = ages[parent], ages[child]
-            items[child], items[parent] = items[parent], items[child]
-            child = parent
-        else:
-            return
-
-
-@numba.njit(cache=True)
-def _sift_down(values, ages, items, size):
-    """Restore the heap order from the root downwards, over the first ``size`` entries."""
-    i = 0
-    while True:
-        smallest = i
-        for child in (2 * i + 1, 2 * i + 2):
-            if child < size and (values[child] < values[smallest] or (
-                    values[child] == values[smallest] and ages[child] < ages[smallest])):
-                smallest = child
-        if smallest == i:
-            return
-        values[i], values[smallest] = values[smallest], values[i]
-        ages[i], ages[smallest] = ages[smallest], ages[i]
-        items[i], items[smallest] = items[smallest], items[i]
-        i = smallest
 
 
 @numba.njit(cache=True)
 def watershed(image, markers, mask):
     """Marker-based watershed of ``image`` (float32) inside ``mask`` (bool), with ridge lines.
 
-    Meyer's flooding with a priority queue, 6-neighbourhood: the marker voxels (``markers`` >
-    0, int32) are queued first, in raster order; the lowest queued voxel (the earliest queued
-    among equals) is taken next. A taken voxel whose labelled neighbours carry two different
-    labels is a ridge voxel (0) and floods no further; any other takes its neighbours' label
-    and queues its unqueued neighbours in the mask. Each voxel is queued once, so the cost is
-    that of one heap operation per voxel. The order is total (value, then queueing time), so
-    the labels do not depend on the heap's layout.
+    Meyer's flooding, 6-neighbourhood: the marker voxels (``markers`` > 0, int32) are queued
+    first, in raster order; the lowest queued voxel (the earliest queued among equals) is
+    taken next. A taken voxel whose labelled neighbours carry two different labels is a
+    ridge voxel (0) and floods no further; any other takes its neighbours' label and queues
+    its unqueued neighbours in the mask. Each voxel is queued once. The order is total
+    (value, then queueing time), so the labels do not depend on how the queue is kept: here
+    one first-in first-out list per grey level (the levels of a distance map are few), the
+    lowest non-empty level taken first, which is a priority queue's order exactly.
     """
     nz, ny, nx = image.shape
     pz, py, px = nz + 2, ny + 2, nx + 2
@@ -157,25 +146,23 @@ def watershed(image, markers, mask):
     flat[1:-1, 1:-1, 1:-1] = image
     inside, labels, flat = inside.ravel(), labels.ravel(), flat.ravel()
     queued = labels > 0
+    levels = np.unique(flat[inside | queued])
     offsets = np.array([-py * px, -px, -1, 1, px, py * px], dtype=np.int64)
-    capacity = max(1024, int(np.count_nonzero(queued)) + 1024)
-    values = np.empty(capacity, dtype=np.float32)
-    ages = np.empty(capacity, dtype=np.int64)
-    items = np.empty(capacity, dtype=np.int64)
-    size, age = 0, 0
+    # The lists: first and last voxel of each level's, and each voxel's successor in its own.
+    first = np.full(len(levels), -1, dtype=np.int64)
+    last = np.full(len(levels), -1, dtype=np.int64)
+    successor = np.full(flat.size, -1, dtype=np.int64)
+    lowest = len(levels)
     for index in range(flat.size):
         if queued[index]:
-            values[size], ages[size], items[size] = flat[index], age, index
-            size += 1
-            age += 1
-    # Markers were queued in raster order with increasing ages: build the heap bottom-up.
-    for child in range(size):
-        _sift_up(values, ages, items, child)
-    while size > 0:
-        index = items[0]
-        size -= 1
-        values[0], ages[0], items[0] = values[size], ages[size], items[size]
-        _sift_down(values, ages, items, size)
+            lowest = min(lowest, _append(index, np.searchsorted(levels, flat[index]), first,
+                                         last, successor))
+    while lowest < len(levels):
+        index = first[lowest]
+        if index < 0:
+            lowest += 1
+            continue
+        first[lowest] = successor[index]
         label = labels[index]
         if label == 0:
             for n in range(6):
@@ -193,21 +180,17 @@ def watershed(image, markers, mask):
             other = index + offsets[n]
             if inside[other] and not queued[other]:
                 queued[other] = True
-                if size == capacity:
-                    capacity *= 2
-                    values = _grown(values, capacity)
-                    ages = _grown(ages, capacity)
-                    items = _grown(items, capacity)
-                values[size], ages[size], items[size] = flat[other], age, other
-                _sift_up(values, ages, items, size)
-                size += 1
-                age += 1
+                lowest = min(lowest, _append(other, np.searchsorted(levels, flat[other]),
+                                             first, last, successor))
     return labels.reshape(pz, py, px)[1:-1, 1:-1, 1:-1].copy()
 
 
-@numba.njit(cache=True)
-def _grown(array, capacity):
-    """``array`` copied into a new array of ``capacity`` entries."""
-    out = np.empty(capacity, dtype=array.dtype)
-    out[:len(array)] = array
-    return out
+@numba.njit(cache=True, inline="always")
+def _append(index, level, first, last, successor):
+    """Put voxel ``index`` at the end of the list of ``level``; returns the level."""
+    if first[level] < 0:
+        first[level] = index
+    else:
+        successor[last[level]] = index
+    last[level] = index
+    return level

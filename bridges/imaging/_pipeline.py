@@ -36,7 +36,7 @@ class Options:
     min_distance: float | None = None
     refine: str = "fit"
     blur: float | None = None
-    sweeps: int = 2
+    sweeps: int = 3
     cut_radius: str = "prior"
     engine: str = "numba"
 
@@ -55,12 +55,14 @@ class Stages:
 
 
 def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
-               levels: GreyLevels | None = None, corner=(0, 0, 0)) -> Stages:
+               levels: GreyLevels | None = None, corner=(0, 0, 0),
+               blur_only: bool = False) -> Stages:
     """Grey levels, markers and labels, first spheres and the edge fit on ``image``.
 
     ``radius`` (voxels) is the expected grain radius, None to estimate it here; ``levels``
     the scan's grey levels, None to fit them on ``image``; ``corner`` the first voxel (z, y, x)
-    of ``image`` in the scan that ``levels`` describe.
+    of ``image`` in the scan that ``levels`` describe. ``blur_only``: stop once the edge fit
+    has estimated the edge width (``options.blur`` None), the spheres left rough.
     """
     kernels = implementation(options.engine, _fit_kernels, _reference)
     void, contrast, normalised, binary = normalise(image, options.denoise, options.background,
@@ -85,7 +87,11 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
     if options.refine == "fit" and len(ids):
         fit = EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma,
                       options.cut_radius, kernels)
-        sigma = fit.run(normalised, estimate_blur=options.blur is None, sweeps=options.sweeps)
+        if blur_only and options.blur is None:
+            sigma = fit.estimate_blur()
+        else:
+            sigma = fit.run(normalised, estimate_blur=options.blur is None,
+                            sweeps=options.sweeps)
         centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
     return Stages(labels=labels, label_ids=ids, centres=centres, radii=radii, fitted=fitted,
                   blur=sigma, radius=r_voxels)

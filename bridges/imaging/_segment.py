@@ -190,7 +190,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                    background: str = "quadratic", markers: str = "h-maxima",
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
-                   sweeps: int = 2, cut_radius: str = "prior",
+                   sweeps: int = 3, cut_radius: str = "prior",
                    engine: str = DEFAULT_ENGINE, memory_limit=None, executor=None,
                    progress: bool = True, _block_shape=None,
                    _keep_labels: bool = True) -> Segmentation:
@@ -240,11 +240,16 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         Sub-voxel centres and radii from the edge fit, or stop at step (7).
     blur : float or None
         Edge width (Gaussian standard deviation, voxels) of the fit's edge model: the
-        point-spread function and the voxel's own averaging together. None: two extra passes
-        over the grains, the second fitting it per grain; its median is then used.
+        point-spread function and the voxel's own averaging together. None: estimated first,
+        by rough passes over the grains that fit it per grain, its median then used (block-
+        wise, on a window of about 150 grains about the scan's centre); the grains are then
+        fitted from their first spheres with it, as when it is given.
     sweeps : int
-        Passes of the edge fit over all grains with the edge width fixed, after the one
-        that precedes step (9) (and the one after it when grains were added).
+        Passes of the edge fit over all grains with the edge width fixed, after a rough one
+        and the one that precedes step (9) (and the one after it when grains were added);
+        a grain neither it nor its neighbours have moved since its last fit is not fitted
+        again. Three are enough for the fit to end where it ends from any start (to 1e-3
+        voxel on the tests' scans).
     cut_radius : {'prior', 'fit'}
         Radius of grains cut by the faces: fitted with a normal prior about the median radius
         of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
@@ -294,15 +299,13 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     be one value for the whole scan is set once, before the blocks: the grey levels
     (fitted to the volume itself when it fits the limit, else to a copy binned by the
     smallest factor that fits, read slab by slab) and the expected radius (from the same
-    image); the overlaps' width follows the edge width fitted on a window about the scan's
-    centre. Each block is then segmented on its own, by the passes of the whole-volume
-    segmentation (``blur=None``: each block estimates the edge width from its grains; the
-    result's ``blur`` is the blocks' median), and each grain is kept by the block whose core
-    holds its centre: grains on block faces, edges and corners are found once, in the order
-    of the blocks. Where a block's overlap reaches across the scan the grains are the
-    whole-volume segmentation's to rounding; elsewhere they differ by what the fit's few
-    sweeps leave unconverged (median 3e-4 voxel, at most a few hundredths, see the
-    benchmarks).
+    image), and the edge width (``blur=None``: estimated on a window of about 150 grains
+    about the scan's centre, the whole scan when it is smaller), which also sets the
+    overlaps' width. Each block is then segmented on its own with that edge width, and each
+    grain is kept by the block whose core holds its centre: grains on block faces, edges and
+    corners are found once, in the order of the blocks. Where a block's overlap reaches
+    across the scan the grains are the whole-volume segmentation's to 1e-3 voxel (tests);
+    elsewhere they differ by what the fit leaves unconverged (see the benchmarks).
 
     Examples
     --------
