@@ -7,8 +7,9 @@ Their NumPy references are the functions of the same names in
 Private module. Inputs are plain C-contiguous float64 arrays, validated by the caller:
 ``points`` (M, 3) voxel positions (x, y, z), ``values`` (M,) grey levels, ``others`` (M,)
 the neighbours' summed blurred occupancy, ``local`` (M, 3) positions relative to the grain
-in units of its starting radius, ``weights`` (M,) the points' weights in the loss, ``params`` (13,) = centre (3), radius, edge width, contrast
-a, offset b, offset trend g (3), contrast trend q (3), and the robust scale.
+in units of its starting radius, ``weights`` (M,) the points' weights in the loss,
+``params`` (13,) = centre (3), radius, edge width, contrast a, offset b, offset trend g (3),
+contrast trend q (3), and the robust scale.
 
 The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
 ``_occupancy.ball_profile``; the loss is the weighted Cauchy loss
