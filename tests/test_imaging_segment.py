@@ -341,6 +341,21 @@ def test_pair_scores():
 # ---------------------------------------------------------------- kernel and regression
 
 
+def test_tabulated_normal_is_within_2e_10_of_erf_and_exp():
+    """The edge fit's interpolated normal distribution and density, across the table, at its
+    nodes, and beyond its span (0, 1 and 0)."""
+    import math
+
+    from bridges.imaging import _occupancy
+
+    t = np.concatenate([np.linspace(-12.0, 12.0, 240_001), _occupancy.NORMAL_NODES])
+    cdf, pdf = _occupancy.tabulated_normal(t)
+    exact_cdf = np.array([0.5 * math.erfc(-x / math.sqrt(2.0)) for x in t])
+    exact_pdf = np.exp(-0.5 * t * t) / math.sqrt(2.0 * math.pi)
+    assert np.abs(cdf - exact_cdf).max() < 2e-10 and np.abs(pdf - exact_pdf).max() < 2e-10
+    assert np.all(np.diff(cdf[:240_001]) > -1e-15)  # a distribution still, to rounding
+
+
 def test_normal_equations_kernel_matches_its_numpy_reference(rng):
     from bridges._reference import imaging as imaging_reference
     from bridges.imaging import _fit_kernels

@@ -16,7 +16,8 @@ def normal_equations(points, values, others, local, weights, params, scale):
     """NumPy reference of :func:`bridges.imaging._fit_kernels.normal_equations`."""
     delta = points - params[:3]
     r = np.maximum(np.sqrt(np.einsum("ij,ij->i", delta, delta)), 1e-9)
-    f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, params[3], params[4])
+    f, d_rho, d_radius, d_sigma = _occupancy.ball_profile_derivatives(r, params[3], params[4],
+                                                                       tabulated=True)
     a, b, offset_trend, contrast_trend = params[5], params[6], params[7:10], params[10:13]
     gain = a * (1.0 + local @ contrast_trend)
     total = f + others
@@ -37,7 +38,7 @@ def neighbour_occupancy(points, centres, radii, sigmas):
     for centre, radius, sigma in zip(centres, radii, sigmas, strict=True):
         delta = points - centre
         total += _occupancy.blurred_ball(np.sqrt(np.einsum("ij,ij->i", delta, delta)), radius,
-                                         sigma)
+                                         sigma, tabulated=True)
     return total
 
 

@@ -43,7 +43,7 @@ _CONVERGED_STEP = 1e-4
 _ROUGH_STEP = 1e-2
 # A later pass refits a grain only if it or a neighbour has moved (centre or radius) by more
 # than this (voxels) since its last fit: the others' fits would end where they are.
-_SETTLED_MOVE = 1e-4
+_SETTLED_MOVE = 1e-3
 # Levenberg damping of the normal matrix's diagonal: starting value, the factor by which a
 # rejected step raises it and an accepted one lowers it, its floor (plain Gauss-Newton near
 # the minimum) and the ceiling at which no step lowers the cost and the fit stops.
@@ -198,7 +198,7 @@ class EdgeFit:
         found = len(self.radii)
         typical = float(np.median(self.radii[self.fitted])) if self.fitted.any() else None
         if typical is not None and self.add_missed(normalised, typical):
-            self.sweep(fix_sigma=True)
+            self.sweep(fix_sigma=True, skip_settled=True)  # the added grains and theirs
             # Added grains whose fit failed, or ended far smaller than a grain (a speck of
             # residual on a neighbour's surface), were not grains; a grain whose fit failed
             # inside a fitted one (a cap cut by a face, its label's centroid within the
@@ -214,9 +214,11 @@ class EdgeFit:
         return float(self.sigma[0])
 
     def _keep(self, keep: np.ndarray) -> None:
-        """Keep only the grains ``keep``; the others' labels become 0."""
+        """Keep only the grains ``keep``; the others' labels become 0, and every grain counts
+        as moved (its neighbours may be gone)."""
         if keep.all():
             return
+        self.moved_at[:] = self.clock
         self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
         for name in ("centres", "radii", "sigma", "fitted", "label_ids", "fitted_at",
                      "moved_at"):

@@ -12,7 +12,8 @@ in units of its starting radius, ``weights`` (M,) the points' weights in the los
 contrast trend q (3), and the robust scale.
 
 The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
-``_occupancy.ball_profile``; the loss is the weighted Cauchy loss
+``_occupancy.ball_profile`` with the tabulated normal distribution and density
+(``_occupancy.tabulated_normal``, within 2e-10 of erf and exp); the loss is the weighted Cauchy loss
 sum w log(1 + (residual / scale)^2). It returns that loss and the reweighted Gauss-Newton
 normal matrix J^T W J and gradient J^T W r, W = w / (1 + (r / scale)^2).
 """
@@ -24,27 +25,39 @@ import math
 import numba
 import numpy as np
 
+from bridges.imaging import _occupancy
+
 N_PARAMS = 13
-_SQRT2 = math.sqrt(2.0)
-_SQRT2PI = math.sqrt(2.0 * math.pi)
-_PER_SQRT2 = 1.0 / _SQRT2
-_PER_SQRT2PI = 1.0 / _SQRT2PI
 # Beyond this many edge widths from its surface a blurred ball is 0 or 1 (_occupancy).
 _TAIL_SIGMAS = 6
-# Beyond this many edge widths, erf is 1 and the Gaussian density below 1e-17: the terms of
-# the far side of a ball's profile, at u = (radius + distance) / width, change it by less than
-# its rounding there (everywhere around a grain whose radius exceeds 9 edge widths).
-_FLAT = 9.0
+# The tabulated standard normal (distribution, density) of _occupancy.
+_NODES, _CDF, _PDF = _occupancy.NORMAL_NODES, _occupancy.NORMAL_CDF, _occupancy.NORMAL_PDF
+_SPAN, _STEP, _PER_STEP = _occupancy.NORMAL_SPAN, _occupancy.NORMAL_STEP, \
+    1.0 / _occupancy.NORMAL_STEP
 # Points per chunk of the normal equations' sums.
 _CHUNK = 64
 
 
-@numba.njit(cache=True, fastmath=False)
-def _far_side(u):
-    """erf(u / sqrt 2) and the Gaussian density at ``u``, the far side of a ball's profile."""
-    if u > _FLAT:
+@numba.njit(cache=True, fastmath=False, inline="always")
+def _normal(t):
+    """The standard normal distribution and density at ``t``: the cubic Hermite
+    interpolation of ``_occupancy``'s tables (its ``tabulated_normal``)."""
+    if t <= -_SPAN:
+        return 0.0, 0.0
+    if t >= _SPAN:
         return 1.0, 0.0
-    return math.erf(u * _PER_SQRT2), math.exp(-0.5 * u * u) * _PER_SQRT2PI
+    x = (t + _SPAN) * _PER_STEP
+    k = int(x)
+    s = x - k
+    s2 = s * s
+    s3 = s2 * s
+    h00, h10, h01, h11 = 2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, \
+        s3 - s2
+    p0, p1 = _PDF[k], _PDF[k + 1]
+    cdf = h00 * _CDF[k] + h10 * _STEP * p0 + h01 * _CDF[k + 1] + h11 * _STEP * p1
+    pdf = (h00 * p0 - h10 * _STEP * _NODES[k] * p0 + h01 * p1
+           - h11 * _STEP * _NODES[k + 1] * p1)
+    return cdf, pdf
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -65,9 +78,9 @@ def _chunk_rows(points, values, others, local, weights, params, scale, start, st
         per_r = 1.0 / r
         t = (radius - r) * per_sigma
         u = (radius + r) * per_sigma
-        phi_t = math.exp(-0.5 * t * t) * _PER_SQRT2PI
-        erf_u, phi_u = _far_side(u)
-        f = 0.5 * (math.erf(t * _PER_SQRT2) + erf_u) + sigma * per_r * (phi_u - phi_t)
+        cdf_t, phi_t = _normal(t)
+        cdf_u, phi_u = _normal(u)
+        f = cdf_t + cdf_u - 1.0 + sigma * per_r * (phi_u - phi_t)
         d_rho = ((phi_u - phi_t) * per_sigma - sigma * per_r * per_r * (phi_u - phi_t)
                  - (u * phi_u + t * phi_t) * per_r)
         d_radius = (phi_t + phi_u) * per_sigma + (t * phi_t - u * phi_u) * per_r
@@ -154,10 +167,9 @@ def neighbour_occupancy(points, centres, radii, sigmas):
                 out[m] += 1.0
                 continue
             rho = max(math.sqrt(rho2), 1e-9)
-            t = (radius - rho) / sigma
-            erf_u, phi_u = _far_side((radius + rho) / sigma)
-            out[m] += (0.5 * (math.erf(t * _PER_SQRT2) + erf_u)
-                       + sigma / rho * (phi_u - math.exp(-0.5 * t * t) * _PER_SQRT2PI))
+            cdf_t, phi_t = _normal((radius - rho) / sigma)
+            cdf_u, phi_u = _normal((radius + rho) / sigma)
+            out[m] += cdf_t + cdf_u - 1.0 + sigma / rho * (phi_u - phi_t)
     return out
 
 

@@ -17,6 +17,16 @@ HALF_DIAGONAL = math.sqrt(3.0) / 2.0
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)
 
+# The standard normal distribution and density tabulated for the edge fit's kernels, which
+# interpolate them (cubic Hermite, each with its derivative) at a fifth of the cost of erf and
+# exp: nodes every 1/64 over [-9, 9] (beyond, 0 or 1 and 0 to 1e-18); both within 2e-10 of
+# the functions (tests), far below any grey level's noise.
+NORMAL_STEP = 1.0 / 64
+NORMAL_SPAN = 9.0
+NORMAL_NODES = np.linspace(-NORMAL_SPAN, NORMAL_SPAN, round(2 * NORMAL_SPAN / NORMAL_STEP) + 1)
+NORMAL_CDF = np.array([0.5 * math.erfc(-t / _SQRT2) for t in NORMAL_NODES])
+NORMAL_PDF = np.exp(-0.5 * NORMAL_NODES**2) / _SQRT2PI
+
 
 def voxel_box(centre: np.ndarray, radius: float, shape: tuple[int, int, int]):
     """Slices (z, y, x) of the voxels that can meet the sphere, and the voxel grid inside them.
@@ -102,27 +112,53 @@ def ball_profile(rho: np.ndarray, radius, sigma) -> np.ndarray:
     return _Phi(t) + _Phi(u) - 1.0 + sigma / rho * (_phi(u) - _phi(t))
 
 
-def blurred_ball(rho: np.ndarray, radius, sigma) -> np.ndarray:
-    """:func:`ball_profile` where it differs from 0 or 1 (within 6 sigma of the surface)."""
+def blurred_ball(rho: np.ndarray, radius, sigma, tabulated: bool = False) -> np.ndarray:
+    """:func:`ball_profile` where it differs from 0 or 1 (within 6 sigma of the surface);
+    ``tabulated`` as in :func:`ball_profile_derivatives`."""
     value = (rho <= radius - 6 * sigma).astype(np.float64)
     near = np.abs(rho - radius) < 6 * sigma
-    value[near] = ball_profile(rho[near], radius, sigma)
+    if tabulated:
+        value[near] = ball_profile_derivatives(rho[near], radius, sigma, tabulated=True)[0]
+    else:
+        value[near] = ball_profile(rho[near], radius, sigma)
     return value
 
 
-def ball_profile_derivatives(rho: np.ndarray, radius, sigma):
-    """Profile and its partial derivatives with respect to rho, R and sigma."""
+def ball_profile_derivatives(rho: np.ndarray, radius, sigma, tabulated: bool = False):
+    """Profile and its partial derivatives with respect to rho, R and sigma (``tabulated``:
+    with the interpolated normal of :func:`tabulated_normal`, as the edge fit's kernels)."""
     rho = np.maximum(rho, 1e-9)
     t = (radius - rho) / sigma
     u = (radius + rho) / sigma
-    phi_t, phi_u = _phi(t), _phi(u)
-    value = _Phi(t) + _Phi(u) - 1.0 + sigma / rho * (phi_u - phi_t)
+    if tabulated:
+        (cdf_t, phi_t), (cdf_u, phi_u) = tabulated_normal(t), tabulated_normal(u)
+    else:
+        cdf_t, cdf_u, phi_t, phi_u = _Phi(t), _Phi(u), _phi(t), _phi(u)
+    value = cdf_t + cdf_u - 1.0 + sigma / rho * (phi_u - phi_t)
     d_radius = (phi_t + phi_u) / sigma + (t * phi_t - u * phi_u) / rho
     d_rho = ((phi_u - phi_t) / sigma - sigma / rho**2 * (phi_u - phi_t)
              - (u * phi_u + t * phi_t) / rho)
     d_sigma = (-(t * phi_t + u * phi_u) / sigma
                + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) / rho)
     return value, d_rho, d_radius, d_sigma
+
+
+def tabulated_normal(t: np.ndarray):
+    """The standard normal distribution and density at ``t`` by cubic Hermite interpolation
+    of ``NORMAL_CDF`` and ``NORMAL_PDF`` (the density's derivative is -t times it)."""
+    t = np.asarray(t, dtype=float)
+    inside = np.abs(t) < NORMAL_SPAN
+    x = (np.clip(t, -NORMAL_SPAN, NORMAL_SPAN) + NORMAL_SPAN) / NORMAL_STEP
+    k = np.minimum(x.astype(int), len(NORMAL_NODES) - 2)
+    s = x - k
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, 3 * s**2 - 2 * s**3, \
+        s**3 - s**2
+    p0, p1 = NORMAL_PDF[k], NORMAL_PDF[k + 1]
+    cdf = (h00 * NORMAL_CDF[k] + h10 * NORMAL_STEP * p0 + h01 * NORMAL_CDF[k + 1]
+           + h11 * NORMAL_STEP * p1)
+    pdf = (h00 * p0 - h10 * NORMAL_STEP * NORMAL_NODES[k] * p0 + h01 * p1
+           - h11 * NORMAL_STEP * NORMAL_NODES[k + 1] * p1)
+    return np.where(inside, cdf, (t > 0).astype(float)), np.where(inside, pdf, 0.0)
 
 
 def _phi(t):
