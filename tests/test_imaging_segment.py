@@ -480,6 +480,27 @@ def test_watershed_kernel_matches_its_reference(seed):
     assert np.all(labels[~mask & (markers == 0)] == 0)
 
 
+def test_label_moments_kernel_matches_its_reference_and_scipy(rng):
+    """Counts, clipped grey sums and centroids per label, as scipy.ndimage computes them."""
+    from scipy import ndimage
+
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _morphology_kernels
+
+    labels = rng.integers(0, 6, (7, 9, 11)).astype(np.int32)
+    values = rng.uniform(-0.3, 1.3, labels.shape).astype(np.float32)
+    sums = _morphology_kernels.label_moments(values, labels)
+    np.testing.assert_array_equal(sums, imaging_reference.label_moments(values, labels))
+    ids = np.arange(1, 6)
+    weight = np.clip(values, 0.0, 1.0)
+    np.testing.assert_array_equal(sums[ids, 0], ndimage.sum_labels(np.ones_like(labels),
+                                                                    labels, ids))
+    np.testing.assert_array_equal(sums[ids, 1], ndimage.sum_labels(weight, labels, ids))
+    np.testing.assert_array_equal(sums[ids, 2:] / sums[ids, 1:2],
+                                  np.array(ndimage.center_of_mass(weight, labels, ids)))
+    assert _morphology_kernels.label_moments(values, np.zeros_like(labels)).shape == (1, 5)
+
+
 def test_watershed_kernel_edge_cases():
     """No markers: nothing labelled; one marker fills its connected part of the mask only."""
     from bridges.imaging import _morphology_kernels

@@ -8,8 +8,8 @@ import numpy as np
 from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
-__all__ = ["N_PARAMS", "neighbour_occupancy", "normal_equations", "reconstruct_dilation",
-           "shell_points", "watershed"]
+__all__ = ["N_PARAMS", "label_moments", "neighbour_occupancy", "normal_equations",
+           "reconstruct_dilation", "shell_points", "watershed"]
 
 
 def normal_equations(points, values, others, local, weights, params, scale):
@@ -95,3 +95,15 @@ def watershed(image, markers, mask):
                 heapq.heappush(heap, (float(values[other]), age, other))
                 age += 1
     return labels
+
+
+def label_moments(values, labels):
+    """NumPy reference of :func:`bridges.imaging._morphology_kernels.label_moments`, by
+    ``numpy.bincount``."""
+    flat = labels.ravel()
+    weight = np.clip(values.astype(np.float64), 0.0, 1.0).ravel()
+    count = int(labels.max()) + 1 if labels.size else 1
+    z, y, x = (np.broadcast_to(axis, labels.shape).ravel() for axis in np.ogrid[
+        tuple(slice(0, n) for n in labels.shape)])
+    columns = [np.ones(flat.size), weight, weight * z, weight * y, weight * x]
+    return np.stack([np.bincount(flat, weights=c, minlength=count) for c in columns], axis=1)

@@ -219,7 +219,9 @@ class EdgeFit:
         if keep.all():
             return
         self.moved_at[:] = self.clock
-        self.labels[~np.isin(self.labels, self.label_ids[keep])] = 0
+        kept = np.zeros(int(self.labels.max()) + 1, dtype=bool)
+        kept[self.label_ids[keep]] = True
+        self.labels[~kept[self.labels]] = 0
         for name in ("centres", "radii", "sigma", "fitted", "label_ids", "fitted_at",
                      "moved_at"):
             setattr(self, name, getattr(self, name)[keep])

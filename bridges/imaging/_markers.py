@@ -103,20 +103,19 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
     return flood(-distance, seeds.astype(np.int32), binary), r_voxels
 
 
-def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float):
+def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float,
+                  engine: str = DEFAULT_ENGINE):
     """The grains among the labels and a first sphere for each.
 
     Labels below a tenth of the volume of a ball of ``radius`` are dropped. Each grain's
     centre is its grey-weighted centroid and its radius that of a ball of its integrated grey
-    level (``normalised`` clipped to [0, 1]). Returns ``(label_ids, centres, radii)``.
+    level (``normalised`` clipped to [0, 1]), summed in one pass (the engine's
+    ``label_moments``). Returns ``(label_ids, centres, radii)``.
     """
-    from scipy import ndimage
-
-    ids = np.arange(1, int(labels.max()) + 1)
-    sizes = ndimage.sum_labels(np.ones_like(labels), labels, ids)
-    ids = ids[sizes >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * radius**3]
-    weight = np.clip(normalised, 0.0, 1.0)
-    zyx = np.array(ndimage.center_of_mass(weight, labels, ids)).reshape(-1, 3)
-    centres = zyx[:, ::-1].copy()
-    radii = np.cbrt(3 * ndimage.sum_labels(weight, labels, ids) / (4 * np.pi))
+    sums = implementation(engine, _morphology_kernels, _reference).label_moments(
+        np.ascontiguousarray(normalised, dtype=np.float32), labels)
+    ids = np.flatnonzero(sums[:, 0] >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * radius**3)
+    ids = ids[ids > 0]
+    centres = sums[ids, 2:][:, ::-1] / sums[ids, 1:2]
+    radii = np.cbrt(3 * sums[ids, 1] / (4 * np.pi))
     return ids, centres, radii

@@ -194,3 +194,23 @@ def _append(index, level, first, last, successor):
         successor[last[level]] = index
     last[level] = index
     return level
+
+
+@numba.njit(cache=True)
+def label_moments(values, labels):
+    """Per label (row = label, 0 the background): voxel count, sum of ``values`` clipped to
+    [0, 1], and that weight's sums times z, y and x, accumulated in the arrays' order as
+    ``numpy.bincount`` (and so ``scipy.ndimage.sum_labels``) does."""
+    nz, ny, nx = labels.shape
+    sums = np.zeros((labels.max() + 1 if labels.size else 1, 5))
+    for z in range(nz):
+        for y in range(ny):
+            for x in range(nx):
+                label = labels[z, y, x]
+                weight = min(max(np.float64(values[z, y, x]), 0.0), 1.0)
+                sums[label, 0] += 1.0
+                sums[label, 1] += weight
+                sums[label, 2] += weight * z
+                sums[label, 3] += weight * y
+                sums[label, 4] += weight * x
+    return sums

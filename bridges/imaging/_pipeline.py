@@ -81,7 +81,7 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
     labels, r_voxels = watershed_labels(binary, options.markers, radius, options.marker_depth,
                                         options.min_distance, options.engine)
     del binary
-    ids, centres, radii = label_spheres(normalised, labels, r_voxels)
+    ids, centres, radii = label_spheres(normalised, labels, r_voxels, options.engine)
     fitted = np.zeros(len(ids), dtype=bool)
     sigma = START_BLUR if options.blur is None else float(options.blur)
     if options.refine == "fit" and len(ids):
