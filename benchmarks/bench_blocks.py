@@ -25,7 +25,9 @@ import math
 import resource
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -97,11 +99,13 @@ def run_one(config: dict) -> dict:
         result = br.segment_grains(volume, h, origin=origin, memory_limit=config["memory"],
                                    executor=SerialExecutor(), progress=config["progress"])
     seconds = time.perf_counter() - start
-    score = compare(truth, result, tol=0.02)
     kib = 1024  # ru_maxrss is in KiB on Linux
-    return {"seconds": seconds, "grains": len(result),
-            "self_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * kib / 2**20,
-            "worker_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * kib / 2**20,
+    memory = {"self_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * kib / 2**20,
+              "worker_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * kib / 2**20}
+    if "segmented" in config:  # the scoring's own memory is not the segmentation's
+        Path(config["segmented"]).touch()
+    score = compare(truth, result, tol=0.02)
+    return {"seconds": seconds, "grains": len(result), **memory,
             "rms": score.centre_rms, "recovered": score.recovered_interior,
             "interior": score.n_interior, "f1": score.contacts[2],
             "centres": result.centres.tolist(), "radii": result.radii.tolist()}
@@ -121,22 +125,28 @@ def planned_voxels(edge: int, limit: int, workers: int, radius: float, blur: flo
 
 def run_measured(config: dict) -> dict:
     """``run_one`` in a fresh process; adds the peak resident memory of its whole process tree
-    (the process and its workers together, sampled every 0.2 s)."""
+    (the process and its workers together, sampled every 0.2 s until the segmentation ends).
+
+    The result comes back through a file: a pipe the parent read only at the end would fill
+    with a large scan's centres and stall the child.
+    """
     import psutil
 
-    child = subprocess.Popen([sys.executable, __file__, "--one", json.dumps(config)],
-                             stdout=subprocess.PIPE, text=True)
-    tree, peak = psutil.Process(child.pid), 0
-    while child.poll() is None:
-        with contextlib.suppress(psutil.Error):
-            rss = tree.memory_info().rss + sum(c.memory_info().rss
-                                               for c in tree.children(recursive=True))
-            peak = max(peak, rss)
-        time.sleep(0.2)
-    output = child.stdout.read()
-    if child.returncode:
-        raise subprocess.CalledProcessError(child.returncode, config)
-    return {**json.loads(output.strip().splitlines()[-1]), "tree_mib": peak / 2**20}
+    with tempfile.TemporaryDirectory() as scratch:
+        config = {**config, "output": str(Path(scratch) / "result.json"),
+                  "segmented": str(Path(scratch) / "segmented")}
+        child = subprocess.Popen([sys.executable, __file__, "--one", json.dumps(config)])
+        tree, peak = psutil.Process(child.pid), 0
+        while child.poll() is None and not Path(config["segmented"]).exists():
+            with contextlib.suppress(psutil.Error):
+                rss = tree.memory_info().rss + sum(c.memory_info().rss
+                                                   for c in tree.children(recursive=True))
+                peak = max(peak, rss)
+            time.sleep(0.2)
+        if child.wait():
+            raise subprocess.CalledProcessError(child.returncode, config)
+        result = json.loads(Path(config["output"]).read_text())
+    return {**result, "tree_mib": peak / 2**20}
 
 
 def report(name: str, size: int, r: dict) -> None:
@@ -178,7 +188,8 @@ def main() -> None:
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(run_one(json.loads(args.one))))
+        config = json.loads(args.one)
+        Path(config["output"]).write_text(json.dumps(run_one(config)))
         return
     print(header("blocks: experiment-size segmentation within a memory limit"))
     if args.paper:
@@ -188,7 +199,7 @@ def main() -> None:
     experiment_scan(size)
     # Whole volume; then blocks of half the edge (8 blocks) on 1 and on 2 workers.
     width = _blocks.overlap(RADIUS, OVERLAP_BLUR)
-    block = _blocks._extent(size, size // 2, width) ** 3 * _blocks.BYTES_PER_VOXEL
+    block = _blocks._extent(size, size // 2, width) ** 3 * _blocks.BLOCK_BYTES_PER_VOXEL
     # The limits hold the blocks' arrays and the processes' own memory.
     process = _blocks._PROCESS_BYTES
     configs = [("whole volume", {"size": size, "workers": 1, "memory": None}),

@@ -153,7 +153,7 @@ def test_an_experiment_size_scan_is_planned_within_the_limit():
     blocks = _blocks.with_overlap(_blocks.plan(shape, core), width, shape)
     extents = np.array([np.subtract(b.stop, b.start) for b in blocks])
     # the blocks' arrays and the processes' own memory (this one and the workers)
-    arrays = np.prod(extents, axis=1).max() * _blocks.BYTES_PER_VOXEL * workers
+    arrays = np.prod(extents, axis=1).max() * _blocks.BLOCK_BYTES_PER_VOXEL * workers
     assert arrays + (workers + 1) * _blocks._PROCESS_BYTES <= limit
     # the cores tile the scan
     cores = sum(np.prod(np.subtract(b.core_stop, b.core_start)) for b in blocks)
@@ -173,6 +173,23 @@ def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     assert sorted(index) == list(range(len(whole)))
     assert distance.max() < 5e-3
     np.testing.assert_allclose(found.radii, whole.radii[index] / whole.voxel_size, atol=5e-3)
+
+
+def test_a_scan_that_fits_takes_the_whole_volumes_grey_levels_and_radius(coarse_scan):
+    """Block-wise, the constants of a scan that fits the limit are the whole-volume
+    segmentation's own: levels on the same binned copy, radius on the scan itself."""
+    from bridges.imaging import _grey, _markers
+
+    volume = coarse_scan[0]
+    big = np.zeros((64, 66, 70), dtype=np.float32)
+    big[:volume.shape[0], :volume.shape[1], :volume.shape[2]] = volume
+    assert _grey.level_binning(big.shape) == 2
+    options = Options()
+    levels, radius = _blocks.scan_constants(big, options, None, 10**10)
+    void, _, _, binary = _grey.normalise(big, options.denoise, options.background)
+    np.testing.assert_array_equal(levels.fields_at(_grey.binned_axes(big.shape, big.shape))[0],
+                                  void)
+    assert radius == _markers.estimate_radius(_markers.distance_map(binary))
 
 
 def test_the_command_line_takes_memory_and_workers(block_scan, tmp_path, capsys):

@@ -33,16 +33,26 @@ from tqdm.auto import tqdm
 from bridges.ensemble import SerialExecutor
 from bridges.ensemble import executor as local_executor
 from bridges.imaging._edge_fit import _SHELL_MARGIN, _SHELL_SIGMAS, _TAIL_SIGMAS
-from bridges.imaging._grey import BACKGROUND, binned_axes, denoise, grey_levels
+from bridges.imaging._grey import (
+    MIN_BINNED,
+    binned,
+    binned_axes,
+    denoise,
+    level_binning,
+    scan_levels,
+)
 from bridges.imaging._markers import distance_map, estimate_radius
 from bridges.imaging._pipeline import START_BLUR, Options, Stages, run_stages
 
-__all__ = ["BYTES_PER_VOXEL", "block_share", "fits_whole", "memory_bytes", "overlap",
-           "segment_blocks"]
+__all__ = ["BLOCK_BYTES_PER_VOXEL", "BYTES_PER_VOXEL", "block_share", "fits_whole",
+           "memory_bytes", "overlap", "segment_blocks"]
 
 # Peak memory of the whole-volume segmentation per voxel (tracemalloc peak of segment_grains,
-# measured by benchmarks/bench_blocks.py, rounded up).
+# measured by benchmarks/bench_blocks.py, rounded up), and of one block's stages per block
+# voxel (peak resident memory of a worker less the process's own, 67 bytes on the 720^3 run
+# of benchmarks/bench_blocks.py, rounded up: a block has no grey-level fit of its own).
 BYTES_PER_VOXEL = 100
+BLOCK_BYTES_PER_VOXEL = 80
 # Resident memory of a process before it holds a block: the interpreter, numpy, scipy,
 # scikit-image and the compiled kernels (peak RSS less the arrays, benchmarks/bench_blocks.py).
 _PROCESS_BYTES = 400 * 2**20
@@ -55,8 +65,6 @@ _MAX_CUTS = 64
 # overlaps (about 150 grains), and the margin on it for blocks whose fits find it wider.
 _BLUR_WINDOW_RADII = 10
 _BLUR_MARGIN = 1.25
-# Voxels across, at least, of the binned copy that sets a scan's grey levels.
-_MIN_BINNED = 16
 # Without a limit: half the machine's memory.
 _DEFAULT_SHARE = 0.5
 _UNITS = {"": 1, "B": 1, "K": 1e3, "KB": 1e3, "M": 1e6, "MB": 1e6, "G": 1e9, "GB": 1e9,
@@ -192,53 +200,42 @@ def core_shape(limit: int, width: int, shape) -> tuple:
     cuts = [_axis_cuts(n, width) for n in shape]
     best, fewest = None, math.inf
     for z, y, x in itertools.product(*cuts):
-        if z[1] * y[1] * x[1] * BYTES_PER_VOXEL <= limit and z[2] * y[2] * x[2] < fewest:
+        if z[1] * y[1] * x[1] * BLOCK_BYTES_PER_VOXEL <= limit and z[2] * y[2] * x[2] < fewest:
             best, fewest = (z[0], y[0], x[0]), z[2] * y[2] * x[2]
     if best is None:
-        need = math.prod(min(n, 2 * width + 1) for n in shape) * BYTES_PER_VOXEL
+        need = math.prod(min(n, 2 * width + 1) for n in shape) * BLOCK_BYTES_PER_VOXEL
         raise ValueError(f"memory_limit of {limit} bytes cannot hold one grain and its fit "
                          f"window (a block of {2 * width + 1} voxels across at least, about "
                          f"{need / 2**20:.0f} MiB); give at least {need} bytes")
     return best
 
 
-def _binned(volume, factor: int) -> np.ndarray:
-    """Mean of ``factor``^3 cells of the volume (the remainder at the far faces dropped),
-    float32, read ``factor`` slices at a time."""
-    nz, ny, nx = (n // factor for n in volume.shape)
-    out = np.empty((nz, ny, nx), dtype=np.float32)
-    for k in range(nz):
-        slab = np.asarray(_reopened(volume)[k * factor:(k + 1) * factor, :ny * factor,
-                                            :nx * factor], dtype=np.float32)
-        out[k] = slab.reshape(factor, ny, factor, nx, factor).mean(axis=(0, 2, 4))
-    return out
-
-
 def scan_constants(volume, options: Options, radius: float | None, limit: int):
     """The grey levels and the expected radius (voxels) of the whole scan.
 
-    Fitted to the volume itself when it fits ``limit``; else to a copy binned by the smallest
-    integer factor that fits (the levels are smooth fields, and binning averages the noise
-    down; the radius is measured on the binned copy and scaled back).
+    The levels are fitted as the whole-volume segmentation fits them (on a copy binned by
+    :func:`bridges.imaging._grey.level_binning`), or on a copy binned more coarsely when that
+    does not fit ``limit``. The radius is measured on the scan itself when it fits ``limit``,
+    as the whole-volume segmentation measures it, else on the binned copy and scaled back.
     """
-    factor = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
-    if min(volume.shape) < _MIN_BINNED * factor:
+    memory = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
+    if min(volume.shape) < MIN_BINNED * memory:
         raise ValueError(f"memory_limit of {limit} bytes is too small to set the grey levels: "
-                         f"the scan binned to fit it would be {min(volume.shape) // factor} "
-                         f"voxels across (at least {_MIN_BINNED} needed)")
-    image = _binned(volume, factor) if factor > 1 else np.ascontiguousarray(volume,
-                                                                              dtype=np.float32)
-    if not np.all(np.isfinite(image)):
-        raise ValueError("volume contains NaN or infinite values")
-    smooth = denoise(image, options.denoise, options.engine)
-    levels = grey_levels(smooth, image, BACKGROUND.index(options.background),
-                         scan_shape=volume.shape, binning=factor)
+                         f"the scan binned to fit it would be {min(volume.shape) // memory} "
+                         f"voxels across (at least {MIN_BINNED} needed)")
+    factor = max(memory, level_binning(volume.shape))
+    levels = scan_levels(volume, options.denoise, options.background, factor, options.engine,
+                         _reopened)
     if radius is None:
-        void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, factor))
-        binary = (smooth - void) / contrast > 0.5
+        image = binned(volume, memory, _reopened) if memory > 1 else np.ascontiguousarray(
+            volume, dtype=np.float32)
+        if not np.all(np.isfinite(image)):
+            raise ValueError("volume contains NaN or infinite values")
+        void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, memory))
+        binary = (denoise(image, options.denoise, options.engine) - void) / contrast > 0.5
         if not binary.any():
             raise ValueError("no grain voxels after binarisation")
-        radius = factor * estimate_radius(distance_map(binary))
+        radius = memory * estimate_radius(distance_map(binary))
     return levels, radius
 
 

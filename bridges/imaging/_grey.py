@@ -17,8 +17,8 @@ from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 
-__all__ = ["BACKGROUND", "DENOISE", "GreyLevels", "binned_axes", "denoise", "grey_levels",
-           "normalise"]
+__all__ = ["BACKGROUND", "DENOISE", "MIN_BINNED", "GreyLevels", "binned", "binned_axes", "denoise",
+           "grey_levels", "level_binning", "normalise", "scan_levels"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 # The degree of the polynomial level fields is the index of the name.
@@ -139,6 +139,48 @@ class GreyLevels:
         return void, solid - void
 
 
+# Samples, at most, of the least-squares fit of the level fields; voxels across, at least,
+# of the binned copy of a scan they are fitted on; and the binning at most of that copy when
+# memory does not ask for more: by 2 a grain 5 voxels across still has a core of its own.
+_LEVEL_SAMPLES = 2.5e5
+MIN_BINNED = 16
+_MAX_LEVEL_BINNING = 2
+
+
+def level_binning(shape) -> int:
+    """The binning of the copy of a scan of ``shape`` whose grey levels stand for the scan's:
+    2 for a scan of more than ``_LEVEL_SAMPLES`` voxels (the fit takes every second voxel of
+    it anyway) at least ``2 * MIN_BINNED`` across, else 1."""
+    factor = math.ceil((math.prod(shape) / _LEVEL_SAMPLES) ** (1 / 3))
+    return max(1, min(factor, _MAX_LEVEL_BINNING, min(shape) // MIN_BINNED))
+
+
+def binned(volume, factor: int, reopen=None) -> np.ndarray:
+    """Mean of ``factor``^3 cells of the volume (the remainder at the far faces dropped),
+    float32, read ``factor`` slices at a time (from ``reopen(volume)``, when given)."""
+    nz, ny, nx = (n // factor for n in volume.shape)
+    out = np.empty((nz, ny, nx), dtype=np.float32)
+    for k in range(nz):
+        source = volume if reopen is None else reopen(volume)
+        slab = np.asarray(source[k * factor:(k + 1) * factor, :ny * factor, :nx * factor],
+                          dtype=np.float32)
+        out[k] = slab.reshape(factor, ny, factor, nx, factor).mean(axis=(0, 2, 4))
+    return out
+
+
+def scan_levels(image: np.ndarray, method: str, background: str, factor: int,
+                engine: str = DEFAULT_ENGINE, reopen=None) -> GreyLevels:
+    """The grey levels of a scan (an array or memory map), fitted on its copy binned by
+    ``factor`` (:func:`binned`; the scan itself when 1): the levels are smooth fields, and
+    binning averages the noise down and makes the cores' distance maps cheap."""
+    copy = binned(image, factor, reopen) if factor > 1 else np.ascontiguousarray(
+        image, dtype=np.float32)
+    if not np.all(np.isfinite(copy)):
+        raise ValueError("volume contains NaN or infinite values")
+    return grey_levels(denoise(copy, method, engine), copy, BACKGROUND.index(background),
+                       scan_shape=image.shape, binning=factor)
+
+
 def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=None,
                 binning: int = 1) -> GreyLevels:
     """Smooth void and grain grey-level fields (z, y, x), by least squares on phase cores.
@@ -158,7 +200,7 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
     from skimage import filters
 
     scan_shape = smooth.shape if scan_shape is None else tuple(scan_shape)
-    stride = max(1, math.ceil((smooth.size / 2.5e5) ** (1 / 3)))  # <= 250 000 samples
+    stride = max(1, math.ceil((smooth.size / _LEVEL_SAMPLES) ** (1 / 3)))
     here = binned_axes(scan_shape, smooth.shape, binning)
     design = _design([axis[::stride, ::stride, ::stride] for axis in here], degree)
     grain = smooth > filters.threshold_otsu(smooth)
@@ -194,16 +236,17 @@ def normalise(image: np.ndarray, method: str, background: str, *,
     """The grey-level stage: void and contrast fields, normalised image and binary grains.
 
     ``method`` names the filter of :func:`denoise` (binarisation only), ``background`` the
-    degree of the level fields, fitted here unless ``levels`` gives them (a block of a scan
-    whose first voxel is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void,
+    degree of the level fields, fitted here (:func:`scan_levels`, on a copy binned by
+    :func:`level_binning`) unless ``levels`` gives them (a block of a scan whose first voxel
+    is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void,
     contrast, normalised, binary)``: the void level and grain - void contrast fields, the
     unfiltered image scaled to void 0 and grain 1, and the filtered image's grain phase
     (normalised above 1/2; a block may hold none).
     """
-    smooth = denoise(image, method, engine)
     if levels is None:
-        levels = grey_levels(smooth, image, BACKGROUND.index(background))
+        levels = scan_levels(image, method, background, level_binning(image.shape), engine)
         corner = (0, 0, 0)
+    smooth = denoise(image, method, engine)
     void, contrast = levels.fields(corner, image.shape)
     normalised = (image - void) / contrast
     binary = (smooth - void) / contrast > 0.5
