@@ -240,34 +240,46 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
         stats[column] = counts[key]
 
 
-def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-           fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
-           rng: SplitMix64) -> dict:
-    """One cycle on ``pos`` in place; the counts of the kernel's stats."""
-    n = len(radii)
+def _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step) -> float:
+    """The dilation of a cycle on ``pos`` in place; the ceiling of its MC phase."""
     pos[mobile, 2] *= 1.0 + amplitude
     ceiling = pos[:, 2].max() + mc_sweeps * mc_step + 2.0 * radii.max()
     # a mobile grain that the dilation pushed into a fixed grain is lifted clear
     fixed_top = (pos[~mobile, 2] + radii[~mobile]).max() if not mobile.all() else -np.inf
     for i in np.flatnonzero(mobile & (pos[:, 2] - radii < fixed_top)):
-        lift(i, pos, radii, np.zeros(n, dtype=bool), lx, ly)
+        lift(i, pos, radii, np.zeros(len(radii), dtype=bool), lx, ly)
+    return ceiling
+
+
+def _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias, ceiling, rng: SplitMix64) -> bool:
+    """One MC trial move of grain i; whether it was accepted (and made)."""
+    trial = [pos[i, 0] + mc_step * (2.0 * rng.uniform() - 1.0),
+             pos[i, 1] + mc_step * (2.0 * rng.uniform() - 1.0),
+             pos[i, 2] + mc_step * (2.0 * rng.uniform() - 1.0 - mc_bias)]
+    if trial[2] < radii[i] or trial[2] > ceiling:
+        return False
+    trial[0], trial[1] = _wrap(trial[0], lx), _wrap(trial[1], ly)
+    others = np.arange(len(radii)) != i
+    rel = _offsets(pos[others], trial, lx, ly)
+    reach = radii[i] + radii[others]
+    if np.all(_square_norm(rel) >= reach * reach):
+        pos[i] = trial
+        return True
+    return False
+
+
+def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+           fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
+           rng: SplitMix64) -> dict:
+    """One cycle on ``pos`` in place; the counts of the kernel's stats."""
+    n = len(radii)
+    ceiling = _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step)
     accepted = 0
     for _ in range(mc_sweeps):
         order = list(np.flatnonzero(mobile))
         rng.shuffle(order)
         for i in order:
-            trial = [pos[i, 0] + mc_step * (2.0 * rng.uniform() - 1.0),
-                     pos[i, 1] + mc_step * (2.0 * rng.uniform() - 1.0),
-                     pos[i, 2] + mc_step * (2.0 * rng.uniform() - 1.0 - mc_bias)]
-            if trial[2] < radii[i] or trial[2] > ceiling:
-                continue
-            trial[0], trial[1] = _wrap(trial[0], lx), _wrap(trial[1], ly)
-            others = np.arange(n) != i
-            rel = _offsets(pos[others], trial, lx, ly)
-            reach = radii[i] + radii[others]
-            if np.all(_square_norm(rel) >= reach * reach):
-                pos[i] = trial
-                accepted += 1
+            accepted += _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias, ceiling, rng)
     dirty = mobile.copy()
     absent = np.zeros(n, dtype=bool)
     stuck = np.zeros(n, dtype=bool)
@@ -316,6 +328,66 @@ def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                     break
     return {"mc_accepted": accepted, "sweeps": sweeps, "visits": visits, "moves": moves,
             "stuck": int(stuck.sum()), "left": int(dirty.sum())}
+
+
+def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                        fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
+                        state, stats):
+    """Reference of ``_kernels.shake_cycle_domains``, same arguments (``cell_capacity`` is
+    unused): the slabs of a colour phase run one after the other, which gives what they give
+    in parallel since they touch disjoint grains."""
+    rng = SplitMix64(int(state[0]))
+    n = len(radii)
+    stats[:] = 0.0
+    ceiling = _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step)
+    streams = [SplitMix64(rng.next_u64()) for _ in range(n_slabs)]
+    state[0] = rng.state
+    # the kernels' cell columns across x
+    columns = max(1, int(lx / (2.0 * radii.max() * (1.0 + eps))))
+    width = lx / columns
+
+    def slab_grains(wanted, visited):
+        """Per slab, the wanted grains not yet visited in this sweep, in index order."""
+        column = np.minimum((pos[:, 0] / width).astype(int), columns - 1)
+        slab = column * n_slabs // columns
+        return [np.flatnonzero(wanted & ~visited & (slab == d)) for d in range(n_slabs)]
+
+    for _ in range(mc_sweeps):
+        tried = np.zeros(n, dtype=bool)
+        for colour in (0, 1):
+            grains = slab_grains(mobile, tried)
+            for d in range(colour, n_slabs, 2):
+                order = list(grains[d])
+                streams[d].shuffle(order)
+                for i in order:
+                    tried[i] = True
+                    stats[k.STAT_MC_ACCEPTED] += _mc_trial(i, pos, radii, lx, ly, mc_step,
+                                                           mc_bias, ceiling, streams[d])
+    dirty = mobile.copy()
+    absent = np.zeros(n, dtype=bool)
+    stuck = np.zeros(n, dtype=bool)
+    while stats[k.STAT_SWEEPS] < max_sweeps:
+        visited = np.zeros(n, dtype=bool)
+        for colour in (0, 1):
+            grains = slab_grains(dirty, visited)
+            for d in range(colour, n_slabs, 2):
+                order = list(grains[d])
+                streams[d].shuffle(order)
+                for i in order:
+                    visited[i] = True
+                    dirty[i] = False
+                    stats[k.STAT_VISITS] += 1
+                    outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step,
+                                    roll_step, eps, events, dirty)
+                    stuck[i] = outcome == k.VISIT_STUCK
+                    if outcome == k.VISIT_MOVED:
+                        stats[k.STAT_MOVES] += 1
+                        dirty[i] = True
+        if not visited.any():
+            break
+        stats[k.STAT_SWEEPS] += 1
+    stats[k.STAT_STUCK] = stuck.sum()
+    stats[k.STAT_LEFT] = dirty.sum()
 
 
 def random_base(lx: float, ly: float, diameter: float, attempts: int,

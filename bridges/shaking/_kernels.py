@@ -12,7 +12,7 @@ the same stream, and a run depends only on the seed the wrapper derives from the
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # SplitMix64 (Steele, Lea & Flood 2014): small, fast, and trivially mirrored in Python.
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -759,6 +759,64 @@ def arrive(next_wait, waiting, wait_heights, layer, absent, pos, radii, lx, ly, 
     return next_wait
 
 
+@njit(cache=True)
+def dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step, roll_step,
+           eps, cell_capacity):
+    """The start of a cycle: the dilation by (1 + amplitude) and the cell grid of the cycle.
+
+    Returns ``(ok, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+    slot_of, buf, absent)``: ok is False on cell overflow; ``ceiling`` is the height no MC
+    move may pass, ``buf`` scratch for :func:`gather` wide enough for any move of the cycle
+    and ``absent`` all False (no grain is waiting).
+    """
+    n = len(radii)
+    rmax = 0.0
+    zmax = 0.0
+    n_mobile = 0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+        if mobile[i]:
+            pos[i, 2] *= 1.0 + amplitude
+            n_mobile += 1
+        zmax = max(zmax, pos[i, 2])
+    # No grain may rise above the grid: the MC phase cannot lift one further than this.
+    ceiling = zmax + mc_sweeps * mc_step + 2.0 * rmax
+    cell = 2.0 * rmax * (1.0 + eps)
+    nx, ny, nz, hx, hy, hz = grid_shape(lx, ly, ceiling + rmax, cell)
+    # Enough room for every grain in the cells a settling step can reach.
+    reach_max = 2.0 * rmax * (1.0 + eps) + max(fall_step, 2.0 * roll_step, mc_step * 2.0)
+    per_axis = int(2.0 * reach_max / cell) + 2
+    buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int32)
+    # Sequential and layered settling: grains still waiting for their turn are not there yet
+    # (none is absent in the dilation and the MC phase).
+    absent = np.zeros(n, np.bool_)
+    members = np.empty((nx * ny * nz, cell_capacity), np.int32)
+    count = np.zeros(nx * ny * nz, np.int32)
+    cell_of = np.empty(n, np.int32)
+    slot_of = np.empty(n, np.int32)
+    for i in range(n):
+        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
+        if not cell_insert(i, c, members, count, cell_of, slot_of):
+            return (False, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count,
+                    cell_of, slot_of, buf, absent)
+    # The dilation scales heights from the floor: it parts mobile grains from each other and
+    # from fixed grains below their centres, but pushes a mobile grain lying lower than a
+    # fixed grain's centre (a small grain between large base grains) into it. Such a grain
+    # is lifted clear. Equal grains on the base never lie that low: nothing moves.
+    fixed_top = -np.inf
+    for i in range(n):
+        if not mobile[i]:
+            fixed_top = max(fixed_top, pos[i, 2] + radii[i])
+    for i in range(n):
+        if mobile[i] and pos[i, 2] - radii[i] < fixed_top and not lift(
+                i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, count,
+                cell_of, slot_of, buf):
+            return (False, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count,
+                    cell_of, slot_of, buf, absent)
+    return (True, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+            slot_of, buf, absent)
+
+
 # ------------------------------------------------------------------------------ the cycle
 @njit(cache=True)
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
@@ -775,50 +833,13 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     n = len(radii)
     for s in range(len(stats)):
         stats[s] = 0.0
-    rmax = 0.0
-    zmax = 0.0
-    n_mobile = 0
-    for i in range(n):
-        rmax = max(rmax, radii[i])
-        if mobile[i]:
-            pos[i, 2] *= 1.0 + amplitude
-            n_mobile += 1
-        zmax = max(zmax, pos[i, 2])
-    # No grain may rise above the grid: the MC phase cannot lift one further than this.
-    ceiling = zmax + mc_sweeps * mc_step + 2.0 * rmax
-    cell = 2.0 * rmax * (1.0 + eps)
-    nx, ny, nz, hx, hy, hz = grid_shape(lx, ly, ceiling + rmax, cell)
-    members = np.empty((nx * ny * nz, cell_capacity), np.int32)
-    count = np.zeros(nx * ny * nz, np.int32)
-    cell_of = np.empty(n, np.int32)
-    slot_of = np.empty(n, np.int32)
-    for i in range(n):
-        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
-        if not cell_insert(i, c, members, count, cell_of, slot_of):
-            stats[STAT_OVERFLOW] = 1.0
-            return
-    # Enough room for every grain in the cells a settling step can reach.
-    reach_max = 2.0 * rmax * (1.0 + eps) + max(fall_step, 2.0 * roll_step, mc_step * 2.0)
-    per_axis = int(2.0 * reach_max / cell) + 2
-    buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int32)
+    (ok, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+     buf, absent) = dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step,
+                           fall_step, roll_step, eps, cell_capacity)
+    if not ok:
+        stats[STAT_OVERFLOW] = 1.0
+        return
     order = np.empty(n_mobile, np.int64)
-    # Sequential and layered settling: grains still waiting for their turn are not there yet
-    # (none is absent in the dilation and the MC phase).
-    absent = np.zeros(n, np.bool_)
-    # The dilation scales heights from the floor: it parts mobile grains from each other and
-    # from fixed grains below their centres, but pushes a mobile grain lying lower than a
-    # fixed grain's centre (a small grain between large base grains) into it. Such a grain
-    # is lifted clear. Equal grains on the base never lie that low: nothing moves.
-    fixed_top = -np.inf
-    for i in range(n):
-        if not mobile[i]:
-            fixed_top = max(fixed_top, pos[i, 2] + radii[i])
-    for i in range(n):
-        if mobile[i] and pos[i, 2] - radii[i] < fixed_top and not lift(
-                i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, count,
-                cell_of, slot_of, buf):
-            stats[STAT_OVERFLOW] = 1.0
-            return
 
     # Random MC phase, overlaps tested against Verlet rows, each rebuilt when its grain has
     # moved `limit` from where it was built (and the grain then added to the rows of its new
@@ -968,6 +989,221 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 dirty[i] = True
                 if not sequential or visits >= max_sweeps * n:
                     break
+    stats[STAT_SWEEPS] = sweeps
+    stats[STAT_VISITS] = visits
+    stats[STAT_MOVES] = moves
+    stats[STAT_STUCK] = stuck.sum()
+    stats[STAT_LEFT] = dirty.sum()
+
+
+# -------------------------------------------------------------------- domain decomposition
+# Only prange: no other array expression of the domain cycle may run in parallel (a float
+# reduction split between threads would round differently with their number).
+_PRANGE_ONLY = {"comprehension": False, "reduction": False, "inplace_binop": False,
+                "setitem": False, "numpy": False, "stencil": False, "fusion": False,
+                "prange": True}
+# Columns of the per-slab counters of shake_cycle_domains.
+SLAB_ACCEPTED, SLAB_VISITS, SLAB_MOVES, SLAB_LISTED, SLAB_OVERFLOW = range(5)
+
+
+@njit(cache=True)
+def slab_layout(lx, rmax, eps, mc_step, fall_step, roll_step):
+    """Cell columns across x of a cycle's grid, and the fewest a slab may have.
+
+    In one colour phase a grain moves at most ``travel`` (one MC trial or one settling
+    visit) and reads the cells within ``reach`` of where it is; ``footprint`` columns on
+    either side of its slab hold all a slab's grains can read or write. Two slabs of a
+    colour, one slab of the other colour apart, are then disjoint in all they touch when
+    that slab is at least ``2 footprint`` columns wide.
+    """
+    cell = 2.0 * rmax * (1.0 + eps)
+    nx, _, _, hx, _, _ = grid_shape(lx, lx, 0.0, cell)
+    travel = max(mc_step, fall_step, 2.0 * roll_step)
+    reach = cell + max(fall_step, 2.0 * roll_step)
+    footprint = int(np.ceil(travel / hx)) + int(np.ceil(reach / hx))
+    return nx, 2 * footprint
+
+
+@njit(cache=True)
+def list_slab(d, first_column, wanted, stamp, sweep, nx, ny, nz, members, count, order):
+    """Grains of slab d (by their cells now) that are ``wanted`` and not yet visited in this
+    sweep, in index order, into ``order``; returns how many."""
+    m = 0
+    for ix in range(first_column[d], first_column[d + 1]):
+        for iy in range(ny):
+            for iz in range(nz):
+                c = (iz * ny + iy) * nx + ix
+                for s in range(count[c]):
+                    j = members[c, s]
+                    if wanted[j] and stamp[j] != sweep:
+                        order[m] = j
+                        m += 1
+    order[:m].sort()
+    return m
+
+
+@njit(cache=True, inline="always")
+def is_free_in_cells(i, x, y, z, pos, radii, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members,
+                     count):
+    """Whether grain i placed at (x, y, z) overlaps no grain of the cells around it."""
+    ri = radii[i]
+    w = ri + rmax
+    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz)
+    for iz in range(iz0, iz1 + 1):
+        for a in range(iy0, iy1 + 1):
+            iy = unwrap_cell(a, ny)
+            for b in range(ix0, ix1 + 1):
+                c = (iz * ny + iy) * nx + unwrap_cell(b, nx)
+                for s in range(count[c]):
+                    j = members[c, s]
+                    rsum = ri + radii[j]
+                    if j != i and squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
+                        return False
+    return True
+
+
+@njit(cache=True)
+def mc_slab(d, sweep, first_column, pos, radii, mobile, stamp, lx, ly, rmax, ceiling,
+            mc_step, mc_bias, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+            order, stream, counters):
+    """One MC trial of every mobile grain of slab d not yet tried in this sweep, in random
+    order (the slab's stream); overlaps tested on the cells."""
+    m = list_slab(d, first_column, mobile, stamp, sweep, nx, ny, nz, members, count, order)
+    shuffle(order, m, stream)
+    for s in range(m):
+        i = order[s]
+        stamp[i] = sweep
+        tx = pos[i, 0] + mc_step * (2.0 * uniform(stream) - 1.0)
+        ty = pos[i, 1] + mc_step * (2.0 * uniform(stream) - 1.0)
+        tz = pos[i, 2] + mc_step * (2.0 * uniform(stream) - 1.0 - mc_bias)
+        if tz < radii[i] or tz > ceiling:
+            continue
+        tx = wrap(tx, lx)
+        ty = wrap(ty, ly)
+        if not is_free_in_cells(i, tx, ty, tz, pos, radii, lx, ly, rmax, nx, ny, nz, hx, hy,
+                                hz, members, count):
+            continue
+        counters[SLAB_ACCEPTED] += 1
+        pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
+        if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of):
+            counters[SLAB_OVERFLOW] = 1
+            return
+
+
+@njit(cache=True)
+def settle_slab(d, sweep, first_column, pos, radii, mobile, absent, dirty, stuck, stamp, lx,
+                ly, rmax, fall_step, roll_step, eps, events, nx, ny, nz, hx, hy, hz, members,
+                count, cell_of, slot_of, order, stream, buf, rel, reach, contact, slot,
+                normals, g, active, frame, counters):
+    """One settling visit of every unstable grain of slab d not yet visited in this sweep,
+    in random order (the slab's stream)."""
+    m = list_slab(d, first_column, dirty, stamp, sweep, nx, ny, nz, members, count, order)
+    counters[SLAB_LISTED] = m
+    shuffle(order, m, stream)
+    for s in range(m):
+        i = order[s]
+        stamp[i] = sweep
+        dirty[i] = False
+        counters[SLAB_VISITS] += 1
+        if events:
+            outcome = visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
+                                   roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members,
+                                   count, cell_of, slot_of, buf, rel, reach, contact, slot,
+                                   normals, g, active, frame)
+        else:
+            outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step,
+                            eps, dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+                            slot_of, buf, rel, reach, contact, slot, normals, g, active)
+        stuck[i] = outcome == VISIT_STUCK
+        if outcome == VISIT_MOVED:
+            counters[SLAB_MOVES] += 1
+            dirty[i] = True
+
+
+@njit(cache=True, parallel=_PRANGE_ONLY)
+def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                        fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
+                        state, stats):
+    """One cycle of the domain-decomposed chain on ``n_slabs`` (even) slabs of cell columns
+    across x, at least :func:`slab_layout`'s fewest columns wide.
+
+    The dilation is that of :func:`shake_cycle`; then every MC sweep and every collective
+    settling sweep runs in two colour phases, the even slabs and then the odd ones. In a
+    phase each slab of the colour takes the grains now in its cells (in index order), shuffles
+    them with a stream of its own (drawn from ``state``, one per slab, at the start of the
+    cycle) and visits each once: one MC trial, tested on the cells, or one settling visit of
+    :func:`visit` (:func:`visit_events` with ``events``). A grain visited in the first phase
+    of a sweep is not visited again in the second. Slabs of a colour touch disjoint grains
+    and cells, so they run in parallel (numba prange) and the result does not depend on the
+    number of threads.
+    """
+    n = len(radii)
+    for s in range(len(stats)):
+        stats[s] = 0.0
+    (ok, rmax, ceiling, _, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of, buf,
+     absent) = dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step,
+                      roll_step, eps, cell_capacity)
+    if not ok:
+        stats[STAT_OVERFLOW] = 1.0
+        return
+    first_column = np.empty(n_slabs + 1, np.int64)
+    for d in range(n_slabs + 1):
+        first_column[d] = -(-d * nx // n_slabs)  # column ix is in slab ix * n_slabs // nx
+    streams = np.empty((n_slabs, 1), np.uint64)
+    for d in range(n_slabs):
+        streams[d, 0] = next_u64(state)
+    orders = np.empty((n_slabs, n), np.int64)
+    bufs = np.empty((n_slabs, len(buf)), np.int32)
+    rels = np.empty((n_slabs, len(buf), 3))
+    reaches = np.empty((n_slabs, len(buf)))
+    contacts = np.empty((n_slabs, MAX_CONTACTS), np.int64)
+    slots = np.empty((n_slabs, MAX_CONTACTS), np.int64)
+    normals = np.empty((n_slabs, MAX_CONTACTS, 3))
+    gs = np.empty((n_slabs, 3))
+    actives = np.empty((n_slabs, 2), np.int64)
+    frames = np.empty((n_slabs, 3, 3))
+    counters = np.zeros((n_slabs, 5), np.int64)
+    stamp = np.empty(n, np.int64)
+    for i in range(n):
+        stamp[i] = -1
+    half = n_slabs // 2
+    for sweep in range(mc_sweeps):
+        for colour in range(2):
+            for t in prange(half):
+                d = 2 * t + colour
+                mc_slab(d, sweep, first_column, pos, radii, mobile, stamp, lx, ly, rmax,
+                        ceiling, mc_step, mc_bias, nx, ny, nz, hx, hy, hz, members, count,
+                        cell_of, slot_of, orders[d], streams[d], counters[d])
+            for d in range(n_slabs):
+                if counters[d, SLAB_OVERFLOW]:
+                    stats[STAT_OVERFLOW] = 1.0
+                    return
+
+    dirty = mobile.copy()
+    stuck = np.zeros(n, np.bool_)
+    sweeps = 0
+    while sweeps < max_sweeps:
+        sweep = mc_sweeps + sweeps
+        listed = 0
+        for colour in range(2):
+            for t in prange(half):
+                d = 2 * t + colour
+                settle_slab(d, sweep, first_column, pos, radii, mobile, absent, dirty, stuck,
+                            stamp, lx, ly, rmax, fall_step, roll_step, eps, events, nx, ny,
+                            nz, hx, hy, hz, members, count, cell_of, slot_of, orders[d],
+                            streams[d], bufs[d], rels[d], reaches[d], contacts[d], slots[d],
+                            normals[d], gs[d], actives[d], frames[d], counters[d])
+            for d in range(colour, n_slabs, 2):
+                listed += counters[d, SLAB_LISTED]
+        if listed == 0:
+            break
+        sweeps += 1
+    accepted = visits = moves = 0
+    for d in range(n_slabs):
+        accepted += counters[d, SLAB_ACCEPTED]
+        visits += counters[d, SLAB_VISITS]
+        moves += counters[d, SLAB_MOVES]
+    stats[STAT_MC_ACCEPTED] = accepted
     stats[STAT_SWEEPS] = sweeps
     stats[STAT_VISITS] = visits
     stats[STAT_MOVES] = moves

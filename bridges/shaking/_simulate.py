@@ -116,6 +116,13 @@ class ShakeSettings:
         (the default 200 comes close to the 2D saturation coverage of about 0.547).
     gas_spacing : float
         Lattice spacing, in largest diameters, of the dilute start before the first deposit.
+    domains : int or "auto"
+        Domain decomposition of the MC phase and of collective settling over both cores
+        (numba threads): 0 (default) for the serial chain; an even number of slabs across x,
+        or ``"auto"`` for as many as the box holds, each at least the width that keeps the
+        slabs of one colour apart in everything they touch (about 6 d at the default
+        steps). A different Markov chain from the serial one, see the module docstring;
+        its result does not depend on the number of threads. Needs ``settling="collective"``.
     diameter_sd : float
         Relative standard deviation of the mobile grains' diameters in a new simulation:
         a Gaussian about 1 truncated at three standard deviations (0, the default, for
@@ -139,6 +146,7 @@ class ShakeSettings:
     base_attempts: float = 200.0
     gas_spacing: float = 1.2
     diameter_sd: float = 0.0
+    domains: int | str = 0
 
     def __post_init__(self):
         box = tuple(float(length) for length in np.ravel(self.box))
@@ -171,6 +179,19 @@ class ShakeSettings:
         if self.settle_moves not in SETTLE_MOVES:
             raise ValueError(f"settle_moves must be one of {SETTLE_MOVES}, got "
                              f"{self.settle_moves!r}")
+        if isinstance(self.domains, str):
+            if self.domains != "auto":
+                raise ValueError(f"domains must be 'auto' or an even number, got "
+                                 f"{self.domains!r}")
+        elif isinstance(self.domains, bool) or not isinstance(self.domains, int | np.integer):
+            raise TypeError(f"domains must be 'auto' or an int, got "
+                            f"{type(self.domains).__name__}")
+        elif self.domains < 0 or self.domains % 2:
+            raise ValueError(f"domains must be 0 or a positive even number, got {self.domains}")
+        else:
+            object.__setattr__(self, "domains", int(self.domains))
+        if self.domains != 0 and self.settling != "collective":
+            raise ValueError(f"domains need settling='collective', got {self.settling!r}")
 
 
 # ------------------------------------------------------------------------------ randomness
@@ -199,15 +220,24 @@ class _Run:
         # Sphere centres at least 2 rmin apart in a cube of side `cell`: a packing-density
         # bound on how many fit, with room to spare.
         self.capacity = int(0.7405 * (cell + 2 * rmin) ** 3 / (math.pi / 6 * (2 * rmin) ** 3)) + 2
+        self.slabs = _slabs(settings, self.box[0], rmax)
 
     def cycle(self, amplitude: float, state: np.ndarray, mc_sweeps: int | None = None) -> None:
         s = self.settings
-        self.run.shake_cycle(
-            self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
-            s.mc_sweeps if mc_sweeps is None else mc_sweeps, s.mc_step, s.mc_bias,
-            s.fall_step, s.roll_step, s.contact_eps, s.settling == "sequential",
-            s.settling_layer if s.settling == "layered" else 0.0, s.settle_moves == "events",
-            s.max_settle_sweeps, self.capacity, state, self.stats)
+        sweeps = s.mc_sweeps if mc_sweeps is None else mc_sweeps
+        if self.slabs:
+            self.run.shake_cycle_domains(
+                self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
+                sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
+                s.settle_moves == "events", s.max_settle_sweeps, self.slabs, self.capacity,
+                state, self.stats)
+        else:
+            self.run.shake_cycle(
+                self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
+                sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
+                s.settling == "sequential", s.settling_layer if s.settling == "layered" else 0.0,
+                s.settle_moves == "events", s.max_settle_sweeps, self.capacity, state,
+                self.stats)
         if self.stats[_kernels.STAT_OVERFLOW]:
             raise RuntimeError("internal error: cell list capacity exceeded")
         if self.stats[_kernels.STAT_STUCK]:
@@ -221,6 +251,24 @@ class _Run:
 
     def packing(self) -> Packing:
         return Packing(self.pos, self.radii, box=self.box, floor=0.0, fixed=self.fixed)
+
+
+def _slabs(settings: ShakeSettings, lx: float, rmax: float) -> int:
+    """Slabs of the domain-decomposed cycle (0: the serial one) for a box ``lx`` wide and
+    grains of largest radius ``rmax``; ValueError when the box cannot hold them."""
+    if settings.domains == 0:
+        return 0
+    s = settings
+    columns, fewest = _kernels.slab_layout(lx, rmax, s.contact_eps, s.mc_step, s.fall_step,
+                                           s.roll_step)
+    most = columns // fewest // 2 * 2
+    slabs = most if s.domains == "auto" else s.domains
+    if slabs < 2 or slabs > most:
+        width = 2 * fewest * lx / columns
+        raise ValueError(f"domains={s.domains!r}: the box holds {most} slabs of at least "
+                         f"{fewest} cell columns (Lx = {lx:g}; two need Lx >= about "
+                         f"{width:.3g} at these steps)")
+    return slabs
 
 
 def _check_packing(packing: Packing) -> None:
