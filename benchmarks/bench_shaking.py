@@ -13,8 +13,15 @@ cycles, with the spread (min-max). The lateral box grows as sqrt(N) so that the 
 its height (about 14 d). The pure NumPy reference (brute-force neighbours, scipy nnls) runs
 the same cycle on a small bed beside the kernel.
 
+Threads (issue 16, item 3): at N = 15 000 and 50 000, today's serial kernel beside the
+domain-decomposed chain (``ShakeSettings(domains="auto")``, another Markov chain) with 1 and
+with 2 numba threads, from the same state, cycles interleaved; wall time here (threads), so
+the other users of the machine count: the load average is printed. "same" says whether the
+1- and 2-thread runs stayed bit-identical after every timed cycle.
+
     python benchmarks/bench_shaking.py          # every size and phi, several minutes
     python benchmarks/bench_shaking.py --quick  # 500 and 1630, phi 0.58 and 0.62 only
+    python benchmarks/bench_shaking.py --threads  # the thread comparison only
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numba
 import numpy as np
 
 import bridges as br
@@ -35,7 +43,7 @@ from bridges._io import atomic_write
 from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, shake
 from bridges.shaking import _kernels as kernels
-from bridges.shaking._simulate import _kernel_state, _Run
+from bridges.shaking._simulate import _kernel_state, _Run, _slabs
 
 if __package__ in (None, ""):
     from common import header
@@ -45,6 +53,7 @@ else:
 AMPLITUDE = 0.03
 SIZES = (500, 1630, 5000, 15000, 50000)
 PAPER_N = 1630
+THREAD_SIZES = (15000, 50000)
 PHIS = (0.58, 0.59, 0.60, 0.62)
 # Targets of issue 16 (ms per cycle at N = 1630, one core): default MC branch, compaction.
 TARGET_MS = {0.58: 10.0, 0.59: 10.0, 0.60: 17.0, 0.62: 17.0}
@@ -78,49 +87,91 @@ def baseline_kernels():
 
 
 def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
-                 settings: ShakeSettings | None = None) -> dict:
-    """Per engine (label -> (kernel module, settle_moves)): mean and spread of ms per cycle,
-    visits per grain; and under "same", whether "old" and "new" stayed bit-identical."""
+                 settings: ShakeSettings | None = None, clock=time.process_time,
+                 same: tuple[str, str] = ("old", "new")) -> dict:
+    """Per engine (label -> (kernel module, ShakeSettings changes, numba threads)): mean and
+    spread of ms per cycle by ``clock``, visits per grain; and under "same", whether the two
+    engines ``same`` names stayed bit-identical (None when one is missing)."""
     side = 10.0 * np.sqrt(n / PAPER_N)
     base = replace(settings or ShakeSettings(), box=(side, side))
     start = shake(deposit(n, 1, base), amplitude, warm, seed=2, settings=base)
-    runs = {}
-    for label, (module, moves) in engines.items():
-        runs[label] = _Run(start, replace(base, settle_moves=moves))
+    runs, threads = {}, {}
+    for label, (module, changes, count) in engines.items():
+        runs[label] = _Run(start, replace(base, **changes))
         runs[label].run = module
+        threads[label] = count
     times = {label: [] for label in runs}
     visits = dict.fromkeys(runs, 0.0)
-    same = True
-    for cycle in range(timed):
-        for label, run in runs.items():
-            state = _kernel_state(3, 0, cycle)
-            begin = time.process_time()
-            run.cycle(amplitude, state)
-            times[label].append(1e3 * (time.process_time() - begin))
-            visits[label] += run.stats[kernels.STAT_VISITS] / timed / n
-        if "old" in runs:
-            same &= bool(np.array_equal(runs["old"].pos, runs["new"].pos))
+    identical = all(label in runs for label in same) or None
+    default_threads = numba.get_num_threads()
+    try:
+        for cycle in range(timed):
+            for label, run in runs.items():
+                numba.set_num_threads(threads[label])
+                state = _kernel_state(3, 0, cycle)
+                begin = clock()
+                run.cycle(amplitude, state)
+                times[label].append(1e3 * (clock() - begin))
+                visits[label] += run.stats[kernels.STAT_VISITS] / timed / n
+            if identical is not None:
+                identical &= bool(np.array_equal(runs[same[0]].pos, runs[same[1]].pos))
+    finally:
+        numba.set_num_threads(default_threads)
     row = {label: {"ms": float(np.mean(times[label])), "min": float(np.min(times[label])),
                    "max": float(np.max(times[label])), "visits": visits[label]}
            for label in runs}
-    row["same"] = same if "old" in runs else None
+    row["same"] = identical
     return row
 
 
-def _print_rows(labels: list[str], rows: list[tuple[str, dict]], targets=None) -> None:
+def _print_rows(labels: list[str], rows: list[tuple[str, dict]], targets=None,
+                ratios: tuple[tuple[str, str], ...] = (("old", "new"),)) -> None:
+    """One line per row; ``ratios`` (a, b): the speed-up ms(a) / ms(b) where both ran."""
+    ratios = tuple((a, b) for a, b in ratios if a in labels and b in labels)
     cells = " ".join(f"{label + ' ms (min-max)':>24} {'visits/grain':>12}" for label in labels)
-    speedup = " old/new" if "old" in labels else ""
+    speedup = "".join(f" {a + '/' + b:>{max(7, len(a + b) + 1)}}" for a, b in ratios)
     target = "  target" if targets else ""
     print(f"{'':>12} {cells}{speedup}{target}  same")
     for key, row in rows:
         line = " ".join(f"{row[m]['ms']:>9.1f} ({row[m]['min']:>6.1f}-{row[m]['max']:>6.1f})"
                         f" {row[m]['visits']:>12.1f}" for m in labels)
-        if "old" in labels:
-            line += f" {row['old']['ms'] / row['new']['ms']:>6.2f}x"
+        for a, b in ratios:
+            line += f" {row[a]['ms'] / row[b]['ms']:>{max(6, len(a + b))}.2f}x"
         if targets:
             line += f"  {targets[key]:>6.0f}"
         same = {None: "-", True: "yes", False: "NO"}[row["same"]]
         print(f"{key:>12} {line}  {same}")
+
+
+def threads_side_by_side(sizes) -> None:
+    """Serial kernel, domain chain on 1 and on 2 threads; wall time, load printed."""
+    auto = {"domains": "auto"}
+    engines = {"serial": (kernels, {}, 1), "1 thread": (kernels, auto, 1),
+               "2 threads": (kernels, auto, 2)}
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        print("threads: numba has a single thread here (NUMBA_NUM_THREADS): no comparison")
+        return
+    side_by_side(engines, 2000, 1, 1, clock=time.perf_counter)  # compile / load the cache
+    for label, phi in (("A = 0.03, default MC phase", None), ("compaction branch", 0.62)):
+        amplitude, settings = AMPLITUDE, None
+        if phi is not None:
+            amplitude, settings = br.settings_for_phi(phi)
+            label = f"{label} (settings of phi {phi:.2f}: {settings.mc_sweeps} sweeps)"
+        print(f"threads, {label}: wall ms per cycle; the domain chain (domains='auto', another "
+              f"Markov chain) on 1 and 2 threads beside the serial kernel; load average "
+              f"{os.getloadavg()[0]:.2f} (1 min) before")
+        rows = []
+        for n in sizes:
+            slabs = _slabs(replace(settings or ShakeSettings(), **auto),
+                           10.0 * np.sqrt(n / PAPER_N), 0.5)
+            rows.append((f"N {n} ({slabs})", side_by_side(
+                engines, n, warm=3 if n <= 15000 else 2, timed=5 if n <= 15000 else 3,
+                amplitude=amplitude, settings=settings, clock=time.perf_counter,
+                same=("1 thread", "2 threads"))))
+        _print_rows(list(engines), rows, ratios=(("1 thread", "2 threads"),
+                                                 ("serial", "2 threads")))
+        print(f"(N (slabs); same: 1 and 2 threads bit-identical; load average after "
+              f"{os.getloadavg()[0]:.2f})")
 
 
 def reference_against_kernel(n: int = 40) -> tuple[float, float]:
@@ -147,19 +198,24 @@ def reference_against_kernel(n: int = 40) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--threads", action="store_true", help="the thread comparison only")
     args = parser.parse_args()
+    if args.threads:
+        print(header("shaking: serial kernel and domain chain on 1 and 2 threads"))
+        threads_side_by_side(THREAD_SIZES)
+        return
     sizes = SIZES[:2] if args.quick else SIZES
     phis = (PHIS[0], PHIS[-1]) if args.quick else PHIS
     print(header(f"shaking: one hybrid MC cycle, kernel of {BASELINE} ('old') and today's "
                  f"('new'), one core"))
     print(f"load average at start: {os.getloadavg()[0]:.2f} (1 min)")
     old = baseline_kernels()
-    engines = {"new": (kernels, "steps")}
+    engines = {"new": (kernels, {"settle_moves": "steps"}, 1)}
     if old is None:
         print(f"(no git checkout with commit {BASELINE}: today's kernel only)")
     else:
-        engines = {"old": (old, "steps"), **engines}
-    with_events = {**engines, "events": (kernels, "events")}
+        engines = {"old": (old, {"settle_moves": "steps"}, 1), **engines}
+    with_events = {**engines, "events": (kernels, {"settle_moves": "events"}, 1)}
     side_by_side(with_events, 200, 1, 1)  # compile / load the numba cache
     by_phi = []
     for phi in phis:
@@ -182,7 +238,7 @@ def main() -> None:
         exponent = np.polyfit(np.log(n), np.log(ms), 1)[0]
         print(f"scaling ({label}): time per cycle ~ N^{exponent:.2f} (least squares in "
               f"log-log, N = {int(n[0])} ... {int(n[-1])})")
-    print("threads: the cycle is serial (no domain decomposition yet): 1 thread at every N")
+    threads_side_by_side(THREAD_SIZES[:1] if args.quick else THREAD_SIZES)
     python_s, kernel_s = reference_against_kernel()
     print(f"NumPy reference vs numba kernel, same cycle, N = 40 (+ base), box 4 x 4: "
           f"{python_s * 1e3:.0f} ms vs {kernel_s * 1e3:.3f} ms ({python_s / kernel_s:.0f}x)")

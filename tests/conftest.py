@@ -42,5 +42,9 @@ def warm_kernels():
     br.find_bridges(packing, tol=0.05)
     settings = br.ShakeSettings(box=(4.0, 4.0))
     br.simulate(n=8, amplitude=0.05, cycles=1, seed=0, settings=settings)
+    # the domain-decomposed cycle too, or a child process (the CLI tests) would announce
+    # its compilation
+    br.simulate(n=8, amplitude=0.05, cycles=1, seed=0,
+                settings=br.ShakeSettings(box=(12.5, 3.0), domains=2))
     pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
     br.segment_grains(br.render(pair, br.Scene(voxel_size=1.0)))
