@@ -1004,6 +1004,8 @@ _PRANGE_ONLY = {"comprehension": False, "reduction": False, "inplace_binop": Fal
                 "prange": True}
 # Columns of the per-slab counters of shake_cycle_domains.
 SLAB_ACCEPTED, SLAB_VISITS, SLAB_MOVES, SLAB_LISTED, SLAB_OVERFLOW = range(5)
+# Words (8 bytes) per row of a slab's small arrays: two cache lines of 64 bytes.
+SLAB_PAD = 16
 
 
 @njit(cache=True)
@@ -1149,20 +1151,23 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     first_column = np.empty(n_slabs + 1, np.int64)
     for d in range(n_slabs + 1):
         first_column[d] = -(-d * nx // n_slabs)  # column ix is in slab ix * n_slabs // nx
-    streams = np.empty((n_slabs, 1), np.uint64)
+    # Each slab's scratch, stream and counters in rows of their own, the small ones padded
+    # to SLAB_PAD words: slabs that share a cache line slow each other down (a random
+    # stream is written at every draw), by 3x in the MC phase before the padding.
+    streams = np.empty((n_slabs, SLAB_PAD), np.uint64)
     for d in range(n_slabs):
         streams[d, 0] = next_u64(state)
     orders = np.empty((n_slabs, n), np.int64)
     bufs = np.empty((n_slabs, len(buf)), np.int32)
     rels = np.empty((n_slabs, len(buf), 3))
     reaches = np.empty((n_slabs, len(buf)))
-    contacts = np.empty((n_slabs, MAX_CONTACTS), np.int64)
-    slots = np.empty((n_slabs, MAX_CONTACTS), np.int64)
-    normals = np.empty((n_slabs, MAX_CONTACTS, 3))
-    gs = np.empty((n_slabs, 3))
-    actives = np.empty((n_slabs, 2), np.int64)
-    frames = np.empty((n_slabs, 3, 3))
-    counters = np.zeros((n_slabs, 5), np.int64)
+    contacts = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD), np.int64)
+    slots = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD), np.int64)
+    normals = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD, 3))
+    gs = np.empty((n_slabs, SLAB_PAD))
+    actives = np.empty((n_slabs, SLAB_PAD), np.int64)
+    frames = np.empty((n_slabs, SLAB_PAD, 3))
+    counters = np.zeros((n_slabs, SLAB_PAD), np.int64)
     stamp = np.empty(n, np.int64)
     for i in range(n):
         stamp[i] = -1
