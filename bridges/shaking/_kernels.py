@@ -817,6 +817,21 @@ def dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step,
             slot_of, buf, absent)
 
 
+@njit(cache=True)
+def verlet_skin(mc_step, mc_bias, rmax):
+    """(skin, rebuild distance) of the MC phase's Verlet rows (see :func:`shake_cycle`)."""
+    trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
+    skin = trial_length + MC_SKIN * 2.0 * rmax
+    return skin, (skin - trial_length) / 3.0
+
+
+@njit(cache=True)
+def row_width(radii, rmax, skin):
+    """Room in a Verlet row: a packing bound on the grains within r_i + r_j + skin."""
+    rmin = radii.min()
+    return int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
+
+
 # ------------------------------------------------------------------------------ the cycle
 @njit(cache=True)
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
@@ -849,11 +864,8 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     # its anchor, which was within `limit` of where it was then), so with 3 `limit` +
     # `trial_length` = skin no trial move of i (at most `trial_length` long) overlaps j.
     # Rows only ever hold more grains than needed: the same result as any other skin.
-    trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
-    skin = trial_length + MC_SKIN * 2.0 * rmax
-    limit = (skin - trial_length) / 3.0
-    rmin = radii.min()
-    width = int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
+    skin, limit = verlet_skin(mc_step, mc_bias, rmax)
+    width = row_width(radii, rmax, skin)
     rows = np.empty((n if mc_sweeps > 0 else 0, width), np.int32)
     row_count = np.zeros(n, np.int32)
     anchor = np.empty((n, 3))
@@ -1003,25 +1015,27 @@ _PRANGE_ONLY = {"comprehension": False, "reduction": False, "inplace_binop": Fal
                 "setitem": False, "numpy": False, "stencil": False, "fusion": False,
                 "prange": True}
 # Columns of the per-slab counters of shake_cycle_domains.
-SLAB_ACCEPTED, SLAB_VISITS, SLAB_MOVES, SLAB_LISTED, SLAB_OVERFLOW = range(5)
+SLAB_ACCEPTED, SLAB_VISITS, SLAB_MOVES, SLAB_LISTED, SLAB_OVERFLOW, SLAB_REBUILD = range(6)
 # Words (8 bytes) per row of a slab's small arrays: two cache lines of 64 bytes.
 SLAB_PAD = 16
 
 
 @njit(cache=True)
-def slab_layout(lx, rmax, eps, mc_step, fall_step, roll_step):
+def slab_layout(lx, rmax, eps, mc_step, mc_bias, fall_step, roll_step):
     """Cell columns across x of a cycle's grid, and the fewest a slab may have.
 
     In one colour phase a grain moves at most ``travel`` (one MC trial or one settling
-    visit) and reads the cells within ``reach`` of where it is; ``footprint`` columns on
-    either side of its slab hold all a slab's grains can read or write. Two slabs of a
-    colour, one slab of the other colour apart, are then disjoint in all they touch when
-    that slab is at least ``2 footprint`` columns wide.
+    visit) and reads the cells within ``reach`` of where it is (a settling visit's
+    neighbours, or a new Verlet row, which joins the rows of its members); ``footprint``
+    columns on either side of its slab hold all a slab's grains can read or write. Two
+    slabs of a colour, one slab of the other colour apart, are then disjoint in all they
+    touch when that slab is at least ``2 footprint`` columns wide.
     """
     cell = 2.0 * rmax * (1.0 + eps)
     nx, _, _, hx, _, _ = grid_shape(lx, lx, 0.0, cell)
     travel = max(mc_step, fall_step, 2.0 * roll_step)
-    reach = cell + max(fall_step, 2.0 * roll_step)
+    reach = max(cell + max(fall_step, 2.0 * roll_step),
+                2.0 * rmax + verlet_skin(mc_step, mc_bias, rmax)[0])
     footprint = int(np.ceil(travel / hx)) + int(np.ceil(reach / hx))
     return nx, 2 * footprint
 
@@ -1065,13 +1079,18 @@ def is_free_in_cells(i, x, y, z, pos, radii, lx, ly, rmax, nx, ny, nz, hx, hy, h
 
 
 @njit(cache=True)
-def mc_slab(d, sweep, first_column, pos, radii, mobile, stamp, lx, ly, rmax, ceiling,
-            mc_step, mc_bias, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
-            order, stream, counters):
+def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, ceiling,
+            mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+            slot_of, rows, row_count, anchor, order, stream, buf, gaps, counters):
     """One MC trial of every mobile grain of slab d not yet tried in this sweep, in random
-    order (the slab's stream); overlaps tested on the cells."""
+    order (the slab's stream), tested on the Verlet rows as in :func:`shake_cycle`.
+
+    When a row is full the slab tests its remaining trials on the cells (the same verdict)
+    and flags SLAB_REBUILD: every row is then built anew after the phase.
+    """
     m = list_slab(d, first_column, mobile, stamp, sweep, nx, ny, nz, members, count, order)
     shuffle(order, m, stream)
+    rows_valid = True
     for s in range(m):
         i = order[s]
         stamp[i] = sweep
@@ -1082,12 +1101,39 @@ def mc_slab(d, sweep, first_column, pos, radii, mobile, stamp, lx, ly, rmax, cei
             continue
         tx = wrap(tx, lx)
         ty = wrap(ty, ly)
-        if not is_free_in_cells(i, tx, ty, tz, pos, radii, lx, ly, rmax, nx, ny, nz, hx, hy,
-                                hz, members, count):
+        if rows_valid:
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, rows[i], row_count[i])
+        else:
+            free = is_free_in_cells(i, tx, ty, tz, pos, radii, lx, ly, rmax, nx, ny, nz, hx,
+                                    hy, hz, members, count)
+        if not free:
             continue
         counters[SLAB_ACCEPTED] += 1
         pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
         if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of):
+            counters[SLAB_OVERFLOW] = 1
+            return
+        if not rows_valid:
+            continue
+        dx = periodic(tx - anchor[i, 0], lx)
+        dy = periodic(ty - anchor[i, 1], ly)
+        dz = tz - anchor[i, 2]
+        if dx * dx + dy * dy + dz * dz > limit * limit and not rebuild_row(
+                i, pos, radii, mobile, absent, lx, ly, rmax, skin, nx, ny, nz, hx, hy, hz,
+                members, count, buf, rows, row_count, anchor, gaps):
+            rows_valid = False
+            counters[SLAB_REBUILD] = 1
+
+
+@njit(cache=True)
+def build_slab_rows(d, first_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, skin,
+                    nx, ny, nz, hx, hy, hz, members, count, rows, row_count, anchor, order,
+                    buf, gaps, counters):
+    """Verlet rows of the mobile grains of slab d, built anew (SLAB_OVERFLOW when full)."""
+    m = list_slab(d, first_column, mobile, stamp, -2, nx, ny, nz, members, count, order)
+    for s in range(m):
+        if not build_row(order[s], pos, radii, absent, lx, ly, rmax, skin, nx, ny, nz, hx, hy,
+                         hz, members, count, buf, rows, row_count, anchor, gaps):
             counters[SLAB_OVERFLOW] = 1
             return
 
@@ -1133,8 +1179,9 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     settling sweep runs in two colour phases, the even slabs and then the odd ones. In a
     phase each slab of the colour takes the grains now in its cells (in index order), shuffles
     them with a stream of its own (drawn from ``state``, one per slab, at the start of the
-    cycle) and visits each once: one MC trial, tested on the cells, or one settling visit of
-    :func:`visit` (:func:`visit_events` with ``events``). A grain visited in the first phase
+    cycle) and visits each once: one MC trial, tested on the Verlet rows of
+    :func:`shake_cycle`, or one settling visit of :func:`visit` (:func:`visit_events` with
+    ``events``). A grain visited in the first phase
     of a sweep is not visited again in the second. Slabs of a colour touch disjoint grains
     and cells, so they run in parallel (numba prange) and the result does not depend on the
     number of threads.
@@ -1172,17 +1219,39 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     for i in range(n):
         stamp[i] = -1
     half = n_slabs // 2
+    # The MC phase's Verlet rows, those of :func:`shake_cycle`. A row may still name a grain
+    # that has gone far since it was built (rows only grow between rebuilds); if that grain
+    # is moving in another slab as it is read, it is beyond reach whichever of its positions
+    # is read, so the verdict of every trial is that of the serial test.
+    skin, limit = verlet_skin(mc_step, mc_bias, rmax)
+    width = row_width(radii, rmax, skin)
+    rows = np.empty((n if mc_sweeps > 0 else 0, width), np.int32)
+    row_count = np.zeros(n, np.int32)
+    anchor = np.empty((n, 3))
+    gaps = np.empty((n_slabs, width + SLAB_PAD))
+    rebuild = mc_sweeps > 0
     for sweep in range(mc_sweeps):
         for colour in range(2):
+            if rebuild:  # positions do not change while rows are built: every slab at once
+                for d in prange(n_slabs):
+                    build_slab_rows(d, first_column, pos, radii, mobile, absent, stamp, lx,
+                                    ly, rmax, skin, nx, ny, nz, hx, hy, hz, members, count,
+                                    rows, row_count, anchor, orders[d], bufs[d], gaps[d],
+                                    counters[d])
+                rebuild = False
             for t in prange(half):
                 d = 2 * t + colour
-                mc_slab(d, sweep, first_column, pos, radii, mobile, stamp, lx, ly, rmax,
-                        ceiling, mc_step, mc_bias, nx, ny, nz, hx, hy, hz, members, count,
-                        cell_of, slot_of, orders[d], streams[d], counters[d])
+                mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly,
+                        rmax, ceiling, mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz,
+                        members, count, cell_of, slot_of, rows, row_count, anchor, orders[d],
+                        streams[d], bufs[d], gaps[d], counters[d])
             for d in range(n_slabs):
                 if counters[d, SLAB_OVERFLOW]:
                     stats[STAT_OVERFLOW] = 1.0
                     return
+                if counters[d, SLAB_REBUILD]:
+                    counters[d, SLAB_REBUILD] = 0
+                    rebuild = True
 
     dirty = mobile.copy()
     stuck = np.zeros(n, np.bool_)

@@ -41,29 +41,30 @@ One cycle (all micro-parameters are a reconstruction, hence :class:`ShakeSetting
    settling, one thicker than the bed is collective settling. Settling ends when no grain
    is left to move, so at the end of every cycle every mobile grain is stable.
 
-**Domain decomposition** (``ShakeSettings(domains="auto")`` or an even number of slabs; off
-by default): the MC phase and collective settling run on every numba thread. The box is cut
-across x into slabs of whole cell columns, coloured alternately even and odd, and each slab
-at least as wide as twice the distance (in columns) a grain can reach in one visit: its
-longest move, ``max(mc_step, fall_step, 2 roll_step)``, plus the neighbours it reads,
-``2 r_max (1 + contact_eps) + max(fall_step, 2 roll_step)`` (6 columns, about 6 d, at the
-default steps). Every MC sweep and every settling sweep is two colour phases, even slabs
-then odd ones; in a phase each slab takes the grains that are in its cells at the start of
-the phase, in index order, shuffles them with a random stream of its own (one per slab,
-drawn from the cycle's stream at its start) and visits each once, as the serial chain does
-(one MC trial, or one settling step), the grains of the other colour held still. A grain
-visited in the first phase of a sweep is not visited again in its second, so a sweep still
-visits every grain (MC) or every unstable grain (settling) once. Two slabs of one colour
-never touch the same grain or cell, so they run in parallel, and **the result of a seed is
-bit-identical whatever the number of threads**. The guarantees are those of the serial
-chain: every move is the same collision-limited move against frozen neighbours, and
+**Domain decomposition** (``ShakeSettings(domains="auto")`` or an even number of slabs; off by
+default): the MC phase and collective settling run on every numba thread. The box is cut across
+x into slabs of whole cell columns, coloured alternately even and odd, and each slab at least
+as wide as twice the distance (in columns) a grain can reach in one visit: its longest move,
+``max(mc_step, fall_step, 2 roll_step)``, plus how far it reads and writes: its settling
+neighbours, ``2 r_max (1 + contact_eps) + max(fall_step, 2 roll_step)``, or a new Verlet row of
+the MC phase, ``2 r_max`` + its skin, which it joins to its members' rows (6 columns, about 6
+d, at the default steps and at the compaction branch's). Every MC sweep and every settling
+sweep is two colour phases, even slabs then odd ones; in a phase each slab takes the grains
+that are in its cells at the start of the phase, in index order, shuffles them with a random
+stream of its own (one per slab, drawn from the cycle's stream at its start) and visits each
+once, as the serial chain does (one MC trial, or one settling step), the grains of the other
+colour held still. A grain visited in the first phase of a sweep is not visited again in its
+second, so a sweep still visits every grain (MC) or every unstable grain (settling) once. Two
+slabs of one colour never touch the same grain or cell, so they run in parallel, and **the
+result of a seed is bit-identical whatever the number of threads**. The guarantees are those of
+the serial chain: every move is the same collision-limited move against frozen neighbours, and
 settling ends when no grain anywhere is left to move. But it is **a different Markov chain**
-from the serial one: a sweep's order is random within a slab and alternates the colours
-instead of being random over the whole bed, so a seed gives another packing, and its
-statistics are compared with the serial chain's in ``paper/domains_equivalence.md``
-(``scripts/domains_equivalence.py``). It needs ``settling="collective"`` and a box at least
-two slabs wide (ValueError otherwise); both cores pay off from about 15 000 grains (four
-slabs or more: ``benchmarks/bench_shaking.py --threads``).
+from the serial one: a sweep's order is random within a slab and alternates the colours instead
+of being random over the whole bed, so a seed gives another packing, and its statistics are
+compared with the serial chain's in ``paper/domains_equivalence.md``
+(``scripts/domains_equivalence.py``). It needs ``settling="collective"`` and a box at least two
+slabs wide (ValueError otherwise); both cores pay off from about 15 000 grains (four slabs or
+more: ``benchmarks/bench_shaking.py --threads``).
 
 Lengths are in grain diameters (mean diameter 1 for polydisperse runs), the floor is at
 ``z = 0`` and the box is periodic in x and y.
@@ -283,8 +284,8 @@ def _slabs(settings: ShakeSettings, lx: float, rmax: float) -> int:
     if settings.domains == 0:
         return 0
     s = settings
-    columns, fewest = _kernels.slab_layout(lx, rmax, s.contact_eps, s.mc_step, s.fall_step,
-                                           s.roll_step)
+    columns, fewest = _kernels.slab_layout(lx, rmax, s.contact_eps, s.mc_step, s.mc_bias,
+                                           s.fall_step, s.roll_step)
     most = columns // fewest // 2 * 2
     slabs = most if s.domains == "auto" else s.domains
     if slabs < 2 or slabs > most:
