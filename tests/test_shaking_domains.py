@@ -34,15 +34,26 @@ def wide_bed():
 @pytest.mark.parametrize("events", [False, True])
 @pytest.mark.parametrize("amplitude", [0.0, 0.1])
 def test_cycle_matches_reference(strip_bed, amplitude, events):
-    pos = np.ascontiguousarray(strip_bed.centres).copy()
+    _check_against_reference(strip_bed, amplitude, (5, 0.1, 0.3), events)
+
+
+@pytest.mark.parametrize("mc", [(60, 0.03, 0.5), (30, 0.3, 0.0)])
+def test_long_mc_phase_matches_reference(strip_bed, mc):
+    # Verlet rows rebuilt grain by grain and joined to their members' rows, in both slabs
+    _check_against_reference(strip_bed, 0.05, mc)
+
+
+def _check_against_reference(bed, amplitude, mc, events=False):
+    pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
-    radii = np.ascontiguousarray(strip_bed.radii)
-    mobile = ~strip_bed.fixed
+    radii = np.ascontiguousarray(bed.radii)
+    mobile = ~bed.fixed
     stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
     state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    run = _Run(strip_bed, STRIP)
+    settings = replace(STRIP, mc_sweeps=mc[0], mc_step=mc[1], mc_bias=mc[2])
+    run = _Run(bed, settings)
     assert run.slabs == 2
-    args = (12.5, 3.0, amplitude, 5, 0.1, 0.3, 0.3, 0.05, 1e-3, events, 1000, run.slabs,
+    args = (12.5, 3.0, amplitude, *mc, 0.3, 0.05, 1e-3, events, 1000, run.slabs,
             run.capacity)
     kernels.shake_cycle_domains(pos, radii, mobile, *args, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
