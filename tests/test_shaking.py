@@ -102,22 +102,50 @@ def test_long_mc_phase_matches_reference(small_bed, mc):
 
 
 def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False, layer=0.0):
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, layer, events, 1000,
+            _Run(bed, SMALL).capacity)
+    _check_against_reference("shake_cycle", bed, args, events)
+
+
+def _check_against_reference(cycle, bed, args, events):
+    """The kernel ``cycle`` and its reference, same arguments after (pos, radii, mobile)."""
     pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
     stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
     state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, layer, events, 1000,
-            _Run(bed, SMALL).capacity)
-    kernels.shake_cycle(pos, radii, mobile, *args, state, stats)
+    getattr(kernels, cycle)(pos, radii, mobile, *args, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
-    reference.shake_cycle(expected, radii, mobile, *args, expected_state, expected_stats)
+    getattr(reference, cycle)(expected, radii, mobile, *args, expected_state, expected_stats)
     np.testing.assert_array_equal(stats, expected_stats)
     assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
     assert stats[kernels.STAT_MOVES] > (5 if events else 20)  # one event move does many steps
     assert state[0] == expected_state[0]  # both drew the same numbers of the stream
     np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
+
+
+# Two slabs of six cell columns: the narrowest box the domain chain allows at the default
+# steps, small enough for the reference's brute-force neighbour searches.
+STRIP = ShakeSettings(box=(12.5, 3.0), domains=2)
+
+
+@pytest.fixture(scope="module")
+def strip_bed():
+    return deposit(45, 3, replace(STRIP, domains=0))
+
+
+@pytest.mark.parametrize("amplitude, mc, events", [
+    (0.0, (5, 0.1, 0.3), False), (0.1, (5, 0.1, 0.3), False), (0.0, (5, 0.1, 0.3), True),
+    (0.1, (5, 0.1, 0.3), True),
+    # long MC phases: Verlet rows rebuilt grain by grain and joined, in both slabs
+    (0.05, (60, 0.03, 0.5), False), (0.05, (30, 0.3, 0.0), False),
+])
+def test_domain_cycle_matches_reference(strip_bed, amplitude, mc, events):
+    run = _Run(strip_bed, replace(STRIP, mc_sweeps=mc[0], mc_step=mc[1], mc_bias=mc[2]))
+    assert run.slabs == 2
+    args = (12.5, 3.0, amplitude, *mc, 0.3, 0.05, 1e-3, events, 1000, run.slabs, run.capacity)
+    _check_against_reference("shake_cycle_domains", strip_bed, args, events)
 
 
 @pytest.mark.parametrize("moves, most_moves", [("steps", 60), ("events", 6)])

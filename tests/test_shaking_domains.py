@@ -1,5 +1,6 @@
-"""The domain-decomposed shaking chain (ShakeSettings(domains=...)): kernel against its
-reference, the same result whatever the number of threads, the guarantees of a cycle."""
+"""The domain-decomposed shaking chain (ShakeSettings(domains=...)): the same result
+whatever the number of threads, the guarantees of a cycle, validation. Its kernel is checked
+against its reference in test_shaking.py, beside the serial one."""
 
 from dataclasses import replace
 
@@ -9,13 +10,10 @@ import pytest
 from shaking_reference import unstable_grains
 
 import bridges as br
-from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, shake, shake_iter
-from bridges.shaking import _kernels as kernels
 from bridges.shaking._simulate import _Run
 
-# Two slabs of six cell columns: the narrowest box the default steps allow, small enough
-# for the reference's brute-force neighbour searches.
+# Two slabs of six cell columns: the narrowest box the default steps allow.
 STRIP = ShakeSettings(box=(12.5, 3.0), domains=2)
 # Four slabs, two per colour: both threads at work.
 WIDE = ShakeSettings(box=(25.0, 4.0), domains="auto")
@@ -29,41 +27,6 @@ def strip_bed():
 @pytest.fixture(scope="module")
 def wide_bed():
     return deposit(400, 5, replace(WIDE, domains=0))
-
-
-@pytest.mark.parametrize("events", [False, True])
-@pytest.mark.parametrize("amplitude", [0.0, 0.1])
-def test_cycle_matches_reference(strip_bed, amplitude, events):
-    _check_against_reference(strip_bed, amplitude, (5, 0.1, 0.3), events)
-
-
-@pytest.mark.parametrize("mc", [(60, 0.03, 0.5), (30, 0.3, 0.0)])
-def test_long_mc_phase_matches_reference(strip_bed, mc):
-    # Verlet rows rebuilt grain by grain and joined to their members' rows, in both slabs
-    _check_against_reference(strip_bed, 0.05, mc)
-
-
-def _check_against_reference(bed, amplitude, mc, events=False):
-    pos = np.ascontiguousarray(bed.centres).copy()
-    expected = pos.copy()
-    radii = np.ascontiguousarray(bed.radii)
-    mobile = ~bed.fixed
-    stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
-    state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    settings = replace(STRIP, mc_sweeps=mc[0], mc_step=mc[1], mc_bias=mc[2])
-    run = _Run(bed, settings)
-    assert run.slabs == 2
-    args = (12.5, 3.0, amplitude, *mc, 0.3, 0.05, 1e-3, events, 1000, run.slabs,
-            run.capacity)
-    kernels.shake_cycle_domains(pos, radii, mobile, *args, state, stats)
-    assert stats[kernels.STAT_OVERFLOW] == 0
-    reference.shake_cycle_domains(expected, radii, mobile, *args, expected_state,
-                                  expected_stats)
-    np.testing.assert_array_equal(stats, expected_stats)
-    assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
-    assert stats[kernels.STAT_MOVES] > (5 if events else 20)
-    assert state[0] == expected_state[0]
-    np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-9)
 
 
 def test_a_different_chain_from_the_serial_one(strip_bed):

@@ -346,44 +346,40 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     columns = max(1, int(lx / (2.0 * radii.max() * (1.0 + eps))))
     width = lx / columns
 
-    def slab_grains(wanted, visited):
-        """Per slab, the wanted grains not yet visited in this sweep, in index order."""
-        column = np.minimum((pos[:, 0] / width).astype(int), columns - 1)
-        slab = column * n_slabs // columns
-        return [np.flatnonzero(wanted & ~visited & (slab == d)) for d in range(n_slabs)]
-
-    for _ in range(mc_sweeps):
-        tried = np.zeros(n, dtype=bool)
-        for colour in (0, 1):
-            grains = slab_grains(mobile, tried)
-            for d in range(colour, n_slabs, 2):
-                order = list(grains[d])
-                streams[d].shuffle(order)
-                for i in order:
-                    tried[i] = True
-                    stats[k.STAT_MC_ACCEPTED] += _mc_trial(i, pos, radii, lx, ly, mc_step,
-                                                           mc_bias, ceiling, streams[d])
-    dirty = mobile.copy()
-    absent = np.zeros(n, dtype=bool)
-    stuck = np.zeros(n, dtype=bool)
-    while stats[k.STAT_SWEEPS] < max_sweeps:
+    def sweep(wanted):
+        """(slab, grain) of one sweep: per colour phase and slab, the wanted grains now in
+        the slab and not yet visited in this sweep, in index order, shuffled by its stream."""
         visited = np.zeros(n, dtype=bool)
         for colour in (0, 1):
-            grains = slab_grains(dirty, visited)
+            column = np.minimum((pos[:, 0] / width).astype(int), columns - 1)
+            slab = column * n_slabs // columns
+            grains = [np.flatnonzero(wanted & ~visited & (slab == d)) for d in range(n_slabs)]
             for d in range(colour, n_slabs, 2):
                 order = list(grains[d])
                 streams[d].shuffle(order)
                 for i in order:
                     visited[i] = True
-                    dirty[i] = False
-                    stats[k.STAT_VISITS] += 1
-                    outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step,
-                                    roll_step, eps, events, dirty)
-                    stuck[i] = outcome == k.VISIT_STUCK
-                    if outcome == k.VISIT_MOVED:
-                        stats[k.STAT_MOVES] += 1
-                        dirty[i] = True
-        if not visited.any():
+                    yield d, i
+
+    for _ in range(mc_sweeps):
+        for d, i in sweep(mobile):
+            stats[k.STAT_MC_ACCEPTED] += _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias,
+                                                   ceiling, streams[d])
+    dirty = mobile.copy()
+    absent = np.zeros(n, dtype=bool)
+    stuck = np.zeros(n, dtype=bool)
+    while stats[k.STAT_SWEEPS] < max_sweeps:
+        visits = stats[k.STAT_VISITS]
+        for _, i in sweep(dirty):
+            dirty[i] = False
+            stats[k.STAT_VISITS] += 1
+            outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps,
+                            events, dirty)
+            stuck[i] = outcome == k.VISIT_STUCK
+            if outcome == k.VISIT_MOVED:
+                stats[k.STAT_MOVES] += 1
+                dirty[i] = True
+        if stats[k.STAT_VISITS] == visits:
             break
         stats[k.STAT_SWEEPS] += 1
     stats[k.STAT_STUCK] = stuck.sum()

@@ -1058,26 +1058,6 @@ def list_slab(d, first_column, wanted, stamp, sweep, nx, ny, nz, members, count,
     return m
 
 
-@njit(cache=True, inline="always")
-def is_free_in_cells(i, x, y, z, pos, radii, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members,
-                     count):
-    """Whether grain i placed at (x, y, z) overlaps no grain of the cells around it."""
-    ri = radii[i]
-    w = ri + rmax
-    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z - w, z + w, nx, ny, nz, hx, hy, hz)
-    for iz in range(iz0, iz1 + 1):
-        for a in range(iy0, iy1 + 1):
-            iy = unwrap_cell(a, ny)
-            for b in range(ix0, ix1 + 1):
-                c = (iz * ny + iy) * nx + unwrap_cell(b, nx)
-                for s in range(count[c]):
-                    j = members[c, s]
-                    rsum = ri + radii[j]
-                    if j != i and squared_distance(pos, j, x, y, z, lx, ly) < rsum * rsum:
-                        return False
-    return True
-
-
 @njit(cache=True)
 def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, ceiling,
             mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz, members, count, cell_of,
@@ -1104,8 +1084,10 @@ def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, r
         if rows_valid:
             free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, rows[i], row_count[i])
         else:
-            free = is_free_in_cells(i, tx, ty, tz, pos, radii, lx, ly, rmax, nx, ny, nz, hx,
-                                    hy, hz, members, count)
+            w = radii[i] + rmax
+            m_all = gather(tx, ty, w, tz - w, tz + w, nx, ny, nz, hx, hy, hz, members, count,
+                           buf, i, absent)
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, buf, m_all)
         if not free:
             continue
         counters[SLAB_ACCEPTED] += 1
