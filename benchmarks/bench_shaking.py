@@ -151,7 +151,7 @@ def threads_side_by_side(sizes) -> None:
     if numba.config.NUMBA_NUM_THREADS < 2:
         print("threads: numba has a single thread here (NUMBA_NUM_THREADS): no comparison")
         return
-    side_by_side(engines, 2000, 1, 1, clock=time.perf_counter)  # compile / load the cache
+    side_by_side(engines, 3000, 1, 1, clock=time.perf_counter)  # compile / load the cache
     for label, phi in (("A = 0.03, default MC phase", None), ("compaction branch", 0.62)):
         amplitude, settings = AMPLITUDE, None
         if phi is not None:
