@@ -1041,26 +1041,20 @@ def slab_layout(lx, rmax, eps, mc_step, mc_bias, fall_step, roll_step):
 
 
 @njit(cache=True)
-def list_slab(d, first_column, wanted, stamp, sweep, nx, ny, nz, members, count, order):
+def list_slab(d, slab_of_column, wanted, stamp, sweep, nx, cell_of, order):
     """Grains of slab d (by their cells now) that are ``wanted`` and not yet visited in this
     sweep, in index order, into ``order``; returns how many."""
     m = 0
-    for ix in range(first_column[d], first_column[d + 1]):
-        for iy in range(ny):
-            for iz in range(nz):
-                c = (iz * ny + iy) * nx + ix
-                for s in range(count[c]):
-                    j = members[c, s]
-                    if wanted[j] and stamp[j] != sweep:
-                        order[m] = j
-                        m += 1
-    order[:m].sort()
+    for j in range(len(cell_of)):
+        if wanted[j] and stamp[j] != sweep and slab_of_column[cell_of[j] % nx] == d:
+            order[m] = j
+            m += 1
     return m
 
 
 @njit(cache=True)
-def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, ceiling,
-            mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+def mc_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly, rmax,
+            ceiling, mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz, members, count, cell_of,
             slot_of, rows, row_count, anchor, order, stream, buf, gaps, counters):
     """One MC trial of every mobile grain of slab d not yet tried in this sweep, in random
     order (the slab's stream), tested on the Verlet rows as in :func:`shake_cycle`.
@@ -1068,7 +1062,7 @@ def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, r
     When a row is full the slab tests its remaining trials on the cells (the same verdict)
     and flags SLAB_REBUILD: every row is then built anew after the phase.
     """
-    m = list_slab(d, first_column, mobile, stamp, sweep, nx, ny, nz, members, count, order)
+    m = list_slab(d, slab_of_column, mobile, stamp, sweep, nx, cell_of, order)
     shuffle(order, m, stream)
     rows_valid = True
     for s in range(m):
@@ -1108,11 +1102,11 @@ def mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly, r
 
 
 @njit(cache=True)
-def build_slab_rows(d, first_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, skin,
-                    nx, ny, nz, hx, hy, hz, members, count, rows, row_count, anchor, order,
-                    buf, gaps, counters):
+def build_slab_rows(d, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, skin,
+                    nx, ny, nz, hx, hy, hz, members, count, cell_of, rows, row_count, anchor,
+                    order, buf, gaps, counters):
     """Verlet rows of the mobile grains of slab d, built anew (SLAB_OVERFLOW when full)."""
-    m = list_slab(d, first_column, mobile, stamp, -2, nx, ny, nz, members, count, order)
+    m = list_slab(d, slab_of_column, mobile, stamp, -2, nx, cell_of, order)
     for s in range(m):
         if not build_row(order[s], pos, radii, absent, lx, ly, rmax, skin, nx, ny, nz, hx, hy,
                          hz, members, count, buf, rows, row_count, anchor, gaps):
@@ -1121,13 +1115,13 @@ def build_slab_rows(d, first_column, pos, radii, mobile, absent, stamp, lx, ly, 
 
 
 @njit(cache=True)
-def settle_slab(d, sweep, first_column, pos, radii, mobile, absent, dirty, stuck, stamp, lx,
-                ly, rmax, fall_step, roll_step, eps, events, nx, ny, nz, hx, hy, hz, members,
+def settle_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, dirty, stuck, stamp,
+                lx, ly, rmax, fall_step, roll_step, eps, events, nx, ny, nz, hx, hy, hz, members,
                 count, cell_of, slot_of, order, stream, buf, rel, reach, contact, slot,
                 normals, g, active, frame, counters):
     """One settling visit of every unstable grain of slab d not yet visited in this sweep,
     in random order (the slab's stream)."""
-    m = list_slab(d, first_column, dirty, stamp, sweep, nx, ny, nz, members, count, order)
+    m = list_slab(d, slab_of_column, dirty, stamp, sweep, nx, cell_of, order)
     counters[SLAB_LISTED] = m
     shuffle(order, m, stream)
     for s in range(m):
@@ -1177,9 +1171,9 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     if not ok:
         stats[STAT_OVERFLOW] = 1.0
         return
-    first_column = np.empty(n_slabs + 1, np.int64)
-    for d in range(n_slabs + 1):
-        first_column[d] = -(-d * nx // n_slabs)  # column ix is in slab ix * n_slabs // nx
+    slab_of_column = np.empty(nx, np.int64)
+    for ix in range(nx):
+        slab_of_column[ix] = ix * n_slabs // nx
     # Each slab's scratch, stream and counters in rows of their own, the small ones padded
     # to SLAB_PAD words: slabs that share a cache line slow each other down (a random
     # stream is written at every draw), by 3x in the MC phase before the padding.
@@ -1216,14 +1210,14 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
         for colour in range(2):
             if rebuild:  # positions do not change while rows are built: every slab at once
                 for d in prange(n_slabs):
-                    build_slab_rows(d, first_column, pos, radii, mobile, absent, stamp, lx,
+                    build_slab_rows(d, slab_of_column, pos, radii, mobile, absent, stamp, lx,
                                     ly, rmax, skin, nx, ny, nz, hx, hy, hz, members, count,
-                                    rows, row_count, anchor, orders[d], bufs[d], gaps[d],
-                                    counters[d])
+                                    cell_of, rows, row_count, anchor, orders[d], bufs[d],
+                                    gaps[d], counters[d])
                 rebuild = False
             for t in prange(half):
                 d = 2 * t + colour
-                mc_slab(d, sweep, first_column, pos, radii, mobile, absent, stamp, lx, ly,
+                mc_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly,
                         rmax, ceiling, mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz,
                         members, count, cell_of, slot_of, rows, row_count, anchor, orders[d],
                         streams[d], bufs[d], gaps[d], counters[d])
@@ -1244,7 +1238,7 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
         for colour in range(2):
             for t in prange(half):
                 d = 2 * t + colour
-                settle_slab(d, sweep, first_column, pos, radii, mobile, absent, dirty, stuck,
+                settle_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, dirty, stuck,
                             stamp, lx, ly, rmax, fall_step, roll_step, eps, events, nx, ny,
                             nz, hx, hy, hz, members, count, cell_of, slot_of, orders[d],
                             streams[d], bufs[d], rels[d], reaches[d], contacts[d], slots[d],
