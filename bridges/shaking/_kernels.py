@@ -12,7 +12,7 @@ the same stream, and a run depends only on the seed the wrapper derives from the
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # SplitMix64 (Steele, Lea & Flood 2014): small, fast, and trivially mirrored in Python.
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -759,6 +759,79 @@ def arrive(next_wait, waiting, wait_heights, layer, absent, pos, radii, lx, ly, 
     return next_wait
 
 
+@njit(cache=True)
+def dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step, roll_step,
+           eps, cell_capacity):
+    """The start of a cycle: the dilation by (1 + amplitude) and the cell grid of the cycle.
+
+    Returns ``(ok, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+    slot_of, buf, absent)``: ok is False on cell overflow; ``ceiling`` is the height no MC
+    move may pass, ``buf`` scratch for :func:`gather` wide enough for any move of the cycle
+    and ``absent`` all False (no grain is waiting).
+    """
+    n = len(radii)
+    rmax = 0.0
+    zmax = 0.0
+    n_mobile = 0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+        if mobile[i]:
+            pos[i, 2] *= 1.0 + amplitude
+            n_mobile += 1
+        zmax = max(zmax, pos[i, 2])
+    # No grain may rise above the grid: the MC phase cannot lift one further than this.
+    ceiling = zmax + mc_sweeps * mc_step + 2.0 * rmax
+    cell = 2.0 * rmax * (1.0 + eps)
+    nx, ny, nz, hx, hy, hz = grid_shape(lx, ly, ceiling + rmax, cell)
+    # Enough room for every grain in the cells a settling step can reach.
+    reach_max = 2.0 * rmax * (1.0 + eps) + max(fall_step, 2.0 * roll_step, mc_step * 2.0)
+    per_axis = int(2.0 * reach_max / cell) + 2
+    buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int32)
+    # Sequential and layered settling: grains still waiting for their turn are not there yet
+    # (none is absent in the dilation and the MC phase).
+    absent = np.zeros(n, np.bool_)
+    members = np.empty((nx * ny * nz, cell_capacity), np.int32)
+    count = np.zeros(nx * ny * nz, np.int32)
+    cell_of = np.empty(n, np.int32)
+    slot_of = np.empty(n, np.int32)
+    for i in range(n):
+        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
+        if not cell_insert(i, c, members, count, cell_of, slot_of):
+            return (False, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count,
+                    cell_of, slot_of, buf, absent)
+    # The dilation scales heights from the floor: it parts mobile grains from each other and
+    # from fixed grains below their centres, but pushes a mobile grain lying lower than a
+    # fixed grain's centre (a small grain between large base grains) into it. Such a grain
+    # is lifted clear. Equal grains on the base never lie that low: nothing moves.
+    fixed_top = -np.inf
+    for i in range(n):
+        if not mobile[i]:
+            fixed_top = max(fixed_top, pos[i, 2] + radii[i])
+    for i in range(n):
+        if mobile[i] and pos[i, 2] - radii[i] < fixed_top and not lift(
+                i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, count,
+                cell_of, slot_of, buf):
+            return (False, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count,
+                    cell_of, slot_of, buf, absent)
+    return (True, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+            slot_of, buf, absent)
+
+
+@njit(cache=True)
+def verlet_skin(mc_step, mc_bias, rmax):
+    """(skin, rebuild distance) of the MC phase's Verlet rows (see :func:`shake_cycle`)."""
+    trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
+    skin = trial_length + MC_SKIN * 2.0 * rmax
+    return skin, (skin - trial_length) / 3.0
+
+
+@njit(cache=True)
+def row_width(radii, rmax, skin):
+    """Room in a Verlet row: a packing bound on the grains within r_i + r_j + skin."""
+    rmin = radii.min()
+    return int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
+
+
 # ------------------------------------------------------------------------------ the cycle
 @njit(cache=True)
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
@@ -775,50 +848,13 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     n = len(radii)
     for s in range(len(stats)):
         stats[s] = 0.0
-    rmax = 0.0
-    zmax = 0.0
-    n_mobile = 0
-    for i in range(n):
-        rmax = max(rmax, radii[i])
-        if mobile[i]:
-            pos[i, 2] *= 1.0 + amplitude
-            n_mobile += 1
-        zmax = max(zmax, pos[i, 2])
-    # No grain may rise above the grid: the MC phase cannot lift one further than this.
-    ceiling = zmax + mc_sweeps * mc_step + 2.0 * rmax
-    cell = 2.0 * rmax * (1.0 + eps)
-    nx, ny, nz, hx, hy, hz = grid_shape(lx, ly, ceiling + rmax, cell)
-    members = np.empty((nx * ny * nz, cell_capacity), np.int32)
-    count = np.zeros(nx * ny * nz, np.int32)
-    cell_of = np.empty(n, np.int32)
-    slot_of = np.empty(n, np.int32)
-    for i in range(n):
-        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], nx, ny, nz, hx, hy, hz)
-        if not cell_insert(i, c, members, count, cell_of, slot_of):
-            stats[STAT_OVERFLOW] = 1.0
-            return
-    # Enough room for every grain in the cells a settling step can reach.
-    reach_max = 2.0 * rmax * (1.0 + eps) + max(fall_step, 2.0 * roll_step, mc_step * 2.0)
-    per_axis = int(2.0 * reach_max / cell) + 2
-    buf = np.empty(per_axis * per_axis * per_axis * cell_capacity, np.int32)
+    (ok, rmax, ceiling, n_mobile, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of,
+     buf, absent) = dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step,
+                           fall_step, roll_step, eps, cell_capacity)
+    if not ok:
+        stats[STAT_OVERFLOW] = 1.0
+        return
     order = np.empty(n_mobile, np.int64)
-    # Sequential and layered settling: grains still waiting for their turn are not there yet
-    # (none is absent in the dilation and the MC phase).
-    absent = np.zeros(n, np.bool_)
-    # The dilation scales heights from the floor: it parts mobile grains from each other and
-    # from fixed grains below their centres, but pushes a mobile grain lying lower than a
-    # fixed grain's centre (a small grain between large base grains) into it. Such a grain
-    # is lifted clear. Equal grains on the base never lie that low: nothing moves.
-    fixed_top = -np.inf
-    for i in range(n):
-        if not mobile[i]:
-            fixed_top = max(fixed_top, pos[i, 2] + radii[i])
-    for i in range(n):
-        if mobile[i] and pos[i, 2] - radii[i] < fixed_top and not lift(
-                i, pos, radii, absent, lx, ly, rmax, nx, ny, nz, hx, hy, hz, members, count,
-                cell_of, slot_of, buf):
-            stats[STAT_OVERFLOW] = 1.0
-            return
 
     # Random MC phase, overlaps tested against Verlet rows, each rebuilt when its grain has
     # moved `limit` from where it was built (and the grain then added to the rows of its new
@@ -828,11 +864,8 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     # its anchor, which was within `limit` of where it was then), so with 3 `limit` +
     # `trial_length` = skin no trial move of i (at most `trial_length` long) overlaps j.
     # Rows only ever hold more grains than needed: the same result as any other skin.
-    trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
-    skin = trial_length + MC_SKIN * 2.0 * rmax
-    limit = (skin - trial_length) / 3.0
-    rmin = radii.min()
-    width = int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
+    skin, limit = verlet_skin(mc_step, mc_bias, rmax)
+    width = row_width(radii, rmax, skin)
     rows = np.empty((n if mc_sweeps > 0 else 0, width), np.int32)
     row_count = np.zeros(n, np.int32)
     anchor = np.empty((n, 3))
@@ -968,6 +1001,259 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
                 dirty[i] = True
                 if not sequential or visits >= max_sweeps * n:
                     break
+    stats[STAT_SWEEPS] = sweeps
+    stats[STAT_VISITS] = visits
+    stats[STAT_MOVES] = moves
+    stats[STAT_STUCK] = stuck.sum()
+    stats[STAT_LEFT] = dirty.sum()
+
+
+# -------------------------------------------------------------------- domain decomposition
+# Only prange: no other array expression of the domain cycle may run in parallel (a float
+# reduction split between threads would round differently with their number).
+_PRANGE_ONLY = {"comprehension": False, "reduction": False, "inplace_binop": False,
+                "setitem": False, "numpy": False, "stencil": False, "fusion": False,
+                "prange": True}
+# Columns of the per-slab counters of shake_cycle_domains.
+SLAB_ACCEPTED, SLAB_VISITS, SLAB_MOVES, SLAB_LISTED, SLAB_OVERFLOW, SLAB_REBUILD = range(6)
+# Words (8 bytes) per row of a slab's small arrays: two cache lines of 64 bytes.
+SLAB_PAD = 16
+
+
+@njit(cache=True)
+def slab_layout(lx, rmax, eps, mc_step, mc_bias, fall_step, roll_step):
+    """Cell columns across x of a cycle's grid, and the fewest a slab may have.
+
+    In one colour phase a grain moves at most ``travel`` (one MC trial or one settling
+    visit) and reads the cells within ``reach`` of where it is (a settling visit's
+    neighbours, or a new Verlet row, which joins the rows of its members); ``footprint``
+    columns on either side of its slab hold all a slab's grains can read or write. Two
+    slabs of a colour, one slab of the other colour apart, are then disjoint in all they
+    touch when that slab is at least ``2 footprint`` columns wide.
+    """
+    cell = 2.0 * rmax * (1.0 + eps)
+    nx, _, _, hx, _, _ = grid_shape(lx, lx, 0.0, cell)
+    travel = max(mc_step, fall_step, 2.0 * roll_step)
+    reach = max(cell + max(fall_step, 2.0 * roll_step),
+                2.0 * rmax + verlet_skin(mc_step, mc_bias, rmax)[0])
+    footprint = int(np.ceil(travel / hx)) + int(np.ceil(reach / hx))
+    return nx, 2 * footprint
+
+
+@njit(cache=True)
+def list_slab(d, slab_of_column, wanted, stamp, sweep, nx, cell_of, order):
+    """Grains of slab d (by their cells now) that are ``wanted`` and not yet visited in this
+    sweep, in index order, into ``order``; returns how many."""
+    m = 0
+    for j in range(len(cell_of)):
+        if wanted[j] and stamp[j] != sweep and slab_of_column[cell_of[j] % nx] == d:
+            order[m] = j
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def mc_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly, rmax,
+            ceiling, mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+            slot_of, rows, row_count, anchor, order, stream, buf, gaps, counters):
+    """One MC trial of every mobile grain of slab d not yet tried in this sweep, in random
+    order (the slab's stream), tested on the Verlet rows as in :func:`shake_cycle`.
+
+    When a row is full the slab tests its remaining trials on the cells (the same verdict)
+    and flags SLAB_REBUILD: every row is then built anew after the phase.
+    """
+    m = list_slab(d, slab_of_column, mobile, stamp, sweep, nx, cell_of, order)
+    shuffle(order, m, stream)
+    rows_valid = True
+    for s in range(m):
+        i = order[s]
+        stamp[i] = sweep
+        tx = pos[i, 0] + mc_step * (2.0 * uniform(stream) - 1.0)
+        ty = pos[i, 1] + mc_step * (2.0 * uniform(stream) - 1.0)
+        tz = pos[i, 2] + mc_step * (2.0 * uniform(stream) - 1.0 - mc_bias)
+        if tz < radii[i] or tz > ceiling:
+            continue
+        tx = wrap(tx, lx)
+        ty = wrap(ty, ly)
+        if rows_valid:
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, rows[i], row_count[i])
+        else:
+            w = radii[i] + rmax
+            m_all = gather(tx, ty, w, tz - w, tz + w, nx, ny, nz, hx, hy, hz, members, count,
+                           buf, i, absent)
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, lx, ly, buf, m_all)
+        if not free:
+            continue
+        counters[SLAB_ACCEPTED] += 1
+        pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
+        if not move_to_cell(i, pos, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of):
+            counters[SLAB_OVERFLOW] = 1
+            return
+        if not rows_valid:
+            continue
+        dx = periodic(tx - anchor[i, 0], lx)
+        dy = periodic(ty - anchor[i, 1], ly)
+        dz = tz - anchor[i, 2]
+        if dx * dx + dy * dy + dz * dz > limit * limit and not rebuild_row(
+                i, pos, radii, mobile, absent, lx, ly, rmax, skin, nx, ny, nz, hx, hy, hz,
+                members, count, buf, rows, row_count, anchor, gaps):
+            rows_valid = False
+            counters[SLAB_REBUILD] = 1
+
+
+@njit(cache=True)
+def build_slab_rows(d, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly, rmax, skin,
+                    nx, ny, nz, hx, hy, hz, members, count, cell_of, rows, row_count, anchor,
+                    order, buf, gaps, counters):
+    """Verlet rows of the mobile grains of slab d, built anew (SLAB_OVERFLOW when full)."""
+    m = list_slab(d, slab_of_column, mobile, stamp, -2, nx, cell_of, order)
+    for s in range(m):
+        if not build_row(order[s], pos, radii, absent, lx, ly, rmax, skin, nx, ny, nz, hx, hy,
+                         hz, members, count, buf, rows, row_count, anchor, gaps):
+            counters[SLAB_OVERFLOW] = 1
+            return
+
+
+@njit(cache=True)
+def settle_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, dirty, stuck, stamp,
+                lx, ly, rmax, fall_step, roll_step, eps, events, nx, ny, nz, hx, hy, hz, members,
+                count, cell_of, slot_of, order, stream, buf, rel, reach, contact, slot,
+                normals, g, active, frame, counters):
+    """One settling visit of every unstable grain of slab d not yet visited in this sweep,
+    in random order (the slab's stream)."""
+    m = list_slab(d, slab_of_column, dirty, stamp, sweep, nx, cell_of, order)
+    counters[SLAB_LISTED] = m
+    shuffle(order, m, stream)
+    for s in range(m):
+        i = order[s]
+        stamp[i] = sweep
+        dirty[i] = False
+        counters[SLAB_VISITS] += 1
+        if events:
+            outcome = visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step,
+                                   roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members,
+                                   count, cell_of, slot_of, buf, rel, reach, contact, slot,
+                                   normals, g, active, frame)
+        else:
+            outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step,
+                            eps, dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of,
+                            slot_of, buf, rel, reach, contact, slot, normals, g, active)
+        stuck[i] = outcome == VISIT_STUCK
+        if outcome == VISIT_MOVED:
+            counters[SLAB_MOVES] += 1
+            dirty[i] = True
+
+
+@njit(cache=True, parallel=_PRANGE_ONLY)
+def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                        fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
+                        state, stats):
+    """One cycle of the domain-decomposed chain on ``n_slabs`` (even) slabs of cell columns
+    across x, at least :func:`slab_layout`'s fewest columns wide.
+
+    The dilation is that of :func:`shake_cycle`; then every MC sweep and every collective
+    settling sweep runs in two colour phases, the even slabs and then the odd ones. In a
+    phase each slab of the colour takes the grains now in its cells (in index order), shuffles
+    them with a stream of its own (drawn from ``state``, one per slab, at the start of the
+    cycle) and visits each once: one MC trial, tested on the Verlet rows of
+    :func:`shake_cycle`, or one settling visit of :func:`visit` (:func:`visit_events` with
+    ``events``). A grain visited in the first phase
+    of a sweep is not visited again in the second. Slabs of a colour touch disjoint grains
+    and cells, so they run in parallel (numba prange) and the result does not depend on the
+    number of threads.
+    """
+    n = len(radii)
+    for s in range(len(stats)):
+        stats[s] = 0.0
+    (ok, rmax, ceiling, _, nx, ny, nz, hx, hy, hz, members, count, cell_of, slot_of, buf,
+     absent) = dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step,
+                      roll_step, eps, cell_capacity)
+    if not ok:
+        stats[STAT_OVERFLOW] = 1.0
+        return
+    slab_of_column = np.empty(nx, np.int64)
+    for ix in range(nx):
+        slab_of_column[ix] = ix * n_slabs // nx
+    # Each slab's scratch, stream and counters in rows of their own, the small ones padded
+    # to SLAB_PAD words: slabs that share a cache line slow each other down (a random
+    # stream is written at every draw), by 3x in the MC phase before the padding.
+    streams = np.empty((n_slabs, SLAB_PAD), np.uint64)
+    for d in range(n_slabs):
+        streams[d, 0] = next_u64(state)
+    orders = np.empty((n_slabs, n), np.int64)
+    bufs = np.empty((n_slabs, len(buf)), np.int32)
+    rels = np.empty((n_slabs, len(buf), 3))
+    reaches = np.empty((n_slabs, len(buf)))
+    contacts = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD), np.int64)
+    slots = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD), np.int64)
+    normals = np.empty((n_slabs, MAX_CONTACTS + SLAB_PAD, 3))
+    gs = np.empty((n_slabs, SLAB_PAD))
+    actives = np.empty((n_slabs, SLAB_PAD), np.int64)
+    frames = np.empty((n_slabs, SLAB_PAD, 3))
+    counters = np.zeros((n_slabs, SLAB_PAD), np.int64)
+    stamp = np.empty(n, np.int64)
+    for i in range(n):
+        stamp[i] = -1
+    half = n_slabs // 2
+    # The MC phase's Verlet rows, those of :func:`shake_cycle`. A row may still name a grain
+    # that has gone far since it was built (rows only grow between rebuilds); if that grain
+    # is moving in another slab as it is read, it is beyond reach whichever of its positions
+    # is read, so the verdict of every trial is that of the serial test.
+    skin, limit = verlet_skin(mc_step, mc_bias, rmax)
+    width = row_width(radii, rmax, skin)
+    rows = np.empty((n if mc_sweeps > 0 else 0, width), np.int32)
+    row_count = np.zeros(n, np.int32)
+    anchor = np.empty((n, 3))
+    gaps = np.empty((n_slabs, width + SLAB_PAD))
+    rebuild = mc_sweeps > 0
+    for sweep in range(mc_sweeps):
+        for colour in range(2):
+            if rebuild:  # positions do not change while rows are built: every slab at once
+                for d in prange(n_slabs):
+                    build_slab_rows(d, slab_of_column, pos, radii, mobile, absent, stamp, lx,
+                                    ly, rmax, skin, nx, ny, nz, hx, hy, hz, members, count,
+                                    cell_of, rows, row_count, anchor, orders[d], bufs[d],
+                                    gaps[d], counters[d])
+                rebuild = False
+            for t in prange(half):
+                d = 2 * t + colour
+                mc_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, stamp, lx, ly,
+                        rmax, ceiling, mc_step, mc_bias, skin, limit, nx, ny, nz, hx, hy, hz,
+                        members, count, cell_of, slot_of, rows, row_count, anchor, orders[d],
+                        streams[d], bufs[d], gaps[d], counters[d])
+            for d in range(n_slabs):
+                if counters[d, SLAB_OVERFLOW]:
+                    stats[STAT_OVERFLOW] = 1.0
+                    return
+                if counters[d, SLAB_REBUILD]:
+                    counters[d, SLAB_REBUILD] = 0
+                    rebuild = True
+
+    dirty = mobile.copy()
+    stuck = np.zeros(n, np.bool_)
+    sweeps = 0
+    while sweeps < max_sweeps:
+        sweep = mc_sweeps + sweeps
+        listed = 0
+        for colour in range(2):
+            for t in prange(half):
+                d = 2 * t + colour
+                settle_slab(d, sweep, slab_of_column, pos, radii, mobile, absent, dirty, stuck,
+                            stamp, lx, ly, rmax, fall_step, roll_step, eps, events, nx, ny,
+                            nz, hx, hy, hz, members, count, cell_of, slot_of, orders[d],
+                            streams[d], bufs[d], rels[d], reaches[d], contacts[d], slots[d],
+                            normals[d], gs[d], actives[d], frames[d], counters[d])
+            for d in range(colour, n_slabs, 2):
+                listed += counters[d, SLAB_LISTED]
+        if listed == 0:
+            break
+        sweeps += 1
+    accepted = visits = moves = 0
+    for d in range(n_slabs):
+        accepted += counters[d, SLAB_ACCEPTED]
+        visits += counters[d, SLAB_VISITS]
+        moves += counters[d, SLAB_MOVES]
+    stats[STAT_MC_ACCEPTED] = accepted
     stats[STAT_SWEEPS] = sweeps
     stats[STAT_VISITS] = visits
     stats[STAT_MOVES] = moves
