@@ -476,7 +476,7 @@ def test_watershed_kernel_matches_its_reference(seed):
     for other in around:
         assert not np.any((labels > 0) & (other > 0) & (labels != other))
     distinct = [len(set(values) - {0}) for values in np.stack(around, axis=-1)[ridge]]
-    assert min(distinct) >= 2 or ridge.sum() == 0
+    assert min(distinct) >= 2
     assert np.all(labels[~mask & (markers == 0)] == 0)
 
 
