@@ -28,12 +28,14 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import inspect
 import os
 import subprocess
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import ClassVar
 
 import numba
 import numpy as np
@@ -83,7 +85,34 @@ def baseline_kernels():
     # numba's cache finds a kernel's module again by its name
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
-    return module
+    return _Baseline(module)
+
+
+class _Baseline:
+    """The baseline's kernel module behind today's engine: ``shake_cycle`` takes today's
+    arguments and passes on those the baseline has. A parameter added since must be at the
+    value that gives the baseline's behaviour (NEUTRAL), or the comparison would be unfair."""
+
+    # layered settling (0: collective or sequential, as before)
+    NEUTRAL: ClassVar[dict] = {"layer": 0.0}
+
+    def __init__(self, module):
+        self.module = module
+        self.names = list(inspect.signature(kernels.shake_cycle.py_func).parameters)
+        kept = inspect.signature(module.shake_cycle.py_func).parameters
+        self.keep = [name in kept for name in self.names]
+        unknown = set(self.names) - set(kept) - set(self.NEUTRAL)
+        if unknown or set(kept) - set(self.names):
+            raise RuntimeError(f"the baseline's shake_cycle cannot run beside today's: "
+                               f"parameters {sorted(unknown or set(kept) - set(self.names))}")
+
+    def shake_cycle(self, *args):
+        for name, value, keep in zip(self.names, args, self.keep, strict=True):
+            if not keep and value != self.NEUTRAL[name]:
+                raise ValueError(f"the baseline has no {name!r}: it runs only at "
+                                 f"{name}={self.NEUTRAL[name]!r}, got {value!r}")
+        kept = (value for value, keep in zip(args, self.keep, strict=True) if keep)
+        self.module.shake_cycle(*kept)
 
 
 def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
