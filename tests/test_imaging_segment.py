@@ -422,6 +422,35 @@ def test_reconstruction_kernel_matches_its_reference(rng, shape, levels):
             imaging_reference.reconstruct_dilation(seed_, mask_))
 
 
+@pytest.mark.parametrize("shape", [(9, 11, 13), (1, 1, 17), (17, 1, 1), (1, 19, 1), (2, 2, 2),
+                                   (30, 4, 25)])
+@pytest.mark.parametrize("fraction", [0.02, 0.5, 0.97])
+def test_distance_kernel_is_scipys_to_the_bit(rng, shape, fraction):
+    """Sparse, half and nearly full grain phases, lines and a tiny cube: the kernel's distances
+    are scipy's exactly (integer squared distances, one rounding: the square root)."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _morphology_kernels
+
+    binary = rng.random(shape) < fraction
+    binary.flat[rng.integers(binary.size)] = False  # at least one void voxel
+    np.testing.assert_array_equal(_morphology_kernels.distance_to_void(binary),
+                                  imaging_reference.distance_to_void(binary))
+
+
+def test_distance_without_void_is_the_references():
+    """No void voxel: the distance is undefined, the kernel is not asked; both engines give the
+    reference's (scipy's) values, the same whichever engine is named."""
+    from scipy import ndimage
+
+    from bridges.imaging._markers import distance_to_void
+
+    full = np.ones((4, 5, 6), dtype=bool)
+    for engine in ("numba", "python"):
+        np.testing.assert_array_equal(distance_to_void(full, engine),
+                                      ndimage.distance_transform_edt(full))
+    assert not distance_to_void(~full).any()
+
+
 @pytest.mark.parametrize("depth", [0.5, 1.0, 2.0, 3.5, 100.0])
 def test_h_maxima_are_scikit_images(rng, depth):
     """A distance map with plateaus and close maxima, and noise: the same voxels whichever

@@ -1,5 +1,6 @@
 """NumPy references of the imaging kernels: :mod:`bridges.imaging._fit_kernels` (the edge fit's
-normal equations) and :mod:`bridges.imaging._morphology_kernels` (reconstruction, watershed)."""
+normal equations) and :mod:`bridges.imaging._morphology_kernels` (distance transform,
+reconstruction, watershed)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
-__all__ = ["N_PARAMS", "label_moments", "neighbour_occupancy", "normal_equations",
+__all__ = ["N_PARAMS", "distance_to_void", "label_moments", "neighbour_occupancy", "normal_equations",
            "reconstruct_dilation", "shell_points", "watershed"]
 
 
@@ -50,6 +51,14 @@ def shell_points(image, corner, dz, dy, dx, centre, radius, shell):
     points = np.column_stack([dx[i], dy[j], dz[k]]) + centre
     box = tuple(slice(c, c + len(d)) for c, d in zip(corner, (dz, dy, dx), strict=True))
     return points, image[box][keep].astype(np.float64)
+
+
+def distance_to_void(binary):
+    """Reference of :func:`bridges.imaging._morphology_kernels.distance_to_void`: scipy's
+    Euclidean distance transform (float64)."""
+    from scipy import ndimage
+
+    return ndimage.distance_transform_edt(binary)
 
 
 def reconstruct_dilation(seed, mask):

@@ -16,6 +16,7 @@ import numpy as np
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
+from bridges.imaging._markers import distance_to_void
 
 __all__ = ["BACKGROUND", "DENOISE", "MIN_BINNED", "GreyLevels", "binned", "binned_axes", "denoise",
            "grey_levels", "level_binning", "normalise", "scan_levels"]
@@ -178,11 +179,11 @@ def scan_levels(image: np.ndarray, method: str, background: str, factor: int,
     if not np.all(np.isfinite(copy)):
         raise ValueError("volume contains NaN or infinite values")
     return grey_levels(denoise(copy, method, engine), copy, BACKGROUND.index(background),
-                       scan_shape=image.shape, binning=factor)
+                       scan_shape=image.shape, binning=factor, engine=engine)
 
 
 def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=None,
-                binning: int = 1) -> GreyLevels:
+                binning: int = 1, engine: str = DEFAULT_ENGINE) -> GreyLevels:
     """Smooth void and grain grey-level fields (z, y, x), by least squares on phase cores.
 
     Grain and void are classified (Otsu on the first pass, then the normalised image at 1/2).
@@ -194,9 +195,8 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
 
     ``smooth`` and ``raw`` are the scan, or a copy of the scan of ``scan_shape`` binned by
     ``binning`` voxels along each axis (see :func:`binned_axes`); the levels are in the
-    scan's coordinates either way.
+    scan's coordinates either way. ``engine`` runs the cores' distance maps.
     """
-    from scipy import ndimage
     from skimage import filters
 
     scan_shape = smooth.shape if scan_shape is None else tuple(scan_shape)
@@ -208,8 +208,8 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
     for _ in range(2):
         if grain.all() or not grain.any():
             raise ValueError("volume has no contrast between grain and void")
-        depth_in = ndimage.distance_transform_edt(grain)
-        depth_out = ndimage.distance_transform_edt(~grain)
+        depth_in = distance_to_void(grain, engine)
+        depth_out = distance_to_void(~grain, engine)
         cores = (depth_out >= min(2.0, max(1.0, 0.5 * depth_out.max())),
                  depth_in >= max(1.5, 0.5 * np.percentile(depth_in[grain], 99)))
         coefficients = []

@@ -12,8 +12,8 @@ from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 
-__all__ = ["MARKERS", "distance_map", "estimate_radius", "h_maxima", "label_spheres",
-           "place_markers", "watershed_labels"]
+__all__ = ["MARKERS", "distance_map", "distance_to_void", "estimate_radius", "h_maxima",
+           "label_spheres", "place_markers", "watershed_labels"]
 
 MARKERS = ("h-maxima", "peaks")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
@@ -27,11 +27,21 @@ _MARKER_SPACING = 0.6
 _PEAK_HEIGHT = 0.3
 
 
-def distance_map(binary: np.ndarray) -> np.ndarray:
-    """Euclidean distance (voxels, float32) of each grain voxel to the void."""
-    from scipy import ndimage
+def distance_to_void(binary: np.ndarray, engine: str = DEFAULT_ENGINE) -> np.ndarray:
+    """Euclidean distance (voxels, float64) of each voxel to the nearest False voxel of
+    ``binary``: the values of ``scipy.ndimage.distance_transform_edt`` (the reference), from
+    the engine's kernel (:func:`bridges.imaging._morphology_kernels.distance_to_void`)."""
+    binary = np.ascontiguousarray(binary, dtype=bool)
+    # Without a False voxel the distance is undefined; the kernel needs one, scipy answers
+    # with values of its own.
+    source = engine if not binary.all() else "python"
+    return implementation(source, _morphology_kernels, _reference).distance_to_void(binary)
 
-    return ndimage.distance_transform_edt(binary).astype(np.float32)
+
+def distance_map(binary: np.ndarray, engine: str = DEFAULT_ENGINE) -> np.ndarray:
+    """Euclidean distance (voxels, float32) of each grain voxel to the void
+    (:func:`distance_to_void`)."""
+    return distance_to_void(binary, engine).astype(np.float32)
 
 
 def estimate_radius(distance: np.ndarray) -> float:
@@ -91,10 +101,11 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
 
     ``radius`` (voxels) is the expected grain radius, None to estimate it from the distance
     map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it; ``engine``
-    runs the h-maxima's reconstruction (:func:`h_maxima`). Returns the
+    runs the distance map, the h-maxima's reconstruction (:func:`h_maxima`) and the flooding.
+    Returns the
     labels (int32, 0 for void and ridges) and the radius used.
     """
-    distance = distance_map(binary)
+    distance = distance_map(binary, engine)
     r_voxels = estimate_radius(distance) if radius is None else radius
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)

@@ -1,8 +1,10 @@
-"""Grey-level morphological reconstruction by dilation, and the watershed: numba kernels.
+"""Grey-level morphological reconstruction by dilation, the watershed and the Euclidean
+distance transform: numba kernels.
 
 Their references are :func:`bridges._reference.imaging.reconstruct_dilation` (scikit-image's,
-which sorts every voxel and is the slowest step of the default noise removal) and
-:func:`bridges._reference.imaging.watershed`.
+which sorts every voxel and is the slowest step of the default noise removal),
+:func:`bridges._reference.imaging.watershed` and
+:func:`bridges._reference.imaging.distance_to_void` (scipy's, 5x slower).
 
 Private module. Inputs are C-contiguous arrays of one 3-D shape, validated by the caller.
 The reconstruction (float32, ``seed`` <= ``mask`` everywhere) is Vincent's hybrid algorithm
@@ -214,3 +216,87 @@ def label_moments(values, labels):
                 sums[label, 3] += weight * y
                 sums[label, 4] += weight * x
     return sums
+
+
+@numba.njit(cache=True)
+def distance_to_void(binary):
+    """Euclidean distance (voxels, float64) of every voxel of ``binary`` (bool) to the nearest
+    False voxel, 0 on those; ``scipy.ndimage.distance_transform_edt``'s values exactly, for an
+    array holding at least one False voxel (the caller's to check).
+
+    Separable exact transform (Felzenszwalb & Huttenlocher, Theory Comput. 8, 415, 2012): the
+    squared distance along x by two scans of each row, then along y and along z the lower
+    envelope of the parabolas (q - v)^2 + f(v). Squared distances are integers, exact in
+    float64, so the square roots are scipy's to the last bit.
+    """
+    nz, ny, nx = binary.shape
+    big = np.inf
+    squared = np.empty((nz, ny, nx))
+    for z in range(nz):
+        for y in range(ny):
+            run = big
+            for x in range(nx):
+                run = 0.0 if not binary[z, y, x] else run + 1.0
+                squared[z, y, x] = run
+            run = big
+            for x in range(nx - 1, -1, -1):
+                run = 0.0 if not binary[z, y, x] else run + 1.0
+                squared[z, y, x] = min(squared[z, y, x], run) ** 2
+    longest = max(nz, ny)
+    line = np.empty(longest)
+    out = np.empty(longest)
+    apex = np.empty(longest, dtype=np.int64)
+    bound = np.empty(longest + 1)
+    # Along y, a plane at a time; along z, a slab (z, x) at a time gathered into a buffer
+    # whose rows are contiguous, so that the columns are read from cache.
+    for z in range(nz):
+        for x in range(nx):
+            for y in range(ny):
+                line[y] = squared[z, y, x]
+            _envelope(line, ny, out, apex, bound)
+            for y in range(ny):
+                squared[z, y, x] = out[y]
+    slab = np.empty((nz, nx))
+    for y in range(ny):
+        slab[:, :] = squared[:, y, :]
+        for x in range(nx):
+            for z in range(nz):
+                line[z] = slab[z, x]
+            _envelope(line, nz, out, apex, bound)
+            for z in range(nz):
+                squared[z, y, x] = np.sqrt(out[z])
+    return squared
+
+
+@numba.njit(cache=True, inline="always")
+def _envelope(f, n, out, apex, bound):
+    """out[q] = min over v of (q - v)^2 + f[v], q and v in [0, n) (f may hold inf): the lower
+    envelope of the parabolas with apex (v, f[v]) (``apex``), between ``bound`` points."""
+    k = -1
+    for q in range(n):
+        if f[q] == np.inf:
+            continue
+        while k >= 0:
+            v = apex[k]
+            s = ((f[q] + q * q) - (f[v] + v * v)) / (2.0 * (q - v))
+            if s > bound[k]:
+                break
+            k -= 1
+        if k < 0:
+            k = 0
+            bound[0] = -np.inf
+        else:
+            k += 1
+            bound[k] = s
+        apex[k] = q
+        bound[k + 1] = np.inf
+    if k < 0:
+        for q in range(n):
+            out[q] = np.inf
+        return
+    j = 0
+    for q in range(n):
+        while bound[j + 1] < q:
+            j += 1
+        v = apex[j]
+        out[q] = (q - v) * (q - v) + f[v]

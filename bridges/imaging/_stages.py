@@ -17,6 +17,7 @@ from bridges.imaging._grey import denoise as _denoise
 from bridges.imaging._markers import (
     _MARKER_DEPTH,
     _MARKER_SPACING,
+    distance_map,
     place_markers,
     watershed_labels,
 )
@@ -120,7 +121,7 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     # redrawn with the same defaults for display.
     labels, r_voxels = watershed_labels(binary, markers, None if radius is None else radius / h,
                                         marker_depth, min_distance)
-    distance = ndimage.distance_transform_edt(binary).astype(np.float32)
+    distance = distance_map(binary)
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)
     seeds = place_markers(distance, binary, markers, r_voxels, depth, spacing).astype(np.int32)
