@@ -8,9 +8,8 @@ which sorts every voxel and is the slowest step of the default noise removal),
 
 Private module. Inputs are C-contiguous arrays of one 3-D shape, validated by the caller.
 The reconstruction (float32, ``seed`` <= ``mask`` everywhere) is Vincent's hybrid algorithm
-(IEEE Trans. Image Process. 2, 176, 1993) with the 26-neighbourhood: a raster and an
-anti-raster scan of geodesic dilations, then a queue of the voxels that can still raise a
-neighbour. The result takes only values of the inputs (maxima and minima), so it is the
+(IEEE Trans. Image Process. 2, 176, 1993) with the 26-neighbourhood: raster and anti-raster
+scans of geodesic dilations, then a queue of the voxels that can still raise a neighbour. The result takes only values of the inputs (maxima and minima), so it is the
 reference's exactly. The watershed is Meyer's flooding with ridge lines (:func:`watershed`).
 """
 
@@ -37,6 +36,14 @@ def _neighbours(ny, nx):
     return out
 
 
+# Raster and anti-raster scan pairs before the queue. A second pair costs ~25 ms on 120^3 and
+# leaves a quarter of the queue of the noise removal's opening, two thirds of its closing's,
+# where a queued voxel costs ~0.5 us: 146 -> 117 ms (opening), 415 -> 309 ms (closing) on the
+# bench scan of Finney's packing (side by side, one process). A third pair saves less than it
+# costs.
+_SCAN_PAIRS = 2
+
+
 @numba.njit(cache=True)
 def reconstruct_dilation(seed, mask):
     """Reconstruction by dilation of ``seed`` under ``mask`` (float32 (nz, ny, nx))."""
@@ -61,7 +68,8 @@ def reconstruct_dilation(seed, mask):
     # scan, in another order.
     above = np.empty(nx, dtype=np.float32)
     raising = np.empty(nx, dtype=np.bool_)
-    for sweep in range(2):
+    for scan in range(2 * _SCAN_PAIRS):
+        sweep = scan % 2
         # offsets[12] (the row's previous voxel) and offsets[13] (its next) are the in-row ones
         first, last = (0, 12) if sweep == 0 else (14, 26)
         for zi in range(nz):
@@ -84,6 +92,8 @@ def reconstruct_dilation(seed, mask):
                 for xi in range(nx - 1, -1, -1):
                     following = min(max(above[xi], following), limit[row + xi])
                     out[row + xi] = following
+                if scan < 2 * _SCAN_PAIRS - 1:
+                    continue
                 # A neighbour after the voxel, still below it and its mask, can be raised
                 # (marked for the row at once, as above, then queued).
                 raising[:] = False
