@@ -374,6 +374,57 @@ def test_normal_equations_kernel_matches_its_numpy_reference(rng):
         np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("fix_sigma, with_prior", [(True, False), (False, False), (True, True)])
+def test_fit_sphere_kernel_matches_its_reference(rng, fix_sigma, with_prior):
+    """One noisy blurred grain, fitted from an offset start: the kernel's and the reference's
+    Levenberg-Marquardt loops end at the same parameters, near the truth."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _fit_kernels, _occupancy
+
+    truth = np.array([10.2, 9.7, 10.1])
+    image_shape, radius, sigma = (21, 21, 21), 6.0, 0.9
+    slices, (dz, dy, dx) = _occupancy.voxel_box(truth, radius + 5.0, image_shape)
+    rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
+    image = np.zeros(image_shape, dtype=np.float32)
+    image[slices] = 0.2 + 0.7 * _occupancy.blurred_ball(rho, radius, sigma)
+    image += rng.normal(0.0, 0.03, image_shape).astype(np.float32)
+    start = truth + np.array([0.4, -0.3, 0.2])
+    slices, (dz, dy, dx) = _occupancy.voxel_box(start, radius + 4.0, image_shape)
+    corner = np.array([axis.start for axis in slices])
+    points, values = _fit_kernels.shell_points(image, corner, dz, dy, dx, start, radius, 4.0)
+    local = np.ascontiguousarray((points - start) / radius)
+    others, weights = np.zeros(len(values)), np.ones(len(values))
+    params = np.array([*start, radius * 0.95, 1.0, 0.6, 0.25, *np.zeros(6)])
+    free = np.ones(13, dtype=bool)
+    free[_fit_kernels.SIGMA] = not fix_sigma
+    prior, stiffness = (6.3, 2.0) if with_prior else (0.0, 0.0)
+    arguments = (points, values, others, local, weights, params, free, 0.3 * 0.7, prior,
+                 stiffness, radius, 1e-6)
+    kernel, solved = _fit_kernels.fit_sphere(*arguments)
+    reference, reference_solved = imaging_reference.fit_sphere(*arguments)
+    assert solved and reference_solved
+    np.testing.assert_allclose(kernel, reference, rtol=1e-9, atol=1e-9)
+    assert np.abs(kernel[:3] - truth).max() < 0.05
+    assert kernel[_fit_kernels.SIGMA] == 1.0 if fix_sigma else abs(kernel[4] - sigma) < 0.1
+    np.testing.assert_array_equal(params[:3], start)  # the start is not changed in place
+
+
+def test_fit_sphere_of_degenerate_points_fails_cleanly():
+    """All points in one place: a singular system; both loops say so and return the start."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _fit_kernels
+
+    points = np.full((60, 3), 3.0)
+    params = np.array([3.0, 3.0, 3.0, 2.0, 1.0, 1.0, 0.0, *np.zeros(6)])
+    free = np.ones(13, dtype=bool)
+    arguments = (points, np.ones(60), np.zeros(60), np.zeros((60, 3)), np.ones(60), params,
+                 free, 0.3, 0.0, 0.0, 2.0, 1e-4)
+    for fit in (_fit_kernels.fit_sphere, imaging_reference.fit_sphere):
+        result, solved = fit(*arguments)
+        assert not solved
+        np.testing.assert_array_equal(result, params)
+
+
 def test_shell_points_kernel_matches_its_numpy_reference(rng):
     """A box cut by the image's faces, float32 grey levels read as float64, in C order."""
     from bridges._reference import imaging as imaging_reference

@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from bridges.imaging import _fit_kernels as _kernels
 from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
-__all__ = ["N_PARAMS", "distance_to_void", "label_moments", "neighbour_occupancy", "normal_equations",
-           "reconstruct_dilation", "shell_points", "watershed"]
+__all__ = ["N_PARAMS", "distance_to_void", "fit_sphere", "label_moments", "neighbour_occupancy",
+           "normal_equations", "reconstruct_dilation", "shell_points", "watershed"]
 
 
 def normal_equations(points, values, others, local, weights, params, scale):
@@ -31,6 +32,53 @@ def normal_equations(points, values, others, local, weights, params, scale):
     normal = jacobian.T @ (weight[:, None] * jacobian)
     gradient = jacobian.T @ (weight * residual)
     return float(np.sum(weights * np.log1p(ratio2))), normal, gradient
+
+
+def fit_sphere(points, values, others, local, weights, params, free, scale, prior, stiffness,
+               reach, converged):
+    """Reference of :func:`bridges.imaging._fit_kernels.fit_sphere`, on NumPy arrays and
+    :func:`normal_equations`."""
+    k = _kernels
+    start = params[k.CENTRE].copy()
+
+    def equations(p):
+        cost, normal, gradient = normal_equations(points, values, others, local, weights, p,
+                                                  scale)
+        if stiffness > 0:
+            cost += stiffness * (p[k.RADIUS] - prior) ** 2 / scale**2
+            normal[k.RADIUS, k.RADIUS] += stiffness
+            gradient[k.RADIUS] += stiffness * (p[k.RADIUS] - prior)
+        return cost, normal, gradient
+
+    def plausible(trial):
+        return bool(np.all(np.isfinite(trial)) and 0 < trial[k.RADIUS] < k.MAX_RADIUS_RATIO * reach
+                    and k.MIN_SIGMA < trial[k.SIGMA] < reach
+                    and np.linalg.norm(trial[k.CENTRE] - start) < k.MAX_TRIAL_SHIFT * reach)
+
+    cost, normal, gradient = equations(params)
+    damping = k.DAMPING_START
+    for _ in range(k.MAX_ITERATIONS):
+        system = normal[np.ix_(free, free)]
+        try:
+            step = np.linalg.solve(system + damping * np.diag(np.diag(system)), -gradient[free])
+        except np.linalg.LinAlgError:
+            return params, False
+        trial = params.copy()
+        trial[free] += step
+        if not plausible(trial):
+            damping *= k.DAMPING_FACTOR
+            continue
+        if np.max(np.abs(step[k.CENTRE])) < converged:  # always free, first
+            return trial, True
+        trial_cost, trial_normal, trial_gradient = equations(trial)
+        if trial_cost < cost:
+            params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
+            damping = max(damping / k.DAMPING_FACTOR, k.DAMPING_FLOOR)
+        else:
+            damping *= k.DAMPING_FACTOR
+            if damping > k.DAMPING_CEILING:
+                break
+    return params, True
 
 
 def neighbour_occupancy(points, centres, radii, sigmas):

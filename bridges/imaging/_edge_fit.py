@@ -10,11 +10,12 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from bridges.imaging import _occupancy
+from bridges.imaging._fit_kernels import CENTRE as _CENTRE
+from bridges.imaging._fit_kernels import CONTRAST as _CONTRAST
+from bridges.imaging._fit_kernels import RADIUS as _RADIUS
+from bridges.imaging._fit_kernels import SIGMA as _SIGMA
 
 __all__ = ["EdgeFit", "cut_by_faces"]
-
-# Parameters of the fit, in the order of the normal equations' kernel.
-_CENTRE, _RADIUS, _SIGMA, _CONTRAST = slice(0, 3), 3, 4, 5
 
 # --- the fitted region and the neighbours' tails
 # The shell fitted around each sphere: 3 edge widths each side of the surface hold all but
@@ -34,32 +35,17 @@ _TAIL_SIGMAS = 6
 # closer than twice the largest radius, 6 edge widths and the margin, rounded up to 2 voxels.
 _REACH_MARGIN = 2
 
-# --- one grain's fit: reweighted Gauss-Newton with Levenberg damping
-# Gauss-Newton iterations at most, and the centre step (voxels) that counts as converged: in
-# the passes that place the neighbours and set the edge width, whose grains are fitted again,
-# a rough one; in the final passes a fine one.
-_MAX_ITERATIONS = 12
+# --- one grain's fit (the kernels' fit_sphere: reweighted Gauss-Newton, Levenberg damping)
+# The centre step (voxels) that counts as converged: in the passes that place the neighbours
+# and set the edge width, whose grains are fitted again, a rough one; in the final passes a
+# fine one.
 _CONVERGED_STEP = 1e-4
 _ROUGH_STEP = 1e-2
 # A later pass refits a grain only if it or a neighbour has moved (centre or radius) by more
 # than this (voxels) since its last fit: the others' fits would end where they are.
 _SETTLED_MOVE = 1e-3
-# Levenberg damping of the normal matrix's diagonal: starting value, the factor by which a
-# rejected step raises it and an accepted one lowers it, its floor (plain Gauss-Newton near
-# the minimum) and the ceiling at which no step lowers the cost and the fit stops.
-_DAMPING_START = 1e-3
-_DAMPING_FACTOR = 10
-_DAMPING_FLOOR = 1e-6
-_DAMPING_CEILING = 1e6
 # Scale of the fit's robust loss, as a fraction of the grain/void contrast.
 _ROBUST_SCALE = 0.3
-# A trial step is refused, not evaluated, if it leaves the plausible region: a radius within
-# (0, 3) times the starting one; an edge width above 0.05 voxel (the voxel's own averaging
-# alone gives 0.29, so a narrower edge is a diverging step, and the profile's derivatives grow
-# as 1 / width) and below the radius; a centre within two starting radii of its start.
-_MAX_RADIUS_RATIO = 3
-_MIN_SIGMA = 0.05
-_MAX_TRIAL_SHIFT = 2
 # A converged fit is not trusted if the centre moved more than 3/4 of the radius off its
 # watershed region's centroid, or its contrast fell below a fifth of the global one: it
 # locked onto a neighbour or onto the void.
@@ -119,14 +105,14 @@ class EdgeFit:
         Whether cut grains' radii have a prior about the median radius.
     kernels : module
         :mod:`bridges.imaging._fit_kernels` or its reference :mod:`bridges._reference.imaging`
-        (the engine): ``shell_points``, ``neighbour_occupancy`` and ``normal_equations``.
+        (the engine): ``shell_points``, ``neighbour_occupancy`` and ``fit_sphere``.
     """
 
     def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
                  cut_radius, kernels):
         self.image, self.labels = image, labels
         self.cut_radius = cut_radius
-        self.normal_equations = kernels.normal_equations
+        self.fit_sphere = kernels.fit_sphere
         self.neighbour_occupancy = kernels.neighbour_occupancy
         self.shell_points = kernels.shell_points
         self.void, self.contrast = void, contrast
@@ -326,52 +312,16 @@ class EdgeFit:
         # Prior on the radius of a cut grain: normal about the median radius with a spread of
         # _CUT_RADIUS_SPREAD of it, in the loss's units (the kernel's equations omit the
         # loss's common factor 2 / scale^2).
-        prior = self.prior if self.prior is not None and self.cut[i] else None
+        prior = self.prior if self.prior is not None and self.cut[i] else 0.0
         stiffness = (scale / (_CUT_RADIUS_SPREAD * prior)) ** 2 if prior else 0.0
-
-        def equations(p):
-            cost, normal, gradient = self.normal_equations(points, values, others, local,
-                                                           weights, p, scale)
-            if prior:
-                cost += stiffness * (p[_RADIUS] - prior) ** 2 / scale**2
-                normal[_RADIUS, _RADIUS] += stiffness
-                gradient[_RADIUS] += stiffness * (p[_RADIUS] - prior)
-            return cost, normal, gradient
-
         # How far a step may go, in radii: of the grain, or for a cap cut by a face (whose
         # first sphere, from its label, is smaller than the grain) of the prior's, so that
         # whether its fit is trusted does not hang on the sphere it started from.
-        reach = max(radius, prior) if prior else radius
-
-        def plausible(trial):
-            return (np.all(np.isfinite(trial)) and 0 < trial[_RADIUS] < _MAX_RADIUS_RATIO * reach
-                    and _MIN_SIGMA < trial[_SIGMA] < reach
-                    and np.linalg.norm(trial[_CENTRE] - centre) < _MAX_TRIAL_SHIFT * reach)
-
-        cost, normal, gradient = equations(params)
-        damping = _DAMPING_START
-        for _ in range(_MAX_ITERATIONS):
-            system = normal[np.ix_(free, free)]
-            try:
-                step = -np.linalg.solve(system + damping * np.diag(np.diag(system)),
-                                        gradient[free])
-            except np.linalg.LinAlgError:
-                return False
-            trial = params.copy()
-            trial[free] += step
-            if not plausible(trial):
-                damping *= _DAMPING_FACTOR
-                continue
-            trial_cost, trial_normal, trial_gradient = equations(trial)
-            if trial_cost < cost:
-                params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
-                damping = max(damping / _DAMPING_FACTOR, _DAMPING_FLOOR)
-                if np.max(np.abs(step[_CENTRE])) < converged:  # always free, first
-                    break
-            else:
-                damping *= _DAMPING_FACTOR
-                if damping > _DAMPING_CEILING:
-                    break
+        reach = max(radius, prior)
+        params, solved = self.fit_sphere(points, values, others, local, weights, params, free,
+                                         scale, prior, stiffness, reach, converged)
+        if not solved:
+            return False
         # A fit that wandered off its watershed region is not trusted.
         if (np.linalg.norm(params[_CENTRE] - centre) > _MAX_SHIFT * reach
                 or params[_CONTRAST] <= _MIN_CONTRAST_RATIO * gain0):

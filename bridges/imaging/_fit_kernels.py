@@ -16,6 +16,9 @@ The model is u = b + g.s + a (1 + q.s) (f + others), f the blurred ball of
 (``_occupancy.tabulated_normal``, within 2e-10 of erf and exp); the loss is the weighted Cauchy loss
 sum w log(1 + (residual / scale)^2). It returns that loss and the reweighted Gauss-Newton
 normal matrix J^T W J and gradient J^T W r, W = w / (1 + (r / scale)^2).
+
+:func:`fit_sphere` minimises that loss for one grain by reweighted Gauss-Newton with
+Levenberg damping, in one call.
 """
 
 from __future__ import annotations
@@ -36,6 +39,27 @@ _SPAN, _STEP, _PER_STEP = _occupancy.NORMAL_SPAN, _occupancy.NORMAL_STEP, \
     1.0 / _occupancy.NORMAL_STEP
 # Points per chunk of the normal equations' sums.
 _CHUNK = 64
+# Parameters in the order of the normal equations.
+CENTRE, RADIUS, SIGMA, CONTRAST = slice(0, 3), 3, 4, 5
+
+# --- one grain's fit: reweighted Gauss-Newton with Levenberg damping
+# Gauss-Newton iterations at most.
+MAX_ITERATIONS = 12
+# Levenberg damping of the normal matrix's diagonal: starting value, the factor by which a
+# rejected step raises it and an accepted one lowers it, its floor (plain Gauss-Newton near
+# the minimum) and the ceiling at which no step lowers the cost and the fit stops.
+DAMPING_START = 1e-3
+DAMPING_FACTOR = 10.0
+DAMPING_FLOOR = 1e-6
+DAMPING_CEILING = 1e6
+# A trial step is refused, not evaluated, if it leaves the plausible region: a radius within
+# (0, 3) times the reach (the starting radius, or the prior's); an edge width above 0.05
+# voxel (the voxel's own averaging alone gives 0.29, so a narrower edge is a diverging step,
+# and the profile's derivatives grow as 1 / width) and below the reach; a centre within two
+# reaches of its start.
+MAX_RADIUS_RATIO = 3.0
+MIN_SIGMA = 0.05
+MAX_TRIAL_SHIFT = 2.0
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
@@ -68,9 +92,10 @@ def _chunk_rows(points, values, others, local, weights, params, scale, start, st
     cost = 0.0
     cx, cy, cz, radius, sigma, a, b = params[0], params[1], params[2], params[3], params[4], \
         params[5], params[6]
-    # Divisions are the slowest arithmetic here: by the width once, by the distance once a
-    # point.
+    # Divisions are the slowest arithmetic here: by the width and the scale once, by the
+    # distance once a point.
     per_sigma = 1.0 / sigma
+    per_scale = 1.0 / scale
     for m in range(start, stop):
         k = m - start
         dx, dy, dz = points[m, 0] - cx, points[m, 1] - cy, points[m, 2] - cz
@@ -87,19 +112,21 @@ def _chunk_rows(points, values, others, local, weights, params, scale, start, st
         d_sigma = (-(t * phi_t + u * phi_u) * per_sigma
                    + ((1.0 + u * u) * phi_u - (1.0 + t * t) * phi_t) * per_r)
         sx, sy, sz = local[m, 0], local[m, 1], local[m, 2]
-        gain = a * (1.0 + sx * params[10] + sy * params[11] + sz * params[12])
+        trend = 1.0 + sx * params[10] + sy * params[11] + sz * params[12]
+        gain = a * trend
         total = f + others[m]
         radial = -gain * d_rho * per_r
         rows[0, k], rows[1, k], rows[2, k] = radial * dx, radial * dy, radial * dz
         rows[3, k] = gain * d_radius
         rows[4, k] = gain * d_sigma
-        rows[5, k] = gain / a * total
+        rows[5, k] = trend * total
         rows[6, k] = 1.0
         rows[7, k], rows[8, k], rows[9, k] = sx, sy, sz
         rows[10, k], rows[11, k], rows[12, k] = a * total * sx, a * total * sy, a * total * sz
         residual = (b + sx * params[7] + sy * params[8] + sz * params[9] + gain * total
                     - values[m])
-        ratio2 = (residual / scale) ** 2
+        ratio = residual * per_scale
+        ratio2 = ratio * ratio
         weight = weights[m] / (1.0 + ratio2)
         cost += weights[m] * math.log1p(ratio2)
         residuals[k] = weight * residual
@@ -197,3 +224,79 @@ def shell_points(image, corner, dz, dy, dx, centre, radius, shell):
                     values[n] = image[corner[0] + k, corner[1] + j, corner[2] + i]
                     n += 1
     return points[:n], values[:n]
+
+
+@numba.njit(cache=True)
+def _regularised(points, values, others, local, weights, params, scale, prior, stiffness):
+    """:func:`normal_equations` with the radius prior's term (none when ``stiffness`` is 0):
+    normal about ``prior`` with stiffness ``stiffness``, in the loss's units."""
+    cost, normal, gradient = normal_equations(points, values, others, local, weights, params,
+                                              scale)
+    if stiffness > 0.0:
+        cost += stiffness * (params[RADIUS] - prior) ** 2 / scale**2
+        normal[RADIUS, RADIUS] += stiffness
+        gradient[RADIUS] += stiffness * (params[RADIUS] - prior)
+    return cost, normal, gradient
+
+
+@numba.njit(cache=True)
+def _plausible(trial, start, reach):
+    """Whether a trial step stays in the plausible region (see MAX_RADIUS_RATIO)."""
+    for value in trial:
+        if not np.isfinite(value):
+            return False
+    shift = math.sqrt((trial[0] - start[0]) ** 2 + (trial[1] - start[1]) ** 2
+                      + (trial[2] - start[2]) ** 2)
+    return (0.0 < trial[RADIUS] < MAX_RADIUS_RATIO * reach
+            and MIN_SIGMA < trial[SIGMA] < reach and shift < MAX_TRIAL_SHIFT * reach)
+
+
+@numba.njit(cache=True)
+def fit_sphere(points, values, others, local, weights, params, free, scale, prior, stiffness,
+               reach, converged):
+    """The parameters (13,) minimising the grain's loss from ``params``, and whether the
+    solve succeeded (False: a singular system, the start returned).
+
+    ``free`` (13,) bool: the parameters fitted, the others held; ``prior`` and ``stiffness``:
+    the radius prior (:func:`_regularised`; stiffness 0 for none); ``reach``: the plausible
+    region's scale; ``converged``: the centre step (voxels) below which a plausible step is
+    the last, taken without evaluating the loss at its end.
+    """
+    index = np.flatnonzero(free)
+    n = len(index)
+    start = params[:3].copy()
+    cost, normal, gradient = _regularised(points, values, others, local, weights, params,
+                                          scale, prior, stiffness)
+    damping = DAMPING_START
+    system = np.empty((n, n))
+    right = np.empty(n)
+    for _ in range(MAX_ITERATIONS):
+        for p in range(n):
+            right[p] = -gradient[index[p]]
+            for q in range(n):
+                system[p, q] = normal[index[p], index[q]]
+            system[p, p] += damping * normal[index[p], index[p]]
+        try:
+            step = np.linalg.solve(system, right)
+        except Exception:  # a singular system (numba raises LinAlgError, uncaught by type)
+            return params, False
+        trial = params.copy()
+        for p in range(n):
+            trial[index[p]] += step[p]
+        if not _plausible(trial, start, reach):
+            damping *= DAMPING_FACTOR
+            continue
+        # A step that moves the centre less than ``converged`` ends the fit, taken without
+        # evaluating the loss there (the centre is always free, and first).
+        if max(abs(step[0]), abs(step[1]), abs(step[2])) < converged:
+            return trial, True
+        trial_cost, trial_normal, trial_gradient = _regularised(
+            points, values, others, local, weights, trial, scale, prior, stiffness)
+        if trial_cost < cost:
+            params, cost, normal, gradient = trial, trial_cost, trial_normal, trial_gradient
+            damping = max(damping / DAMPING_FACTOR, DAMPING_FLOOR)
+        else:
+            damping *= DAMPING_FACTOR
+            if damping > DAMPING_CEILING:
+                break
+    return params, True

@@ -9,8 +9,10 @@ which sorts every voxel and is the slowest step of the default noise removal),
 Private module. Inputs are C-contiguous arrays of one 3-D shape, validated by the caller.
 The reconstruction (float32, ``seed`` <= ``mask`` everywhere) is Vincent's hybrid algorithm
 (IEEE Trans. Image Process. 2, 176, 1993) with the 26-neighbourhood: raster and anti-raster
-scans of geodesic dilations, then a queue of the voxels that can still raise a neighbour. The result takes only values of the inputs (maxima and minima), so it is the
-reference's exactly. The watershed is Meyer's flooding with ridge lines (:func:`watershed`).
+scans of geodesic dilations, then a queue of the voxels that can still raise a neighbour.
+The result takes only values of the inputs (maxima and minima), so it is the reference's
+exactly. The watershed is Meyer's flooding with ridge lines (:func:`watershed`); the distance
+transform is separable and exact (:func:`distance_to_void`).
 """
 
 from __future__ import annotations
