@@ -391,7 +391,7 @@ def test_fit_sphere_kernel_matches_its_reference(rng, fix_sigma, with_prior):
     start = truth + np.array([0.4, -0.3, 0.2])
     slices, (dz, dy, dx) = _occupancy.voxel_box(start, radius + 4.0, image_shape)
     corner = np.array([axis.start for axis in slices])
-    points, values = _fit_kernels.shell_points(image, corner, dz, dy, dx, start, radius, 4.0)
+    points, values = _fit_kernels.shell_points(image, corner, dz, dy, dx, start, radius, 4.0, 1)
     local = np.ascontiguousarray((points - start) / radius)
     others, weights = np.zeros(len(values)), np.ones(len(values))
     params = np.array([*start, radius * 0.95, 1.0, 0.6, 0.25, *np.zeros(6)])
@@ -434,11 +434,19 @@ def test_shell_points_kernel_matches_its_numpy_reference(rng):
     centre, radius, shell = np.array([3.3, 9.1, 15.6]), 6.2, 2.4
     slices, (dz, dy, dx) = _occupancy.voxel_box(centre, radius + shell, image.shape)
     corner = np.array([axis.start for axis in slices])
-    kernel = _fit_kernels.shell_points(image, corner, dz, dy, dx, centre, radius, shell)
-    reference = imaging_reference.shell_points(image, corner, dz, dy, dx, centre, radius, shell)
-    assert len(reference[1]) > 100
-    for got, expected in zip(kernel, reference, strict=True):
-        np.testing.assert_array_equal(got, expected)
+    counts = []
+    for stride in (1, 2):
+        kernel = _fit_kernels.shell_points(image, corner, dz, dy, dx, centre, radius, shell,
+                                           stride)
+        reference = imaging_reference.shell_points(image, corner, dz, dy, dx, centre, radius,
+                                                   shell, stride)
+        for got, expected in zip(kernel, reference, strict=True):
+            np.testing.assert_array_equal(got, expected)
+        counts.append(len(reference[1]))
+    # the checkerboard holds half the shell, no two of its voxels face to face
+    assert counts[0] > 100 and abs(counts[1] - counts[0] / 2) < 0.05 * counts[0]
+    offsets = np.round(kernel[0] - kernel[0][0]).astype(int)
+    assert np.all(offsets.sum(axis=1) % 2 == 0)
 
 
 def test_neighbour_occupancy_kernel_matches_its_numpy_reference(rng):

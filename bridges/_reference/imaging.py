@@ -91,10 +91,14 @@ def neighbour_occupancy(points, centres, radii, sigmas):
     return total
 
 
-def shell_points(image, corner, dz, dy, dx, centre, radius, shell):
+def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
     """NumPy reference of :func:`bridges.imaging._fit_kernels.shell_points`."""
     rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
     keep = np.abs(rho - radius) < shell
+    if stride == 2:
+        parity = (np.floor(dz)[:, None, None] + np.floor(dy)[None, :, None]
+                  + np.floor(dx)[None, None, :]) % 2
+        keep &= parity == 0
     k, j, i = np.nonzero(keep)
     points = np.column_stack([dx[i], dy[j], dz[k]]) + centre
     box = tuple(slice(c, c + len(d)) for c, d in zip(corner, (dz, dy, dx), strict=True))

@@ -41,6 +41,9 @@ _REACH_MARGIN = 2
 # fine one.
 _CONVERGED_STEP = 1e-4
 _ROUGH_STEP = 1e-2
+# The rough passes fit every second voxel of the shell (a checkerboard, weights doubled):
+# they place the neighbours and set the edge width, and their grains are fitted again.
+_ROUGH_STRIDE = 2
 # A later pass refits a grain only if it or a neighbour has moved (centre or radius) by more
 # than this (voxels) since its last fit: the others' fits would end where they are.
 _SETTLED_MOVE = 1e-3
@@ -130,11 +133,11 @@ class EdgeFit:
         self.fitted_at = np.full(len(self.radii), -1)
         self.moved_at = np.zeros(len(self.radii), dtype=int)
 
-    def sweep(self, fix_sigma: bool, converged: float = _CONVERGED_STEP,
-              skip_settled: bool = False) -> None:
-        """One pass of the fit over every grain, each against its neighbours' current spheres,
-        to a centre step of ``converged`` voxels; ``skip_settled``: not the grains neither
-        they nor their neighbours have moved since their last fit."""
+    def sweep(self, fix_sigma: bool, rough: bool = False, skip_settled: bool = False) -> None:
+        """One pass of the fit over every grain, each against its neighbours' current spheres;
+        ``rough``: to a centre step of _ROUGH_STEP on every _ROUGH_STRIDE-th shell voxel, else
+        to _CONVERGED_STEP on all; ``skip_settled``: not the grains neither they nor their
+        neighbours have moved since their last fit."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
         self.cut = cut_by_faces(self.centres, self.radii, self.shape)
@@ -150,7 +153,7 @@ class EdgeFit:
                     self.moved_at[i], self.moved_at[neighbours].max(initial=0)):
                 continue
             before = np.append(self.centres[i], self.radii[i])
-            self.fitted[i] = self._fit_one(i, neighbours, fix_sigma, converged)
+            self.fitted[i] = self._fit_one(i, neighbours, fix_sigma, rough)
             self.clock += 1
             self.fitted_at[i] = self.clock
             if np.abs(np.append(self.centres[i], self.radii[i]) - before).max() > _SETTLED_MOVE:
@@ -160,10 +163,10 @@ class EdgeFit:
         """The scan's edge width: fitted per grain once the neighbours are roughly in place,
         then fixed at its median (one point-spread function for the whole scan). The fit
         region's width follows the edge width, so this repeats until the median settles."""
-        self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
+        self.sweep(fix_sigma=True, rough=True)
         for _ in range(_BLUR_PASSES):
             before = float(np.median(self.sigma))
-            self.sweep(fix_sigma=False, converged=_ROUGH_STEP)
+            self.sweep(fix_sigma=False, rough=True)
             good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
             if good.any():
                 self.sigma[:] = np.median(self.sigma[good])
@@ -179,7 +182,7 @@ class EdgeFit:
             # the edge width is given (a block of a scan, with the scan's): the spheres depend
             # on the edge width, not on the passes that found it.
             self._start(sigma)
-        self.sweep(fix_sigma=True, converged=_ROUGH_STEP)
+        self.sweep(fix_sigma=True, rough=True)
         self.sweep(fix_sigma=True)
         found = len(self.radii)
         typical = float(np.median(self.radii[self.fitted])) if self.fitted.any() else None
@@ -271,8 +274,9 @@ class EdgeFit:
         self.moved_at = np.concatenate([self.moved_at, np.full(len(index), self.clock)])
         return len(index)
 
-    def _fit_one(self, i, neighbours, fix_sigma, converged) -> bool:
-        """Fit grain ``i`` against its neighbours' spheres; False leaves it unchanged."""
+    def _fit_one(self, i, neighbours, fix_sigma, rough) -> bool:
+        """Fit grain ``i`` against its neighbours' spheres (``rough``: see :meth:`sweep`);
+        False leaves it unchanged."""
         centre, radius, sigma = self.centres[i], self.radii[i], self.sigma[i]
         shell = _SHELL_SIGMAS * sigma + _SHELL_MARGIN
         box = _occupancy.voxel_box(centre, radius + shell, self.shape)
@@ -282,9 +286,10 @@ class EdgeFit:
         # the neighbours alike, and a selection by watershed label would depend on the noise.
         slices, (dz, dy, dx) = box
         corner = np.array([axis.start for axis in slices])
+        stride = _ROUGH_STRIDE if rough else 1
         points, values = self.shell_points(self.image, corner, dz, dy, dx, centre, radius,
-                                           shell)
-        if len(values) < _MIN_SHELL_VOXELS:
+                                           shell, stride)
+        if len(values) * stride < _MIN_SHELL_VOXELS:
             return False
         others = self.neighbour_occupancy(points, np.ascontiguousarray(self.centres[neighbours]),
                                           self.radii[neighbours], self.sigma[neighbours])
@@ -295,7 +300,7 @@ class EdgeFit:
         # does not jump when the sphere it is cut about moves a voxel in or out of it: the
         # fit then ends where it ends whichever sphere it started from.
         depth = shell - np.abs(np.sqrt(np.einsum("ij,ij->i", local, local)) * radius - radius)
-        weights = np.minimum(depth / _SHELL_TAPER, 1.0)
+        weights = stride * np.minimum(depth / _SHELL_TAPER, 1.0)
 
         # Start from the global grey-level fields at the grain's centre.
         at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))
@@ -319,7 +324,8 @@ class EdgeFit:
         # whether its fit is trusted does not hang on the sphere it started from.
         reach = max(radius, prior)
         params, solved = self.fit_sphere(points, values, others, local, weights, params, free,
-                                         scale, prior, stiffness, reach, converged)
+                                         scale, prior, stiffness, reach,
+                                         _ROUGH_STEP if rough else _CONVERGED_STEP)
         if not solved:
             return False
         # A fit that wandered off its watershed region is not trusted.

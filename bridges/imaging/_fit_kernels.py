@@ -201,8 +201,10 @@ def neighbour_occupancy(points, centres, radii, sigmas):
 
 
 @numba.njit(cache=True, fastmath=False)
-def shell_points(image, corner, dz, dy, dx, centre, radius, shell):
-    """The voxels of a box of ``image`` within ``shell`` of the sphere's surface.
+def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
+    """The voxels of a box of ``image`` within ``shell`` of the sphere's surface: all of them
+    (``stride`` 1), or those of one colour of a checkerboard (2), the voxels whose offsets'
+    integer parts sum to an even number.
 
     The box's first voxel is ``corner`` (z, y, x); ``dz``, ``dy``, ``dx`` are its voxels'
     offsets from ``centre`` (x, y, z) along each axis (``_occupancy.voxel_box``). Returns the
@@ -216,6 +218,9 @@ def shell_points(image, corner, dz, dy, dx, centre, radius, shell):
     for k in range(dz.shape[0]):
         for j in range(dy.shape[0]):
             for i in range(dx.shape[0]):
+                if stride == 2 and (math.floor(dz[k]) + math.floor(dy[j])
+                                    + math.floor(dx[i])) % 2:
+                    continue
                 rho = math.sqrt(dz[k] ** 2 + dy[j] ** 2 + dx[i] ** 2)
                 if abs(rho - radius) < shell:
                     points[n, 0] = dx[i] + centre[0]
