@@ -36,11 +36,12 @@ _TAIL_SIGMAS = 6
 _REACH_MARGIN = 2
 
 # --- one grain's fit (the kernels' fit_sphere: reweighted Gauss-Newton, Levenberg damping)
-# The centre step (voxels) that counts as converged: in the passes that place the neighbours
-# and set the edge width, whose grains are fitted again, a rough one; in the final passes a
-# fine one.
-_CONVERGED_STEP = 1e-4
-_ROUGH_STEP = 1e-2
+# The centre step (voxels) below which a step is a fit's last, taken without evaluating the
+# loss at its end. Gauss-Newton steps shrink fast: on the 120^3 bench scan (Finney's packing,
+# 20 voxels per diameter) 1e-2 gives spheres within 2e-4 voxel (median; 1.2e-3 at most) of
+# those of 1e-4, whose last passes still move grains by 1e-3 (most often 2e-4), in 82 % of
+# its time; 1e-3 gives the same spread in 91 %.
+_CONVERGED_STEP = 1e-2
 # The rough passes fit every second voxel of the shell (a checkerboard, weights doubled):
 # they place the neighbours and set the edge width, and their grains are fitted again.
 _ROUGH_STRIDE = 2
@@ -135,9 +136,8 @@ class EdgeFit:
 
     def sweep(self, fix_sigma: bool, rough: bool = False, skip_settled: bool = False) -> None:
         """One pass of the fit over every grain, each against its neighbours' current spheres;
-        ``rough``: to a centre step of _ROUGH_STEP on every _ROUGH_STRIDE-th shell voxel, else
-        to _CONVERGED_STEP on all; ``skip_settled``: not the grains neither they nor their
-        neighbours have moved since their last fit."""
+        ``rough``: on every _ROUGH_STRIDE-th shell voxel; ``skip_settled``: not the grains
+        neither they nor their neighbours have moved since their last fit."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
         self.cut = cut_by_faces(self.centres, self.radii, self.shape)
@@ -324,8 +324,7 @@ class EdgeFit:
         # whether its fit is trusted does not hang on the sphere it started from.
         reach = max(radius, prior)
         params, solved = self.fit_sphere(points, values, others, local, weights, params, free,
-                                         scale, prior, stiffness, reach,
-                                         _ROUGH_STEP if rough else _CONVERGED_STEP)
+                                         scale, prior, stiffness, reach, _CONVERGED_STEP)
         if not solved:
             return False
         # A fit that wandered off its watershed region is not trusted.

@@ -241,9 +241,10 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     blur : float or None
         Edge width (Gaussian standard deviation, voxels) of the fit's edge model: the
         point-spread function and the voxel's own averaging together. None: estimated first,
-        by rough passes over the grains that fit it per grain, its median then used (block-
-        wise, on a window of about 150 grains about the scan's centre); the grains are then
-        fitted from their first spheres with it, as when it is given.
+        by rough passes (on every second voxel of each grain's shell) over the grains that
+        fit it per grain, its median then used (block-wise, on a window of about 150 grains
+        about the scan's centre); the grains are then fitted from their first spheres with
+        it, as when it is given.
     sweeps : int
         Passes of the edge fit over all grains with the edge width fixed, after a rough one
         and the one that precedes step (9) (and the one after it when grains were added);
@@ -255,10 +256,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
         and so their neighbours'), or fitted like the others.
     engine : {'numba', 'python'}
-        Implementation of the edge fit's normal equations: the compiled kernel
-        (:mod:`bridges.imaging._fit_kernels`, the default) or its plain-NumPy reference
-        (:mod:`bridges._reference.imaging`), several times slower, for checking the kernel.
-        Both give the same spheres to rounding.
+        Implementation of the edge fit (:mod:`bridges.imaging._fit_kernels`), the distance
+        map, reconstructions and watershed (:mod:`bridges.imaging._morphology_kernels`): the
+        compiled kernels (the default) or their plain-NumPy references
+        (:mod:`bridges._reference.imaging`, scipy's and scikit-image's where they exist),
+        several times slower, for checking the kernels. Both give the same spheres to
+        rounding.
     memory_limit : int, str or None
         Memory the segmentation may use, in bytes or as text ("8GB", "512MiB", "8G"; K, M, G,
         T are powers of 1000, KiB, MiB, GiB, TiB of 1024). None: half the machine's memory.

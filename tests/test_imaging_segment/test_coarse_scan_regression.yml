@@ -1,5 +1,5 @@
 adjacent: 490
-contacts: 291
+contacts: 290
 cut: 58
 found: 176
 recovered: 176
