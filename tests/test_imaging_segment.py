@@ -449,6 +449,23 @@ def test_shell_points_kernel_matches_its_numpy_reference(rng):
     assert np.all(offsets.sum(axis=1) % 2 == 0)
 
 
+def test_add_blurred_ball_kernel_matches_its_numpy_reference():
+    """Two overlapping balls, one cut by the image's faces, added into one model."""
+    from bridges._reference import imaging as imaging_reference
+    from bridges.imaging import _fit_kernels, _occupancy
+
+    models = [np.zeros((20, 22, 24), dtype=np.float32) for _ in range(2)]
+    for centre, radius, sigma in (([8.3, 9.6, 10.1], 5.2, 0.8), ([2.0, 15.5, 12.0], 4.0, 1.3)):
+        centre = np.array(centre)
+        slices, (dz, dy, dx) = _occupancy.voxel_box(centre, radius + 6 * sigma, (20, 22, 24))
+        corner = np.array([axis.start for axis in slices])
+        for add, model in zip((_fit_kernels.add_blurred_ball, imaging_reference.add_blurred_ball),
+                              models, strict=True):
+            add(model, corner, dz, dy, dx, radius, sigma)
+    np.testing.assert_allclose(models[0], models[1], rtol=0, atol=1e-6)
+    assert models[0].max() > 1.0 and (models[0] == 0).any()  # an overlap, and void
+
+
 def test_neighbour_occupancy_kernel_matches_its_numpy_reference(rng):
     """Points inside, across the edges of and outside three overlapping blurred balls."""
     from bridges._reference import imaging as imaging_reference

@@ -10,8 +10,9 @@ from bridges.imaging import _fit_kernels as _kernels
 from bridges.imaging import _occupancy
 from bridges.imaging._fit_kernels import N_PARAMS
 
-__all__ = ["N_PARAMS", "distance_to_void", "fit_sphere", "label_moments", "neighbour_occupancy",
-           "normal_equations", "reconstruct_dilation", "shell_points", "watershed"]
+__all__ = ["N_PARAMS", "add_blurred_ball", "distance_to_void", "fit_sphere", "label_moments",
+           "neighbour_occupancy", "normal_equations", "reconstruct_dilation", "shell_points",
+           "watershed"]
 
 
 def normal_equations(points, values, others, local, weights, params, scale):
@@ -89,6 +90,13 @@ def neighbour_occupancy(points, centres, radii, sigmas):
         total += _occupancy.blurred_ball(np.sqrt(np.einsum("ij,ij->i", delta, delta)), radius,
                                          sigma, tabulated=True)
     return total
+
+
+def add_blurred_ball(model, corner, dz, dy, dx, radius, sigma):
+    """NumPy reference of :func:`bridges.imaging._fit_kernels.add_blurred_ball`."""
+    rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
+    box = tuple(slice(c, c + len(d)) for c, d in zip(corner, (dz, dy, dx), strict=True))
+    model[box] += _occupancy.blurred_ball(rho, radius, sigma, tabulated=True).astype(np.float32)
 
 
 def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):

@@ -74,11 +74,6 @@ _MIN_RESIDUAL_FRACTION = 0.05
 _MIN_ADDED_RADIUS = 0.5
 
 
-def _box_distance(dz: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
-    """Distance of every voxel of a box to the centre, from the offsets along each axis."""
-    return np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
-
-
 def cut_by_faces(centres: np.ndarray, radii: np.ndarray, shape) -> np.ndarray:
     """Spheres (voxel units) reaching past the outer faces of the volume's voxels."""
     upper = np.array(shape[::-1], dtype=float) - 0.5
@@ -109,7 +104,8 @@ class EdgeFit:
         Whether cut grains' radii have a prior about the median radius.
     kernels : module
         :mod:`bridges.imaging._fit_kernels` or its reference :mod:`bridges._reference.imaging`
-        (the engine): ``shell_points``, ``neighbour_occupancy`` and ``fit_sphere``.
+        (the engine): ``shell_points``, ``neighbour_occupancy``, ``fit_sphere`` and
+        ``add_blurred_ball``.
     """
 
     def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
@@ -117,6 +113,7 @@ class EdgeFit:
         self.image, self.labels = image, labels
         self.cut_radius = cut_radius
         self.fit_sphere = kernels.fit_sphere
+        self.add_blurred_ball = kernels.add_blurred_ball
         self.neighbour_occupancy = kernels.neighbour_occupancy
         self.shell_points = kernels.shell_points
         self.void, self.contrast = void, contrast
@@ -233,8 +230,8 @@ class EdgeFit:
             if box is None:
                 continue
             slices, (dz, dy, dx) = box
-            rho = _box_distance(dz, dy, dx)
-            model[slices] += _occupancy.blurred_ball(rho, radius, sigma).astype(np.float32)
+            corner = np.array([axis.start for axis in slices])
+            self.add_blurred_ball(model, corner, dz, dy, dx, radius, sigma)
         return model
 
     def add_missed(self, normalised: np.ndarray, radius: float) -> int:

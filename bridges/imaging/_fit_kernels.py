@@ -201,6 +201,29 @@ def neighbour_occupancy(points, centres, radii, sigmas):
 
 
 @numba.njit(cache=True, fastmath=False)
+def add_blurred_ball(model, corner, dz, dy, dx, radius, sigma):
+    """Add a sphere's blurred ball (``_occupancy.blurred_ball``, tabulated normal) to the box
+    of ``model`` (float32) whose first voxel is ``corner`` (z, y, x); ``dz``, ``dy``, ``dx``
+    are its voxels' offsets from the sphere's centre (``_occupancy.voxel_box``)."""
+    outer = (radius + _TAIL_SIGMAS * sigma) ** 2
+    inner = (radius - _TAIL_SIGMAS * sigma) ** 2 if radius > _TAIL_SIGMAS * sigma else -1.0
+    for k in range(dz.shape[0]):
+        for j in range(dy.shape[0]):
+            for i in range(dx.shape[0]):
+                rho2 = dz[k] ** 2 + dy[j] ** 2 + dx[i] ** 2
+                if rho2 >= outer:
+                    continue
+                if rho2 <= inner:
+                    value = 1.0
+                else:
+                    rho = max(math.sqrt(rho2), 1e-9)
+                    cdf_t, phi_t = _normal((radius - rho) / sigma)
+                    cdf_u, phi_u = _normal((radius + rho) / sigma)
+                    value = cdf_t + cdf_u - 1.0 + sigma / rho * (phi_u - phi_t)
+                model[corner[0] + k, corner[1] + j, corner[2] + i] += np.float32(value)
+
+
+@numba.njit(cache=True, fastmath=False)
 def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
     """The voxels of a box of ``image`` within ``shell`` of the sphere's surface: all of them
     (``stride`` 1), or those of one colour of a checkerboard (2), the voxels whose offsets'
