@@ -22,6 +22,11 @@ the other users of the machine count: the load average is printed. "same" says w
     python benchmarks/bench_shaking.py          # every size and phi, several minutes
     python benchmarks/bench_shaking.py --quick  # 500 and 1630, phi 0.58 and 0.62 only
     python benchmarks/bench_shaking.py --threads  # the thread comparison only
+    python benchmarks/bench_shaking.py --variants  # settling variants, every phi
+
+Variants (issue 16's targets): at the calibrated settings of each phi, the default cycle beside
+longer settling steps, exact event moves, layered and sequential settling and no MC phase, with
+the settling visits per grain and sweeps per cycle that set a cycle's cost.
 """
 
 from __future__ import annotations
@@ -117,10 +122,10 @@ class _Baseline:
 
 def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
                  settings: ShakeSettings | None = None, clock=time.process_time,
-                 same: tuple[str, str] = ("old", "new")) -> dict:
+                 same: tuple[str, str] | None = ("old", "new")) -> dict:
     """Per engine (label -> (kernel module, ShakeSettings changes, numba threads)): mean and
     spread of ms per cycle by ``clock``, visits per grain; and under "same", whether the two
-    engines ``same`` names stayed bit-identical (None when one is missing)."""
+    engines ``same`` names stayed bit-identical (None when one is missing, or no pair)."""
     side = 10.0 * np.sqrt(n / PAPER_N)
     base = replace(settings or ShakeSettings(), box=(side, side))
     start = shake(deposit(n, 1, base), amplitude, warm, seed=2, settings=base)
@@ -131,7 +136,8 @@ def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float 
         threads[label] = count
     times = {label: [] for label in runs}
     visits = dict.fromkeys(runs, 0.0)
-    identical = all(label in runs for label in same) or None
+    sweeps = dict.fromkeys(runs, 0.0)
+    identical = None if same is None else (all(label in runs for label in same) or None)
     default_threads = numba.get_num_threads()
     try:
         for cycle in range(timed):
@@ -142,12 +148,14 @@ def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float 
                 run.cycle(amplitude, state)
                 times[label].append(1e3 * (clock() - begin))
                 visits[label] += run.stats[kernels.STAT_VISITS] / timed / n
+                sweeps[label] += run.stats[kernels.STAT_SWEEPS] / timed
             if identical is not None:
                 identical &= bool(np.array_equal(runs[same[0]].pos, runs[same[1]].pos))
     finally:
         numba.set_num_threads(default_threads)
     row = {label: {"ms": float(np.mean(times[label])), "min": float(np.min(times[label])),
-                   "max": float(np.max(times[label])), "visits": visits[label]}
+                   "max": float(np.max(times[label])), "visits": visits[label],
+                   "sweeps": sweeps[label]}
            for label in runs}
     row["same"] = identical
     return row
@@ -203,6 +211,37 @@ def threads_side_by_side(sizes) -> None:
               f"{os.getloadavg()[0]:.2f})")
 
 
+# Settling variants beside the default at the calibrated settings (why a cycle costs what it
+# costs): longer settling steps, exact moves to the next contact event, partly and wholly
+# sequential settling, and the cycle without its MC phase.
+VARIANTS = (("default", {}), ("roll_step x2", {"roll_step": 0.1}),
+            ("roll_step x4", {"roll_step": 0.2}), ("events", {"settle_moves": "events"}),
+            ("layered 2 d", {"settling": "layered"}), ("sequential", {"settling": "sequential"}),
+            ("no MC sweeps", {"mc_sweeps": 0}))
+
+
+def visits_by_variant(phis) -> None:
+    """CPU ms per cycle, settling visits per grain and settling sweeps per cycle at N = 1630
+    for each of VARIANTS, from the same steady state (another chain for all but the default:
+    each runs its own cycles)."""
+    print(f"N = {PAPER_N}: what a cycle's cost depends on. CPU ms per cycle, settling visits "
+          f"per grain, settling sweeps per cycle; 10 cycles after 20 at the default settings")
+    print(f"{'':>14}" + "".join(f" {phi:>24.2f}" for phi in phis))
+    rows = {}
+    for phi in phis:
+        amplitude, settings = br.settings_for_phi(phi)
+        engines = {label: (kernels, changes, 1) for label, changes in VARIANTS}
+        rows[phi] = side_by_side(engines, PAPER_N, warm=20, timed=10, amplitude=amplitude,
+                                 settings=settings, same=None)
+    for label, _ in VARIANTS:
+        print(f"{label:>14}" + "".join(
+            f" {rows[phi][label]['ms']:>8.1f} {rows[phi][label]['visits']:>6.1f} "
+            f"{rows[phi][label]['sweeps']:>8.0f}" for phi in phis))
+    print("(columns per phi: ms, visits per grain, sweeps. A visit is a grain's stability test "
+          "and, if unstable, one move; collective settling moves every unstable grain once a "
+          "sweep)")
+
+
 def reference_against_kernel(n: int = 40) -> tuple[float, float]:
     settings = ShakeSettings(box=(4.0, 4.0))
     bed = shake(deposit(n, 1, settings), AMPLITUDE, 3, seed=2, settings=settings)
@@ -228,10 +267,16 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--threads", action="store_true", help="the thread comparison only")
+    parser.add_argument("--variants", action="store_true",
+                        help="the settling variants only, at every phi")
     args = parser.parse_args()
     if args.threads:
         print(header("shaking: serial kernel and domain chain on 1 and 2 threads"))
         threads_side_by_side(THREAD_SIZES)
+        return
+    if args.variants:
+        print(header("shaking: the cost of a cycle by settling variant, one core"))
+        visits_by_variant(PHIS)
         return
     sizes = SIZES[:2] if args.quick else SIZES
     phis = (PHIS[0], PHIS[-1]) if args.quick else PHIS
@@ -267,6 +312,7 @@ def main() -> None:
         exponent = np.polyfit(np.log(n), np.log(ms), 1)[0]
         print(f"scaling ({label}): time per cycle ~ N^{exponent:.2f} (least squares in "
               f"log-log, N = {int(n[0])} ... {int(n[-1])})")
+    visits_by_variant(phis)
     threads_side_by_side(THREAD_SIZES[:1] if args.quick else THREAD_SIZES)
     python_s, kernel_s = reference_against_kernel()
     print(f"NumPy reference vs numba kernel, same cycle, N = 40 (+ base), box 4 x 4: "
