@@ -391,9 +391,9 @@ def test_fit_sphere_kernel_matches_its_reference(rng, fix_sigma, with_prior):
     start = truth + np.array([0.4, -0.3, 0.2])
     slices, (dz, dy, dx) = _occupancy.voxel_box(start, radius + 4.0, image_shape)
     corner = np.array([axis.start for axis in slices])
-    points, values = _fit_kernels.shell_points(image, corner, dz, dy, dx, start, radius, 4.0, 1)
-    local = np.ascontiguousarray((points - start) / radius)
-    others, weights = np.zeros(len(values)), np.ones(len(values))
+    points, values, local, weights = _fit_kernels.shell_points(image, corner, dz, dy, dx, start,
+                                                               radius, 4.0, 1, 1.0)
+    others = np.zeros(len(values))
     params = np.array([*start, radius * 0.95, 1.0, 0.6, 0.25, *np.zeros(6)])
     free = np.ones(13, dtype=bool)
     free[_fit_kernels.SIGMA] = not fix_sigma
@@ -437,12 +437,18 @@ def test_shell_points_kernel_matches_its_numpy_reference(rng):
     counts = []
     for stride in (1, 2):
         kernel = _fit_kernels.shell_points(image, corner, dz, dy, dx, centre, radius, shell,
-                                           stride)
+                                           stride, 1.0)
         reference = imaging_reference.shell_points(image, corner, dz, dy, dx, centre, radius,
-                                                   shell, stride)
+                                                   shell, stride, 1.0)
         for got, expected in zip(kernel, reference, strict=True):
-            np.testing.assert_array_equal(got, expected)
+            np.testing.assert_allclose(got, expected, rtol=1e-15, atol=1e-15)
         counts.append(len(reference[1]))
+        points, _, local, weights = kernel
+        np.testing.assert_allclose(local * radius + centre, points, atol=1e-12)
+        # the taper: from 0 at the shell's faces to the stride a voxel inside them
+        depth = shell - np.abs(np.linalg.norm(local, axis=1) * radius - radius)
+        np.testing.assert_allclose(weights, stride * np.minimum(depth, 1.0), atol=1e-12)
+        assert weights.max() == stride and weights.min() < 0.5 * stride
     # the checkerboard holds half the shell, no two of its voxels face to face
     assert counts[0] > 100 and abs(counts[1] - counts[0] / 2) < 0.05 * counts[0]
     offsets = np.round(kernel[0] - kernel[0][0]).astype(int)

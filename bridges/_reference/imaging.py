@@ -99,18 +99,20 @@ def add_blurred_ball(model, corner, dz, dy, dx, radius, sigma):
     model[box] += _occupancy.blurred_ball(rho, radius, sigma, tabulated=True).astype(np.float32)
 
 
-def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
+def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride, taper):
     """NumPy reference of :func:`bridges.imaging._fit_kernels.shell_points`."""
     rho = np.sqrt(dz[:, None, None] ** 2 + dy[None, :, None] ** 2 + dx[None, None, :] ** 2)
-    keep = np.abs(rho - radius) < shell
+    depth = shell - np.abs(rho - radius)
+    keep = depth > 0
     if stride == 2:
         parity = (np.floor(dz)[:, None, None] + np.floor(dy)[None, :, None]
                   + np.floor(dx)[None, None, :]) % 2
         keep &= parity == 0
     k, j, i = np.nonzero(keep)
-    points = np.column_stack([dx[i], dy[j], dz[k]]) + centre
+    offsets = np.column_stack([dx[i], dy[j], dz[k]])
     box = tuple(slice(c, c + len(d)) for c, d in zip(corner, (dz, dy, dx), strict=True))
-    return points, image[box][keep].astype(np.float64)
+    return (offsets + centre, image[box][keep].astype(np.float64), offsets * (1.0 / radius),
+            stride * np.minimum(depth[keep] / taper, 1.0))
 
 
 def distance_to_void(binary):

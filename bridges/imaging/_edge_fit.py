@@ -283,21 +283,17 @@ class EdgeFit:
         # the neighbours alike, and a selection by watershed label would depend on the noise.
         slices, (dz, dy, dx) = box
         corner = np.array([axis.start for axis in slices])
+        # Local coordinates (offsets in radii) for the linear trends of offset and contrast.
+        # The shell's outermost voxel of each side enters the loss gradually (its weight), so
+        # that the loss does not jump when the sphere it is cut about moves a voxel in or out
+        # of it: the fit then ends where it ends whichever sphere it started from.
         stride = _ROUGH_STRIDE if rough else 1
-        points, values = self.shell_points(self.image, corner, dz, dy, dx, centre, radius,
-                                           shell, stride)
+        points, values, local, weights = self.shell_points(
+            self.image, corner, dz, dy, dx, centre, radius, shell, stride, _SHELL_TAPER)
         if len(values) * stride < _MIN_SHELL_VOXELS:
             return False
         others = self.neighbour_occupancy(points, np.ascontiguousarray(self.centres[neighbours]),
                                           self.radii[neighbours], self.sigma[neighbours])
-
-        # Local coordinates for the linear trends of offset and contrast.
-        local = np.ascontiguousarray((points - centre) / radius)
-        # The shell's outermost voxel of each side enters the loss gradually, so that the loss
-        # does not jump when the sphere it is cut about moves a voxel in or out of it: the
-        # fit then ends where it ends whichever sphere it started from.
-        depth = shell - np.abs(np.sqrt(np.einsum("ij,ij->i", local, local)) * radius - radius)
-        weights = stride * np.minimum(depth / _SHELL_TAPER, 1.0)
 
         # Start from the global grey-level fields at the grain's centre.
         at = tuple(np.clip(np.round(centre[::-1]).astype(int), 0, np.array(self.shape) - 1))

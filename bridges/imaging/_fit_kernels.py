@@ -224,19 +224,23 @@ def add_blurred_ball(model, corner, dz, dy, dx, radius, sigma):
 
 
 @numba.njit(cache=True, fastmath=False)
-def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
+def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride, taper):
     """The voxels of a box of ``image`` within ``shell`` of the sphere's surface: all of them
     (``stride`` 1), or those of one colour of a checkerboard (2), the voxels whose offsets'
     integer parts sum to an even number.
 
     The box's first voxel is ``corner`` (z, y, x); ``dz``, ``dy``, ``dx`` are its voxels'
-    offsets from ``centre`` (x, y, z) along each axis (``_occupancy.voxel_box``). Returns the
-    voxels' positions (M, 3) (x, y, z), offset + centre, and grey levels (M,), float64, in
-    the box's C order.
+    offsets from ``centre`` (x, y, z) along each axis (``_occupancy.voxel_box``). Returns, in
+    the box's C order, the voxels' positions (M, 3) (x, y, z), offset + centre, their grey
+    levels (M,) as float64, their offsets in radii (M, 3) (x, y, z), and their weights (M,):
+    ``stride`` times their depth inside the shell in units of ``taper``, at most 1.
     """
     size = dz.shape[0] * dy.shape[0] * dx.shape[0]
     points = np.empty((size, 3))
     values = np.empty(size)
+    local = np.empty((size, 3))
+    weights = np.empty(size)
+    per_radius = 1.0 / radius
     n = 0
     for k in range(dz.shape[0]):
         for j in range(dy.shape[0]):
@@ -245,13 +249,18 @@ def shell_points(image, corner, dz, dy, dx, centre, radius, shell, stride):
                                     + math.floor(dx[i])) % 2:
                     continue
                 rho = math.sqrt(dz[k] ** 2 + dy[j] ** 2 + dx[i] ** 2)
-                if abs(rho - radius) < shell:
+                depth = shell - abs(rho - radius)
+                if depth > 0.0:
                     points[n, 0] = dx[i] + centre[0]
                     points[n, 1] = dy[j] + centre[1]
                     points[n, 2] = dz[k] + centre[2]
                     values[n] = image[corner[0] + k, corner[1] + j, corner[2] + i]
+                    local[n, 0] = dx[i] * per_radius
+                    local[n, 1] = dy[j] * per_radius
+                    local[n, 2] = dz[k] * per_radius
+                    weights[n] = stride * min(depth / taper, 1.0)
                     n += 1
-    return points[:n], values[:n]
+    return points[:n], values[:n], local[:n], weights[:n]
 
 
 @numba.njit(cache=True)
