@@ -9,8 +9,11 @@ The plain recipe is the scikit-image documentation's: Otsu threshold, Euclidean 
 transform, ``peak_local_max`` with a fixed ``min_distance`` (7 voxels), watershed of the
 negated distance map, label centroids, radius of the ball of the label's voxel count.
 Accuracy is scored by ``bridges.imaging.compare`` (interior grains: wholly inside the scan;
-contacts at 2 % gap tolerance among interior grains). Peak memory is the tracemalloc peak of
-the call (numpy and scikit-image allocations), measured in a separate run from the timing.
+contacts at 2 % gap tolerance among interior grains). Segmentation times are the best of 3
+wall-clock runs after an untimed one (so no line pays for loading the numba kernels), each
+also as a multiple of the plain recipe's on the same scan (issue 15's targets: the edge fit
+at most 5x, ``refine="centroid"`` at most 1.5x). Peak memory is the tracemalloc peak of the
+call (numpy and scikit-image allocations), measured in a separate run from the timing.
 
     python benchmarks/bench_imaging.py
 """
@@ -40,6 +43,8 @@ else:
     from .common import best_time, header
 
 PLAIN_MIN_DISTANCE = 7
+# Segmentation timings: the best of this many runs (wall time, after one untimed run).
+SEGMENT_REPEATS = 3
 SCANS = ((10, 56), (20, 120))  # (voxels per diameter, cube edge in voxels)
 
 
@@ -98,8 +103,9 @@ def main() -> None:
 
     finney = br.datasets.finney()
     print()
-    print(f"{'step':<34} {'scan':>9} {'seconds':>8} {'Mvox/s':>7} {'peak MiB':>9} "
-          f"{'found':>8} {'interior':>9} {'rms vox':>8} {'r bias':>7} {'F1':>6} {'adj':>5}")
+    print(f"{'step':<34} {'scan':>9} {'seconds':>8} {'x plain':>7} {'Mvox/s':>7} "
+          f"{'peak MiB':>9} {'found':>8} {'interior':>9} {'rms vox':>8} {'r bias':>7} "
+          f"{'F1':>6} {'adj':>5}")
     for vpd, size in SCANS:
         scene = finney_scene(vpd, size)
         h, origin = scene.voxel_size, scene.origin
@@ -120,19 +126,23 @@ def main() -> None:
              lambda v=volume, h=h, o=origin: plain_watershed(v, h, o, PLAIN_MIN_DISTANCE),
              False),
         ]
-        result = None
+        # Best of SEGMENT_REPEATS runs each (the kernels loaded before), plain recipe first:
+        # every line then gives its time as a multiple of the recipe's.
+        methods = [methods[-1], *methods[:-1]]
+        plain_seconds, result = None, None
         for name, run, calibrate in methods:
             if run is None:  # the previous result, scored differently
                 score = compare(finney, result, tol=0.02, calibrate=calibrate)
-                print(f"{name:<34} {label:>9} {'':>8} {'':>7} {'':>9} {'':>8} {'':>9} "
+                print(f"{name:<34} {label:>9} {'':>8} {'':>7} {'':>7} {'':>9} {'':>8} {'':>9} "
                       f"{'':>8} {'':>7} {score.contacts[2]:>6.3f}")
                 continue
-            start = time.perf_counter()
             result = run()
-            seconds = time.perf_counter() - start
+            seconds = best_time(run, SEGMENT_REPEATS)
+            plain_seconds = plain_seconds or seconds
             memory = peak_mib(run)
             score = compare(finney, result, tol=0.02)
-            print(f"{name:<34} {label:>9} {seconds:>8.2f} {voxels / seconds / 1e6:>7.2f} "
+            print(f"{name:<34} {label:>9} {seconds:>8.2f} {seconds / plain_seconds:>6.2f}x "
+                  f"{voxels / seconds / 1e6:>7.2f} "
                   f"{memory:>9.0f} {score.recovered:>4}/{score.n_true:<3} "
                   f"{score.recovered_interior:>4}/{score.n_interior:<4} {score.centre_rms:>8.3f} "
                   f"{score.radius_bias:>7.3f} {score.contacts[2]:>6.3f} "

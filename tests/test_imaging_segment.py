@@ -499,9 +499,10 @@ def test_reconstruction_kernel_matches_its_reference(rng, shape, levels):
         mask = np.floor(mask * levels).astype(np.float32)
     seed = np.minimum(mask, rng.random(shape).astype(np.float32) * mask.max() * 0.7)
     for seed_, mask_ in ((seed, mask), (-mask, -seed)):  # by dilation, and by erosion
-        np.testing.assert_array_equal(
-            _morphology_kernels.reconstruct_dilation(seed_, mask_),
-            imaging_reference.reconstruct_dilation(seed_, mask_))
+        expected = imaging_reference.reconstruct_dilation(seed_, mask_, 1)
+        for scan_pairs in (1, 2, 3):  # the same image, whatever the scans before the queue
+            np.testing.assert_array_equal(
+                _morphology_kernels.reconstruct_dilation(seed_, mask_, scan_pairs), expected)
 
 
 @pytest.mark.parametrize("shape", [(9, 11, 13), (1, 1, 17), (17, 1, 1), (1, 19, 1), (2, 2, 2),

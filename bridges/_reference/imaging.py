@@ -123,9 +123,10 @@ def distance_to_void(binary):
     return ndimage.distance_transform_edt(binary)
 
 
-def reconstruct_dilation(seed, mask):
+def reconstruct_dilation(seed, mask, scan_pairs):
     """Reference of :func:`bridges.imaging._morphology_kernels.reconstruct_dilation`:
-    scikit-image's reconstruction by dilation (26-neighbourhood), float32."""
+    scikit-image's reconstruction by dilation (26-neighbourhood), float32 (``scan_pairs``,
+    the kernel's cost parameter, is unused)."""
     from skimage import morphology  # only when the reference runs: import stays light
 
     return morphology.reconstruction(seed, mask, method="dilation").astype(np.float32)

@@ -50,9 +50,9 @@ def denoise(volume: np.ndarray, method: str, engine: str = DEFAULT_ENGINE) -> np
         reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
         image = np.ascontiguousarray(volume, dtype=np.float32)
         eroded = ndimage.grey_erosion(image, footprint=ball)
-        opened = reconstruct(eroded, image)
+        opened = reconstruct(eroded, image, _morphology_kernels.SCAN_PAIRS_OPENING)
         dilated = ndimage.grey_dilation(opened, footprint=ball)
-        return -reconstruct(-dilated, -opened)
+        return -reconstruct(-dilated, -opened, _morphology_kernels.SCAN_PAIRS_CLOSING)
     return volume
 
 

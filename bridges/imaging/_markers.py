@@ -67,7 +67,8 @@ def h_maxima(image: np.ndarray, depth: float, engine: str = DEFAULT_ENGINE) -> n
     # of each value, so that rounding cannot leave a seed voxel above it.
     seed = image - np.float32(depth) - 2 * np.finfo(np.float32).resolution * np.abs(image)
     reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
-    return image - reconstruct(seed, image) >= np.float32(depth)
+    return (image - reconstruct(seed, image, _morphology_kernels.SCAN_PAIRS_MAXIMA)
+            >= np.float32(depth))
 
 
 def place_markers(distance, binary, method, radius, depth, min_distance,

@@ -38,17 +38,22 @@ def _neighbours(ny, nx):
     return out
 
 
-# Raster and anti-raster scan pairs before the queue. A second pair costs ~25 ms on 120^3 and
-# leaves a quarter of the queue of the noise removal's opening, two thirds of its closing's,
-# where a queued voxel costs ~0.5 us: 146 -> 117 ms (opening), 415 -> 309 ms (closing) on the
-# bench scan of Finney's packing (side by side, one process). A third pair saves less than it
-# costs.
-_SCAN_PAIRS = 2
+# Raster and anti-raster scan pairs before the queue, by what is reconstructed (the fewest
+# in time, on the bench scan of Finney's packing at 20 voxels per diameter, 120^3; the result
+# is the same whatever the count). A pair costs ~25 ms there and a queued voxel ~0.5 us:
+# how many pairs pay depends on how far values must travel against the scans' directions.
+# Opening of the noise removal: 132, 111, 125 ms for 1, 2, 3 pairs; its closing (filling the
+# void's noise pits): 367, 281, 254, 250 ms for 1-4; h-maxima of the distance map: 73, 96 ms
+# for 1, 2.
+SCAN_PAIRS_OPENING = 2
+SCAN_PAIRS_CLOSING = 3
+SCAN_PAIRS_MAXIMA = 1
 
 
 @numba.njit(cache=True)
-def reconstruct_dilation(seed, mask):
-    """Reconstruction by dilation of ``seed`` under ``mask`` (float32 (nz, ny, nx))."""
+def reconstruct_dilation(seed, mask, scan_pairs):
+    """Reconstruction by dilation of ``seed`` under ``mask`` (float32 (nz, ny, nx)), with
+    ``scan_pairs`` raster and anti-raster scans before the queue (the SCAN_PAIRS constants)."""
     nz, ny, nx = mask.shape
     # A frame of -inf around both: the frame never raises a voxel, nor is raised (it equals
     # its mask), so the scans need no bounds checks.
@@ -70,7 +75,7 @@ def reconstruct_dilation(seed, mask):
     # scan, in another order.
     above = np.empty(nx, dtype=np.float32)
     raising = np.empty(nx, dtype=np.bool_)
-    for scan in range(2 * _SCAN_PAIRS):
+    for scan in range(2 * scan_pairs):
         sweep = scan % 2
         # offsets[12] (the row's previous voxel) and offsets[13] (its next) are the in-row ones
         first, last = (0, 12) if sweep == 0 else (14, 26)
@@ -94,7 +99,7 @@ def reconstruct_dilation(seed, mask):
                 for xi in range(nx - 1, -1, -1):
                     following = min(max(above[xi], following), limit[row + xi])
                     out[row + xi] = following
-                if scan < 2 * _SCAN_PAIRS - 1:
+                if scan < 2 * scan_pairs - 1:
                     continue
                 # A neighbour after the voxel, still below it and its mask, can be raised
                 # (marked for the row at once, as above, then queued).
