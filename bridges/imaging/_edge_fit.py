@@ -37,11 +37,13 @@ _REACH_MARGIN = 2
 
 # --- one grain's fit (the kernels' fit_sphere: reweighted Gauss-Newton, Levenberg damping)
 # The centre step (voxels) below which a step is a fit's last, taken without evaluating the
-# loss at its end. Gauss-Newton steps shrink fast: on the 120^3 bench scan (Finney's packing,
-# 20 voxels per diameter) 1e-2 gives spheres within 2e-4 voxel (median; 1.2e-3 at most) of
-# those of 1e-4, whose last passes still move grains by 1e-3 (most often 2e-4), in 82 % of
-# its time; 1e-3 gives the same spread in 91 %.
-_CONVERGED_STEP = 1e-2
+# loss at its end: in the passes that place the neighbours and set the edge width, whose
+# grains are fitted again, a rough one; in the final passes a fine one. What the fine one
+# buys (a 200^3 experiment scan, block-wise against whole, grains not cut by the faces):
+# 1e-2 in every pass agrees to 2.6e-3 voxel, 1e-3 to 1.5e-3, 1e-4 to 1e-3, for 82 % and 91 %
+# of 1e-4's time on the 120^3 bench scan; accuracy against the truth is the same.
+_CONVERGED_STEP = 1e-4
+_ROUGH_STEP = 1e-2
 # The rough passes fit every second voxel of the shell (a checkerboard, weights doubled):
 # they place the neighbours and set the edge width, and their grains are fitted again.
 _ROUGH_STRIDE = 2
@@ -133,8 +135,9 @@ class EdgeFit:
 
     def sweep(self, fix_sigma: bool, rough: bool = False, skip_settled: bool = False) -> None:
         """One pass of the fit over every grain, each against its neighbours' current spheres;
-        ``rough``: on every _ROUGH_STRIDE-th shell voxel; ``skip_settled``: not the grains
-        neither they nor their neighbours have moved since their last fit."""
+        ``rough``: to a centre step of _ROUGH_STEP on every _ROUGH_STRIDE-th shell voxel, else
+        to _CONVERGED_STEP on all; ``skip_settled``: not the grains neither they nor their
+        neighbours have moved since their last fit."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
         self.cut = cut_by_faces(self.centres, self.radii, self.shape)
@@ -317,7 +320,8 @@ class EdgeFit:
         # whether its fit is trusted does not hang on the sphere it started from.
         reach = max(radius, prior)
         params, solved = self.fit_sphere(points, values, others, local, weights, params, free,
-                                         scale, prior, stiffness, reach, _CONVERGED_STEP)
+                                         scale, prior, stiffness, reach,
+                                         _ROUGH_STEP if rough else _CONVERGED_STEP)
         if not solved:
             return False
         # A fit that wandered off its watershed region is not trusted.

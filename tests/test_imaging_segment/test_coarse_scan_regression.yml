@@ -1,5 +1,5 @@
 adjacent: 490
-contacts: 290
+contacts: 291
 cut: 58
 found: 176
 recovered: 176
