@@ -1,6 +1,6 @@
-"""NumPy references of the imaging kernels: :mod:`bridges.imaging._fit_kernels` (the edge fit's
-normal equations) and :mod:`bridges.imaging._morphology_kernels` (distance transform,
-reconstruction, watershed)."""
+"""NumPy references of the imaging kernels: :mod:`bridges.imaging._fit_kernels` (the edge fit:
+its shell, the neighbours' balls, the normal equations and one grain's fit) and
+:mod:`bridges.imaging._morphology_kernels` (distance transform, reconstruction, watershed)."""
 
 from __future__ import annotations
 

@@ -182,8 +182,10 @@ class EdgeFit:
             # the edge width is given (a block of a scan, with the scan's): the spheres depend
             # on the edge width, not on the passes that found it.
             self._start(sigma)
-        self.sweep(fix_sigma=True, rough=True)
-        self.sweep(fix_sigma=True)
+        # Two rough passes place the grains among their neighbours' blurred tails (the second
+        # still moves them by ~0.05 voxel, the next by ~0.004): the fine ones then converge.
+        for _ in range(2):
+            self.sweep(fix_sigma=True, rough=True)
         found = len(self.radii)
         typical = float(np.median(self.radii[self.fitted])) if self.fitted.any() else None
         if typical is not None and self.add_missed(normalised, typical):

@@ -246,11 +246,13 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         about the scan's centre); the grains are then fitted from their first spheres with
         it, as when it is given.
     sweeps : int
-        Passes of the edge fit over all grains with the edge width fixed, after a rough one
-        and the one that precedes step (9) (and the one after it when grains were added);
-        a grain neither it nor its neighbours have moved since its last fit is not fitted
-        again. Three are enough for the fit to end where it ends from any start (to 1e-3
-        voxel on the tests' scans).
+        Passes of the edge fit over all grains with the edge width fixed, after a first rough
+        one (every second voxel of each shell, to a centre step of 1e-2 voxel): the one that
+        precedes step (9), rough too, then ``sweeps - 1`` fine ones (every voxel, to 1e-4),
+        with one more after step (9) when grains were added. In a fine pass a grain neither
+        it nor its neighbours have moved since its last fit is not fitted again. Three are
+        enough for the fit to end where it ends from any start (to 1e-3 voxel on the tests'
+        scans).
     cut_radius : {'prior', 'fit'}
         Radius of grains cut by the faces: fitted with a normal prior about the median radius
         of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
