@@ -108,7 +108,8 @@ def run_one(config: dict) -> dict:
     return {"seconds": seconds, "grains": len(result), **memory,
             "rms": score.centre_rms, "recovered": score.recovered_interior,
             "interior": score.n_interior, "f1": score.contacts[2],
-            "centres": result.centres.tolist(), "radii": result.radii.tolist()}
+            "centres": result.centres.tolist(), "radii": result.radii.tolist(),
+            "cut": result.cut.tolist()}
 
 
 def planned_voxels(edge: int, limit: int, workers: int, radius: float, blur: float):
@@ -224,7 +225,13 @@ def main() -> None:
     h = 0.0344
     print(f"\nblock-wise against whole: {len(b)} and {len(a)} grains, "
           f"{len(a) - len(set(index))} unmatched; centres differ by {np.median(distance) / h:.4f}"
-          f" voxel (median), {distance.max() / h:.4f} (max); radii by {dr.max() / h:.4f} (max)")
+          f" voxel (median), at most (voxels):")
+    cut = np.array(blocks["cut"], dtype=bool)
+    for name, group in (("grains inside the scan", ~cut), ("grains cut by its faces", cut)):
+        if group.any():
+            print(f"  {name} ({group.sum()}): centres {distance[group].max() / h:.4f}, radii "
+                  f"{dr[group].max() / h:.4f}; {np.sum(distance[group] > 1e-3 * h)} beyond "
+                  f"1e-3 voxel")
     _, voxels = planned_voxels(size, configs[1][1]["memory"], 1, RADIUS, OVERLAP_BLUR)
     rate = voxels / blocks["seconds"]  # block voxels per second, one worker
     print(f"\nprojection to the paper's {PAPER_EDGE}^3 (~18 000 beads), memory_limit 8 GB "
