@@ -291,8 +291,9 @@ def _plausible(trial, start, reach):
 @numba.njit(cache=True)
 def fit_sphere(points, values, others, local, weights, params, free, scale, prior, stiffness,
                reach, converged):
-    """The parameters (13,) minimising the grain's loss from ``params``, and whether the
-    solve succeeded (False: a singular system, the start returned).
+    """The parameters (13,) minimising the grain's loss from ``params``, and whether every
+    solve succeeded (False: the damped system became singular; the parameters are then the
+    last accepted ones, for the caller to discard).
 
     ``free`` (13,) bool: the parameters fitted, the others held; ``prior`` and ``stiffness``:
     the radius prior (:func:`_regularised`; stiffness 0 for none); ``reach``: the plausible
