@@ -7,9 +7,9 @@ lies in its core: a grain is found once wherever the block faces cut it.
 
 What must be one value for the whole scan is set before the blocks run, by
 :func:`scan_constants`: the grey levels (fitted to the scan, or to a binned copy of a scan too
-large to hold) and the expected radius; the edge width fitted on a window about the scan's
-centre sets the overlaps' width (:func:`window_blur`). The edge width itself (``blur=None``)
-is estimated by each block from its grains, by the same passes as the whole-volume fit.
+large to hold) and the expected radius; and, unless given, the edge width, fitted on a window
+about the scan's centre by the passes of the whole-volume fit (:func:`window_blur`). It sets
+the overlaps' width, and every block fits its grains with it.
 Blocks are read from the volume (an array or a memory map) one at a time, as they are handed
 to the executor.
 """
@@ -242,8 +242,8 @@ def scan_constants(volume, options: Options, radius: float | None, limit: int):
 def window_blur(volume, options: Options, levels, radius: float, limit: int) -> float:
     """The edge width (voxels) fitted on a window about the scan's centre, ``_BLUR_WINDOW_RADII``
     radii across (the whole scan when it is smaller) and within ``limit``: it sets how wide
-    the blocks' overlaps must be (each block still estimates its own, as the whole volume
-    does)."""
+    the blocks' overlaps must be, and every block fits its grains with it (the whole volume
+    estimates its own from all its grains, the same where the window is the whole scan)."""
     edge = min(math.ceil(_BLUR_WINDOW_RADII * radius),
                math.floor((limit / BYTES_PER_VOXEL) ** (1 / 3)))
     start = tuple(max(0, (n - edge) // 2) for n in volume.shape)
