@@ -13,8 +13,8 @@ from bridges._version import __version__
 
 # Where each public name lives; a public module maps to None.
 _HOMES = {
-    **dict.fromkeys(("accuracy", "datasets", "ensemble", "experiment", "fidelity", "fits",
-                     "imaging", "paths", "results", "shaking", "stats")),
+    **dict.fromkeys(("accuracy", "archive", "datasets", "ensemble", "experiment", "fidelity",
+                     "fits", "imaging", "paths", "results", "shaking", "stats")),
     **dict.fromkeys(("Bridge", "BridgeSet", "find_bridges", "mutual_pairs"), "_clusters"),
     **dict.fromkeys(("bridge_agreement", "match_grains"), "_compare"),
     **dict.fromkeys(("ContactNetwork", "Overlaps", "contact_network", "contacts", "overlaps",
@@ -63,6 +63,7 @@ __all__ = [
     "Supports",
     "__version__",
     "amplitude_for_phi",
+    "archive",
     "bridge_agreement",
     "contact_network",
     "contacts",

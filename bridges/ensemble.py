@@ -51,7 +51,7 @@ import math
 import os
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -374,6 +374,20 @@ def _count(value, name: str, minimum: int) -> int:
     return int(value)
 
 
+def _run_indices(runs) -> tuple[int, ...]:
+    """Run indices from ``runs``: a count (runs 0..runs-1) or a sequence of distinct indices."""
+    if isinstance(runs, int | np.integer) and not isinstance(runs, bool):
+        return tuple(range(_count(runs, "runs", 1)))
+    if isinstance(runs, str) or not isinstance(runs, Sequence | range | np.ndarray):
+        raise ValueError(f"runs must be a count or a sequence of run indices, got {runs!r}")
+    indices = tuple(_count(r, "run index", 0) for r in runs)
+    if not indices:
+        raise ValueError("runs must name at least one run")
+    if len(set(indices)) != len(indices):
+        raise ValueError(f"run indices repeat: {list(indices)}")
+    return indices
+
+
 def _cache_dir(cache) -> Path | None:
     if cache is True:
         return default_cache()
@@ -414,10 +428,13 @@ class Configuration:
     key: str
     _path: Path | None = field(default=None, repr=False)
     _packing: Packing | None = field(default=None, repr=False)
+    _source: Callable[[], Packing] | None = field(default=None, repr=False)
 
     def packing(self) -> Packing:
-        """The configuration's packing (read from the cache when it is stored there)."""
-        return self._packing if self._packing is not None else load(self._path)
+        """The configuration's packing (read from the cache or the archive that holds it)."""
+        if self._packing is not None:
+            return self._packing
+        return self._source() if self._source is not None else load(self._path)
 
 
 def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str,
@@ -590,7 +607,9 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     calibrated = isinstance(equilibrate, str)
     if calibrated and equilibrate != "calibrated":
         raise ValueError(f"equilibrate must be an integer or 'calibrated', got {equilibrate!r}")
-    checked = {"runs": _count(runs, "runs", 1), "configs": _count(configs, "configs", 1),
+    indices = _run_indices(runs)
+    checked = {"runs": len(indices), "run_indices": indices,
+               "configs": _count(configs, "configs", 1),
                "every": every,
                "equilibrate": every if equilibrate is None or calibrated
                else _count(equilibrate, "equilibrate", 1),
@@ -655,8 +674,10 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         :func:`bridges.settings_for_phi` (ValueError outside the calibration).
     amplitude : float or sequence of float, optional
         Dilation amplitudes instead of ``phi`` (with ``settings`` as given).
-    runs : int
-        Independent runs (starts) per condition.
+    runs : int or sequence of int
+        Independent runs (starts) per condition: a count (runs ``0 .. runs - 1``), or the
+        indices of the runs to compute (a run's seed depends on its index alone, so a
+        subset gives the same states as the whole: an ensemble can grow in pieces).
     configs : int
         Configurations sampled per run.
     every : int
@@ -706,9 +727,9 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     checked = validate(phi, amplitude=amplitude, runs=runs, configs=configs, every=every,
                        equilibrate=equilibrate, n=n, settings=settings, seed=seed,
                        polydispersity=polydispersity)
-    conditions, runs, configs, every, equilibrate, n, seed, width = (
-        checked[key] for key in ("conditions", "runs", "configs", "every", "equilibrate",
-                                 "n", "seed", "polydispersity"))
+    conditions, runs, indices, configs, every, equilibrate, n, seed, width = (
+        checked[key] for key in ("conditions", "runs", "run_indices", "configs", "every",
+                                 "equilibrate", "n", "seed", "polydispersity"))
     store = _Store(_cache_dir(cache))
     store.prepare("states")
     sampled_cycles = [equilibrate + k * every for k in range(configs)]
@@ -717,7 +738,7 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
 
     chains = []
     for condition in conditions:
-        for r in range(runs):
+        for r in indices:
             sequence = np.random.SeedSequence(seed, spawn_key=(condition.seed_key(), r))
             run_seed = int(sequence.generate_state(1, dtype=np.uint64)[0])
             chains.append(_RunChain(condition, r, n, run_seed, checkpoints,

@@ -166,9 +166,10 @@ SCALES = {
                    every=25, equilibrate=100, seed=0, beads=1000, scans=2,
                    scan_equilibrate=120, voxels_per_diameter=10.0, blocks=2, margin=1.0),
     # paper: 1630 grains, 100 starts x 2 configurations 500 cycles apart (~200 per φ), the
-    # paper's bead counts at the scanner's resolution
+    # paper's bead counts at the scanner's resolution; 600 cycles of equilibration are twice
+    # the longest burn-in a fresh deposit of 1630 grains needed in the calibration (300)
     "paper": Scale("paper", (0.58, 0.59, 0.60, 0.62), n=1630, box=10.0, runs=100, configs=2,
-                   every=500, equilibrate=2000, seed=0, beads=None, scans=1,
+                   every=500, equilibrate=600, seed=0, beads=None, scans=1,
                    scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0),
 }
 """The two parameter scales of the reports."""
@@ -186,6 +187,11 @@ def scale(name) -> Scale:
 
 
 # --------------------------------------------------------------------------- simulations
+def simulation_archive() -> Path:
+    """Where the paper-scale simulations are kept as data (:mod:`bridges.archive`)."""
+    return paths.ROOT / "paper" / "data" / "simulations"
+
+
 def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=None,
                 cache=True, progress: bool = False) -> ensemble.EnsembleTables:
     """The simulated ensemble of a scale, analysed at ``tol`` and ``rule`` (both cached).
