@@ -14,7 +14,7 @@ from bridges._version import __version__
 # Where each public name lives; a public module maps to None.
 _HOMES = {
     **dict.fromkeys(("accuracy", "archive", "datasets", "ensemble", "experiment", "fidelity",
-                     "fits", "imaging", "paths", "results", "shaking", "stats")),
+                     "fits", "imaging", "paths", "recipe", "results", "shaking", "stats")),
     **dict.fromkeys(("Bridge", "BridgeSet", "find_bridges", "mutual_pairs"), "_clusters"),
     **dict.fromkeys(("bridge_agreement", "match_grains"), "_compare"),
     **dict.fromkeys(("ContactNetwork", "Overlaps", "contact_network", "contacts", "overlaps",
@@ -79,6 +79,7 @@ __all__ = [
     "pair_distances",
     "paths",
     "read_table",
+    "recipe",
     "read_volume",
     "render",
     "results",

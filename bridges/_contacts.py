@@ -132,7 +132,7 @@ class ContactNetwork(check.FrozenArrays):
         keep = self.distances - self.sum_radii < tol * self.sum_radii
         return ContactNetwork(self.packing, tol, self.pairs[keep], self.distances[keep])
 
-    def at(self, packing: Packing, tol: float) -> ContactNetwork:
+    def at(self, packing: Packing, *, tol: float) -> ContactNetwork:
         """This network filtered to ``tol``, checked to be of ``packing``."""
         if packing is not self.packing and packing != self.packing:
             raise ValueError("the contact network is of another packing")

@@ -102,7 +102,7 @@ def _network(packing: Packing, contacts, tol: float) -> ContactNetwork:
     if contacts is None:
         return contact_network(packing, tol=tol)
     if isinstance(contacts, ContactNetwork):
-        return contacts.at(packing, tol)
+        return contacts.at(packing, tol=tol)
     pairs = np.asarray(contacts)
     if pairs.size == 0:
         pairs = np.empty((0, 2), dtype=np.int64)

@@ -23,7 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from bridges import _validate as check
-from bridges import fits, plot, stats
+from bridges import fits, plot, recipe, stats
 from bridges._clusters import find_bridges
 from bridges._io import atomic_write
 from bridges._packing import Packing, load
@@ -33,8 +33,6 @@ from bridges.imaging import read_geometry, read_volume, segment
 
 PACKING_SUFFIXES = (".csv", ".npz")
 SCAN_SUFFIXES = (".tif", ".tiff", ".npy")
-POWER_LAW_N_MIN = 7
-"""Smallest size of the power-law fit of P(n) of all bridges (the paper's n >= 7)."""
 MIN_PER_SIZE = 3
 """Fewest bridges of a size for its p(b|n), p(Θ|n), R_n and <Θ²> to be drawn."""
 MAX_SIZES_SHOWN = 6
@@ -92,47 +90,34 @@ def _axes() -> tuple[Figure, object]:
     return figure, figure.add_subplot()
 
 
-class _Errors:
-    """Error bars of a fit: bootstrap over the files when there are two or more."""
+def _how(files: int, n_boot: int) -> str:
+    if files >= 2:
+        return (f"Error bars of the fitted values: bootstrap over the {files} files "
+                f"({n_boot} replicates, each file an independent configuration)")
+    return ("Error bars of the fitted values: the fits' analytic standard errors (one file: "
+            "no bootstrap over files is possible; they treat bridges as independent)")
 
-    def __init__(self, tables: list, n_boot: int, seed):
-        self.tables, self.n_boot, self.seed = tables, n_boot, seed
 
-    @property
-    def how(self) -> str:
-        if len(self.tables) >= 2:
-            return (f"Error bars of the fitted values: bootstrap over the {len(self.tables)} "
-                    f"files ({self.n_boot} replicates, each file an independent "
-                    f"configuration)")
-        return ("Error bars of the fitted values: the fits' analytic standard errors (one "
-                "file: no bootstrap over files is possible; they treat bridges as "
-                "independent)")
+@dataclass(frozen=True)
+class _Fitting:
+    """How the report's fits get their error bars (:func:`bridges.recipe.estimate_fit`)."""
 
-    def __call__(self, fit: fits.Fit, refit: Callable[[list], fits.Fit]):
-        """(error for the legend, text of the error bar)."""
-        if len(self.tables) < 2:
-            return fit.stderr, f"± {fit.stderr:.2g} (analytic)"
-        try:
-            boot = fits.bootstrap(refit, self.tables, n_boot=self.n_boot, seed=self.seed)
-        except ValueError as error:
-            return fit.stderr, f"± {fit.stderr:.2g} (analytic; the bootstrap failed: {error})"
-        low, high = boot.interval()
-        return boot.stderr, (f"± {boot.stderr:.2g} (bootstrap; 68 % interval "
-                             f"{low:.3g}–{high:.3g})")
+    n_boot: int
+    seed: object
+
+    def headline(self, quantity: str, tables: list) -> recipe.Estimate:
+        return recipe.estimate(quantity, tables, n_boot=self.n_boot, seed=self.seed,
+                               unit="files")
+
+    def other(self, quantity: str, fit, tables: list, method: str) -> recipe.Estimate:
+        return recipe.estimate_fit(fit, tables, quantity=quantity, method=method,
+                                   n_boot=self.n_boot, seed=self.seed, unit="files")
 
 
 def _sizes(tables: list, name: str) -> np.ndarray:
     """Sizes of linear bridges with at least MIN_PER_SIZE of them (finite ``name``)."""
     sizes, counts = np.unique(stats.column(tables, "size", "linear"), return_counts=True)
     return sizes[counts >= MIN_PER_SIZE][:MAX_SIZES_SHOWN].astype(np.int64)
-
-
-def _fit_alpha(tables):
-    return fits.exponential(stats.column(tables, "size", "linear"))
-
-
-def _fit_tau(tables):
-    return fits.power_law(stats.column(tables, "size", "all"), n_min=POWER_LAW_N_MIN)
 
 
 def _moments(tables, name: str) -> stats.SizeMoments:
@@ -144,11 +129,6 @@ def _moments(tables, name: str) -> stats.SizeMoments:
     return stats.SizeMoments(*(getattr(moments, k)[keep] for k in
                                ("n", "count", "mean_square", "mean_square_err", "rms",
                                 "rms_err")))
-
-
-def _fit_nu(tables):
-    r = _moments(tables, "end_to_end")
-    return fits.scaling(r.links, r.rms, weights=(r.rms / r.rms_err) ** 2)
 
 
 def _fit_eq1(tables):
@@ -163,23 +143,6 @@ def _attempt(compute: Callable):
         return None, str(error)
 
 
-def _end_to_end_panel(ax, moments: stats.SizeMoments, fit: fits.Fit | None, error) -> None:
-    """ln R_n against ln(n - 1) (no such panel in bridges.plot)."""
-    points = ax.errorbar(moments.links, moments.rms, yerr=moments.rms_err, fmt="o", ms=4,
-                         capsize=2, label="linear bridges")
-    if fit is not None:
-        x = np.linspace(fit.n_min, fit.n_max, 100)
-        ax.plot(x, np.exp(fit.params["log_prefactor"]) * x ** fit.value, "-",
-                color=points[0].get_color(),
-                label=f"ν = {fit.value:.3g} ± {error:.2g} ({fit.method}, n − 1 = "
-                      f"{fit.n_min:g}..{fit.n_max:g})")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("$n - 1$")
-    ax.set_ylabel("$R_n$")
-    ax.legend(fontsize=8)
-
-
 def _section(title: str, figure: Figure | None, lines: Sequence[str]) -> str:
     body = "".join(f"<p>{html.escape(line)}</p>" for line in lines)
     image = "" if figure is None else (
@@ -187,16 +150,15 @@ def _section(title: str, figure: Figure | None, lines: Sequence[str]) -> str:
     return f"<section><h2>{html.escape(title)}</h2>{body}{image}</section>"
 
 
-def _fit_line(name: str, fit, reason, errors: _Errors, refit) -> tuple[str, object]:
-    if fit is None:
-        return f"{name}: cannot be fitted here ({reason}).", None
-    error, text = errors(fit, refit)
-    upper = "∞" if math.isinf(fit.n_max) else f"{fit.n_max:g}"
-    return (f"{name} = {fit.value:.4g} {text}; {fit.method}, {fit.variable} = "
-            f"{fit.n_min:g}..{upper}, {fit.n_used} {fit.unit}."), error
+def _fit_line(found: recipe.Estimate):
+    """The report's line of a fitted value, and the error its legend quotes."""
+    if not math.isfinite(found.value):
+        return f"{found.symbol}: cannot be fitted here ({found.note}).", None
+    error = found.stderr if math.isfinite(found.stderr) else found.interval
+    return f"{found}; {found.fit.n_used} {found.fit.unit}.", error
 
 
-def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
+def packing_report(files, output, *, tol: float, rule: str = "lowest-centroid",
                    voxel_size: float | None = None, n_boot: int = 500,
                    seed=0) -> UserReport:
     """Run the paper's figures and fits on a user's packings and write one HTML report.
@@ -207,10 +169,10 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
         Packings (``.csv``, ``.npz``, read with :func:`bridges.load`) or scans (TIFF stack,
         directory of TIFF slices, ``.npy``; segmented with :func:`bridges.segment`), each an
         independent configuration; their bridges are pooled.
-    tol : float
-        Relative contact gap tolerance (no default: it sets every bridge statistic).
     output : path-like
         The HTML file to write (atomically); its directory must exist.
+    tol : float
+        Relative contact gap tolerance (no default: it sets every bridge statistic).
     rule : {"lowest-centroid", "lowest-separation"}
         Stabilising-triplet rule.
     voxel_size : float, optional
@@ -257,7 +219,7 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
         f"<td>{len(packing)}</td><td>{len(b)}</td><td>{int(b.linear.sum())}</td>"
         f"<td>{int((~b.linear).sum())}</td><td>{b.fraction_in_bridges:.3f}</td></tr>"
         for path, (packing, how), b in zip(paths, packings, found, strict=True))
-    errors = _Errors(tables, n_boot, seed)
+    fitting = _Fitting(n_boot, seed)
     sections, quoted = [], {}
     if total == 0:
         sections.append(_section("No bridges", None, [
@@ -265,37 +227,36 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
             f"rule: no grain is stabilised by a grain it stabilises. There is nothing to fit "
             f"or draw. A larger tolerance finds more contacts, hence more supports."]))
     else:
-        sections.extend(_analyses(tables, errors, tol, rule, quoted))
-    page = _page(paths, tol, rule, rows, total, errors.how, sections)
+        sections.extend(_analyses(tables, fitting, tol, rule, quoted))
+    page = _page(paths, tol, rule, rows, total, _how(len(tables), n_boot), sections)
     with atomic_write(output, "w") as handle:
         handle.write(page)
     return UserReport(output, len(paths), total, quoted)
 
 
-def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict) -> list[str]:
+def _analyses(tables: list, fitting: _Fitting, tol: float, rule: str,
+              quoted: dict) -> list[str]:
     sections = []
     described = {"tol": tol, "rule": rule, "configurations": len(tables)}
-    for kind, symbol, key, fitter, log_x in (
-            ("linear", "α", "alpha", _fit_alpha, False),
-            ("all", "τ", "tau", _fit_tau, True)):
+    for kind, key, log_x in (("linear", "alpha", False), ("all", "tau", True)):
         distribution, reason = _attempt(lambda kind=kind: stats.size_distribution(tables, kind))
-        fit, why = _attempt(lambda fitter=fitter: fitter(tables))
-        line, error = _fit_line(symbol, fit, why, errors, fitter)
+        found = fitting.headline(key, tables)
+        line, error = _fit_line(found)
         quoted[key] = line
         figure = None
         if distribution is not None:
             figure, ax = _axes()
-            plot.size_distribution(distribution, fit, ax=ax, log_x=log_x, error=error)
+            plot.size_distribution(distribution, found.fit, ax=ax, log_x=log_x, error=error)
             plot.describe(ax, **described)
         title = ("P_lin(n) of linear bridges and the exponential law (α)" if kind == "linear"
-                 else f"P(n) of all bridges and the power law for n ≥ {POWER_LAW_N_MIN} (τ)")
+                 else f"P(n) of all bridges and the power law for n ≥ {recipe.TAU_N_MIN} (τ)")
         sections.append(_section(title, figure,
                                  [line] if distribution is not None else
                                  [line, f"No distribution to draw: {reason}."]))
 
     sections.append(_moment_section(
-        tables, errors, described, quoted, "end_to_end", "ν", "nu", _fit_nu,
-        lambda ax, moments, fit, error: _end_to_end_panel(ax, moments, fit, error),
+        tables, described, quoted, "end_to_end", "nu", fitting.headline("nu", tables),
+        lambda ax, moments, fit, error: plot.end_to_end(moments, fit, ax=ax, error=error),
         "R_n, the rms end-to-end distance of linear bridges (ν)", []))
 
     for name, symbol, unit, angle in (("base_extension", "b", "d", False),
@@ -321,8 +282,11 @@ def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict
             f"Sizes with at least {MIN_PER_SIZE} linear bridges (at most {MAX_SIZES_SHOWN}); "
             f"the black line pools every size."]))
 
+    eq1 = fitting.other("a", _fit_eq1, tables,
+                        f"weighted LSQ of Eq. 1 on <Θ²>(n − 1), sizes with at least "
+                        f"{MIN_PER_SIZE} linear bridges")
     sections.append(_moment_section(
-        tables, errors, described, quoted, "theta", "a of Eq. 1", "a", _fit_eq1,
+        tables, described, quoted, "theta", "a", eq1,
         lambda ax, moments, fit, error: plot.theta2(moments, fit, ax=ax, error=error),
         "<Θ²>(n) of linear bridges and the fit of Eq. 1",
         ["Eq. 1 is fitted against s = n − 1; its fit can have two minima in a of similar "
@@ -330,19 +294,20 @@ def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict
     return sections
 
 
-def _moment_section(tables, errors: _Errors, described: dict, quoted: dict, column: str,
-                    symbol: str, key: str, fitter, panel, title: str, notes: list[str]) -> str:
+def _moment_section(tables, described: dict, quoted: dict, column: str, key: str,
+                    found: recipe.Estimate, panel, title: str, notes: list[str]) -> str:
     """A section of a size moment (R_n or <Θ²>) and its fit: drawn when the moments exist,
     the fit quoted, or the reason it could not be made said in words."""
     moments, reason = _attempt(lambda: _moments(tables, column))
-    fit, why = _attempt(lambda: fitter(tables)) if moments is not None else (None, reason)
-    line, error = _fit_line(symbol, fit, why, errors, fitter)
+    line, error = _fit_line(found)
     quoted[key] = line
     figure = None
     if moments is not None:
         figure, ax = _axes()
-        panel(ax, moments, fit, error)
+        panel(ax, moments, found.fit, error)
         plot.describe(ax, **described, where="lower right")
+    elif math.isfinite(found.value):
+        line = f"{line} No moments to draw: {reason}."
     return _section(title, figure, [line, *notes])
 
 

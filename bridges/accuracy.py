@@ -173,7 +173,7 @@ def _identical_bridges(truth: Packing, found: Packing, interior: np.ndarray,
     return same / len(wanted) if wanted else math.nan
 
 
-def segmentation_cost(truth: Packing, cases: Sequence[tuple[float, float]], extent: float,
+def segmentation_cost(truth: Packing, cases: Sequence[tuple[float, float]], extent: float, *,
                       tol: float, blur: float = 1.0, default_refine: str = "fit") -> list[dict]:
     """Centre error, radius bias, contact F1 and identical bridges of three segmentations
     of synthetic scans, against the voxels per diameter and the noise, with their seconds.

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridges import ensemble
+from bridges import ensemble, recipe
 from bridges._io import atomic_write
 from bridges._packing import Packing
 from bridges.shaking import ShakeSettings
@@ -45,8 +45,6 @@ from bridges.shaking import ShakeSettings
 __all__ = ["grow", "missing_runs", "read", "write"]
 
 _FORMAT = 1
-PHI_MARGIN = 3.0
-"""Margin (diameters) of the bulk slab in which each configuration's φ is measured."""
 _RUN_FILE = re.compile(r"run(\d{3,})\.npz")
 # the fields of condition.json that every run of a folder must share
 _SHARED = ("format", "label", "value", "amplitude", "settings", "n", "configs", "every",
@@ -133,7 +131,7 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
                     cycles=np.array([c.cycle for c in configurations], dtype=np.int64),
                     seed=np.array(configurations[0].seed, dtype=np.uint64),
                     keys=np.array([c.key for c in configurations]),
-                    packing_fraction=np.array([_bulk_phi(p) for p in packings]))
+                    packing_fraction=np.array([recipe.bulk_packing_fraction(p) for p in packings]))
             written.append(path)
         runs_held = sorted(int(m.group(1)) for f in folder.iterdir()
                            if (m := _RUN_FILE.fullmatch(f.name)))
@@ -149,13 +147,6 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
     return written
 
 
-def _bulk_phi(packing: Packing) -> float:
-    try:
-        return packing.packing_fraction(margin=PHI_MARGIN)
-    except ValueError:  # a bed too shallow for a bulk region
-        return float("nan")
-
-
 def _write_readme(folder: Path, record: dict) -> None:
     phi = []
     for run in record["runs"]:
@@ -169,7 +160,7 @@ def _write_readme(folder: Path, record: dict) -> None:
              "the run's sampled configurations (`centres` of shape (configs, N, 3), float64;",
              "`radii`, `fixed` base grains, `box`, `floor`, the `cycles` they were sampled at,",
              "the run's `seed` and `packing_fraction` of each configuration, bulk slab, margin",
-             f"{PHI_MARGIN:g} d). Read them with `bridges.archive.read(directory, "
+             f"{recipe.PHI_MARGIN:g} d). Read them with `bridges.archive.read(directory, "
              f"{record['label']}={record['value']:g})`.",
              "",
              f"- grains: {record['n']} mobile, polydispersity {record['polydispersity']:g}",

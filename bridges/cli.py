@@ -24,6 +24,7 @@ import numpy as np
 
 import bridges
 from bridges import _validate as check
+from bridges._format import value_with_error
 from bridges._io import STDOUT, write_target
 
 DEFAULT_INFO_TOL = 0.01
@@ -200,13 +201,6 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _format_pm(value: float, error: float, digits: int) -> str:
-    if not np.isfinite(value):
-        return "n/a"
-    shown = f"{value:.{digits}f}"
-    return shown + (f" ± {error:.{digits}f}" if np.isfinite(error) else "")
-
-
 def _ensemble(args: argparse.Namespace) -> int:
     import json
 
@@ -269,24 +263,27 @@ def _ensemble(args: argparse.Namespace) -> int:
         print(f"tol {tables.tol:g}, {tables.rule}: tables {tables.computed} computed, "
               f"{tables.cached} cached -> {len(written)} CSV files and {summary_path.name}")
         print(f"{label:>9} {'configs':>7} {'bridges':>7} {'phi (bulk)':>17} {'Z':>15} "
-              f"{'in bridges':>15} {'alpha':>13} {'tau':>13} {'nu':>13}")
+              f"{'in bridges':>15} {'alpha n=2..10':>15} {'tau n>=7':>13} {'nu':>13}")
         for row in rows:
             print(f"{row['value']:>9g} {row['configurations']:>7} {row['bridges']:>7} "
-                  f"{_format_pm(row['phi'], row['phi_err'], 4):>17} "
-                  f"{_format_pm(row['z'], row['z_err'], 3):>15} "
-                  f"{_format_pm(row['fraction'], row['fraction_err'], 3):>15} "
-                  f"{_format_pm(row['alpha'], row['alpha_err'], 3):>13} "
-                  f"{_format_pm(row['tau'], row['tau_err'], 3):>13} "
-                  f"{_format_pm(row['nu'], row['nu_err'], 3):>13}")
+                  f"{value_with_error(row['phi'], row['phi_err']):>17} "
+                  f"{value_with_error(row['z'], row['z_err']):>15} "
+                  f"{value_with_error(row['fraction'], row['fraction_err']):>15} "
+                  f"{value_with_error(row['alpha'], row['alpha_err']):>15} "
+                  f"{value_with_error(row['tau'], row['tau_err']):>13} "
+                  f"{value_with_error(row['nu'], row['nu_err']):>13}")
+            for key in (k for k in row if k.endswith("_note")):
+                print(f"{'':>9} {key[:-5]}: {row[key]}")
     print(f"errors: standard error of the mean over configurations (phi, Z, fraction), "
-          f"bootstrap over configurations ({args.boot} replicates) for alpha, tau, nu")
+          f"bootstrap over configurations ({args.boot} replicates) for alpha, tau, nu "
+          f"(bridges.recipe)")
     return 0
 
 
 def _report(args: argparse.Namespace) -> int:
     from bridges.reports import packing_report
 
-    report = packing_report(args.files, args.tol, args.output, rule=args.rule,
+    report = packing_report(args.files, args.output, tol=args.tol, rule=args.rule,
                             voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed)
     print(f"wrote {report.path}: {report.files} file(s), {report.bridges} bridges at tol "
           f"{args.tol:g} ({args.rule})")

@@ -47,7 +47,6 @@ import hashlib
 import importlib.util
 import itertools
 import json
-import math
 import os
 import sys
 import warnings
@@ -59,7 +58,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from bridges import _validate as check
-from bridges import fits, paths, stats
+from bridges import paths, recipe
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._descriptors import DescriptorOptions
@@ -97,11 +96,6 @@ __all__ = [
 
 # Bump when the layout of cached files changes: old entries are then never read.
 _CACHE_FORMAT = 1
-# Bulk region margin (mean diameters) of the measured packing fraction, as in the
-# calibration table.
-_PHI_MARGIN = 3.0
-# Lower cut of the power-law fit of all bridge sizes (README, bridges.fits.power_law).
-_TAU_N_MIN = 7
 
 
 def default_cache() -> Path:
@@ -798,10 +792,7 @@ def _analyse_one(packing: Packing, tol: float, rule: str, axis: str,
                               linear_rule=linear_rule)
     table = bridge_set.table()
     mobile = ~packing.fixed
-    try:
-        phi = packing.packing_fraction(margin=_PHI_MARGIN)
-    except ValueError:  # a bed too shallow for a bulk region
-        phi = math.nan
+    phi = recipe.bulk_packing_fraction(packing)
     arrays = {name: np.asarray(table[name]) for name in ("size", "base_extension", "theta",
                                                           "end_to_end", "n_base")}
     arrays["kind"] = np.asarray(table["kind"], dtype=str)
@@ -967,15 +958,15 @@ class EnsembleTables:
             written.append(path)
         return written
 
-    def summary(self, n_boot: int = 1000, seed: int = 0) -> list[dict]:
+    def summary(self, n_boot: int = recipe.N_BOOT, seed: int = 0) -> list[dict]:
         """Per condition: measured φ, Z, fraction in bridges, α, τ and ν with error bars.
 
-        φ, Z and the fraction are means over configurations with their standard error; α
-        (:func:`bridges.fits.exponential` of the linear sizes), τ
-        (:func:`bridges.fits.power_law` of all sizes, ``n_min = 7``) and ν
-        (:func:`bridges.fits.nu`: R_n of linear bridges, unweighted) carry the
-        bootstrap error over configurations (:func:`bridges.fits.bootstrap`); a fit that the
-        data cannot support is NaN, its reason under ``"<name>_note"``.
+        The numbers of :mod:`bridges.recipe` (:func:`bridges.recipe.headlines`): φ, Z and
+        the fraction are means over configurations with their standard error; α (n =
+        2..10, linear), τ (n >= 7, all) and ν carry the bootstrap error over
+        configurations. A value the data cannot support is NaN, and an error bar the
+        bootstrap cannot give (no spread, split between modes) is NaN, the reason under
+        ``"<name>_note"``.
 
         Returns
         -------
@@ -990,32 +981,16 @@ class EnsembleTables:
             row = {"label": condition.label, "value": condition.value,
                    "configurations": len(chosen),
                    "bridges": sum(len(c.bridge_table) for c in chosen)}
-            for name, attribute in (("phi", "packing_fraction"), ("z", "coordination"),
-                                    ("fraction", "fraction_in_bridges")):
-                values = np.array([getattr(c, attribute) for c in chosen])
-                row[name] = float(values.mean())
-                row[f"{name}_err"] = (float(values.std(ddof=1) / np.sqrt(len(values)))
-                                      if len(values) > 1 else math.nan)
-            fits_ = {
-                "alpha": (fits.exponential, stats.by_configuration(chosen, "size",
-                                                                          "linear"), {}),
-                "tau": (fits.power_law, stats.by_configuration(chosen, "size", "all"),
-                        {"n_min": _TAU_N_MIN}),
-                "nu": (fits.nu, chosen, {}),
-            }
-            for name, (fit, data, kwargs) in fits_.items():
-                try:
-                    boot = fits.bootstrap(fit, data, n_boot=n_boot, seed=seed, **kwargs)
-                    row[name], row[f"{name}_err"] = boot.estimate.value, boot.stderr
-                except ValueError as error:
-                    row[name], row[f"{name}_err"] = math.nan, math.nan
-                    row[f"{name}_note"] = str(error)
+            for name, found in recipe.headlines(chosen, n_boot=n_boot, seed=seed).items():
+                row[name], row[f"{name}_err"] = found.value, found.stderr
+                if found.note:
+                    row[f"{name}_note"] = found.note
             rows.append(row)
         return rows
 
 
 @_shared_doc
-def analyse(runs: Ensemble, tol: float, rule: str = "lowest-centroid", axis: str = "chain",
+def analyse(runs: Ensemble, *, tol: float, rule: str = "lowest-centroid", axis: str = "chain",
             executor=None, cache=True, progress: bool = False,
             linear_rule: str = "path") -> EnsembleTables:
     """The bridges of every configuration of an ensemble, cached like the states.
@@ -1122,6 +1097,6 @@ def burn_in(runs: Ensemble, value: float | None = None, z: float = 2.0) -> Stati
     store = _Store(runs.cache)
     chains = [keys for (condition, _), keys in runs.checkpoints.items() if condition == value]
     cycles = np.array(sorted(chains[0]), dtype=np.int64)
-    phi = np.array([[load(store.path("states", keys[c])).packing_fraction(margin=_PHI_MARGIN)
-                     for c in cycles] for keys in chains])
+    phi = np.array([[load(store.path("states", keys[c])).packing_fraction(
+        margin=recipe.PHI_MARGIN) for c in cycles] for keys in chains])
     return stationarity(cycles, phi, z=z, min_points=min(8, max(4, len(cycles) // 2)))

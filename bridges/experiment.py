@@ -25,24 +25,24 @@ state, the scene, the voxel size and the source of the rendering and segmentatio
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from bridges import ensemble, paths
+from bridges import ensemble, paths, recipe
 from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
-from bridges.fits import bootstrap
 from bridges.imaging import Scene, render, segment_grains
 from bridges.results import Headline
 from bridges.shaking import ShakeSettings, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
-           "bootstrapped", "experiment_tables", "headline", "scale", "scans", "simulations",
-           "systems"]
+           "estimate", "estimate_fit", "experiment_tables", "headline", "scale", "scans",
+           "simulation_archive", "simulations", "systems"]
 
 
 @dataclass(frozen=True)
@@ -532,41 +532,50 @@ def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid
     return found
 
 
-def bootstrapped(fit, system, n_boot: int, seed: int = 0, **kwargs):
-    """:func:`bridges.fits.bootstrap` of ``fit`` over a system's configurations, or the
-    reason in words why the data cannot support it (a str) instead of an error.
+def _configurations_of(system) -> tuple[list, str]:
+    if isinstance(system, System):
+        return system.configurations, "blocks" if system.experiment else "configurations"
+    return system, "configurations"
+
+
+def estimate(quantity: str, system, n_boot: int, seed: int = 0) -> recipe.Estimate:
+    """α, τ or ν of a system by the recipe (:func:`bridges.recipe.estimate`), its error
+    bar the bootstrap over the system's configurations (lateral blocks of a scan).
 
     Parameters
     ----------
-    fit : callable
-        e.g. :func:`bridges.fits.alpha`.
+    quantity : {"alpha", "tau", "nu"}
     system : System or list
         A system, or its list of configurations.
     n_boot, seed
         As in :func:`bridges.fits.bootstrap`.
-    **kwargs
-        Passed on to ``fit``.
 
     Returns
     -------
-    bridges.fits.Bootstrap or str
+    bridges.recipe.Estimate
     """
-    configurations = system.configurations if isinstance(system, System) else system
-    try:
-        return bootstrap(fit, configurations, n_boot=n_boot, seed=seed, **kwargs)
-    except ValueError as error:
-        return f"no fit: {error}"
+    configurations, unit = _configurations_of(system)
+    return recipe.estimate(quantity, configurations, n_boot=n_boot, seed=seed, unit=unit)
 
 
-def headline(system: System, quantity: str, result, method: str, source: str,
-             scale_name: str) -> list:
-    """The :class:`bridges.results.Headline` of a bootstrapped fit (none for a failed one).
+def estimate_fit(fit, system, n_boot: int, *, quantity: str, method: str, seed: int = 0,
+                 **kwargs) -> recipe.Estimate:
+    """Any other fit of a system with the recipe's error bar
+    (:func:`bridges.recipe.estimate_fit`); ``kwargs`` go to ``fit``."""
+    configurations, unit = _configurations_of(system)
+    chosen = functools.partial(fit, **kwargs) if kwargs else fit
+    return recipe.estimate_fit(chosen, configurations, quantity=quantity, method=method,
+                               n_boot=n_boot, seed=seed, unit=unit)
 
-    ``method`` is completed with the contact tolerance, rule and number of configurations.
-    """
-    if isinstance(result, str):
+
+def headline(system: System, result: recipe.Estimate, source: str, scale_name: str) -> list:
+    """The :class:`bridges.results.Headline` of an estimate (none for a failed fit), its
+    method completed with the contact tolerance, rule and error bar."""
+    if not math.isfinite(result.value):
         return []
-    full = (f"{method}, tol {system.tol:g}, {system.rule}, bootstrap over "
-            f"{result.n_configurations} {'blocks' if system.experiment else 'configurations'}")
-    return [Headline(system.key, quantity, result.estimate.value, result.stderr, full, source,
+    full = ", ".join(part for part in (result.method, f"tol {system.tol:g}", system.rule,
+                                       result.error) if part)
+    if result.note:
+        full += f"; {result.note}"
+    return [Headline(system.key, result.quantity, result.value, result.stderr, full, source,
                      scale_name)]

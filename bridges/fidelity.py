@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from bridges import _validate as check
-from bridges import ensemble, fits, stats
+from bridges import ensemble, fits, recipe, stats
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
@@ -118,7 +118,7 @@ class Measurement:
     rule: str = "lowest-centroid"
     linear_rule: str = "path"
     alpha_method: str = "mle"
-    alpha_n_max: int | None = 10
+    alpha_n_max: int | None = recipe.ALPHA_N_MAX
     tau_method: str = "mle"
     nu_n_max: int | None = None
 
@@ -258,8 +258,9 @@ def measure(records, m: Measurement) -> dict[str, float]:
     every = stats.column(tables, "size", "all")
     at_share = int(np.sum(every == SHARE_SIZE))
     return {
-        "alpha": _fit(fits.exponential, linear, n_max=m.alpha_n_max, method=m.alpha_method),
-        "tau": _fit(fits.power_law, every, method=m.tau_method),
+        "alpha": _fit(fits.exponential, linear, recipe.ALPHA_N_MIN, m.alpha_n_max,
+                      method=m.alpha_method),
+        "tau": _fit(fits.power_law, every, recipe.TAU_N_MIN, method=m.tau_method),
         "nu": _fit(fits.nu, tables, n_max=m.nu_n_max),
         "fraction": float(np.mean([r[2] for r in records])),
         "z": float(np.mean([r[1] for r in records])),
@@ -313,7 +314,8 @@ def markdown_table(rows, quantities=TABLE_QUANTITIES) -> str:
         default = row["group"] == "default"
         label = "**default**" if default else f"{row['knob']}: {row['value']}"
         prefix, sign = ("", "") if default else ("d_", "+")
-        cells = [f"{row[prefix + q]:{sign}.3f} ± {row[prefix + q + '_err']:.3f}"
+        cells = [("+" if sign and row[prefix + q] >= 0 else "")
+                 + recipe.format_value(row[prefix + q], row[prefix + q + "_err"])
                  for q in quantities]
         if row.get("failed"):
             cells = ["failed"] * len(quantities)
@@ -430,8 +432,9 @@ class FidelityStudy:
         d, p = self.default, self.parameters
         how = (f"default reconstruction, N={p['n']}, {d['configurations']} configurations "
                f"({p['runs']} runs x {p['configs']}, burn-in {p['equilibrate']}), tol 1e-3, "
-               f"lowest centroid; alpha MLE n=2..10, tau MLE n>=7, nu unweighted LSQ "
-               f"(fits.nu); bootstrap over configurations")
+               f"lowest centroid; alpha {recipe.FIT_NAMES['alpha']}, tau "
+               f"{recipe.FIT_NAMES['tau']}, nu {recipe.FIT_NAMES['nu']}; bootstrap over "
+               f"configurations")
         return [Headline(f"simulation.{self.phi:g}", HEADLINE_NAMES.get(q, q), d[q],
                          d[f"{q}_err"], how, source, scale) for q in QUANTITIES]
 

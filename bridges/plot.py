@@ -31,8 +31,8 @@ from mpl_toolkits.mplot3d import Axes3D
 from bridges import fits
 from bridges._clusters import Bridge
 from bridges._docs import filled
+from bridges._format import value_with_error
 from bridges._packing import Packing
-from bridges.fits._fit import _format_pm
 from bridges.imaging import SegmentationStages
 from bridges.stats import (
     Ccdf,
@@ -125,11 +125,11 @@ def _quoted(fit: fits.Fit, error) -> str:
     """``value ± error`` of a fit; ``error`` a number (default: the fit's stderr) or an
     interval (low, high)."""
     if error is None:
-        return _format_pm(fit.value, fit.stderr)
+        return value_with_error(fit.value, fit.stderr)
     if np.ndim(error) == 1 and len(error) == 2:
         low, high = (float(e) for e in error)
         return f"{fit.value:.3g} (68 % interval {low:.3g}–{high:.3g})"
-    return _format_pm(fit.value, float(error))
+    return value_with_error(fit.value, float(error))
 
 
 # Texts that several panels' docstrings share, filled in at import (``%(name)s`` on a line of
@@ -413,7 +413,7 @@ def log_pdf(histogram: Histogram, fit: fits.Fit | None = None, *, ax: Axes | Non
         grid = np.linspace(fit.n_min, float(x.max()), 50)
         ax.plot(grid, np.exp(fit.params["log_norm"] - fit.params["k"] * grid), "-",
                 color=points[0].get_color(), lw=1.5,
-                label=f"tail decay {_format_pm(fit.value, fit.stderr)}")
+                label=f"tail decay {value_with_error(fit.value, fit.stderr)}")
     scaled = histogram.scale != 1.0
     ax.set_yscale("log")
     ax.set_xlabel(f"${name}/\\langle {name}\\rangle$" if scaled else f"${name}$")

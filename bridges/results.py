@@ -29,6 +29,7 @@ from pathlib import Path
 
 from bridges import _validate as check
 from bridges import paths
+from bridges._format import value_with_error
 from bridges._io import atomic_write
 
 __all__ = ["Comparison", "Headline", "KnobEffect", "Reference", "Verdict", "compare",
@@ -305,14 +306,8 @@ def compare(references, headlines) -> list[Comparison]:
 
 
 def _number(value: float, stderr: float = math.nan, error_digits: int = 2) -> str:
-    """``value ± stderr`` with the error to ``error_digits`` significant digits and the value
-    to the same decimal place; a whole number without an error as it is."""
-    if math.isnan(value):
-        return ""
-    if not stderr > 0 or math.isinf(stderr):
-        return f"{value:.0f}" if value == round(value) and abs(value) < 1e9 else f"{value:.4g}"
-    decimals = max(0, error_digits - 1 - math.floor(math.log10(stderr)))
-    return f"{value:.{decimals}f} ± {stderr:.{decimals}f}"
+    """``value ± stderr`` as every report prints it, blank for a missing value."""
+    return "" if math.isnan(value) else value_with_error(value, stderr, error_digits)
 
 
 _CSV_COLUMNS = ("system", "quantity", "paper_value", "paper_stderr", "paper_fit", "paper_where",

@@ -34,6 +34,7 @@ cycles = 30               # shaking cycles after the first deposit
 configurations = 3        # independent seeds
 tolerances = [1e-4, 1e-3, 3e-3, 1e-2, 2e-2]
 reference_tol = 1e-3      # tolerance of the rule and axis comparisons
+n_boot = 200              # bootstrap replicates of α over the configurations
 
 # %%
 import matplotlib.pyplot as plt
@@ -73,15 +74,12 @@ for tol in tolerances:
         mobile_z = np.mean([br.contact_network(p, tol=tol).coordination()[~p.fixed].mean()
                             for p in collective])
         linear = np.concatenate([bs.sizes[bs.linear] for bs in sets])
-        try:
-            alpha = br.fits.exponential(linear)
-            alpha_text = f"{alpha.value:.2f} ± {alpha.stderr:.2f}"
-        except ValueError as error:
-            alpha_text = f"n/a ({error})"
+        alpha_text = br.recipe.estimate("alpha", [bs.table() for bs in sets],
+                                        n_boot=n_boot).text()
         rows.append((tol, rule, mobile_z, np.mean([bs.fraction_in_bridges for bs in sets]),
                      np.mean([bs.n_unsupported for bs in sets]), len(linear), alpha_text))
 print(f"{'tol':>7} {'rule':<18} {'Z':>5} {'in bridges':>10} {'unsupp.':>8} "
-      f"{'linear':>7}  alpha (mle)")
+      f"{'linear':>7}  alpha (MLE n = 2..10, bootstrap over packings)")
 for tol, rule, z, fraction, unsupported, n_linear, alpha_text in rows:
     print(f"{tol:>7g} {rule:<18} {z:>5.2f} {fraction:>10.3f} {unsupported:>8.1f} "
           f"{n_linear:>7}  {alpha_text}")

@@ -110,19 +110,19 @@ interactive.bridge_viewer(packing, [typical["complex"], typical["linear"], *othe
 # ## Headline numbers
 # Not of the paper's ensemble: one packing of `n_grains` grains after `cycles` cycles (at
 # quick scale not yet in the steady state), so they are recorded as a variant
-# (`simulation.<phi>:fig1-one-packing`) with no paper value beside them. α is the maximum
-# likelihood fit of the linear bridges with its analytic error (one configuration: no
-# bootstrap).
+# (`simulation.<phi>:fig1-one-packing`) with no paper value beside them. α is the recipe's
+# (`bridges.recipe`: maximum likelihood over n = 2..10 of the linear bridges, as fig3) with
+# its analytic error (one configuration: no bootstrap).
 
 # %%
-alpha = br.fits.exponential(bridges_found.sizes[bridges_found.linear])
+alpha = br.recipe.estimate("alpha", bridges_found.table())
 system = f"simulation.{phi:.2f}:fig1-one-packing"
-bulk = packing.packing_fraction(margin=2.0)
+bulk = br.recipe.bulk_packing_fraction(packing)
 results.record("fig1_bridges", [
     results.Headline(system, "alpha", alpha.value, alpha.stderr,
-                     f"MLE n = {alpha.n_min:g}..∞, analytic stderr, {alpha.n_used} linear "
-                     f"bridges of one packing, tol {tol:g}, {rule}", "fig1_bridges", scale),
+                     f"{alpha.method}, {alpha.error}, {alpha.fit.n_used} linear bridges of "
+                     f"one packing, tol {tol:g}, {rule}", "fig1_bridges", scale),
     results.Headline(system, "phi", bulk, float("nan"),
-                     "bulk packing fraction (margin 2 d) of the one packing", "fig1_bridges",
-                     scale)])
+                     f"bulk packing fraction (margin {br.recipe.PHI_MARGIN:g} d) of the one "
+                     f"packing", "fig1_bridges", scale)])
 print(alpha)

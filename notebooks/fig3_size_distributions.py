@@ -40,8 +40,7 @@ import math
 import matplotlib.pyplot as plt
 
 import bridges as br
-from bridges import experiment, plot, stats
-from bridges.fits import alpha, tau
+from bridges import experiment, fits, plot, stats
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -60,16 +59,14 @@ for s in systems:
 # %%
 results = {}
 for s in systems:
-    results[s.key] = {"alpha": experiment.bootstrapped(alpha, s, n_boot),
-                      "tau": experiment.bootstrapped(tau, s, n_boot)}
+    results[s.key] = {"alpha": experiment.estimate("alpha", s, n_boot),
+                      "tau": experiment.estimate("tau", s, n_boot)}
     shares = stats.linear_share(s.configurations)
     at10 = shares.n == 10
     results[s.key]["share10"] = ((float(shares.share[at10][0]), float(shares.share_err[at10][0]))
                                  if at10.any() else (float("nan"), float("nan")))
-    quoted = {k: (v if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}")
-              for k, v in results[s.key].items() if k != "share10"}
-    print(f"{s.label:<24} α = {quoted['alpha']}, τ = {quoted['tau']}, linear share at "
-          f"n = 10: {results[s.key]['share10'][0]:.2f}")
+    print(f"{s.label:<24} {results[s.key]['alpha']}\n{'':<24} {results[s.key]['tau']}\n"
+          f"{'':<24} linear share at n = 10: {results[s.key]['share10'][0]:.2f}")
 
 # %% [markdown]
 # ## The figure
@@ -82,11 +79,9 @@ for s in systems:
     for kind, fit_name in (("linear", "alpha"), ("all", "tau")):
         ax = panels[(s.experiment, kind)]
         result = results[s.key][fit_name]
-        fit = None if isinstance(result, str) else result.estimate
-        plot.size_distribution(stats.size_distribution(s.configurations, kind), fit, ax=ax,
-                               log_x=kind == "all", label=s.label, color=s.colour,
-                               marker=s.marker,
-                               error=None if fit is None else result.stderr)
+        plot.size_distribution(stats.size_distribution(s.configurations, kind), result.fit,
+                               ax=ax, log_x=kind == "all", label=s.label, color=s.colour,
+                               marker=s.marker, error=result.stderr)
     plot.linear_share(stats.linear_share(s.configurations),
                       ax=axes[0 if s.experiment else 1, 2], label=s.label, color=s.colour,
                       marker=s.marker)
@@ -116,29 +111,27 @@ print(f"{'system':<24} {'α default':>16} {'α all bridges':>16} {'α lsq':>16} 
       f"{'α ' + other_rule:>20}")
 for s in systems:
     variants = [results[s.key]["alpha"],
-                experiment.bootstrapped(alpha, s, n_boot, kind="all"),
-                experiment.bootstrapped(alpha, s, n_boot, method="lsq"),
-                experiment.bootstrapped(alpha, others[s.key], n_boot)]
-    cells = ["no fit" if isinstance(v, str) else f"{v.estimate.value:.3f} ± {v.stderr:.3f}"
-             for v in variants]
+                experiment.estimate_fit(fits.alpha, s, n_boot, quantity="alpha",
+                                        method="MLE n = 2..10 (all)", kind="all"),
+                experiment.estimate_fit(lambda t: fits.alpha(t, method="lsq"), s, n_boot,
+                                        quantity="alpha", method="LSQ n = 2..10 (linear)"),
+                experiment.estimate("alpha", others[s.key], n_boot)]
+    cells = [v.text() for v in variants]
     print(f"{s.label:<24} " + " ".join(f"{c:>16}" for c in cells))
 # imaging forces a coarser contact tolerance on the scans: the true packings at the
 # simulations' tolerance separate the effect of the tolerance from that of the imaging
 for name in experiment.BEADS:
     strict = experiment.experiment_tables(name, S, tol=tol, rule=rule)
     for part in ("found", "truth"):
-        result = experiment.bootstrapped(alpha, strict.tables(part), n_boot)
-        quoted = result if isinstance(result, str) else (
-            f"{result.estimate.value:.3f} ± {result.stderr:.3f}")
-        print(f"{name} {part}: α at tol {tol:g} (instead of {tol_scan:g}) = {quoted}")
+        result = experiment.estimate("alpha", strict.tables(part), n_boot)
+        print(f"{name} {part}: at tol {tol:g} (instead of {tol_scan:g}) {result}")
 
 # %%
 headlines = []
 for s in systems:
-    headlines += experiment.headline(s, "alpha", results[s.key]["alpha"],
-                                     "MLE n = 2..10 (linear)", "fig3_size_distributions", S.name)
-    headlines += experiment.headline(s, "tau", results[s.key]["tau"], "MLE n >= 7 (all)",
-                                     "fig3_size_distributions", S.name)
+    for quantity in ("alpha", "tau"):
+        headlines += experiment.headline(s, results[s.key][quantity],
+                                         "fig3_size_distributions", S.name)
     headlines.append(br.results.Headline(s.key, "phi", s.phi, s.phi_err,
                                          "bulk slab, margin 3 d", "fig3_size_distributions",
                                          S.name))

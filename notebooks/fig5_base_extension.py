@@ -57,13 +57,13 @@ print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} confi
 # ## The tail of the pooled p(b), with bootstrap error bars
 
 # %%
-tails = {s.key: experiment.bootstrapped(exponential_tail, s, n_boot, name="base_extension",
-                                        bins=bins) for s in systems}
+TAIL = "LSQ of ln p(b/<b>) for b/<b> >= 1"
+tails = {s.key: experiment.estimate_fit(exponential_tail, s, n_boot, quantity="b_tail_decay",
+                                        method=TAIL, name="base_extension", bins=bins)
+         for s in systems}
 for s in systems:
-    t = tails[s.key]
-    print(f"{s.label:<24} <b> = {stats.column(s.configurations, 'base_extension').mean():.3f} d"
-          + (f", tail decay k = {t.estimate.value:.2f} ± {t.stderr:.2f}"
-             if not isinstance(t, str) else f", {t}"))
+    print(f"{s.label:<24} <b> = {stats.column(s.configurations, 'base_extension').mean():.3f} d, "
+          f"tail decay k = {tails[s.key].text()}")
 
 # %% [markdown]
 # ## The figure
@@ -82,7 +82,7 @@ for s in shown:
     row = 0 if s.experiment else 1
     pooled = stats.pooled(s.configurations, "base_extension", bins=bins, scale_by_mean=True)
     plot.log_pdf(pooled, ax=axes[row, 1], label=s.label, color=s.colour, marker=s.marker,
-                 fit=None if isinstance(tails[s.key], str) else tails[s.key].estimate)
+                 fit=tails[s.key].fit)
     values = stats.column(s.configurations, "base_extension")
     plot.ccdf(stats.ccdf(values), ax=axes[row, 2], scale=values.mean(), label=s.label,
               color=s.colour)
@@ -108,17 +108,15 @@ alternative = [br.find_bridges(p, tol=tol, rule=rule, extension_axis="main-axis"
 for name, tables in (("vertical axis (default)", simulation.configurations),
                      ("main axis", alternative)):
     values = stats.column(tables, "base_extension")
-    result = br.fits.bootstrap(exponential_tail, tables, n_boot=n_boot, seed=0,
-                               name="base_extension", bins=bins)
+    result = experiment.estimate_fit(exponential_tail, tables, n_boot, quantity="b_tail_decay",
+                                     method=TAIL, name="base_extension", bins=bins)
     print(f"b about the {name:<24} <b> = {values.mean():.3f} d, tail decay k = "
-          f"{result.estimate.value:.2f} ± {result.stderr:.2f}")
+          f"{result.text()}")
 
 # %%
 headlines = []
 for s in systems:
-    headlines += experiment.headline(s, "b_tail_decay", tails[s.key],
-                                     "LSQ of ln p(b/<b>) for b/<b> >= 1", "fig5_base_extension",
-                                     S.name)
+    headlines += experiment.headline(s, tails[s.key], "fig5_base_extension", S.name)
     headlines.append(br.results.Headline(
         s.key, "b_mean", float(stats.column(s.configurations, "base_extension").mean()),
         float("nan"), f"mean b of linear bridges, d; tol {s.tol:g}", "fig5_base_extension",

@@ -39,7 +39,6 @@ import matplotlib.pyplot as plt
 
 import bridges as br
 from bridges import experiment, plot, stats
-from bridges.fits import nu
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -51,20 +50,23 @@ print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} confi
 # ## ν, and the effect of the alternative fits
 
 # %%
-variants = {"unweighted": {}, "weighted": {"weighting": "counting"},
-            "without n = 2": {"n_min": 3}}
-results = {s.key: {name: experiment.bootstrapped(nu, s, n_boot, **kwargs)
-                   for name, kwargs in variants.items()} for s in systems}
-print(f"{'system':<24}" + "".join(f"{'ν ' + name:>22}" for name in variants))
+variants = {"weighted": ("nu", "counting-weighted LSQ", {"weighting": "counting"}),
+            "without n = 2": ("nu_without_dimers", "unweighted LSQ, n >= 3", {"n_min": 3})}
+results = {s.key: {"unweighted": experiment.estimate("nu", s, n_boot),
+                   **{name: experiment.estimate_fit(br.fits.nu, s, n_boot, quantity=quantity,
+                                                    method=method, **kwargs)
+                      for name, (quantity, method, kwargs) in variants.items()}}
+           for s in systems}
+print(f"{'system':<24}" + "".join(f"{'ν ' + name:>22}" for name in results[systems[0].key]))
 for s in systems:
     # a failed fit says why below the table
-    cells = ["no fit" if isinstance(r, str) else f"{r.estimate.value:.3f} ± {r.stderr:.3f}"
+    cells = ["no fit" if r.note and r.value != r.value else r.text()
              for r in results[s.key].values()]
     print(f"{s.label:<24}" + "".join(f"{c:>22}" for c in cells))
 for s in systems:
     for name, r in results[s.key].items():
-        if isinstance(r, str):
-            print(f"{s.label}, ν {name}: {r}")
+        if r.note:
+            print(f"{s.label}, ν {name}: {r.note}")
 
 # %% [markdown]
 # ## The figure
@@ -74,14 +76,13 @@ figure, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
 for s in systems:
     ax = axes[0 if s.experiment else 1]
     result = results[s.key]["unweighted"]
-    fit = None if isinstance(result, str) else result.estimate
     try:
         moments = stats.mean_square(s.configurations, "end_to_end")
     except ValueError as error:  # too few linear bridges for a point
         print(f"{s.label}: {error}")
         continue
-    plot.end_to_end(moments, fit, ax=ax, label=s.label, color=s.colour, marker=s.marker,
-                    error=None if fit is None else result.stderr)
+    plot.end_to_end(moments, result.fit, ax=ax, label=s.label, color=s.colour,
+                    marker=s.marker, error=result.stderr)
 for ax, title, experimental in ((axes[0], "(a) scans and true packings", True),
                                 (axes[1], "(b) simulations", False)):
     ax.set_title(title)
@@ -94,9 +95,6 @@ plt.show()
 # %%
 headlines = []
 for s in systems:
-    headlines += experiment.headline(s, "nu", results[s.key]["unweighted"],
-                                     "unweighted LSQ of ln R_n on ln(n-1), linear bridges",
-                                     "fig6_end_to_end", S.name)
-    headlines += experiment.headline(s, "nu_without_dimers", results[s.key]["without n = 2"],
-                                     "unweighted LSQ, n >= 3", "fig6_end_to_end", S.name)
+    for name in ("unweighted", "without n = 2"):
+        headlines += experiment.headline(s, results[s.key][name], "fig6_end_to_end", S.name)
 print(br.results.record("fig6_end_to_end", headlines))

@@ -60,17 +60,15 @@ results, peaks = {}, {}
 for s in systems:
     pooled = stats.pooled(s.configurations, "theta", bins=bins, range=(0, np.pi / 2))
     peaks[s.key] = float(np.degrees(pooled.centres[np.argmax(pooled.density)]))
-    results[s.key] = {offset: experiment.bootstrapped(eq1, s, n_boot, n_max=n_max,
-                                                      s_offset=offset) for offset in (1, 0)}
+    results[s.key] = {offset: experiment.estimate_fit(
+        eq1, s, n_boot, quantity="eq1_a", method=f"Eq. 1 WLS, s = n - {offset}, n = 2..{n_max}",
+        n_max=n_max, s_offset=offset) for offset in (1, 0)}
     line = f"{s.label:<24} p(Θ) peaks at {peaks[s.key]:.0f}°"
     for offset, result in results[s.key].items():
-        if isinstance(result, str):
-            line += f"; s = n - {offset}: {result}"
-            continue
-        low, high = result.interval()
-        line += (f"; s = n - {offset}: a = {result.estimate.value:.2f} (68 % interval "
-                 f"{low:.2f}-{high:.2f}), σ0 = {result.estimate.params['sigma0']:.2f}, "
-                 f"σ_eq = {result.estimate.params['sigma_eq']:.2f}")
+        line += f"; s = n - {offset}: a = {result.text()}"
+        if result.fit is not None:
+            line += (f", σ0 = {result.fit.params['sigma0']:.2f}, "
+                     f"σ_eq = {result.fit.params['sigma_eq']:.2f}")
     print(line)
 
 # %% [markdown]
@@ -91,10 +89,8 @@ for row, experimental in enumerate((True, False)):
     axes[row, 0].set_title(f"({'ac'[row]}) p(Θ|n) and pooled p(Θ), {first.label}")
     for s in shown[experimental]:
         result = results[s.key][1]
-        fit = None if isinstance(result, str) else result.estimate
-        plot.theta2(stats.mean_square(s.configurations, "theta"), fit, ax=axes[row, 1],
-                    label=s.label, color=s.colour, marker=s.marker,
-                    error=None if fit is None else result.interval())
+        plot.theta2(stats.mean_square(s.configurations, "theta"), result.fit, ax=axes[row, 1],
+                    label=s.label, color=s.colour, marker=s.marker, error=result.interval)
     axes[row, 1].set_title(f"({'bd'[row]}) <Θ²>(n) with Eq. 1 (s = n − 1)")
     for ax in axes[row]:
         plot.describe(ax, tol=tol_scan if experimental else tol, rule=rule,
@@ -106,9 +102,7 @@ plt.show()
 # %%
 headlines = []
 for s in systems:
-    headlines += experiment.headline(s, "eq1_a", results[s.key][1],
-                                     f"Eq. 1 WLS, s = n - 1, n = 2..{n_max} (bimodal: see "
-                                     "the 68 % interval)", "fig7_orientation", S.name)
+    headlines += experiment.headline(s, results[s.key][1], "fig7_orientation", S.name)
     headlines.append(br.results.Headline(s.key, "theta_peak_degrees", peaks[s.key],
                                          float("nan"), f"mode of pooled p(Θ), {bins} bins",
                                          "fig7_orientation", S.name))

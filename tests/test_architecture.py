@@ -3,6 +3,7 @@
 import ast
 import importlib
 import inspect
+import pkgutil
 import subprocess
 import sys
 from pathlib import Path
@@ -117,3 +118,20 @@ def test_kernel_modules_have_their_reference_beside_the_others():
     references = {path.stem for path in (PACKAGE / "_reference").glob("*.py")}
     assert {"bridges", "shaking", "imaging"} <= references
     assert not [path for path in PACKAGE.rglob("*reference*.py") if "_reference" not in path.parts]
+
+
+def test_tol_is_keyword_only_in_every_public_function():
+    """The contact tolerance sets every bridge statistic: no call may pass it by position."""
+    positional = []
+    for info in pkgutil.walk_packages(br.__path__, prefix="bridges."):
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", ()):
+            obj = getattr(module, name, None)
+            functions = [obj] if inspect.isfunction(obj) else (
+                [v for k, v in vars(obj).items() if inspect.isfunction(v) and not
+                 k.startswith("_")] if inspect.isclass(obj) else [])
+            for function in functions:
+                parameter = inspect.signature(function).parameters.get("tol")
+                if parameter is not None and parameter.kind is not parameter.KEYWORD_ONLY:
+                    positional.append(f"{info.name}.{name}.{function.__name__}")
+    assert not positional, f"tol is positional in {sorted(set(positional))}"

@@ -38,7 +38,7 @@ def test_report_on_finney_is_complete_with_analytic_errors(tmp_path, capsys):
     assert page.count(EMBEDDED_PNG) >= 4 and "http" not in page.replace("http-equiv", "")
     # Finney's 176 grains hold no bridge of 7 or more: τ is explained, not failed
     assert re.search(r"τ: cannot be fitted here \(.+\)", page)
-    assert "α = " in capsys.readouterr().out
+    assert "α = " in (out := capsys.readouterr().out) and "n = 2..10" in out
 
 
 def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
@@ -47,11 +47,13 @@ def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
                      "-o", str(output)]) == 0
     page = output.read_text()
     assert "bootstrap over the 2 files (50 replicates" in page
-    assert re.search(r"α = [0-9.]+ ± [0-9.]+ \(bootstrap", page)
+    # the recipe's α (n = 2..10) with its range and the bootstrap over the files
+    assert re.search(r"α = [0-9.]+ ± [0-9.]+ \(MLE n = 2\.\.10 \(linear\); bootstrap over "
+                     r"2 files\)", page)
     assert page.count(EMBEDDED_PNG) >= 5
     from bridges.reports import packing_report
 
-    report = packing_report(shaken, 1e-3, tmp_path / "again.html", n_boot=50)
+    report = packing_report(shaken, tmp_path / "again.html", tol=1e-3, n_boot=50)
     assert report.files == 2 and report.bridges > 0 and set(report.fits) == {
         "alpha", "tau", "nu", "a"}
 

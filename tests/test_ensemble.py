@@ -1,6 +1,7 @@
 """bridges.ensemble: the same tables from every executor, cache and resume, the command."""
 
 import concurrent.futures as cf
+import math
 import multiprocessing
 import os
 import signal
@@ -318,3 +319,36 @@ def test_the_command_line_names_an_unreachable_scheduler(tmp_path, capsys):
     args = [a for a in CLI if a not in ("--workers", "1")]
     assert main([*args, "--scheduler", "tcp://127.0.0.1:9", "-o", str(tmp_path / "o")]) == 2
     assert "cannot reach the dask scheduler" in capsys.readouterr().err
+
+
+def test_the_summary_is_the_recipe_of_its_tables(reference):
+    """The summary's α, τ, ν are bridges.fits.alpha / tau / nu of the same tables (n = 2..10
+    for α), its error bars the bootstrap over configurations of those fits."""
+    _, tables = reference
+    for row in tables.summary(n_boot=40, seed=2):
+        chosen = tables[row["value"]]
+        assert row["alpha"] == br.fits.alpha(chosen).value
+        assert br.fits.alpha(chosen).n_max == 10
+        boot = br.fits.bootstrap(br.fits.alpha, chosen, n_boot=40, seed=2)
+        assert row["alpha_err"] == pytest.approx(boot.stderr, rel=1e-12)
+        for name in ("tau", "nu"):
+            try:
+                expected = getattr(br.fits, name)(chosen).value
+            except ValueError:
+                assert math.isnan(row[name]) and row[f"{name}_note"]
+            else:
+                assert row[name] == expected
+
+
+def test_runs_by_index_give_the_states_of_the_whole(reference):
+    runs, _ = reference
+    subset = ensemble.run(**{**SMALL, "runs": [1]}, executor=SERIAL, cache=None)
+    whole = [c for c in runs if c.run == 1]
+    assert [(c.condition.value, c.run, c.index) for c in subset] == \
+        [(c.condition.value, c.run, c.index) for c in whole]
+    for mine, theirs in zip(subset, whole, strict=True):
+        assert np.array_equal(mine.packing().centres, theirs.packing().centres)
+    with pytest.raises(ValueError, match="run indices repeat"):
+        ensemble.run(**{**SMALL, "runs": [1, 1]}, executor=Refuse(), cache=None)
+    with pytest.raises(ValueError, match="run index"):
+        ensemble.run(**{**SMALL, "runs": [-1]}, executor=Refuse(), cache=None)

@@ -1,6 +1,7 @@
 """bridges.experiment: the shared systems of the figure notebooks, their scans and blocks."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -106,22 +107,27 @@ def _system(configurations, key="experiment.mono:truth"):
                              0.6, 0.001, 0.62)
 
 
-def test_bootstrapped_fits_become_headlines_and_failures_become_words():
+def test_estimates_become_headlines_and_failures_become_words():
     rng = np.random.default_rng(4)
     configurations = [{"size": 1 + rng.geometric(0.45, 300), "kind": ["linear"] * 300}
                       for _ in range(6)]
     system = _system(configurations)
     assert system.experiment
-    result = experiment.bootstrapped(br.fits.alpha, system, n_boot=30)
-    same = experiment.bootstrapped(br.fits.alpha, configurations, n_boot=30)
-    assert result.estimate.value == same.estimate.value and result.stderr == same.stderr
-    (row,) = experiment.headline(system, "alpha", result, "MLE n = 2..10", "test", "quick")
-    assert row.system == "experiment.mono:truth" and row.value == result.estimate.value
+    result = experiment.estimate("alpha", system, n_boot=30)
+    # the recipe's α is fits.alpha of the pooled tables, its error the bootstrap of fits.alpha
+    assert result.value == br.fits.alpha(configurations).value
+    boot = br.fits.bootstrap(br.fits.alpha, configurations, n_boot=30, seed=0)
+    assert result.stderr == pytest.approx(boot.stderr, rel=1e-12)
+    (row,) = experiment.headline(system, result, "test", "quick")
+    assert row.system == "experiment.mono:truth" and row.value == result.value
+    assert row.quantity == "alpha" and "MLE n = 2..10 (linear)" in row.method
     assert "bootstrap over 6 blocks" in row.method and "tol 0.02" in row.method
-    failed = experiment.bootstrapped(br.fits.tau, system, n_boot=30, n_min=1000)
-    assert isinstance(failed, str) and failed.startswith("no fit")
-    assert experiment.headline(system, "tau", failed, "MLE", "test", "quick") == []
+    failed = experiment.estimate_fit(br.fits.tau, system, n_boot=30, quantity="tau",
+                                     method="MLE", n_min=1000)
+    assert math.isnan(failed.value) and failed.note
+    assert experiment.headline(system, failed, "test", "quick") == []
     simulated = _system(configurations, key="simulation.0.58")
     assert not simulated.experiment
-    assert "configurations" in experiment.headline(simulated, "alpha", result, "m", "t",
+    simulated_result = experiment.estimate("alpha", simulated, n_boot=30)
+    assert "configurations" in experiment.headline(simulated, simulated_result, "t",
                                                    "quick")[0].method

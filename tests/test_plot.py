@@ -15,7 +15,7 @@ from scenes import Scene, zigzag_chain
 
 import bridges as br
 from bridges import fits, plot, stats
-from bridges.fits._fit import _format_pm
+from bridges._format import value_with_error
 from bridges.imaging import Blur, segmentation_stages
 
 TOL = 1e-6
@@ -63,7 +63,7 @@ def test_size_distribution_draws_points_and_the_fit_over_its_range(sizes):
     np.testing.assert_allclose(
         line.get_ydata(), share * np.exp(fit.params["log_norm"] - fit.value * np.arange(2, 11)))
     legend = _legend(ax)
-    assert any(_format_pm(fit.value, fit.stderr) in text and "α" in text
+    assert any(value_with_error(fit.value, fit.stderr) in text and "α" in text
                for text in legend)
     assert any(f"({distribution.total})" in text for text in legend)
     assert ax.get_xlabel() == "bridge size $n$" and "lin" in ax.get_ylabel()

@@ -9,7 +9,8 @@ from types import MappingProxyType
 import numpy as np
 
 from bridges import _validate as check
-from bridges.fits._fit import Fit, _format_pm
+from bridges._format import value_with_error
+from bridges.fits._fit import Fit
 
 __all__ = ["Bootstrap", "bootstrap"]
 
@@ -56,7 +57,7 @@ class Bootstrap:
         value = self.estimate.value if isinstance(self.estimate, Fit) else self.estimate
         name = self.estimate.name if isinstance(self.estimate, Fit) else "value"
         failed = f", {self.n_failed} failed" if self.n_failed else ""
-        return (f"{name} = {_format_pm(value, self.stderr)} (bootstrap over "
+        return (f"{name} = {value_with_error(value, self.stderr)} (bootstrap over "
                 f"{self.n_configurations} configurations, {self.n_boot} replicates{failed})")
 
 

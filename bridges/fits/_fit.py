@@ -10,16 +10,9 @@ from types import MappingProxyType
 import numpy as np
 
 from bridges import _validate as check
+from bridges._format import value_with_error
 
 __all__ = ["Fit"]
-
-
-def _format_pm(value: float, stderr: float) -> str:
-    """``value ± stderr`` with the stderr to two significant digits."""
-    if not np.isfinite(stderr) or stderr <= 0:
-        return f"{value:.6g} ± {stderr:.2g}"
-    digits = max(0, 1 - math.floor(math.log10(stderr)))
-    return f"{value:.{digits}f} ± {stderr:.{digits}f}"
 
 
 def _format_bound(bound: float) -> str:
@@ -81,7 +74,7 @@ class Fit:
                 for k, name in enumerate(self.param_names)}
 
     def __str__(self) -> str:
-        return (f"{self.name} = {_format_pm(self.value, self.stderr)} ({self.method}, "
+        return (f"{self.name} = {value_with_error(self.value, self.stderr)} ({self.method}, "
                 f"{self.variable}={_format_bound(self.n_min)}..{_format_bound(self.n_max)}, "
                 f"{self.n_used} {self.unit})")
 

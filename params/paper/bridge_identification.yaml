@@ -5,3 +5,4 @@ cycles: 500
 configurations: 20
 tolerances: [0.0001, 0.001, 0.003, 0.01, 0.02]
 reference_tol: 0.001
+n_boot: 1000

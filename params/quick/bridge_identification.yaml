@@ -5,3 +5,4 @@ cycles: 30
 configurations: 3
 tolerances: [0.0001, 0.001, 0.003, 0.01, 0.02]
 reference_tol: 0.001
+n_boot: 200

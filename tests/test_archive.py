@@ -1,0 +1,67 @@
+"""bridges.archive: ensembles kept as data, read back without shaking, grown piece by piece."""
+
+import json
+
+import numpy as np
+import pytest
+
+import bridges as br
+from bridges import archive
+
+SERIAL = br.ensemble.SerialExecutor()
+SMALL = {"configs": 2, "every": 3, "equilibrate": 3, "n": 60,
+         "settings": br.ShakeSettings(box=(4.0, 4.0)), "seed": 2}
+
+
+def test_grown_in_pieces_equals_the_whole_ensemble(tmp_path):
+    assert archive.grow(tmp_path, phi=[0.58, 0.62], runs=1, executor=SERIAL, cache=None,
+                        **SMALL) == 2
+    assert archive.missing_runs(tmp_path, 3, phi=0.58) == [1, 2]
+    # a second call shakes only what is missing
+    assert archive.grow(tmp_path, phi=[0.58, 0.62], runs=3, batch=1, executor=SERIAL,
+                        cache=None, **SMALL) == 4
+    assert archive.grow(tmp_path, phi=[0.58, 0.62], runs=3, executor=SERIAL, cache=None,
+                        **SMALL) == 0
+    read = archive.read(tmp_path, phi=[0.58, 0.62])
+    whole = br.ensemble.run(phi=[0.58, 0.62], runs=3, executor=SERIAL, cache=None, **SMALL)
+    assert [(c.condition.value, c.run, c.index, c.cycle, c.seed, c.key) for c in read] == \
+        [(c.condition.value, c.run, c.index, c.cycle, c.seed, c.key) for c in whole]
+    for mine, theirs in zip(read, whole, strict=True):
+        a, b = mine.packing(), theirs.packing()
+        assert np.array_equal(a.centres, b.centres) and np.array_equal(a.radii, b.radii)
+        assert np.array_equal(a.fixed, b.fixed) and a.box == b.box and a.floor == b.floor
+    # and analyses like it
+    mine = br.ensemble.analyse(read, tol=1e-3, executor=SERIAL, cache=None)
+    theirs = br.ensemble.analyse(whole, tol=1e-3, executor=SERIAL, cache=None)
+    assert mine.pooled(0.58)["size"].tolist() == theirs.pooled(0.58)["size"].tolist()
+
+
+def test_each_condition_has_its_readme_and_settings(tmp_path):
+    archive.grow(tmp_path, phi=[0.58], runs=2, executor=SERIAL, cache=None,
+                 provenance={"code": "test"}, **SMALL)
+    folder = tmp_path / "phi_0.58"
+    meta = json.loads((folder / "condition.json").read_text())
+    assert meta["runs"] == [0, 1] and meta["n"] == 60 and meta["provenance"] == {"code": "test"}
+    readme = (folder / "README.md").read_text()
+    for text in ("2 runs", "runs held: 0-1", "code: test", "amplitude", "seeds"):
+        assert text in readme
+    with np.load(folder / "run000.npz", allow_pickle=False) as stored:
+        assert stored["centres"].dtype == np.float64 and stored["centres"].shape[0] == 2
+
+
+def test_an_archive_never_mixes_ensembles(tmp_path):
+    archive.grow(tmp_path, phi=[0.58], runs=1, executor=SERIAL, cache=None, **SMALL)
+    other = br.ensemble.run(phi=0.58, runs=1, executor=SERIAL, cache=None,
+                            **{**SMALL, "seed": 5})
+    with pytest.raises(ValueError, match="other parameters"):
+        archive.write(other, tmp_path)
+
+
+def test_missing_conditions_and_runs_are_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no archived condition"):
+        archive.read(tmp_path, phi=0.6)
+    archive.grow(tmp_path, phi=[0.58], runs=1, executor=SERIAL, cache=None, **SMALL)
+    with pytest.raises(ValueError, match=r"does not hold runs \[4\]"):
+        archive.read(tmp_path, phi=0.58, runs=[0, 4])
+    with pytest.raises(ValueError, match="exactly one"):
+        archive.read(tmp_path)
