@@ -100,7 +100,7 @@ _CACHE_FORMAT = 1
 # Bulk region margin (mean diameters) of the measured packing fraction, as in the
 # calibration table.
 _PHI_MARGIN = 3.0
-# Lower cut of the power-law fit of all bridge sizes (README, bridges.fits.power_law).
+# Lower cut of the power-law fit of all bridge sizes (docs/guide.md, bridges.fits.power_law).
 _TAU_N_MIN = 7
 
 

@@ -1,4 +1,4 @@
-"""Hard cases, each listed with its outcome in the README ("Hard cases").
+"""Hard cases, each listed with its outcome in docs/guide.md ("Hard cases").
 
 Marginal and degenerate geometry, bridges that span the periodic box, Eq. 1 at the ends of
 its range, fits on samples too small to fit, units, a million grains, and volumes with

@@ -25,7 +25,7 @@ One cycle (all micro-parameters are a reconstruction, hence :class:`ShakeSetting
    of the cone test reaches 0 or the circle's lowest point), stopped at the first new
    contact. A roll of ~1 d then takes one visit instead of ~20 steps of 0.05 d, but grains
    advance event by event rather than in small simultaneous steps: a different
-   reconstruction of the settling, to be compared on its statistics (README, simulation).
+   reconstruction of the settling, to be compared on its statistics (paper/simulation.md).
    In ``"collective"`` settling (default) every unstable grain takes one step per
    sweep, in random order, so that grains come to rest together and can hold one another
    (mutual stabilisation, bridges). In ``"sequential"`` settling unstable grains settle one
