@@ -11,7 +11,7 @@ negated distance map, label centroids, radius of the ball of the label's voxel c
 Accuracy is scored by ``bridges.imaging.compare`` (interior grains: wholly inside the scan;
 contacts at 2 % gap tolerance among interior grains). Segmentation times are the best of 3
 wall-clock runs after an untimed one (so no line pays for loading the numba kernels), each
-also as a multiple of the plain recipe's on the same scan (issue 15's targets: the edge fit
+also as a multiple of the plain recipe's on the same scan (the targets: the edge fit
 at most 5x, ``refine="centroid"`` at most 1.5x). Peak memory is the tracemalloc peak of the
 call (numpy and scikit-image allocations), measured in a separate run from the timing.
 
@@ -113,7 +113,7 @@ def main() -> None:
         label = f"{vpd}/d {size}^3"
         seconds = best_time(lambda scene=scene: br.render(finney, scene), 3)
         memory = peak_mib(lambda scene=scene: br.render(finney, scene))
-        print(f"{'render (issue effects)':<34} {label:>9} {seconds:>8.2f} "
+        print(f"{'render (scan effects)':<34} {label:>9} {seconds:>8.2f} "
               f"{voxels / seconds / 1e6:>7.2f} {memory:>9.0f}")
         volume = br.render(finney, scene)
         methods = [

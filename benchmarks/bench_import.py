@@ -1,4 +1,4 @@
-"""Start-up: ``import bridges`` (lazy, issue 13) beside importing every public name (what
+"""Start-up: ``import bridges`` (lazy) beside importing every public name (what
 ``import bridges`` did before), and the wall time of ``bridges --version`` and
 ``bridges info``. Each figure is the best of 5 fresh interpreters; numba kernels are
 already cached (the first run's compilation is announced on stderr, not timed here).

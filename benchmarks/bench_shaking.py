@@ -1,7 +1,7 @@
 """Shaking: ms per cycle of the numba kernels, the baseline's and today's, side by side.
 
 One cycle = dilation, MC phase, collective drop-and-roll settling. "old" is the kernel module
-of commit BASELINE (before the issue-16 work on the cycle's cost), read from git into
+of commit BASELINE (before the work on the cycle's cost), read from git into
 build/cache/bench_shaking and run through today's engine; "new" is today's kernel with the
 default settling (``settle_moves="steps"``), and at the paper's N "events" the exact moves to
 the next contact event (``ShakeSettings(settle_moves="events")``). All start from the same
@@ -13,7 +13,7 @@ cycles, with the spread (min-max). The lateral box grows as sqrt(N) so that the 
 its height (about 14 d). The pure NumPy reference (brute-force neighbours, scipy nnls) runs
 the same cycle on a small bed beside the kernel.
 
-Threads (issue 16, item 3): at N = 15 000 and 50 000, today's serial kernel beside the
+Threads: at N = 15 000 and 50 000, today's serial kernel beside the
 domain-decomposed chain (``ShakeSettings(domains="auto")``, another Markov chain) with 1 and
 with 2 numba threads, from the same state, cycles interleaved; wall time here (threads), so
 the other users of the machine count: the load average is printed. "same" says whether the
@@ -24,7 +24,7 @@ the other users of the machine count: the load average is printed. "same" says w
     python benchmarks/bench_shaking.py --threads  # the thread comparison only
     python benchmarks/bench_shaking.py --variants  # settling variants, every phi
 
-Variants (issue 16's targets): at the calibrated settings of each phi, the default cycle beside
+Variants: at the calibrated settings of each phi, the default cycle beside
 longer settling steps, exact event moves, layered and sequential settling and no MC phase, with
 the settling visits per grain and sweeps per cycle that set a cycle's cost.
 """
@@ -62,12 +62,12 @@ SIZES = (500, 1630, 5000, 15000, 50000)
 PAPER_N = 1630
 THREAD_SIZES = (15000, 50000)
 PHIS = (0.58, 0.59, 0.60, 0.62)
-# Targets of issue 16 (ms per cycle at N = 1630, one core): default MC branch, compaction.
+# Target ms per cycle (N = 1630, one core): default MC branch, compaction.
 TARGET_MS = {0.58: 10.0, 0.59: 10.0, 0.60: 17.0, 0.62: 17.0}
 # The paper-scale ensemble (params/paper/accuracy_cost.yaml): per phi, 100 runs of 2000
 # cycles of equilibration, then 2 configurations 500 cycles apart (the first at 2000).
 ENSEMBLE_RUNS, ENSEMBLE_CYCLES = 100, 2000 + (2 - 1) * 500
-# main before the issue-16 work on the cost of a cycle
+# main before the work on the cost of a cycle
 BASELINE = "37fb599"
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = ROOT / "build" / "cache" / "bench_shaking"
@@ -298,7 +298,7 @@ def main() -> None:
                            settings=settings)
         by_phi.append((f"phi {phi:.2f}", row))
     print(f"N = {PAPER_N}, 20 cycles at the settings br.settings_for_phi gives (after 20 warm-up "
-          f"cycles from a deposit); target: issue 16's ms per cycle:")
+          f"cycles from a deposit); target ms per cycle:")
     _print_rows(list(with_events), by_phi,
                 targets={f"phi {phi:.2f}": TARGET_MS[phi] for phi in phis})
     by_n = [(f"N {n}", side_by_side(engines, n, warm=10 if n <= 15000 else 3,

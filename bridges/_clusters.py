@@ -12,7 +12,7 @@ member without being members themselves; grounded grains (the floor, fixed base 
 never members, but a fixed grain can be a base particle.
 
 The linear/complex criterion is a reading, so :func:`find_bridges` offers the others as
-``linear_rule`` (issue 14): ``"path"`` (the default, above); ``"base"``, linear when the
+``linear_rule``: ``"path"`` (the default, above); ``"base"``, linear when the
 bridge has ``n + 2`` distinct base particles (what a path with distinct supports has, and
 also a tree with distinct supports: a member of backbone degree 3 has no base support of
 its own); ``"loops"``, linear when the backbone has no loop (a tree: branches allowed). The

@@ -1,6 +1,6 @@
 """The paper's systems at one parameter scale, computed once and shared by the figure notebooks.
 
-Two kinds of system (issue 12):
+Two kinds of system:
 
 - **Simulations** at φ = 0.58, 0.59, 0.60, 0.62: an ensemble of shaken monodisperse packings
   (:func:`bridges.ensemble.run`) with the parameters of the :class:`Scale`, so that every

@@ -1,5 +1,5 @@
 """Which reconstructed choice moves α, τ, ν, the fraction in bridges, Z and the linear share
-(issue 14): change one choice at a time from the default reconstruction and measure.
+of the reproduction: change one choice at a time from the default reconstruction and measure.
 
 .. code-block:: python
 
@@ -14,7 +14,7 @@
 triplet rule, linear/complex criterion, fit method and range) or one :class:`Simulation`
 choice (settling steps and contact epsilon, settling scheme, MC phase, MC branch at the same
 φ, burn-in, system size, box aspect, base roughness, polydispersity). :data:`KNOBS` lists
-those of the issue; ``knob.key`` names each one.
+every one the study varies; ``knob.key`` names each one.
 
 **Configurations.** The default and each simulation knob are ensembles of
 :func:`bridges.ensemble.run` (cached, resumable); measurement knobs re-analyse the default's

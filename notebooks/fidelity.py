@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # Fidelity: which reconstructed choice moves α, τ, ν (issue 14)
+# # Fidelity: which reconstructed choice moves α, τ, ν
 #
 # From the default reconstruction (tol 1e-3, lowest centroid, linear = simple path of
 # mutual edges, α by MLE over n = 2..10, τ by MLE over n ≥ 7, ν by the unweighted fit of

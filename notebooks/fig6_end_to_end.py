@@ -23,7 +23,7 @@
 # degree-1 nodes of the backbone) of linear bridges of size n, unwrapped across the periodic
 # box; the abscissa is the number of links n − 1; ν is the slope of an **unweighted** least
 # squares line in log-log (the paper's plot), over every size seen at least twice. The error
-# bar is a bootstrap over configurations. The main alternatives (issue 14): weights from the
+# bar is a bootstrap over configurations. The main alternatives: weights from the
 # counting errors of R_n, which let the dimers (R_2 is the contact distance, nearly without
 # spread) pin the line, and the fit without the dimers; their effect is tabulated below.
 

@@ -1,7 +1,7 @@
 """Synthetic scans of Finney's packing, for the segmentation tests.
 
 Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real contacts),
-rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
+rendered at a given number of voxels per diameter with the reference imaging conditions (blur
 of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
 the image model differs from the segmentation's edge model.
 """

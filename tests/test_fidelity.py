@@ -1,4 +1,4 @@
-"""The fidelity study (issue 14): linear rules, the ν recipe, stationarity, the study."""
+"""The fidelity study: linear rules, the ν recipe, stationarity, the study."""
 
 import math
 

@@ -1,7 +1,7 @@
 """Segmentation: recovery of a known packing from synthetic scans, against the truth.
 
 Truth: Finney's measured packing of 176 ball bearings (diameter 2 units, real contacts),
-rendered at a given number of voxels per diameter with the issue's imaging conditions (blur
+rendered at a given number of voxels per diameter with the reference imaging conditions (blur
 of one voxel, noise 8 % of the contrast, slow drift), supersampled partial volume so that
 the image model differs from the segmentation's edge model. A second truth is a dense
 random polydisperse packing grown here (radii within +-15 %), stored so that the fast tests

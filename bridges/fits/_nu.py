@@ -26,7 +26,7 @@ def nu(tables, *, weighting: str = "none", n_min: int = 2, n_max: int | None = N
        kind: str = "linear") -> Fit:
     """ν of R_n ∝ (n - 1)^ν, R_n the rms end-to-end length of linear bridges of size n.
 
-    The recipe (issue 14): **unweighted** least squares of ln R_n against ln(n - 1), as the
+    The recipe: **unweighted** least squares of ln R_n against ln(n - 1), as the
     paper draws a straight line through its points, over every size seen at least
     ``min_count`` times. Its error bar is the bootstrap over configurations
     (:func:`bridges.fits.bootstrap` with this function): the analytic stderr of an

@@ -1,4 +1,4 @@
-"""Burn-in by a stationarity test on the packing fraction (issue 14, item 5).
+"""Burn-in by a stationarity test on the packing fraction.
 
 A shaken bed compacts from its first deposit towards a steady state. Configurations count as
 steady-state samples only after φ has stopped drifting. The test compares successive windows
