@@ -188,9 +188,9 @@ def test_eq1_float32_input_matches_float64():
 
 @pytest.mark.parametrize("fit, sample, message", [
     (fits.exponential, [], "empty"),
-    (fits.exponential, [2, 2, 2], "unbounded"),
+    (fits.exponential, [2, 2, 2], "two populated sizes"),
     (fits.power_law, [], "empty"),
-    (fits.power_law, [7, 7], "unbounded"),
+    (fits.power_law, [7, 7], "two populated sizes"),
     (fits.power_law, [2, 3, 4], "fit range"),
 ])
 def test_size_fits_refuse_empty_and_degenerate_samples(fit, sample, message):

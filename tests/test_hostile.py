@@ -397,3 +397,25 @@ def test_descriptors_do_not_depend_on_the_numbering_of_grains(axis, seed):
                                        atol=1e-12, equal_nan=True)
             compared += 1
     assert compared > 3
+
+
+# ------------------------------------------------ 7. a fit that cannot see a decay refuses
+@pytest.mark.parametrize("call", [
+    lambda: br.fits.exponential([5] * 50),
+    lambda: br.fits.exponential([5] * 50, n_max=10),
+    lambda: br.fits.exponential([5] * 50 + [1, 40], n_max=10, method="lsq"),
+    lambda: br.fits.power_law([9] * 40 + [3]),
+    lambda: br.fits.power_law([9] * 40, method="lsq"),
+])
+def test_a_size_fit_of_one_populated_size_is_refused(call):
+    with pytest.raises(ValueError, match="at least two populated sizes"):
+        call()
+
+
+def test_bootstrap_replicates_of_one_size_are_left_out_not_fatal():
+    # a resample drawing only the first configuration sees one size
+    configurations = [np.array([5, 5]), np.array([5, 6]), np.array([5, 7])]
+    result = br.fits.bootstrap(br.fits.exponential, configurations, n_boot=200, seed=1)
+    assert 0 < result.n_failed < 100
+    assert len(result.replicates) == 200 - result.n_failed
+    assert np.all(np.isfinite(result.replicates))

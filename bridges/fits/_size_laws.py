@@ -33,10 +33,15 @@ def _sizes(sizes, n_min: int, n_max: int | None) -> tuple[np.ndarray, int, int |
     if n_max is not None:
         keep &= array <= n_max
     used = array[keep].astype(np.int64)
+    fit_range = f"n={n_min}..{'∞' if n_max is None else n_max}"
     if used.size == 0:
-        upper = "" if n_max is None else f"..{n_max}"
-        raise ValueError(f"no sizes in the fit range n={n_min}{upper} "
+        raise ValueError(f"no sizes in the fit range {fit_range} "
                          f"(sizes span {array.min():g}..{array.max():g})")
+    # One populated size says nothing about how P(n) falls off: the estimate would be a
+    # confident number fixed by the range's bounds alone, not by the data.
+    if used.min() == used.max():
+        raise ValueError(f"all {used.size} sizes in the fit range {fit_range} are "
+                         f"{used[0]}: a fit needs at least two populated sizes to see a decay")
     return used, n_min, n_max
 
 
@@ -101,6 +106,12 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
         ``value`` = α; ``params``: ``alpha``, ``p`` (= e^{-α}, the extension probability),
         ``log_norm`` (the fitted ln P(n) is ``log_norm - alpha * n`` over the range).
 
+    Raises
+    ------
+    ValueError
+        Invalid sizes or bounds, or fewer than two distinct sizes in the range (one size
+        shows no decay: α would be set by the range alone).
+
     Examples
     --------
     >>> rng = np.random.default_rng(1)
@@ -127,8 +138,6 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
                    "lsq", count, n_min, top)
 
     mean_k = float(np.mean(used - n_min))
-    if mean_k == 0:
-        raise ValueError(f"every size equals n_min={n_min}: α is unbounded (no decay seen)")
     if n_max is None:
         alpha = math.log1p(1.0 / mean_k)
         variance = mean_k * (1.0 + mean_k)
@@ -138,8 +147,6 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
         if span > 10**6:
             raise ValueError(f"n_max - n_min = {span} is over 10^6 sizes: use n_max=None "
                              "(the untruncated law) instead")
-        if mean_k == span:
-            raise ValueError(f"every size equals n_max={n_max}: α is unbounded (growth)")
 
         def excess(alpha: float) -> float:
             return _truncated_geometric(alpha, span)[0] - mean_k
@@ -192,6 +199,12 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
     Fit
         ``value`` = τ; ``params``: ``tau``, ``log_norm`` (fitted ln P(n) = log_norm - τ ln n).
 
+    Raises
+    ------
+    ValueError
+        Invalid sizes or bounds, or fewer than two distinct sizes at or above ``n_min`` (no
+        tail is seen).
+
     Examples
     --------
     >>> rng = np.random.default_rng(2)
@@ -222,8 +235,6 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
                    covariance * np.array([[1, -1], [-1, 1]]), "lsq", count, n_min, top)
 
     mean_log = float(np.mean(np.log(used)))
-    if mean_log == math.log(n_min):
-        raise ValueError(f"every size equals n_min={n_min}: τ is unbounded (no tail seen)")
 
     def excess(tau: float) -> float:
         return log_moments(tau, n_min)[1] - mean_log
