@@ -63,6 +63,59 @@ def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
     return target, False
 
 
+def _files_read(path: Path) -> Iterator[Path]:
+    """``path``, or every file under it when it is a directory (slices, a cache)."""
+    if not path.is_dir():
+        yield path
+        return
+    for root, _, names in os.walk(path):
+        for name in names:
+            yield Path(root) / name
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of the regular file ``path`` leads to, None for anything else.
+
+    Symbolic links and ``..`` are followed by the stat; hard links share the inode.
+    """
+    try:
+        info = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    return (info.st_dev, info.st_ino) if stat.S_ISREG(info.st_mode) else None
+
+
+def check_outputs(outputs, inputs) -> None:
+    """Refuse, before any work, outputs that would replace a file read or cannot be written.
+
+    Parameters
+    ----------
+    outputs : iterable of path-like
+        Files a command will write (``"-"``, standard output, is always allowed).
+    inputs : iterable of path-like
+        Files it reads; a directory stands for every file under it (a directory of slices,
+        a cache). Missing inputs are skipped (their reader names them).
+
+    Raises
+    ------
+    ValueError
+        An output is, through symbolic links, hard links or ``..``, one of the inputs.
+    OSError
+        An output cannot be written (see :func:`write_target`).
+    """
+    outputs = [Path(output) for output in outputs if str(output) != STDOUT]
+    written = {identity: output for output in outputs
+               if (identity := _identity(output)) is not None}
+    for given in inputs if written else ():
+        for read in _files_read(Path(given)):
+            output = written.get(_identity(read))
+            if output is not None:
+                raise ValueError(f"the output {output} is the input {read}: "
+                                 f"choose another -o")
+    for output in outputs:
+        write_target(output)
+
+
 @contextlib.contextmanager
 def _stdout(mode: str) -> Iterator[IO]:
     stream = sys.stdout.buffer if "b" in mode else sys.stdout

@@ -24,7 +24,7 @@ import numpy as np
 
 import bridges
 from bridges import _validate as check
-from bridges._io import STDOUT, write_target
+from bridges._io import check_outputs
 
 DEFAULT_INFO_TOL = 0.01
 # The names of bridges._supports.RULES and bridges._descriptors.AXES, spelt out so that
@@ -34,15 +34,10 @@ RULE_NAMES = ("lowest-centroid", "lowest-separation")
 AXIS_NAMES = ("chain", "member-triangles", "pca")
 
 
-def _check_output(output, *inputs) -> None:
-    """Refuse, before any work, an output that would destroy an input or cannot be written."""
-    if output is None or str(output) == STDOUT:
-        return
-    path = Path(output)
-    for given in inputs:
-        if path.exists() and Path(given).exists() and os.path.samefile(path, given):
-            raise ValueError(f"the output {output} is the input {given}: choose another -o")
-    write_target(path)
+def _read_by(path) -> list[Path]:
+    """What reading the packing or scan ``path`` reads: it, a slice directory's files (see
+    :func:`bridges._io.check_outputs`) and a scan's geometry sidecar."""
+    return [Path(path), bridges.imaging.geometry_path(path)]
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -84,7 +79,8 @@ def _info(args: argparse.Namespace) -> int:
 
 def _analyse(args: argparse.Namespace) -> int:
     check.tol(args.tol)
-    _check_output(args.output, args.file)
+    if args.output is not None:
+        check_outputs([args.output], _read_by(args.file))
     packing = bridges.load(args.file)
     bridge_set = bridges.find_bridges(packing, tol=args.tol, rule=args.rule, axis=args.axis)
     print(f"file           {args.file}")
@@ -107,8 +103,8 @@ def _analyse(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    for output in (args.output, bridges.imaging.geometry_path(args.output)):
-        _check_output(output, args.packing, args.scene)
+    check_outputs([args.output, bridges.imaging.geometry_path(args.output)],
+                  [*_read_by(args.packing), args.scene])
     packing = bridges.load(args.packing)
     scene = bridges.Scene.from_toml(args.scene)
     origin, _ = scene.grid(packing.centres, packing.radii)
@@ -126,7 +122,7 @@ def _render(args: argparse.Namespace) -> int:
 
 def _segment(args: argparse.Namespace) -> int:
     check.tol(args.tol)
-    _check_output(args.output, args.scan)
+    check_outputs([args.output], _read_by(args.scan))
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
     # the command line wins over the geometry stored beside the scan
@@ -164,6 +160,7 @@ def _simulate(args: argparse.Namespace) -> int:
     _check_target(args)
     if Path(args.output).suffix.lower() != ".npz":
         raise ValueError(f"the output must be an .npz file, got {args.output}")
+    check_outputs([args.output], [])  # it reads only the state it resumes from, -o itself
     base = ShakeSettings(box=tuple(args.box), settling=args.settling)
     if args.phi is not None:
         amplitude, settings = bridges.settings_for_phi(args.phi, base)
@@ -215,6 +212,11 @@ def _ensemble(args: argparse.Namespace) -> int:
 
     _check_target(args)
     output = Path(args.output)
+    cache = args.cache if args.cache is not None else ensemble.default_cache()
+    # the files already in -o are read (the manifest) and rewritten: none may lead into the
+    # cache
+    if output.is_dir():
+        check_outputs([entry for entry in output.iterdir() if not entry.is_dir()], [cache])
     # what makes two ensembles the same: a directory holds the outputs of one of them only
     manifest = {"bridges ensemble": 1, "phi": args.phi, "amplitude": args.amplitude,
                 "runs": args.runs, "configs": args.configs, "every": args.every,
@@ -242,7 +244,6 @@ def _ensemble(args: argparse.Namespace) -> int:
     for tol in args.tol:
         if not np.isfinite(tol) or tol < 0:
             raise ValueError(f"--tol must be finite and >= 0, got {tol}")
-    cache = args.cache if args.cache is not None else ensemble.default_cache()
     # the workers (or the scheduler) first: a bad count or an unreachable scheduler leaves
     # no output behind
     with ensemble.executor(workers=args.workers, scheduler=args.scheduler) as pool:
@@ -286,6 +287,7 @@ def _ensemble(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from bridges.reports import packing_report
 
+    check_outputs([args.output], [path for file in args.files for path in _read_by(file)])
     report = packing_report(args.files, args.tol, args.output, rule=args.rule,
                             voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed)
     print(f"wrote {report.path}: {report.files} file(s), {report.bridges} bridges at tol "

@@ -419,3 +419,68 @@ def test_bootstrap_replicates_of_one_size_are_left_out_not_fatal():
     assert 0 < result.n_failed < 100
     assert len(result.replicates) == 200 - result.n_failed
     assert np.all(np.isfinite(result.replicates))
+
+
+# ------------------------------------ 8. no command writes over a file it reads, however named
+def _scan(directory):
+    br.imaging.write_scan(directory / "scan.tif", np.zeros((4, 4, 4), dtype=np.float32), 0.1,
+                          (0, 0, 0))
+    return directory / "scan.tif"
+
+
+def _slices(directory):
+    import tifffile
+
+    (directory / "slices").mkdir()
+    for k in range(3):
+        tifffile.imwrite(directory / "slices" / f"s{k:03d}.tif", np.zeros((4, 4), np.uint8))
+    return directory / "slices"
+
+
+def _cache_entry(directory):
+    (directory / "cache" / "states").mkdir(parents=True)
+    entry = directory / "cache" / "states" / "key.npz"
+    br.datasets.finney().save(entry)
+    (directory / "out").mkdir()
+    return entry
+
+
+def _packing(directory):
+    (directory / "g.csv").write_text(Path(FINNEY).read_text())
+    return directory / "g.csv"
+
+
+def _report(d, output):
+    return ["report", d / "g.csv", "--tol", "0.02", "-o", output]
+
+
+@pytest.mark.parametrize("make_read, output_name, link, command", [
+    (_packing, "o.html", "symlink", _report),
+    (_packing, "o.html", "hard link", _report),
+    (_packing, "g.csv", "..", lambda d, o: ["analyse", d / "g.csv", "--tol", "0.02", "-o", o]),
+    (_packing, "o.tif.geometry.json", "symlink",  # the sidecar render writes beside -o
+     lambda d, o: ["render", d / "g.csv", "--scene", d / "g.csv", "-o", d / "o.tif"]),
+    (lambda d: br.imaging.geometry_path(_scan(d)), "o.csv", "symlink",
+     lambda d, o: ["segment", d / "scan.tif", "-o", o]),
+    (lambda d: _slices(d) / "s001.tif", "o.csv", "symlink",
+     lambda d, o: ["segment", d / "slices", "--voxel-size", "1", "-o", o]),
+    (lambda d: _slices(d) / "s002.tif", "o.html", "hard link",
+     lambda d, o: ["report", d / "slices", "--tol", "0.02", "--voxel-size", "1", "-o", o]),
+    (_cache_entry, "out/ensemble.json", "symlink",  # a file ensemble rewrites in its -o
+     lambda d, o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1",
+                   "--every", "1", "--cache", d / "cache", "-o", d / "out"]),
+])
+def test_no_command_writes_over_a_file_it_reads(tmp_path, make_read, output_name, link,
+                                                command):
+    read = make_read(tmp_path)
+    before = read.read_bytes()
+    output = tmp_path / output_name
+    if link == "symlink":
+        output.symlink_to(read)
+    elif link == "hard link":
+        os.link(read, output)
+    else:
+        (tmp_path / "sub").mkdir()
+        output = tmp_path / "sub" / ".." / output_name
+    assert_one_line_failure(run(*command(tmp_path, output)), mentions="is the input")
+    assert read.read_bytes() == before
