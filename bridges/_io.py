@@ -16,6 +16,7 @@ Where an output goes decides how it is written (:func:`atomic_write`):
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import stat
 import sys
@@ -114,6 +115,48 @@ def check_outputs(outputs, inputs) -> None:
                                  f"choose another -o")
     for output in outputs:
         write_target(output)
+
+
+@contextlib.contextmanager
+def output_lock(path: str | os.PathLike) -> Iterator[None]:
+    """Hold the output ``path`` for one run: a second run locking it meanwhile is refused.
+
+    Two runs that resume from and save to one file (two ``bridges simulate`` with different
+    seeds) would otherwise both report success while one's result is lost. The lock is an
+    ``flock`` on ``.<name>.lock`` beside the file (or directory) ``path`` resolves to; the
+    file is removed on exit, and one left by a killed run holds no lock (the kernel drops it)
+    and is taken over. The directory holding ``path`` must exist.
+
+    Raises
+    ------
+    BlockingIOError
+        Another run holds the lock.
+    """
+    target = Path(os.path.realpath(path))
+    lock = target.parent / f".{target.name}.lock"
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise BlockingIOError(f"another run is writing {path} (it holds {lock}): wait "
+                                  f"for it to finish or choose another -o") from None
+        # a run ending between the open and the flock removed the file locked: lock anew
+        held = os.fstat(fd)
+        try:
+            current = os.stat(lock)
+        except FileNotFoundError:
+            current = None
+        if current is not None and (current.st_dev, current.st_ino) == (held.st_dev,
+                                                                         held.st_ino):
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        os.unlink(lock)  # while still held, so that no other run holds a removed file
+        os.close(fd)
 
 
 @contextlib.contextmanager

@@ -24,7 +24,7 @@ import numpy as np
 
 import bridges
 from bridges import _validate as check
-from bridges._io import check_outputs
+from bridges._io import check_outputs, output_lock
 
 DEFAULT_INFO_TOL = 0.01
 # The names of bridges._supports.RULES and bridges._descriptors.AXES, spelt out so that
@@ -150,7 +150,7 @@ def _segment(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake_iter
+    from bridges.shaking import ShakeSettings
 
     check.seed(args.seed)
     check.count(args.cycles, "--cycles")
@@ -167,6 +167,15 @@ def _simulate(args: argparse.Namespace) -> int:
     else:
         amplitude, settings = args.amplitude, base
     output = Path(args.output)
+    # the run resumes from -o and saves to it: a second run on the same file would lose one
+    with output_lock(output):
+        return _shake_to(output, args, amplitude, settings)
+
+
+def _shake_to(output: Path, args: argparse.Namespace, amplitude: float, settings) -> int:
+    """The body of ``simulate``: resume from (or deposit) and shake, saving to ``output``."""
+    from bridges.shaking import deposit, load_state, save_state, shake_iter
+
     if output.exists():
         packing, state = load_state(output)
         wanted = {"seed": args.seed, "amplitude": amplitude, "settings": settings}
@@ -248,13 +257,23 @@ def _ensemble(args: argparse.Namespace) -> int:
     # no output behind
     with ensemble.executor(workers=args.workers, scheduler=args.scheduler) as pool:
         output.mkdir(parents=True, exist_ok=True)
-        with atomic_write(manifest_path, "w") as handle:
-            json.dump(manifest, handle, indent=1)
-        runs = ensemble.run(**parameters, executor=pool, cache=cache,
-                            progress=not args.quiet)
-        analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
-                                     executor=pool, cache=cache, progress=not args.quiet)
-                    for tol in args.tol]
+        # a second ensemble writing the same -o meanwhile would replace this one's files
+        with output_lock(output):
+            with atomic_write(manifest_path, "w") as handle:
+                json.dump(manifest, handle, indent=1)
+            runs = ensemble.run(**parameters, executor=pool, cache=cache,
+                                progress=not args.quiet)
+            analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
+                                         executor=pool, cache=cache, progress=not args.quiet)
+                        for tol in args.tol]
+            _summarise_ensemble(args, output, runs, analysed)
+    return 0
+
+
+def _summarise_ensemble(args: argparse.Namespace, output: Path, runs, analysed) -> None:
+    """Write the pooled tables and summaries of ``ensemble`` into ``output``, and print them."""
+    from bridges._io import atomic_write
+
     label = runs.conditions[0].label
     print(f"ensemble       {len(runs.conditions)} {label} x {args.runs} runs x {args.configs} "
           f"configurations, {args.n} grains, every {args.every} cycles after "
@@ -281,7 +300,6 @@ def _ensemble(args: argparse.Namespace) -> int:
                   f"{_format_pm(row['nu'], row['nu_err'], 3):>13}")
     print(f"errors: standard error of the mean over configurations (phi, Z, fraction), "
           f"bootstrap over configurations ({args.boot} replicates) for alpha, tau, nu")
-    return 0
 
 
 def _report(args: argparse.Namespace) -> int:

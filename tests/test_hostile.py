@@ -484,3 +484,35 @@ def test_no_command_writes_over_a_file_it_reads(tmp_path, make_read, output_name
         output = tmp_path / "sub" / ".." / output_name
     assert_one_line_failure(run(*command(tmp_path, output)), mentions="is the input")
     assert read.read_bytes() == before
+
+
+# ----------------------------------------------- 9. two runs on one output: one is refused
+@pytest.mark.parametrize("command", [
+    lambda o: ["simulate", "--n", "20", "--amplitude", "0.05", "--cycles", "1", "--seed", "7",
+               "-o", o / "s.npz"],
+    lambda o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1", "--every",
+               "1", "--n", "20", "--workers", "1", "--cache", o / "cache", "-o", o / "e"],
+])
+def test_a_second_run_on_an_output_in_use_is_refused(tmp_path, command):
+    from bridges._io import output_lock
+
+    args = command(tmp_path)
+    (tmp_path / "e").mkdir()
+    with output_lock(args[-1]):  # the first run, still writing
+        assert_one_line_failure(run(*args), mentions="another run is writing")
+        assert not (tmp_path / "s.npz").exists() and listing(tmp_path / "e") == []
+    assert not list(tmp_path.glob(".*.lock"))
+
+
+def test_an_output_lock_is_released_and_a_stale_one_taken_over(tmp_path):
+    from bridges._io import output_lock
+
+    target = tmp_path / "s.npz"
+    (tmp_path / ".s.npz.lock").write_text("")  # left by a killed run: no flock on it
+    with output_lock(target):
+        with pytest.raises(BlockingIOError, match="another run is writing"):
+            with output_lock(target):
+                pass
+    with output_lock(target):  # released on exit
+        pass
+    assert listing(tmp_path) == []
