@@ -8,12 +8,15 @@ are read with ``allow_pickle=False``, and every write is atomic.
 
 from __future__ import annotations
 
+import collections
 import io
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from bridges import _validate as check
 from bridges._io import atomic_write
 
 SUFFIXES = (".npz", ".csv")
@@ -107,7 +110,62 @@ def read(path: str | os.PathLike) -> dict:
         raise ValueError(f"{path}: {error}") from None
 
 
+def _npy_data_bytes(member) -> int | None:
+    """Bytes of data the ``.npy`` header at the start of ``member`` declares (None for an
+    array of objects, which ``allow_pickle=False`` refuses anyway)."""
+    version = np.lib.format.read_magic(member)
+    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                   else np.lib.format.read_array_header_2_0)
+    shape, _, dtype = read_header(member)
+    return None if dtype.hasobject else int(np.prod(shape, dtype=object)) * dtype.itemsize
+
+
+def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES) -> None:
+    """Refuse, before anything is inflated, an .npz archive that cannot be read as it says.
+
+    A zip member is never inflated beyond the size its directory entry declares, so these
+    declared sizes bound what reading the archive costs: their sum must be at most
+    ``limit``, and each ``.npy`` member must declare, in its header, exactly the data its
+    entry holds (a header of 10^15 elements in a small member is refused here, not after
+    reading). A name used by two members is refused: which one is meant is ambiguous.
+
+    Raises
+    ------
+    ValueError
+        Naming the member and the sizes. A file that is not a zip archive passes: its reader
+        names the problem.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            repeated = [name for name, uses in
+                        collections.Counter(m.filename for m in members).items() if uses > 1]
+            if repeated:
+                raise ValueError(f"member {repeated[0]!r} appears more than once: which one "
+                                 f"is meant is ambiguous")
+            total = sum(member.file_size for member in members)
+            if total > limit:
+                raise ValueError(f"its members inflate to {total} bytes, above the limit of "
+                                 f"{limit}: refused before inflating")
+            for member in members:
+                if not member.filename.endswith(".npy"):
+                    continue
+                with archive.open(member) as stream:
+                    try:
+                        data = _npy_data_bytes(stream)
+                    except ValueError as error:
+                        raise ValueError(f"member {member.filename!r} has no readable .npy "
+                                         f"header ({error})") from None
+                    held = member.file_size - stream.tell()
+                if data is not None and data != held:
+                    raise ValueError(f"member {member.filename!r} declares {data} bytes of "
+                                     f"data but holds {held}: damaged, not read")
+    except zipfile.BadZipFile:
+        return
+
+
 def _read_npz(path: Path) -> dict:
+    check_archive(path)
     try:
         archive = np.load(path, allow_pickle=False)
     except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"

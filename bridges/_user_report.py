@@ -235,7 +235,7 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
         raise ValueError("give at least one file")
     tol = check.tol(tol)
     rule = check.choice(rule, RULES, "rule")
-    n_boot = check.count(n_boot, "n_boot", minimum=2)
+    n_boot = check.count(n_boot, "n_boot", minimum=2, maximum=check.MAX_REPLICATES)
     if voxel_size is not None:
         voxel_size = check.positive(voxel_size, "voxel_size")
     output = Path(output)

@@ -9,6 +9,9 @@
   exactly what :func:`numpy.random.default_rng` takes; the same int gives the same result.
 - Arrays of result objects are read-only, through :func:`readonly` (and :class:`FrozenArrays`
   for dataclasses).
+- Counts that set time or memory are bounded (the ``MAX_*`` constants, stated in the
+  command's ``--help``): a larger one cannot be met on any machine the package targets and
+  is refused before any work, never left to run for days or end in a bare MemoryError.
 """
 
 from __future__ import annotations
@@ -17,6 +20,12 @@ import numbers
 from dataclasses import fields
 
 import numpy as np
+
+MAX_GRAINS = 10**6  # mobile grains of a simulation: ~30 s per shaking cycle at this size
+MAX_CYCLES = 10**9  # cycles of one run: over 100 days at the fastest ~10 ms per cycle
+MAX_CONFIGURATIONS = 10**6  # configurations of an ensemble, all conditions and runs
+MAX_REPLICATES = 10**5  # bootstrap replicates: 100 times the default of the summaries
+MAX_ARCHIVE_BYTES = 2**30  # what an .npz archive may inflate to: 40 million grains' fields
 
 
 def _is_real(value) -> bool:
@@ -54,8 +63,9 @@ def non_negative(value, name: str) -> float:
     return number
 
 
-def count(value, name: str, minimum: int = 0) -> int:
-    """An integer >= ``minimum`` (a float that is a whole number is accepted, a bool not)."""
+def count(value, name: str, minimum: int = 0, maximum: int | None = None) -> int:
+    """An integer >= ``minimum`` and, given one, <= ``maximum`` (:func:`at_most`); a float
+    that is a whole number is accepted, a bool not."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
     if not isinstance(value, numbers.Integral) and (not np.isfinite(value)
@@ -63,7 +73,16 @@ def count(value, name: str, minimum: int = 0) -> int:
         raise ValueError(f"{name} must be a whole number, got {value!r}")
     if value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None:
+        at_most(value, maximum, name)
     return int(value)
+
+
+def at_most(value, maximum: int, name: str) -> None:
+    """Refuse a count above its bound (one of the ``MAX_*`` constants), before any work."""
+    if value > maximum:
+        raise ValueError(f"{name} = {value} is above its bound of {maximum}: it cannot be met "
+                         f"in time or memory, refused before any work")
 
 
 def tol(value) -> float:

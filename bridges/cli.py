@@ -153,8 +153,8 @@ def _simulate(args: argparse.Namespace) -> int:
     from bridges.shaking import ShakeSettings
 
     check.seed(args.seed)
-    check.count(args.cycles, "--cycles")
-    check.count(args.n, "--n", minimum=1)
+    check.count(args.cycles, "--cycles", maximum=check.MAX_CYCLES)
+    check.count(args.n, "--n", minimum=1, maximum=check.MAX_GRAINS)
     check.count(args.every, "--every", minimum=1)
 
     _check_target(args)
@@ -220,6 +220,8 @@ def _ensemble(args: argparse.Namespace) -> int:
     from bridges._io import atomic_write
 
     _check_target(args)
+    # the summary's bootstrap comes last: its count is checked before the runs
+    check.count(args.boot, "--boot", minimum=2, maximum=check.MAX_REPLICATES)
     output = Path(args.output)
     cache = args.cache if args.cache is not None else ensemble.default_cache()
     # the files already in -o are read (the manifest) and rewritten: none may lead into the
@@ -327,7 +329,8 @@ def _shaking_arguments(parser: argparse.ArgumentParser, *, seed_help: str,
                              "settings from the calibration table)")
     parser.add_argument("--amplitude", type=float, nargs=nargs,
                         help=f"dilation amplitude{plural} A")
-    parser.add_argument("--n", type=int, default=1630, help="mobile grains (default 1630)")
+    parser.add_argument("--n", type=int, default=1630,
+                        help=f"mobile grains (default 1630, at most {check.MAX_GRAINS})")
     parser.add_argument("--seed", type=int, default=0, help=seed_help)
     parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0),
                         metavar=("LX", "LY"), help="lateral periodic box in diameters "
@@ -414,17 +417,22 @@ def build_parser() -> argparse.ArgumentParser:
     segment.add_argument("--quiet", action="store_true", help="no progress bar over the blocks")
     sim = _verb(verbs, "simulate", _simulate, "shake a packing (hybrid MC); resumes from -o",
                 output="output .npz; if it exists, the run resumes from it")
-    sim.add_argument("--cycles", type=int, required=True, help="total cycles of the run")
+    sim.add_argument("--cycles", type=int, required=True,
+                     help=f"total cycles of the run (at most {check.MAX_CYCLES})")
     _shaking_arguments(sim, seed_help="random seed (default 0)", several=False)
     sim.add_argument("--every", type=int, default=100,
                      help="save the state every this many cycles (default 100)")
     ens = _verb(verbs, "ensemble", _ensemble, "many seeded runs, cached and resumable, "
                 "analysed and pooled; on local cores or a dask cluster",
                 output="output directory: pooled tables (CSV), summary; rerun to resume")
-    ens.add_argument("--runs", type=int, required=True, help="independent runs per condition")
+    ens.add_argument("--runs", type=int, required=True,
+                     help=f"independent runs per condition (the states stored, conditions x "
+                          f"runs x (equilibrate / every + configs), at most "
+                          f"{check.MAX_CONFIGURATIONS})")
     ens.add_argument("--configs", type=int, required=True, help="configurations per run")
     ens.add_argument("--every", type=int, required=True,
-                     help="cycles between configurations (and equilibration checkpoints)")
+                     help=f"cycles between configurations (and equilibration checkpoints); "
+                          f"equilibrate + (configs - 1) x every at most {check.MAX_CYCLES}")
     ens.add_argument("--equilibrate", type=int, default=None,
                      help="cycles before the first configuration (default --every)")
     _shaking_arguments(ens, seed_help="root seed (default 0)", several=True)
@@ -442,7 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--cache", default=None,
                      help="cache directory (default build/cache/ensemble of the project)")
     ens.add_argument("--boot", type=int, default=1000,
-                     help="bootstrap replicates of the summary's error bars (default 1000)")
+                     help=f"bootstrap replicates of the summary's error bars (default 1000, "
+                          f"at most {check.MAX_REPLICATES})")
     rep = _verb(verbs, "report", _report, "the paper's figures and fits on your packings or "
                 "scans, pooled: one self-contained HTML file", output="the report, .html")
     rep.add_argument("files", nargs="+", metavar="FILE",
@@ -455,7 +464,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--voxel-size", type=float, default=None,
                      help="voxel size of the scans (default: SCAN.geometry.json)")
     rep.add_argument("--boot", type=int, default=500,
-                     help="bootstrap replicates over the files (default 500)")
+                     help=f"bootstrap replicates over the files (default 500, at most "
+                          f"{check.MAX_REPLICATES})")
     rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     return parser
 

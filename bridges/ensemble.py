@@ -368,9 +368,11 @@ def _conditions(phi, amplitude, settings: ShakeSettings) -> list[Condition]:
     return conditions
 
 
-def _count(value, name: str, minimum: int) -> int:
+def _count(value, name: str, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None:
+        check.at_most(value, maximum, name)
     return int(value)
 
 
@@ -586,15 +588,16 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     TypeError
         If ``settings`` is not a :class:`bridges.ShakeSettings`.
     """
-    every = _count(every, "every", 1)
+    every = _count(every, "every", 1, check.MAX_CYCLES)
     calibrated = isinstance(equilibrate, str)
     if calibrated and equilibrate != "calibrated":
         raise ValueError(f"equilibrate must be an integer or 'calibrated', got {equilibrate!r}")
-    checked = {"runs": _count(runs, "runs", 1), "configs": _count(configs, "configs", 1),
+    checked = {"runs": _count(runs, "runs", 1, check.MAX_CONFIGURATIONS),
+               "configs": _count(configs, "configs", 1, check.MAX_CONFIGURATIONS),
                "every": every,
                "equilibrate": every if equilibrate is None or calibrated
-               else _count(equilibrate, "equilibrate", 1),
-               "n": _count(n, "n", 1), "seed": _count(seed, "seed", 0)}
+               else _count(equilibrate, "equilibrate", 1, check.MAX_CYCLES),
+               "n": _count(n, "n", 1, check.MAX_GRAINS), "seed": _count(seed, "seed", 0)}
     if settings is None:
         settings = ShakeSettings()
     elif not isinstance(settings, ShakeSettings):
@@ -615,13 +618,27 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
                              "see the table's burn_in and burn_in_phi columns); give "
                              "equilibrate=")
         checked["equilibrate"] = max(needed, every)
-    elif needed is not None and checked["equilibrate"] < needed:
+    _check_size(checked)
+    if not calibrated and needed is not None and checked["equilibrate"] < needed:
         warnings.warn(f"equilibrate={checked['equilibrate']} is shorter than the calibrated "
                       f"burn-in of {needed} cycles (bridges.shaking.burn_in_for_phi): the first "
                       f"configurations may not be steady-state samples (check with "
                       f"bridges.ensemble.burn_in, or use equilibrate='calibrated')",
                       UserWarning, stacklevel=3)
     return checked
+
+
+def _check_size(checked: dict) -> None:
+    """Refuse, before any work, an ensemble whose runs or stored states cannot be met."""
+    runs, configs, every = checked["runs"], checked["configs"], checked["every"]
+    check.at_most(checked["equilibrate"] + (configs - 1) * every, check.MAX_CYCLES,
+                  "the cycles of one run (equilibrate + (configs - 1) * every)")
+    # one cached state per checkpoint (every `every` cycles of equilibration, then each
+    # configuration), each keyed in memory by its run
+    states = len(checked["conditions"]) * runs * (checked["equilibrate"] // every + configs)
+    check.at_most(states, check.MAX_CONFIGURATIONS,
+                  "the states the ensemble stores (conditions x runs x (equilibrate / every "
+                  "+ configs))")
 
 
 def _calibrated_burn_in(conditions, settings: ShakeSettings) -> int | None:

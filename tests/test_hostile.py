@@ -516,3 +516,88 @@ def test_an_output_lock_is_released_and_a_stale_one_taken_over(tmp_path):
     with output_lock(target):  # released on exit
         pass
     assert listing(tmp_path) == []
+
+
+# ------------------------------------- 10. bounded counts and archives, refused before work
+@pytest.mark.parametrize("args, mentions", [
+    (["simulate", "--amplitude", "0.05", "--cycles", "1000000000000", "-o", "s.npz"],
+     "--cycles = 1000000000000 is above its bound"),
+    (["simulate", "--amplitude", "0.05", "--cycles", "1", "--n", "10000000000", "-o", "s.npz"],
+     "--n = 10000000000 is above its bound"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1000000000000",
+      "--every", "1", "-o", "e"], "configs = 1000000000000 is above its bound"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "2000", "--configs", "1000", "--every",
+      "1", "-o", "e"], "the states the ensemble stores"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1000", "--every",
+      "10000000", "-o", "e"], "the cycles of one run"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1", "--every", "1",
+      "--boot", "1000000000000", "-o", "e"], "--boot = 1000000000000 is above its bound"),
+    (["report", FINNEY, "--tol", "0.02", "--boot", "1000000000000", "-o", "r.html"],
+     "n_boot = 1000000000000 is above its bound"),
+])
+def test_counts_that_cannot_be_met_are_refused_before_any_work(tmp_path, args, mentions):
+    assert_one_line_failure(run(*args, cwd=tmp_path), mentions=mentions)
+    assert listing(tmp_path) == []
+
+
+@pytest.mark.parametrize("call", [
+    lambda: br.fits.bootstrap(br.fits.exponential, [[2, 3]] * 3, n_boot=10**12),
+    lambda: br.shaking.deposit(10**12, seed=0),
+    lambda: br.ensemble.validate(amplitude=0.05, runs=10**12, configs=1, every=1),
+])
+def test_library_counts_that_cannot_be_met_are_refused(call):
+    with pytest.raises(ValueError, match="above its bound"):
+        call()
+
+
+def _npz_declaring(tmp_path, uncompressed_size):
+    """Finney's packing as .npz whose first member's directory entry declares this size."""
+    path = tmp_path / "bomb.npz"
+    br.datasets.finney().save(path)
+    data = bytearray(path.read_bytes())
+    entry = data.index(b"PK\x01\x02")  # the central directory entry of the first member
+    data[entry + 24:entry + 28] = uncompressed_size.to_bytes(4, "little")
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _npz_with(tmp_path, members):
+    path = tmp_path / "odd.npz"
+    with warnings.catch_warnings(), zipfile.ZipFile(path, "w") as archive:
+        warnings.simplefilter("ignore")  # zipfile warns of a duplicated name: that is the case
+        for name, data in members:
+            archive.writestr(name, data)
+    return path
+
+
+def _npy_bytes(array, header_shape=None):
+    import io
+
+    buffer = io.BytesIO()
+    header = np.lib.format.header_data_from_array_1_0(array)
+    if header_shape is not None:
+        header["shape"] = header_shape
+    np.lib.format.write_array_header_1_0(buffer, header)
+    buffer.write(np.ascontiguousarray(array).tobytes())
+    return buffer.getvalue()
+
+
+CENTRES = np.array([[0.0, 0.0, 0.5], [2.0, 0.0, 0.5]])
+RADII = np.array([0.5, 0.5])
+
+
+@pytest.mark.parametrize("make, mentions", [
+    (lambda d: _npz_declaring(d, 2**32 - 2), "above the limit of 1073741824"),
+    (lambda d: _npz_with(d, [("centres.npy", _npy_bytes(CENTRES)),
+                             ("radii.npy", _npy_bytes(RADII, header_shape=(10**15,)))]),
+     "'radii.npy' declares 8000000000000000 bytes of data but holds 16"),
+    (lambda d: _npz_with(d, [("centres.npy", _npy_bytes(CENTRES)),
+                             ("radii.npy", _npy_bytes(RADII)),
+                             ("radii.npy", _npy_bytes(2 * RADII))]),
+     "'radii.npy' appears more than once"),
+])
+def test_an_archive_is_checked_before_it_is_inflated(tmp_path, make, mentions):
+    path = make(tmp_path)
+    with pytest.raises(ValueError, match=mentions):
+        br.load(path)
+    assert_one_line_failure(run("info", path), mentions=mentions)

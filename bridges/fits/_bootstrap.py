@@ -79,7 +79,7 @@ def bootstrap(fit: Callable[..., Fit | float], configurations: Sequence, n_boot:
         otherwise (e.g. bridge tables) it receives the list of resampled entries, which every
         function of :mod:`bridges.stats` accepts.
     n_boot : int
-        Number of replicates.
+        Number of replicates, 2 to ``bridges._validate.MAX_REPLICATES`` (100 000).
     seed : int or numpy.random.Generator
         Randomness of the resampling.
     **kwargs
@@ -103,6 +103,7 @@ def bootstrap(fit: Callable[..., Fit | float], configurations: Sequence, n_boot:
                          f"got {len(configurations)}")
     if isinstance(n_boot, bool) or int(n_boot) != n_boot or n_boot < 2:
         raise ValueError(f"n_boot must be an integer >= 2, got {n_boot!r}")
+    check.at_most(n_boot, check.MAX_REPLICATES, "n_boot")
     arrays = all(isinstance(c, np.ndarray | list | tuple) and np.ndim(c) == 1
                  and np.asarray(c).dtype.names is None for c in configurations)
     if arrays:

@@ -359,9 +359,7 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None,
         Base grains first (``fixed``), then the mobile grains; every mobile grain stable.
     """
     settings = settings or ShakeSettings()
-    n = check.count(n, "n")
-    if n == 0:
-        raise ValueError("n must be at least 1")
+    n = check.count(n, "n", minimum=1, maximum=check.MAX_GRAINS)
     entropy = check.entropy(seed)
     radii = 0.5 * _diameters(n, diameters, entropy, settings.diameter_sd)
     lx, ly = settings.box
@@ -405,7 +403,7 @@ def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
     settings = settings or ShakeSettings()
     _check_packing(packing)
     amplitude = check.non_negative(amplitude, "amplitude")
-    cycles = check.count(cycles, "cycles")
+    cycles = check.count(cycles, "cycles", maximum=check.MAX_CYCLES)
     start_cycle = check.count(start_cycle, "start_cycle")
     every = check.count(every, "every")
     if every == 0:
