@@ -45,6 +45,12 @@ def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
         True for a character device or a FIFO (written in place, not replaced).
     """
     path = Path(path)
+    with contextlib.suppress(OSError):
+        # a stream (or a link to one) is written as given: /dev/stdout leads to
+        # /proc/self/fd/1 and on to "pipe:[...]", a name that resolves to nothing
+        mode = os.stat(path).st_mode
+        if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
+            return path, True
     target = path.resolve() if path.is_symlink() else path
     try:
         info = target.stat()
@@ -54,8 +60,6 @@ def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
         return target, False
     if stat.S_ISDIR(info.st_mode):
         raise IsADirectoryError(f"{path} is a directory, not a file to write")
-    if stat.S_ISCHR(info.st_mode) or stat.S_ISFIFO(info.st_mode):
-        return target, True
     if not stat.S_ISREG(info.st_mode):
         raise OSError(f"{path} is neither a regular file nor a stream: not written")
     # The write bits, not os.access: run as root, access() would allow anything.

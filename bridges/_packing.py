@@ -40,6 +40,21 @@ def _first_bad(mask: np.ndarray) -> int:
     return int(rows[0])
 
 
+def _lengths(values, requirement: str) -> np.ndarray:
+    """``values`` as a float64 array, or ValueError starting with ``requirement``.
+
+    Booleans and complex numbers are refused rather than cast: True would become a length
+    of 1 and a complex centre would lose its imaginary part, silently.
+    """
+    try:
+        array = np.asarray(values)
+        if array.dtype.kind in "bc":
+            raise ValueError(f"got {array.dtype} values")
+        return np.array(array, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{requirement}: {error}") from None
+
+
 class Packing:
     """Spheres in 3D, with optional lateral periodicity, floor and fixed base grains.
 
@@ -90,10 +105,7 @@ class Packing:
                  max_overlap: float | None = MAX_OVERLAP):
         if max_overlap is not None:
             max_overlap = check.positive(max_overlap, "max_overlap")
-        try:
-            centres = np.array(centres, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"centres must be an (N, 3) array of real numbers: {error}") from None
+        centres = _lengths(centres, "centres must be an (N, 3) array of real numbers")
         if centres.ndim == 1 and centres.size == 0:
             centres = centres.reshape(0, 3)
         if centres.ndim != 2 or centres.shape[1] != 3:
@@ -103,10 +115,7 @@ class Packing:
         if bad.any():
             raise ValueError(f"centres contain NaN or inf (first at grain {_first_bad(bad)})")
 
-        try:
-            radii = np.array(radii, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"radii must be real numbers: {error}") from None
+        radii = _lengths(radii, "radii must be real numbers")
         if radii.ndim == 0:
             radii = np.full(n, float(radii))
         if radii.ndim != 1:
@@ -124,10 +133,7 @@ class Packing:
             )
 
         if box is not None:
-            try:
-                box_array = np.array(box, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"box must be (Lx, Ly) or None, got {box!r}") from None
+            box_array = _lengths(box, f"box must be (Lx, Ly) or None, got {box!r}")
             if box_array.shape != (2,):
                 raise ValueError(f"box must be (Lx, Ly) or None, got shape {box_array.shape}")
             if not np.all(np.isfinite(box_array)) or np.any(box_array <= 0):

@@ -120,7 +120,8 @@ def _npy_data_bytes(member) -> int | None:
     return None if dtype.hasobject else int(np.prod(shape, dtype=object)) * dtype.itemsize
 
 
-def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES) -> None:
+def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES, *,
+                  require_zip: bool = False) -> None:
     """Refuse, before anything is inflated, an .npz archive that cannot be read as it says.
 
     A zip member is never inflated beyond the size its directory entry declares, so these
@@ -132,8 +133,8 @@ def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES)
     Raises
     ------
     ValueError
-        Naming the member and the sizes. A file that is not a zip archive passes: its reader
-        names the problem.
+        Naming the member and the sizes. A file that is not a zip archive passes (its reader
+        names the problem) unless ``require_zip``.
     """
     try:
         with zipfile.ZipFile(path) as archive:
@@ -160,8 +161,9 @@ def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES)
                 if data is not None and data != held:
                     raise ValueError(f"member {member.filename!r} declares {data} bytes of "
                                      f"data but holds {held}: damaged, not read")
-    except zipfile.BadZipFile:
-        return
+    except zipfile.BadZipFile as error:
+        if require_zip:
+            raise ValueError(f"not a readable .npz archive ({error})") from None
 
 
 def _read_npz(path: Path) -> dict:
@@ -212,6 +214,24 @@ def _parse_meta(line: str) -> dict:
     return meta
 
 
+def _radii(column: dict, names: list) -> np.ndarray:
+    """The radii of a CSV's size columns; columns that disagree are refused, not ranked."""
+    sizes = {name: column[name] * (0.5 if name in ("d", "diameter") else 1.0)
+             for name in ("r", "radius", "d", "diameter") if name in column}
+    if not sizes:
+        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
+                         f"(found {names})")
+    (first, radii), *others = sizes.items()
+    for name, other in others:
+        # beyond the rounding of a value written to 6 significant digits
+        differ = ~np.isclose(other, radii, rtol=1e-5, atol=0.0)
+        if differ.any():
+            row = int(np.argmax(differ))
+            raise ValueError(f"columns {first} and {name} disagree: grain {row} has radius "
+                             f"{radii[row]:g} by {first} but {other[row]:g} by {name}")
+    return radii
+
+
 def _read_csv(path: Path) -> dict:
     meta, lines = {}, []
     # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first name
@@ -247,16 +267,9 @@ def _read_csv(path: Path) -> dict:
     column = {name: table[:, k] for k, name in enumerate(names)}
     if not {"x", "y", "z"} <= column.keys():
         raise ValueError(f"columns x, y, z are required (found {names})")
-    if "r" in column or "radius" in column:
-        radii = column.get("r", column.get("radius"))
-    elif "d" in column or "diameter" in column:
-        radii = 0.5 * column.get("d", column.get("diameter"))
-    else:
-        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
-                         f"(found {names})")
     return {
         "centres": np.column_stack([column["x"], column["y"], column["z"]]),
-        "radii": radii,
+        "radii": _radii(column, names),
         "box": meta.get("box"),
         "floor": meta.get("floor"),
         "fixed": column.get("fixed"),

@@ -32,6 +32,8 @@ DEFAULT_INFO_TOL = 0.01
 # by tests/test_first_run.py).
 RULE_NAMES = ("lowest-centroid", "lowest-separation")
 AXIS_NAMES = ("chain", "member-triangles", "pca")
+# Scans that bridges.read_volume reads without --dtype/--shape (a directory of slices too).
+SELF_DESCRIBING_SCANS = (".tif", ".tiff", ".npy")
 
 
 def _read_by(path) -> list[Path]:
@@ -123,6 +125,13 @@ def _render(args: argparse.Namespace) -> int:
 def _segment(args: argparse.Namespace) -> int:
     check.tol(args.tol)
     check_outputs([args.output], _read_by(args.scan))
+    raw_options = [flag for flag, value in (("--dtype", args.dtype), ("--shape", args.shape),
+                                            ("--offset", args.offset)) if value]
+    scan = Path(args.scan)
+    if raw_options and (scan.is_dir() or scan.suffix.lower() in SELF_DESCRIBING_SCANS):
+        # such a scan states its own type and shape: the options would be silently ignored
+        raise ValueError(f"{', '.join(raw_options)} describe a raw file, but {args.scan} "
+                         f"states its own voxel type and shape: drop them")
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
     # the command line wins over the geometry stored beside the scan

@@ -51,6 +51,7 @@ import math
 import os
 import sys
 import warnings
+import zipfile
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -66,6 +67,7 @@ from bridges._descriptors import DescriptorOptions
 from bridges._docs import filled
 from bridges._io import atomic_write
 from bridges._packing import Packing, load
+from bridges._packing_io import check_archive
 from bridges._supports import supports
 from bridges._table import BridgeTable
 from bridges._version import __version__
@@ -471,8 +473,18 @@ class _Store:
         return None if self.directory is None else self.directory / kind / f"{key}.npz"
 
     def has(self, kind: str, key: str) -> bool:
+        """Whether the entry is stored; a damaged one is named in a warning and recomputed
+        (its archive's directory and array headers are read, not its data)."""
         path = self.path(kind, key)
-        return path is not None and path.is_file()
+        if path is None or not path.is_file():
+            return False
+        try:
+            check_archive(path, require_zip=True)
+        except (ValueError, OSError) as error:
+            warnings.warn(f"damaged cache entry {path} ({error}): it is recomputed",
+                          UserWarning, stacklevel=2)
+            return False
+        return True
 
     def prepare(self, kind: str) -> None:
         if self.directory is not None:
@@ -861,10 +873,14 @@ class _TableChain:
     def result(self) -> AnalysedConfiguration:
         if self.arrays is None:
             path = self.store.path("tables", self.key)
-            with np.load(path, allow_pickle=False) as archive:
-                if str(archive["ensemble_key"]) != self.key:
-                    raise ValueError(f"{path} holds another table than its name says")
-                self.arrays = {name: archive[name] for name in archive.files}
+            try:
+                with np.load(path, allow_pickle=False) as archive:
+                    if str(archive["ensemble_key"]) != self.key:
+                        raise ValueError("it holds another table than its name says")
+                    self.arrays = {name: archive[name] for name in archive.files}
+            except (ValueError, OSError, KeyError, zipfile.BadZipFile) as error:
+                raise ValueError(f"damaged cache entry {path} ({error}): remove it and run "
+                                 f"again to recompute it") from None
         return _from_arrays(self.configuration, self.arrays)
 
 

@@ -601,3 +601,59 @@ def test_an_archive_is_checked_before_it_is_inflated(tmp_path, make, mentions):
     with pytest.raises(ValueError, match=mentions):
         br.load(path)
     assert_one_line_failure(run("info", path), mentions=mentions)
+
+
+# ------------------------------------------------------------------- 11. smaller holes
+def test_standard_output_named_as_a_device_is_streamed_into_a_pipe():
+    result = run("analyse", FINNEY, "--tol", "0.02", "-o", "/dev/stdout")
+    assert result.returncode == 0, result.stderr
+    assert "size,kind," in result.stdout
+
+
+def test_a_damaged_cache_entry_is_named_and_recomputed(tmp_path):
+    def ensemble():
+        runs = br.ensemble.run(amplitude=0.05, runs=1, configs=2, every=1, n=20,
+                               settings=br.ShakeSettings(box=(3.0, 3.0)),
+                               executor=br.ensemble.SerialExecutor(), cache=tmp_path)
+        return runs, br.ensemble.analyse(runs, tol=0.02, executor=br.ensemble.SerialExecutor(),
+                                         cache=tmp_path)
+
+    first, tables = ensemble()
+    for kind in ("states", "tables"):
+        entry = sorted((tmp_path / kind).iterdir())[0]
+        entry.write_bytes(entry.read_bytes()[:100])  # truncated
+        with pytest.warns(UserWarning, match=f"damaged cache entry {entry}"):
+            again, tables_again = ensemble()
+        assert (again.computed, tables_again.computed) == ((1, 0) if kind == "states"
+                                                           else (0, 1))
+        assert [c.packing() for c in again] == [c.packing() for c in first]
+        pooled, pooled_again = tables.pooled(0.05), tables_again.pooled(0.05)
+        for name in pooled.columns:
+            np.testing.assert_equal(pooled_again[name], pooled[name])
+
+
+def test_size_columns_that_disagree_are_refused(tmp_path):
+    path = tmp_path / "rd.csv"
+    path.write_text("x,y,z,r,d\n0,0,0,0.5,1.0\n2,0,0,0.5,3.0\n")
+    with pytest.raises(ValueError, match=r"columns r and d disagree: grain 1 has radius 0\.5"):
+        br.load(path)
+    path.write_text("x,y,z,r,d\n0,0,0,0.5,1.0\n2,0,0,0.5,1.0\n")  # agreeing columns are fine
+    assert br.load(path).radii.tolist() == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("centres, radii, mentions", [
+    (CENTRES + 1j, RADII, "centres must be an .* real numbers: got complex128"),
+    (CENTRES, RADII > 0, "radii must be real numbers: got bool"),
+])
+def test_complex_and_boolean_arrays_are_refused_not_cast(tmp_path, centres, radii, mentions):
+    np.savez(tmp_path / "odd.npz", centres=centres, radii=radii)
+    with pytest.raises(ValueError, match=f"odd.npz: {mentions}"):
+        br.load(tmp_path / "odd.npz")
+    with pytest.raises(ValueError, match=mentions):
+        br.Packing(centres, radii)
+
+
+def test_raw_file_options_on_a_tiff_are_refused(tmp_path):
+    scan = _scan(tmp_path)
+    assert_one_line_failure(run("segment", scan, "--dtype", "<u2", "-o", tmp_path / "c.csv"),
+                            mentions="--dtype describe a raw file")
