@@ -402,8 +402,10 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
         ``box``, ``floor``, ``fixed``; never unpickled), or a ``.csv``. A CSV may start with
         ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z`` line sets box and floor. Its
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
-        or ``d``/``diameter`` (plus an optional ``fixed``; other columns are ignored), or
-        already data, then read as ``x, y, z, r``. Commas or whitespace separate fields.
+        or ``d``/``diameter`` (several must agree; plus an optional ``fixed``; other columns
+        are ignored), or already data, then read as ``x, y, z, r``. Commas or whitespace
+        separate fields. An ``.npz`` is checked before it is inflated (its members' declared
+        sizes, at most 1 GiB in all, and their array headers; no name twice).
     deep_overlaps : {"refuse", "drop", "allow"}
         Grains overlapping by more than :data:`MAX_OVERLAP` of a diameter (duplicated rows):
         refuse the file (default), drop the later grain of each such pair with a warning
@@ -416,8 +418,9 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
     Raises
     ------
     ValueError
-        For an unknown suffix, missing fields or columns, unparsable numbers, or any value
-        :class:`Packing` rejects; the message names the file.
+        For an unknown suffix, missing fields or columns, unparsable numbers, size columns
+        that disagree, a damaged or oversized archive, or any value :class:`Packing`
+        rejects; the message names the file.
     FileNotFoundError
         If the file does not exist.
 

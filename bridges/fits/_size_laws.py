@@ -33,15 +33,16 @@ def _sizes(sizes, n_min: int, n_max: int | None) -> tuple[np.ndarray, int, int |
     if n_max is not None:
         keep &= array <= n_max
     used = array[keep].astype(np.int64)
-    fit_range = f"n={n_min}..{'∞' if n_max is None else n_max}"
+    upper = "" if n_max is None else f"..{n_max}"
     if used.size == 0:
-        raise ValueError(f"no sizes in the fit range {fit_range} "
+        raise ValueError(f"no sizes in the fit range n={n_min}{upper} "
                          f"(sizes span {array.min():g}..{array.max():g})")
     # One populated size says nothing about how P(n) falls off: the estimate would be a
     # confident number fixed by the range's bounds alone, not by the data.
     if used.min() == used.max():
-        raise ValueError(f"all {used.size} sizes in the fit range {fit_range} are "
-                         f"{used[0]}: a fit needs at least two populated sizes to see a decay")
+        raise ValueError(f"all {used.size} sizes in the fit range n={n_min}{upper or '..∞'} "
+                         f"are {used[0]}: a fit needs at least two populated sizes to see a "
+                         f"decay")
     return used, n_min, n_max
 
 
