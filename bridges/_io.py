@@ -16,6 +16,7 @@ Where an output goes decides how it is written (:func:`atomic_write`):
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import stat
 import sys
@@ -44,6 +45,12 @@ def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
         True for a character device or a FIFO (written in place, not replaced).
     """
     path = Path(path)
+    with contextlib.suppress(OSError):
+        # a stream (or a link to one) is written as given: /dev/stdout leads to
+        # /proc/self/fd/1 and on to "pipe:[...]", a name that resolves to nothing
+        mode = os.stat(path).st_mode
+        if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
+            return path, True
     target = path.resolve() if path.is_symlink() else path
     try:
         info = target.stat()
@@ -53,14 +60,107 @@ def write_target(path: str | os.PathLike) -> tuple[Path, bool]:
         return target, False
     if stat.S_ISDIR(info.st_mode):
         raise IsADirectoryError(f"{path} is a directory, not a file to write")
-    if stat.S_ISCHR(info.st_mode) or stat.S_ISFIFO(info.st_mode):
-        return target, True
     if not stat.S_ISREG(info.st_mode):
         raise OSError(f"{path} is neither a regular file nor a stream: not written")
     # The write bits, not os.access: run as root, access() would allow anything.
     if not info.st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH):
         raise PermissionError(f"{path} is read-only: not overwritten")
     return target, False
+
+
+def _files_read(path: Path) -> Iterator[Path]:
+    """``path``, or every file under it when it is a directory (slices, a cache)."""
+    if not path.is_dir():
+        yield path
+        return
+    for root, _, names in os.walk(path):
+        for name in names:
+            yield Path(root) / name
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of the regular file ``path`` leads to, None for anything else.
+
+    Symbolic links and ``..`` are followed by the stat; hard links share the inode.
+    """
+    try:
+        info = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    return (info.st_dev, info.st_ino) if stat.S_ISREG(info.st_mode) else None
+
+
+def check_outputs(outputs, inputs) -> None:
+    """Refuse, before any work, outputs that would replace a file read or cannot be written.
+
+    Parameters
+    ----------
+    outputs : iterable of path-like
+        Files a command will write (``"-"``, standard output, is always allowed).
+    inputs : iterable of path-like
+        Files it reads; a directory stands for every file under it (a directory of slices,
+        a cache). Missing inputs are skipped (their reader names them).
+
+    Raises
+    ------
+    ValueError
+        An output is, through symbolic links, hard links or ``..``, one of the inputs.
+    OSError
+        An output cannot be written (see :func:`write_target`).
+    """
+    outputs = [Path(output) for output in outputs if str(output) != STDOUT]
+    written = {identity: output for output in outputs
+               if (identity := _identity(output)) is not None}
+    for given in inputs if written else ():
+        for read in _files_read(Path(given)):
+            output = written.get(_identity(read))
+            if output is not None:
+                raise ValueError(f"the output {output} is the input {read}: "
+                                 f"choose another -o")
+    for output in outputs:
+        write_target(output)
+
+
+@contextlib.contextmanager
+def output_lock(path: str | os.PathLike) -> Iterator[None]:
+    """Hold the output ``path`` for one run: a second run locking it meanwhile is refused.
+
+    Two runs that resume from and save to one file (two ``bridges simulate`` with different
+    seeds) would otherwise both report success while one's result is lost. The lock is an
+    ``flock`` on ``.<name>.lock`` beside the file (or directory) ``path`` resolves to; the
+    file is removed on exit, and one left by a killed run holds no lock (the kernel drops it)
+    and is taken over. The directory holding ``path`` must exist.
+
+    Raises
+    ------
+    BlockingIOError
+        Another run holds the lock.
+    """
+    target = Path(os.path.realpath(path))
+    lock = target.parent / f".{target.name}.lock"
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise BlockingIOError(f"another run is writing {path} (it holds {lock}): wait "
+                                  f"for it to finish or choose another -o") from None
+        # a run ending between the open and the flock removed the file locked: lock anew
+        held = os.fstat(fd)
+        try:
+            current = os.stat(lock)
+        except FileNotFoundError:
+            current = None
+        if current is not None and (current.st_dev, current.st_ino) == (held.st_dev,
+                                                                         held.st_ino):
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        os.unlink(lock)  # while still held, so that no other run holds a removed file
+        os.close(fd)
 
 
 @contextlib.contextmanager

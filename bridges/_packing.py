@@ -40,6 +40,21 @@ def _first_bad(mask: np.ndarray) -> int:
     return int(rows[0])
 
 
+def _lengths(values, requirement: str) -> np.ndarray:
+    """``values`` as a float64 array, or ValueError starting with ``requirement``.
+
+    Booleans and complex numbers are refused rather than cast: True would become a length
+    of 1 and a complex centre would lose its imaginary part, silently.
+    """
+    try:
+        array = np.asarray(values)
+        if array.dtype.kind in "bc":
+            raise ValueError(f"got {array.dtype} values")
+        return np.array(array, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{requirement}: {error}") from None
+
+
 class Packing:
     """Spheres in 3D, with optional lateral periodicity, floor and fixed base grains.
 
@@ -90,10 +105,7 @@ class Packing:
                  max_overlap: float | None = MAX_OVERLAP):
         if max_overlap is not None:
             max_overlap = check.positive(max_overlap, "max_overlap")
-        try:
-            centres = np.array(centres, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"centres must be an (N, 3) array of real numbers: {error}") from None
+        centres = _lengths(centres, "centres must be an (N, 3) array of real numbers")
         if centres.ndim == 1 and centres.size == 0:
             centres = centres.reshape(0, 3)
         if centres.ndim != 2 or centres.shape[1] != 3:
@@ -103,10 +115,7 @@ class Packing:
         if bad.any():
             raise ValueError(f"centres contain NaN or inf (first at grain {_first_bad(bad)})")
 
-        try:
-            radii = np.array(radii, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"radii must be real numbers: {error}") from None
+        radii = _lengths(radii, "radii must be real numbers")
         if radii.ndim == 0:
             radii = np.full(n, float(radii))
         if radii.ndim != 1:
@@ -124,10 +133,7 @@ class Packing:
             )
 
         if box is not None:
-            try:
-                box_array = np.array(box, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"box must be (Lx, Ly) or None, got {box!r}") from None
+            box_array = _lengths(box, f"box must be (Lx, Ly) or None, got {box!r}")
             if box_array.shape != (2,):
                 raise ValueError(f"box must be (Lx, Ly) or None, got shape {box_array.shape}")
             if not np.all(np.isfinite(box_array)) or np.any(box_array <= 0):
@@ -396,8 +402,10 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
         ``box``, ``floor``, ``fixed``; never unpickled), or a ``.csv``. A CSV may start with
         ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z`` line sets box and floor. Its
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
-        or ``d``/``diameter`` (plus an optional ``fixed``; other columns are ignored), or
-        already data, then read as ``x, y, z, r``. Commas or whitespace separate fields.
+        or ``d``/``diameter`` (several must agree; plus an optional ``fixed``; other columns
+        are ignored), or already data, then read as ``x, y, z, r``. Commas or whitespace
+        separate fields. An ``.npz`` is checked before it is inflated (its members' declared
+        sizes, at most 1 GiB in all, and their array headers; no name twice).
     deep_overlaps : {"refuse", "drop", "allow"}
         Grains overlapping by more than :data:`MAX_OVERLAP` of a diameter (duplicated rows):
         refuse the file (default), drop the later grain of each such pair with a warning
@@ -410,8 +418,9 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
     Raises
     ------
     ValueError
-        For an unknown suffix, missing fields or columns, unparsable numbers, or any value
-        :class:`Packing` rejects; the message names the file.
+        For an unknown suffix, missing fields or columns, unparsable numbers, size columns
+        that disagree, a damaged or oversized archive, or any value :class:`Packing`
+        rejects; the message names the file.
     FileNotFoundError
         If the file does not exist.
 

@@ -8,12 +8,15 @@ are read with ``allow_pickle=False``, and every write is atomic.
 
 from __future__ import annotations
 
+import collections
 import io
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from bridges import _validate as check
 from bridges._io import atomic_write
 
 SUFFIXES = (".npz", ".csv")
@@ -107,7 +110,64 @@ def read(path: str | os.PathLike) -> dict:
         raise ValueError(f"{path}: {error}") from None
 
 
+def _npy_data_bytes(member) -> int | None:
+    """Bytes of data the ``.npy`` header at the start of ``member`` declares (None for an
+    array of objects, which ``allow_pickle=False`` refuses anyway)."""
+    version = np.lib.format.read_magic(member)
+    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                   else np.lib.format.read_array_header_2_0)
+    shape, _, dtype = read_header(member)
+    return None if dtype.hasobject else int(np.prod(shape, dtype=object)) * dtype.itemsize
+
+
+def check_archive(path: str | os.PathLike, limit: int = check.MAX_ARCHIVE_BYTES, *,
+                  require_zip: bool = False) -> None:
+    """Refuse, before anything is inflated, an .npz archive that cannot be read as it says.
+
+    A zip member is never inflated beyond the size its directory entry declares, so these
+    declared sizes bound what reading the archive costs: their sum must be at most
+    ``limit``, and each ``.npy`` member must declare, in its header, exactly the data its
+    entry holds (a header of 10^15 elements in a small member is refused here, not after
+    reading). A name used by two members is refused: which one is meant is ambiguous.
+
+    Raises
+    ------
+    ValueError
+        Naming the member and the sizes. A file that is not a zip archive passes (its reader
+        names the problem) unless ``require_zip``.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            repeated = [name for name, uses in
+                        collections.Counter(m.filename for m in members).items() if uses > 1]
+            if repeated:
+                raise ValueError(f"member {repeated[0]!r} appears more than once: which one "
+                                 f"is meant is ambiguous")
+            total = sum(member.file_size for member in members)
+            if total > limit:
+                raise ValueError(f"its members inflate to {total} bytes, above the limit of "
+                                 f"{limit}: refused before inflating")
+            for member in members:
+                if not member.filename.endswith(".npy"):
+                    continue
+                with archive.open(member) as stream:
+                    try:
+                        data = _npy_data_bytes(stream)
+                    except ValueError as error:
+                        raise ValueError(f"member {member.filename!r} has no readable .npy "
+                                         f"header ({error})") from None
+                    held = member.file_size - stream.tell()
+                if data is not None and data != held:
+                    raise ValueError(f"member {member.filename!r} declares {data} bytes of "
+                                     f"data but holds {held}: damaged, not read")
+    except zipfile.BadZipFile as error:
+        if require_zip:
+            raise ValueError(f"not a readable .npz archive ({error})") from None
+
+
 def _read_npz(path: Path) -> dict:
+    check_archive(path)
     try:
         archive = np.load(path, allow_pickle=False)
     except Exception as error:  # zipfile, OSError, ValueError: all mean "not a valid npz"
@@ -154,6 +214,24 @@ def _parse_meta(line: str) -> dict:
     return meta
 
 
+def _radii(column: dict, names: list) -> np.ndarray:
+    """The radii of a CSV's size columns; columns that disagree are refused, not ranked."""
+    sizes = {name: column[name] * (0.5 if name in ("d", "diameter") else 1.0)
+             for name in ("r", "radius", "d", "diameter") if name in column}
+    if not sizes:
+        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
+                         f"(found {names})")
+    (first, radii), *others = sizes.items()
+    for name, other in others:
+        # beyond the rounding of a value written to 6 significant digits
+        differ = ~np.isclose(other, radii, rtol=1e-5, atol=0.0)
+        if differ.any():
+            row = int(np.argmax(differ))
+            raise ValueError(f"columns {first} and {name} disagree: grain {row} has radius "
+                             f"{radii[row]:g} by {first} but {other[row]:g} by {name}")
+    return radii
+
+
 def _read_csv(path: Path) -> dict:
     meta, lines = {}, []
     # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first name
@@ -189,16 +267,9 @@ def _read_csv(path: Path) -> dict:
     column = {name: table[:, k] for k, name in enumerate(names)}
     if not {"x", "y", "z"} <= column.keys():
         raise ValueError(f"columns x, y, z are required (found {names})")
-    if "r" in column or "radius" in column:
-        radii = column.get("r", column.get("radius"))
-    elif "d" in column or "diameter" in column:
-        radii = 0.5 * column.get("d", column.get("diameter"))
-    else:
-        raise ValueError(f"a radius (r, radius) or diameter (d, diameter) column is required "
-                         f"(found {names})")
     return {
         "centres": np.column_stack([column["x"], column["y"], column["z"]]),
-        "radii": radii,
+        "radii": _radii(column, names),
         "box": meta.get("box"),
         "floor": meta.get("floor"),
         "fixed": column.get("fixed"),

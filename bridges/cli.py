@@ -25,7 +25,7 @@ import numpy as np
 import bridges
 from bridges import _validate as check
 from bridges._format import value_with_error
-from bridges._io import STDOUT, write_target
+from bridges._io import check_outputs, output_lock
 
 DEFAULT_INFO_TOL = 0.01
 # The names of bridges._supports.RULES and bridges._descriptors.AXES, spelt out so that
@@ -33,17 +33,14 @@ DEFAULT_INFO_TOL = 0.01
 # by tests/test_first_run.py).
 RULE_NAMES = ("lowest-centroid", "lowest-separation")
 AXIS_NAMES = ("chain", "member-triangles", "pca")
+# Scans that bridges.read_volume reads without --dtype/--shape (a directory of slices too).
+SELF_DESCRIBING_SCANS = (".tif", ".tiff", ".npy")
 
 
-def _check_output(output, *inputs) -> None:
-    """Refuse, before any work, an output that would destroy an input or cannot be written."""
-    if output is None or str(output) == STDOUT:
-        return
-    path = Path(output)
-    for given in inputs:
-        if path.exists() and Path(given).exists() and os.path.samefile(path, given):
-            raise ValueError(f"the output {output} is the input {given}: choose another -o")
-    write_target(path)
+def _read_by(path) -> list[Path]:
+    """What reading the packing or scan ``path`` reads: it, a slice directory's files (see
+    :func:`bridges._io.check_outputs`) and a scan's geometry sidecar."""
+    return [Path(path), bridges.imaging.geometry_path(path)]
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -85,7 +82,8 @@ def _info(args: argparse.Namespace) -> int:
 
 def _analyse(args: argparse.Namespace) -> int:
     check.tol(args.tol)
-    _check_output(args.output, args.file)
+    if args.output is not None:
+        check_outputs([args.output], _read_by(args.file))
     packing = bridges.load(args.file)
     bridge_set = bridges.find_bridges(packing, tol=args.tol, rule=args.rule, axis=args.axis)
     print(f"file           {args.file}")
@@ -108,8 +106,8 @@ def _analyse(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    for output in (args.output, bridges.imaging.geometry_path(args.output)):
-        _check_output(output, args.packing, args.scene)
+    check_outputs([args.output, bridges.imaging.geometry_path(args.output)],
+                  [*_read_by(args.packing), args.scene])
     packing = bridges.load(args.packing)
     scene = bridges.Scene.from_toml(args.scene)
     origin, _ = scene.grid(packing.centres, packing.radii)
@@ -127,7 +125,14 @@ def _render(args: argparse.Namespace) -> int:
 
 def _segment(args: argparse.Namespace) -> int:
     check.tol(args.tol)
-    _check_output(args.output, args.scan)
+    check_outputs([args.output], _read_by(args.scan))
+    raw_options = [flag for flag, value in (("--dtype", args.dtype), ("--shape", args.shape),
+                                            ("--offset", args.offset)) if value]
+    scan = Path(args.scan)
+    if raw_options and (scan.is_dir() or scan.suffix.lower() in SELF_DESCRIBING_SCANS):
+        # such a scan states its own type and shape: the options would be silently ignored
+        raise ValueError(f"{', '.join(raw_options)} describe a raw file, but {args.scan} "
+                         f"states its own voxel type and shape: drop them")
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
     # the command line wins over the geometry stored beside the scan
@@ -155,22 +160,32 @@ def _segment(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake_iter
+    from bridges.shaking import ShakeSettings
 
     check.seed(args.seed)
-    check.count(args.cycles, "--cycles")
-    check.count(args.n, "--n", minimum=1)
+    check.count(args.cycles, "--cycles", maximum=check.MAX_CYCLES)
+    check.count(args.n, "--n", minimum=1, maximum=check.MAX_GRAINS)
     check.count(args.every, "--every", minimum=1)
 
     _check_target(args)
     if Path(args.output).suffix.lower() != ".npz":
         raise ValueError(f"the output must be an .npz file, got {args.output}")
+    check_outputs([args.output], [])  # it reads only the state it resumes from, -o itself
     base = ShakeSettings(box=tuple(args.box), settling=args.settling)
     if args.phi is not None:
         amplitude, settings = bridges.settings_for_phi(args.phi, base)
     else:
         amplitude, settings = args.amplitude, base
     output = Path(args.output)
+    # the run resumes from -o and saves to it: a second run on the same file would lose one
+    with output_lock(output):
+        return _shake_to(output, args, amplitude, settings)
+
+
+def _shake_to(output: Path, args: argparse.Namespace, amplitude: float, settings) -> int:
+    """The body of ``simulate``: resume from (or deposit) and shake, saving to ``output``."""
+    from bridges.shaking import deposit, load_state, save_state, shake_iter
+
     if output.exists():
         packing, state = load_state(output)
         wanted = {"seed": args.seed, "amplitude": amplitude, "settings": settings}
@@ -208,7 +223,14 @@ def _ensemble(args: argparse.Namespace) -> int:
     from bridges._io import atomic_write
 
     _check_target(args)
+    # the summary's bootstrap comes last: its count is checked before the runs
+    check.count(args.boot, "--boot", minimum=2, maximum=check.MAX_REPLICATES)
     output = Path(args.output)
+    cache = args.cache if args.cache is not None else ensemble.default_cache()
+    # the files already in -o are read (the manifest) and rewritten: none may lead into the
+    # cache
+    if output.is_dir():
+        check_outputs([entry for entry in output.iterdir() if not entry.is_dir()], [cache])
     # what makes two ensembles the same: a directory holds the outputs of one of them only
     manifest = {"bridges ensemble": 1, "phi": args.phi, "amplitude": args.amplitude,
                 "runs": args.runs, "configs": args.configs, "every": args.every,
@@ -236,18 +258,27 @@ def _ensemble(args: argparse.Namespace) -> int:
     for tol in args.tol:
         if not np.isfinite(tol) or tol < 0:
             raise ValueError(f"--tol must be finite and >= 0, got {tol}")
-    cache = args.cache if args.cache is not None else ensemble.default_cache()
     # the workers (or the scheduler) first: a bad count or an unreachable scheduler leaves
     # no output behind
     with ensemble.executor(workers=args.workers, scheduler=args.scheduler) as pool:
         output.mkdir(parents=True, exist_ok=True)
-        with atomic_write(manifest_path, "w") as handle:
-            json.dump(manifest, handle, indent=1)
-        runs = ensemble.run(**parameters, executor=pool, cache=cache,
-                            progress=not args.quiet)
-        analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
-                                     executor=pool, cache=cache, progress=not args.quiet)
-                    for tol in args.tol]
+        # a second ensemble writing the same -o meanwhile would replace this one's files
+        with output_lock(output):
+            with atomic_write(manifest_path, "w") as handle:
+                json.dump(manifest, handle, indent=1)
+            runs = ensemble.run(**parameters, executor=pool, cache=cache,
+                                progress=not args.quiet)
+            analysed = [ensemble.analyse(runs, tol=tol, rule=args.rule, axis=args.axis,
+                                         executor=pool, cache=cache, progress=not args.quiet)
+                        for tol in args.tol]
+            _summarise_ensemble(args, output, runs, analysed)
+    return 0
+
+
+def _summarise_ensemble(args: argparse.Namespace, output: Path, runs, analysed) -> None:
+    """Write the pooled tables and summaries of ``ensemble`` into ``output``, and print them."""
+    from bridges._io import atomic_write
+
     label = runs.conditions[0].label
     print(f"ensemble       {len(runs.conditions)} {label} x {args.runs} runs x {args.configs} "
           f"configurations, {args.n} grains, every {args.every} cycles after "
@@ -277,12 +308,12 @@ def _ensemble(args: argparse.Namespace) -> int:
     print(f"errors: standard error of the mean over configurations (phi, Z, fraction), "
           f"bootstrap over configurations ({args.boot} replicates) for alpha, tau, nu "
           f"(bridges.recipe)")
-    return 0
 
 
 def _report(args: argparse.Namespace) -> int:
     from bridges.reports import packing_report
 
+    check_outputs([args.output], [path for file in args.files for path in _read_by(file)])
     report = packing_report(args.files, args.output, tol=args.tol, rule=args.rule,
                             voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed)
     print(f"wrote {report.path}: {report.files} file(s), {report.bridges} bridges at tol "
@@ -304,7 +335,8 @@ def _shaking_arguments(parser: argparse.ArgumentParser, *, seed_help: str,
                              "settings from the calibration table)")
     parser.add_argument("--amplitude", type=float, nargs=nargs,
                         help=f"dilation amplitude{plural} A")
-    parser.add_argument("--n", type=int, default=1630, help="mobile grains (default 1630)")
+    parser.add_argument("--n", type=int, default=1630,
+                        help=f"mobile grains (default 1630, at most {check.MAX_GRAINS})")
     parser.add_argument("--seed", type=int, default=0, help=seed_help)
     parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0),
                         metavar=("LX", "LY"), help="lateral periodic box in diameters "
@@ -391,17 +423,22 @@ def build_parser() -> argparse.ArgumentParser:
     segment.add_argument("--quiet", action="store_true", help="no progress bar over the blocks")
     sim = _verb(verbs, "simulate", _simulate, "shake a packing (hybrid MC); resumes from -o",
                 output="output .npz; if it exists, the run resumes from it")
-    sim.add_argument("--cycles", type=int, required=True, help="total cycles of the run")
+    sim.add_argument("--cycles", type=int, required=True,
+                     help=f"total cycles of the run (at most {check.MAX_CYCLES})")
     _shaking_arguments(sim, seed_help="random seed (default 0)", several=False)
     sim.add_argument("--every", type=int, default=100,
                      help="save the state every this many cycles (default 100)")
     ens = _verb(verbs, "ensemble", _ensemble, "many seeded runs, cached and resumable, "
                 "analysed and pooled; on local cores or a dask cluster",
                 output="output directory: pooled tables (CSV), summary; rerun to resume")
-    ens.add_argument("--runs", type=int, required=True, help="independent runs per condition")
+    ens.add_argument("--runs", type=int, required=True,
+                     help=f"independent runs per condition (the states stored, conditions x "
+                          f"runs x (equilibrate / every + configs), at most "
+                          f"{check.MAX_CONFIGURATIONS})")
     ens.add_argument("--configs", type=int, required=True, help="configurations per run")
     ens.add_argument("--every", type=int, required=True,
-                     help="cycles between configurations (and equilibration checkpoints)")
+                     help=f"cycles between configurations (and equilibration checkpoints); "
+                          f"equilibrate + (configs - 1) x every at most {check.MAX_CYCLES}")
     ens.add_argument("--equilibrate", type=int, default=None,
                      help="cycles before the first configuration (default --every)")
     _shaking_arguments(ens, seed_help="root seed (default 0)", several=True)
@@ -419,7 +456,8 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--cache", default=None,
                      help="cache directory (default build/cache/ensemble of the project)")
     ens.add_argument("--boot", type=int, default=1000,
-                     help="bootstrap replicates of the summary's error bars (default 1000)")
+                     help=f"bootstrap replicates of the summary's error bars (default 1000, "
+                          f"at most {check.MAX_REPLICATES})")
     rep = _verb(verbs, "report", _report, "the paper's figures and fits on your packings or "
                 "scans, pooled: one self-contained HTML file", output="the report, .html")
     rep.add_argument("files", nargs="+", metavar="FILE",
@@ -432,7 +470,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--voxel-size", type=float, default=None,
                      help="voxel size of the scans (default: SCAN.geometry.json)")
     rep.add_argument("--boot", type=int, default=500,
-                     help="bootstrap replicates over the files (default 500)")
+                     help=f"bootstrap replicates over the files (default 500, at most "
+                          f"{check.MAX_REPLICATES})")
     rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     return parser
 

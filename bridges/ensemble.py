@@ -50,6 +50,7 @@ import json
 import os
 import sys
 import warnings
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -65,6 +66,7 @@ from bridges._descriptors import DescriptorOptions
 from bridges._docs import filled
 from bridges._io import atomic_write
 from bridges._packing import Packing, load
+from bridges._packing_io import check_archive
 from bridges._supports import supports
 from bridges._table import BridgeTable
 from bridges._version import __version__
@@ -362,18 +364,21 @@ def _conditions(phi, amplitude, settings: ShakeSettings) -> list[Condition]:
     return conditions
 
 
-def _count(value, name: str, minimum: int) -> int:
+def _count(value, name: str, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None:
+        check.at_most(value, maximum, name)
     return int(value)
 
 
 def _run_indices(runs) -> tuple[int, ...]:
     """Run indices from ``runs``: a count (runs 0..runs-1) or a sequence of distinct indices."""
     if isinstance(runs, int | np.integer) and not isinstance(runs, bool):
-        return tuple(range(_count(runs, "runs", 1)))
+        return tuple(range(_count(runs, "runs", 1, check.MAX_CONFIGURATIONS)))
     if isinstance(runs, str) or not isinstance(runs, Sequence | range | np.ndarray):
         raise ValueError(f"runs must be a count or a sequence of run indices, got {runs!r}")
+    check.at_most(len(runs), check.MAX_CONFIGURATIONS, "runs")
     indices = tuple(_count(r, "run index", 0) for r in runs)
     if not indices:
         raise ValueError("runs must name at least one run")
@@ -480,8 +485,18 @@ class _Store:
         return None if self.directory is None else self.directory / kind / f"{key}.npz"
 
     def has(self, kind: str, key: str) -> bool:
+        """Whether the entry is stored; a damaged one is named in a warning and recomputed
+        (its archive's directory and array headers are read, not its data)."""
         path = self.path(kind, key)
-        return path is not None and path.is_file()
+        if path is None or not path.is_file():
+            return False
+        try:
+            check_archive(path, require_zip=True)
+        except (ValueError, OSError) as error:
+            warnings.warn(f"damaged cache entry {path} ({error}): it is recomputed",
+                          UserWarning, stacklevel=2)
+            return False
+        return True
 
     def prepare(self, kind: str) -> None:
         if self.directory is not None:
@@ -597,17 +612,17 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     TypeError
         If ``settings`` is not a :class:`bridges.ShakeSettings`.
     """
-    every = _count(every, "every", 1)
+    every = _count(every, "every", 1, check.MAX_CYCLES)
     calibrated = isinstance(equilibrate, str)
     if calibrated and equilibrate != "calibrated":
         raise ValueError(f"equilibrate must be an integer or 'calibrated', got {equilibrate!r}")
     indices = _run_indices(runs)
     checked = {"runs": len(indices), "run_indices": indices,
-               "configs": _count(configs, "configs", 1),
+               "configs": _count(configs, "configs", 1, check.MAX_CONFIGURATIONS),
                "every": every,
                "equilibrate": every if equilibrate is None or calibrated
-               else _count(equilibrate, "equilibrate", 1),
-               "n": _count(n, "n", 1), "seed": _count(seed, "seed", 0)}
+               else _count(equilibrate, "equilibrate", 1, check.MAX_CYCLES),
+               "n": _count(n, "n", 1, check.MAX_GRAINS), "seed": _count(seed, "seed", 0)}
     if settings is None:
         settings = ShakeSettings()
     elif not isinstance(settings, ShakeSettings):
@@ -628,13 +643,27 @@ def validate(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
                              "see the table's burn_in and burn_in_phi columns); give "
                              "equilibrate=")
         checked["equilibrate"] = max(needed, every)
-    elif needed is not None and checked["equilibrate"] < needed:
+    _check_size(checked)
+    if not calibrated and needed is not None and checked["equilibrate"] < needed:
         warnings.warn(f"equilibrate={checked['equilibrate']} is shorter than the calibrated "
                       f"burn-in of {needed} cycles (bridges.shaking.burn_in_for_phi): the first "
                       f"configurations may not be steady-state samples (check with "
                       f"bridges.ensemble.burn_in, or use equilibrate='calibrated')",
                       UserWarning, stacklevel=3)
     return checked
+
+
+def _check_size(checked: dict) -> None:
+    """Refuse, before any work, an ensemble whose runs or stored states cannot be met."""
+    runs, configs, every = checked["runs"], checked["configs"], checked["every"]
+    check.at_most(checked["equilibrate"] + (configs - 1) * every, check.MAX_CYCLES,
+                  "the cycles of one run (equilibrate + (configs - 1) * every)")
+    # one cached state per checkpoint (every `every` cycles of equilibration, then each
+    # configuration), each keyed in memory by its run
+    states = len(checked["conditions"]) * runs * (checked["equilibrate"] // every + configs)
+    check.at_most(states, check.MAX_CONFIGURATIONS,
+                  "the states the ensemble stores (conditions x runs x (equilibrate / every "
+                  "+ configs))")
 
 
 def _calibrated_burn_in(conditions, settings: ShakeSettings) -> int | None:
@@ -856,10 +885,14 @@ class _TableChain:
     def result(self) -> AnalysedConfiguration:
         if self.arrays is None:
             path = self.store.path("tables", self.key)
-            with np.load(path, allow_pickle=False) as archive:
-                if str(archive["ensemble_key"]) != self.key:
-                    raise ValueError(f"{path} holds another table than its name says")
-                self.arrays = {name: archive[name] for name in archive.files}
+            try:
+                with np.load(path, allow_pickle=False) as archive:
+                    if str(archive["ensemble_key"]) != self.key:
+                        raise ValueError("it holds another table than its name says")
+                    self.arrays = {name: archive[name] for name in archive.files}
+            except (ValueError, OSError, KeyError, zipfile.BadZipFile) as error:
+                raise ValueError(f"damaged cache entry {path} ({error}): remove it and run "
+                                 f"again to recompute it") from None
         return _from_arrays(self.configuration, self.arrays)
 
 

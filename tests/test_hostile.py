@@ -397,3 +397,263 @@ def test_descriptors_do_not_depend_on_the_numbering_of_grains(axis, seed):
                                        atol=1e-12, equal_nan=True)
             compared += 1
     assert compared > 3
+
+
+# ------------------------------------------------ 7. a fit that cannot see a decay refuses
+@pytest.mark.parametrize("call", [
+    lambda: br.fits.exponential([5] * 50),
+    lambda: br.fits.exponential([5] * 50, n_max=10),
+    lambda: br.fits.exponential([5] * 50 + [1, 40], n_max=10, method="lsq"),
+    lambda: br.fits.power_law([9] * 40 + [3]),
+    lambda: br.fits.power_law([9] * 40, method="lsq"),
+])
+def test_a_size_fit_of_one_populated_size_is_refused(call):
+    with pytest.raises(ValueError, match="at least two populated sizes"):
+        call()
+
+
+def test_bootstrap_replicates_of_one_size_are_left_out_not_fatal():
+    # a resample drawing only the first configuration sees one size
+    configurations = [np.array([5, 5]), np.array([5, 6]), np.array([5, 7])]
+    result = br.fits.bootstrap(br.fits.exponential, configurations, n_boot=200, seed=1)
+    assert 0 < result.n_failed < 100
+    assert len(result.replicates) == 200 - result.n_failed
+    assert np.all(np.isfinite(result.replicates))
+
+
+# ------------------------------------ 8. no command writes over a file it reads, however named
+def _scan(directory):
+    br.imaging.write_scan(directory / "scan.tif", np.zeros((4, 4, 4), dtype=np.float32), 0.1,
+                          (0, 0, 0))
+    return directory / "scan.tif"
+
+
+def _slices(directory):
+    import tifffile
+
+    (directory / "slices").mkdir()
+    for k in range(3):
+        tifffile.imwrite(directory / "slices" / f"s{k:03d}.tif", np.zeros((4, 4), np.uint8))
+    return directory / "slices"
+
+
+def _cache_entry(directory):
+    (directory / "cache" / "states").mkdir(parents=True)
+    entry = directory / "cache" / "states" / "key.npz"
+    br.datasets.finney().save(entry)
+    (directory / "out").mkdir()
+    return entry
+
+
+def _packing(directory):
+    (directory / "g.csv").write_text(Path(FINNEY).read_text())
+    return directory / "g.csv"
+
+
+def _report(d, output):
+    return ["report", d / "g.csv", "--tol", "0.02", "-o", output]
+
+
+@pytest.mark.parametrize("make_read, output_name, link, command", [
+    (_packing, "o.html", "symlink", _report),
+    (_packing, "o.html", "hard link", _report),
+    (_packing, "g.csv", "..", lambda d, o: ["analyse", d / "g.csv", "--tol", "0.02", "-o", o]),
+    (_packing, "o.tif.geometry.json", "symlink",  # the sidecar render writes beside -o
+     lambda d, o: ["render", d / "g.csv", "--scene", d / "g.csv", "-o", d / "o.tif"]),
+    (lambda d: br.imaging.geometry_path(_scan(d)), "o.csv", "symlink",
+     lambda d, o: ["segment", d / "scan.tif", "-o", o]),
+    (lambda d: _slices(d) / "s001.tif", "o.csv", "symlink",
+     lambda d, o: ["segment", d / "slices", "--voxel-size", "1", "-o", o]),
+    (lambda d: _slices(d) / "s002.tif", "o.html", "hard link",
+     lambda d, o: ["report", d / "slices", "--tol", "0.02", "--voxel-size", "1", "-o", o]),
+    (_cache_entry, "out/ensemble.json", "symlink",  # a file ensemble rewrites in its -o
+     lambda d, o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1",
+                   "--every", "1", "--cache", d / "cache", "-o", d / "out"]),
+])
+def test_no_command_writes_over_a_file_it_reads(tmp_path, make_read, output_name, link,
+                                                command):
+    read = make_read(tmp_path)
+    before = read.read_bytes()
+    output = tmp_path / output_name
+    if link == "symlink":
+        output.symlink_to(read)
+    elif link == "hard link":
+        os.link(read, output)
+    else:
+        (tmp_path / "sub").mkdir()
+        output = tmp_path / "sub" / ".." / output_name
+    assert_one_line_failure(run(*command(tmp_path, output)), mentions="is the input")
+    assert read.read_bytes() == before
+
+
+# ----------------------------------------------- 9. two runs on one output: one is refused
+@pytest.mark.parametrize("command", [
+    lambda o: ["simulate", "--n", "20", "--amplitude", "0.05", "--cycles", "1", "--seed", "7",
+               "-o", o / "s.npz"],
+    lambda o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1", "--every",
+               "1", "--n", "20", "--workers", "1", "--cache", o / "cache", "-o", o / "e"],
+])
+def test_a_second_run_on_an_output_in_use_is_refused(tmp_path, command):
+    from bridges._io import output_lock
+
+    args = command(tmp_path)
+    (tmp_path / "e").mkdir()
+    with output_lock(args[-1]):  # the first run, still writing
+        assert_one_line_failure(run(*args), mentions="another run is writing")
+        assert not (tmp_path / "s.npz").exists() and listing(tmp_path / "e") == []
+    assert not list(tmp_path.glob(".*.lock"))
+
+
+def test_an_output_lock_is_released_and_a_stale_one_taken_over(tmp_path):
+    from bridges._io import output_lock
+
+    target = tmp_path / "s.npz"
+    (tmp_path / ".s.npz.lock").write_text("")  # left by a killed run: no flock on it
+    with output_lock(target):
+        with pytest.raises(BlockingIOError, match="another run is writing"):
+            with output_lock(target):
+                pass
+    with output_lock(target):  # released on exit
+        pass
+    assert listing(tmp_path) == []
+
+
+# ------------------------------------- 10. bounded counts and archives, refused before work
+@pytest.mark.parametrize("args, mentions", [
+    (["simulate", "--amplitude", "0.05", "--cycles", "1000000000000", "-o", "s.npz"],
+     "--cycles = 1000000000000 is above its bound"),
+    (["simulate", "--amplitude", "0.05", "--cycles", "1", "--n", "10000000000", "-o", "s.npz"],
+     "--n = 10000000000 is above its bound"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1000000000000",
+      "--every", "1", "-o", "e"], "configs = 1000000000000 is above its bound"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "2000", "--configs", "1000", "--every",
+      "1", "-o", "e"], "the states the ensemble stores"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1000", "--every",
+      "10000000", "-o", "e"], "the cycles of one run"),
+    (["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1", "--every", "1",
+      "--boot", "1000000000000", "-o", "e"], "--boot = 1000000000000 is above its bound"),
+    (["report", FINNEY, "--tol", "0.02", "--boot", "1000000000000", "-o", "r.html"],
+     "n_boot = 1000000000000 is above its bound"),
+])
+def test_counts_that_cannot_be_met_are_refused_before_any_work(tmp_path, args, mentions):
+    assert_one_line_failure(run(*args, cwd=tmp_path), mentions=mentions)
+    assert listing(tmp_path) == []
+
+
+@pytest.mark.parametrize("call", [
+    lambda: br.fits.bootstrap(br.fits.exponential, [[2, 3]] * 3, n_boot=10**12),
+    lambda: br.shaking.deposit(10**12, seed=0),
+    lambda: br.ensemble.validate(amplitude=0.05, runs=10**12, configs=1, every=1),
+])
+def test_library_counts_that_cannot_be_met_are_refused(call):
+    with pytest.raises(ValueError, match="above its bound"):
+        call()
+
+
+def _npz_declaring(tmp_path, uncompressed_size):
+    """Finney's packing as .npz whose first member's directory entry declares this size."""
+    path = tmp_path / "bomb.npz"
+    br.datasets.finney().save(path)
+    data = bytearray(path.read_bytes())
+    entry = data.index(b"PK\x01\x02")  # the central directory entry of the first member
+    data[entry + 24:entry + 28] = uncompressed_size.to_bytes(4, "little")
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _npz_with(tmp_path, members):
+    path = tmp_path / "odd.npz"
+    with warnings.catch_warnings(), zipfile.ZipFile(path, "w") as archive:
+        warnings.simplefilter("ignore")  # zipfile warns of a duplicated name: that is the case
+        for name, data in members:
+            archive.writestr(name, data)
+    return path
+
+
+def _npy_bytes(array, header_shape=None):
+    import io
+
+    buffer = io.BytesIO()
+    header = np.lib.format.header_data_from_array_1_0(array)
+    if header_shape is not None:
+        header["shape"] = header_shape
+    np.lib.format.write_array_header_1_0(buffer, header)
+    buffer.write(np.ascontiguousarray(array).tobytes())
+    return buffer.getvalue()
+
+
+CENTRES = np.array([[0.0, 0.0, 0.5], [2.0, 0.0, 0.5]])
+RADII = np.array([0.5, 0.5])
+
+
+@pytest.mark.parametrize("make, mentions", [
+    (lambda d: _npz_declaring(d, 2**32 - 2), "above the limit of 1073741824"),
+    (lambda d: _npz_with(d, [("centres.npy", _npy_bytes(CENTRES)),
+                             ("radii.npy", _npy_bytes(RADII, header_shape=(10**15,)))]),
+     "'radii.npy' declares 8000000000000000 bytes of data but holds 16"),
+    (lambda d: _npz_with(d, [("centres.npy", _npy_bytes(CENTRES)),
+                             ("radii.npy", _npy_bytes(RADII)),
+                             ("radii.npy", _npy_bytes(2 * RADII))]),
+     "'radii.npy' appears more than once"),
+])
+def test_an_archive_is_checked_before_it_is_inflated(tmp_path, make, mentions):
+    path = make(tmp_path)
+    with pytest.raises(ValueError, match=mentions):
+        br.load(path)
+    assert_one_line_failure(run("info", path), mentions=mentions)
+
+
+# ------------------------------------------------------------------- 11. smaller holes
+def test_standard_output_named_as_a_device_is_streamed_into_a_pipe():
+    result = run("analyse", FINNEY, "--tol", "0.02", "-o", "/dev/stdout")
+    assert result.returncode == 0, result.stderr
+    assert "size,kind," in result.stdout
+
+
+def test_a_damaged_cache_entry_is_named_and_recomputed(tmp_path):
+    def ensemble():
+        runs = br.ensemble.run(amplitude=0.05, runs=1, configs=2, every=1, n=20,
+                               settings=br.ShakeSettings(box=(3.0, 3.0)),
+                               executor=br.ensemble.SerialExecutor(), cache=tmp_path)
+        return runs, br.ensemble.analyse(runs, tol=0.02, executor=br.ensemble.SerialExecutor(),
+                                         cache=tmp_path)
+
+    first, tables = ensemble()
+    for kind in ("states", "tables"):
+        entry = sorted((tmp_path / kind).iterdir())[0]
+        entry.write_bytes(entry.read_bytes()[:100])  # truncated
+        with pytest.warns(UserWarning, match=f"damaged cache entry {entry}"):
+            again, tables_again = ensemble()
+        assert (again.computed, tables_again.computed) == ((1, 0) if kind == "states"
+                                                           else (0, 1))
+        assert [c.packing() for c in again] == [c.packing() for c in first]
+        pooled, pooled_again = tables.pooled(0.05), tables_again.pooled(0.05)
+        for name in pooled.columns:
+            np.testing.assert_equal(pooled_again[name], pooled[name])
+
+
+def test_size_columns_that_disagree_are_refused(tmp_path):
+    path = tmp_path / "rd.csv"
+    path.write_text("x,y,z,r,d\n0,0,0,0.5,1.0\n2,0,0,0.5,3.0\n")
+    with pytest.raises(ValueError, match=r"columns r and d disagree: grain 1 has radius 0\.5"):
+        br.load(path)
+    path.write_text("x,y,z,r,d\n0,0,0,0.5,1.0\n2,0,0,0.5,1.0\n")  # agreeing columns are fine
+    assert br.load(path).radii.tolist() == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("centres, radii, mentions", [
+    (CENTRES + 1j, RADII, "centres must be an .* real numbers: got complex128"),
+    (CENTRES, RADII > 0, "radii must be real numbers: got bool"),
+])
+def test_complex_and_boolean_arrays_are_refused_not_cast(tmp_path, centres, radii, mentions):
+    np.savez(tmp_path / "odd.npz", centres=centres, radii=radii)
+    with pytest.raises(ValueError, match=f"odd.npz: {mentions}"):
+        br.load(tmp_path / "odd.npz")
+    with pytest.raises(ValueError, match=mentions):
+        br.Packing(centres, radii)
+
+
+def test_raw_file_options_on_a_tiff_are_refused(tmp_path):
+    scan = _scan(tmp_path)
+    assert_one_line_failure(run("segment", scan, "--dtype", "<u2", "-o", tmp_path / "c.csv"),
+                            mentions="--dtype describe a raw file")
