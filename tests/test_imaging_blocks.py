@@ -95,7 +95,8 @@ def test_a_cap_cut_by_the_scans_face_is_fitted_whatever_sphere_it_starts_from():
                      effects=[br.imaging.Blur(1.0), br.imaging.GaussianNoise(0.05, seed=3)])
     volume = br.render(truth, scene)
     options = Options()
-    void, contrast, normalised, binary = normalise(volume, options.denoise, options.background)
+    _, void, contrast, normalised, binary = normalise(volume, options.denoise,
+                                                      options.background)
     labels, radius = watershed_labels(binary, options.markers, None, None, None)
     ids, centres, radii = label_spheres(normalised, labels, radius)
     k = int(np.argmin(centres[:, 1]))
@@ -186,7 +187,7 @@ def test_a_scan_that_fits_takes_the_whole_volumes_grey_levels_and_radius(coarse_
     assert _grey.level_binning(big.shape) == 2
     options = Options()
     levels, radius = _blocks.scan_constants(big, options, None, 10**10)
-    void, _, _, binary = _grey.normalise(big, options.denoise, options.background)
+    _, void, _, _, binary = _grey.normalise(big, options.denoise, options.background)
     np.testing.assert_array_equal(levels.fields_at(_grey.binned_axes(big.shape, big.shape))[0],
                                   void)
     assert radius == _markers.estimate_radius(_markers.distance_map(binary))

@@ -41,7 +41,7 @@ from bridges.imaging._grey import (
     level_binning,
     scan_levels,
 )
-from bridges.imaging._markers import distance_map, estimate_radius
+from bridges.imaging._markers import estimate_radius, seen_distance_map
 from bridges.imaging._pipeline import START_BLUR, Options, Stages, run_stages
 
 __all__ = ["BLOCK_BYTES_PER_VOXEL", "BYTES_PER_VOXEL", "block_share", "fits_whole",
@@ -210,13 +210,15 @@ def core_shape(limit: int, width: int, shape) -> tuple:
     return best
 
 
-def scan_constants(volume, options: Options, radius: float | None, limit: int):
+def scan_constants(volume, options: Options, radius: float | None, limit: int, region=None):
     """The grey levels and the expected radius (voxels) of the whole scan.
 
     The levels are fitted as the whole-volume segmentation fits them (on a copy binned by
     :func:`bridges.imaging._grey.level_binning`), or on a copy binned more coarsely when that
     does not fit ``limit``. The radius is measured on the scan itself when it fits ``limit``,
     as the whole-volume segmentation measures it, else on the binned copy and scaled back.
+    ``region`` is the scan's field of view (:mod:`bridges.imaging._field_of_view`; None: all
+    of it).
     """
     memory = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
     if min(volume.shape) < MIN_BINNED * memory:
@@ -225,25 +227,31 @@ def scan_constants(volume, options: Options, radius: float | None, limit: int):
                          f"voxels across (at least {MIN_BINNED} needed)")
     factor = max(memory, level_binning(volume.shape))
     levels = scan_levels(volume, options.denoise, options.background, factor, options.engine,
-                         _reopened)
+                         _reopened, grains=options.grains, region=region)
     if radius is None:
         image = binned(volume, memory, _reopened) if memory > 1 else np.ascontiguousarray(
             volume, dtype=np.float32)
         if not np.all(np.isfinite(image)):
             raise ValueError("volume contains NaN or infinite values")
+        inside = None if region is None else region.binned(memory)
+        image = levels.prepare(image, inside)
         void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, memory))
         binary = (denoise(image, options.denoise, options.engine) - void) / contrast > 0.5
+        if inside is not None:
+            binary &= inside
         if not binary.any():
             raise ValueError("no grain voxels after binarisation")
-        radius = memory * estimate_radius(distance_map(binary))
+        radius = memory * estimate_radius(seen_distance_map(binary, inside))
     return levels, radius
 
 
-def window_blur(volume, options: Options, levels, radius: float, limit: int) -> float:
+def window_blur(volume, options: Options, levels, radius: float, limit: int,
+                region=None) -> float:
     """The edge width (voxels) fitted on a window about the scan's centre, ``_BLUR_WINDOW_RADII``
     radii across (the whole scan when it is smaller) and within ``limit``: it sets how wide
     the blocks' overlaps must be, and every block fits its grains with it (the whole volume
-    estimates its own from all its grains, the same where the window is the whole scan)."""
+    estimates its own from all its grains, the same where the window is the whole scan).
+    ``region``: the scan's field of view, as in :func:`scan_constants`."""
     edge = min(math.ceil(_BLUR_WINDOW_RADII * radius),
                math.floor((limit / BYTES_PER_VOXEL) ** (1 / 3)))
     start = tuple(max(0, (n - edge) // 2) for n in volume.shape)
@@ -252,7 +260,9 @@ def window_blur(volume, options: Options, levels, radius: float, limit: int) -> 
     image = window.read(volume)
     if not np.all(np.isfinite(image)):
         raise ValueError("volume contains NaN or infinite values")
-    return run_stages(image, options, radius, levels, window.start, blur_only=True).blur
+    inside = None if region is None else region.inside(window.start, image.shape)
+    return run_stages(image, options, radius, levels, window.start, blur_only=True,
+                      inside=inside).blur
 
 
 @dataclass(frozen=True)
@@ -264,17 +274,19 @@ class BlockResult:
     centres: np.ndarray
     radii: np.ndarray
     fitted: np.ndarray
+    masked: np.ndarray
     label_ids: np.ndarray
     blur: float
     core_labels: np.ndarray | None
 
 
 def segment_block(image, block: Block, levels, radius: float, options: Options,
-                  keep_labels: bool) -> BlockResult:
-    """Segment one block (its voxels ``image``) and mark the grains its core owns."""
+                  keep_labels: bool, inside=None) -> BlockResult:
+    """Segment one block (its voxels ``image``, its field of view ``inside``, None: all of
+    it) and mark the grains its core owns."""
     if not np.all(np.isfinite(image)):
         raise ValueError("volume contains NaN or infinite values")
-    stages: Stages = run_stages(image, options, radius, levels, block.start)
+    stages: Stages = run_stages(image, options, radius, levels, block.start, inside=inside)
     centres = stages.centres + np.array(block.start[::-1], dtype=float)
     # The voxel holding the centre (clipped to the scan: a cut grain's centre may lie outside).
     voxel = np.floor(centres[:, ::-1] + 0.5).astype(int)
@@ -286,7 +298,8 @@ def segment_block(image, block: Block, levels, radius: float, options: Options,
                                                               block.start, strict=True))
         core_labels = stages.labels[window].copy()
     return BlockResult(owned=owned, centres=centres, radii=stages.radii, fitted=stages.fitted,
-                       label_ids=stages.label_ids, blur=stages.blur, core_labels=core_labels)
+                       masked=stages.masked, label_ids=stages.label_ids, blur=stages.blur,
+                       core_labels=core_labels)
 
 
 def _concurrency(pool) -> int:
@@ -309,9 +322,11 @@ def _executor(given, blocks: int) -> Iterator:
                         f"got {type(given).__name__}")
 
 
-def _run(pool, volume, blocks, levels, radius, options, keep_labels, progress) -> list:
+def _run(pool, volume, blocks, levels, radius, options, keep_labels, progress,
+         region=None) -> list:
     """Every block's result, in block order; at most the pool's workers + 1 blocks are read
-    and in flight at a time, so the volume is never held whole."""
+    and in flight at a time, so the volume is never held whole. Each block goes with its
+    part of the field of view ``region`` (None: all of the scan)."""
     results = [None] * len(blocks)
     window = 1 if isinstance(pool, SerialExecutor) else _concurrency(pool) + 1
     pending = {}
@@ -320,8 +335,10 @@ def _run(pool, volume, blocks, levels, radius, options, keep_labels, progress) -
               desc="segment") as bar:
         def fill():
             for index, block in queue:
-                future = pool.submit(segment_block, block.read(volume), block, levels, radius,
-                                     options, keep_labels)
+                image = block.read(volume)
+                inside = None if region is None else region.inside(block.start, image.shape)
+                future = pool.submit(segment_block, image, block, levels, radius, options,
+                                     keep_labels, inside)
                 pending[future] = index
                 if len(pending) >= window:
                     return
@@ -336,34 +353,41 @@ def _run(pool, volume, blocks, levels, radius, options, keep_labels, progress) -
 
 
 def segment_blocks(volume, options: Options, radius: float | None, limit: int, executor,
-                   progress: bool, block_shape=None, keep_labels: bool = True) -> Stages:
+                   progress: bool, block_shape=None, keep_labels: bool = True,
+                   region=None) -> Stages:
     """The block-wise segmentation (see :func:`bridges.segment_grains`, Notes).
 
     ``block_shape`` (z, y, x) forces the cores' shape (tests); otherwise cubes as large as
-    ``limit`` allows, shared by the executor's concurrent blocks.
+    ``limit`` allows, shared by the executor's concurrent blocks. ``region`` is the scan's
+    field of view (:mod:`bridges.imaging._field_of_view`; None: all of it).
     """
     shape = volume.shape
     # The default pool has a worker per core at most.
     workers = (os.cpu_count() or 1) if executor is None else _concurrency(executor)
     share = block_share(limit, workers, isinstance(executor, SerialExecutor))
-    levels, radius = scan_constants(volume, options, radius, share)
+    levels, radius = scan_constants(volume, options, radius, share, region)
     if options.blur is None:
         # One edge width for the scan, fitted on its central window: every block fits its
         # grains with it.
-        options = replace(options, blur=window_blur(volume, options, levels, radius, share))
+        options = replace(options, blur=window_blur(volume, options, levels, radius, share,
+                                                    region))
     width = overlap(radius, _BLUR_MARGIN * max(START_BLUR, options.blur))
     core = block_shape or core_shape(share, width, shape)
     blocks = with_overlap(plan(shape, core), width, shape)
     with _executor(executor, len(blocks)) as pool:
-        results = _run(pool, volume, blocks, levels, radius, options, keep_labels, progress)
+        results = _run(pool, volume, blocks, levels, radius, options, keep_labels, progress,
+                       region)
     owned = [r.owned for r in results]
-    centres = np.concatenate([r.centres[o] for r, o in zip(results, owned, strict=True)])
-    radii = np.concatenate([r.radii[o] for r, o in zip(results, owned, strict=True)])
-    fitted = np.concatenate([r.fitted[o] for r, o in zip(results, owned, strict=True)])
+
+    def kept(name):
+        return np.concatenate([getattr(r, name)[o] for r, o in zip(results, owned, strict=True)])
+
+    centres, radii = kept("centres"), kept("radii")
     ids = np.arange(1, len(radii) + 1)
     labels = _assemble_labels(shape, blocks, results, centres, radius) if keep_labels else None
     return Stages(labels=labels, label_ids=ids, centres=centres.reshape(-1, 3), radii=radii,
-                  fitted=fitted, blur=float(options.blur), radius=float(radius))
+                  fitted=kept("fitted"), blur=float(options.blur), radius=float(radius),
+                  masked=kept("masked"))
 
 
 def _assemble_labels(shape, blocks, results, centres, radius) -> np.ndarray:

@@ -15,7 +15,7 @@ from bridges.imaging._fit_kernels import CONTRAST as _CONTRAST
 from bridges.imaging._fit_kernels import RADIUS as _RADIUS
 from bridges.imaging._fit_kernels import SIGMA as _SIGMA
 
-__all__ = ["EdgeFit", "cut_by_faces"]
+__all__ = ["EdgeFit", "cut_by_faces", "cut_by_mask"]
 
 # --- the fitted region and the neighbours' tails
 # The shell fitted around each sphere: 3 edge widths each side of the surface hold all but
@@ -82,6 +82,17 @@ def cut_by_faces(centres: np.ndarray, radii: np.ndarray, shape) -> np.ndarray:
     return np.any((centres - radii[:, None] < -0.5) | (centres + radii[:, None] > upper), axis=1)
 
 
+def cut_by_mask(centres: np.ndarray, radii: np.ndarray, depth: np.ndarray | None) -> np.ndarray:
+    """Spheres (voxel units) reaching out of a field of view, to the voxel: those whose
+    centre's voxel lies less than the radius and half a voxel from the nearest voxel outside
+    it (``depth``, that distance for every voxel of the volume, 0 outside; None: no field of
+    view, no sphere). A centre outside the volume is taken at the nearest voxel of it."""
+    if depth is None or len(radii) == 0:
+        return np.zeros(len(radii), dtype=bool)
+    voxel = np.clip(np.floor(centres[:, ::-1] + 0.5).astype(int), 0, np.array(depth.shape) - 1)
+    return depth[voxel[:, 0], voxel[:, 1], voxel[:, 2]] < radii + 0.5
+
+
 class EdgeFit:
     """Least-squares fit of u = b + g.s + a (1 + q.s) (f_i + sum_j f_j) around each grain.
 
@@ -108,11 +119,16 @@ class EdgeFit:
         :mod:`bridges.imaging._fit_kernels` or its reference :mod:`bridges._reference.imaging`
         (the engine): ``shell_points``, ``neighbour_occupancy``, ``fit_sphere`` and
         ``add_blurred_ball``.
+    depth : ndarray of float32, shape (nz, ny, nx), or None
+        With a field of view, each voxel's distance to the nearest voxel outside it (0
+        outside): voxels outside are left out of every fit, and grains reaching out of it
+        are cut (:func:`cut_by_mask`) as grains reaching past a face are.
     """
 
     def __init__(self, image, void, contrast, labels, label_ids, centres, radii, sigma,
-                 cut_radius, kernels):
+                 cut_radius, kernels, depth=None):
         self.image, self.labels = image, labels
+        self.depth = depth
         self.cut_radius = cut_radius
         self.fit_sphere = kernels.fit_sphere
         self.add_blurred_ball = kernels.add_blurred_ball
@@ -140,7 +156,7 @@ class EdgeFit:
         neighbours have moved since their last fit."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
-        self.cut = cut_by_faces(self.centres, self.radii, self.shape)
+        self.cut = self._cut()
         inner = self.fitted & ~self.cut
         self.prior = float(np.median(self.radii[inner])) \
             if self.cut_radius == "prior" and inner.sum() >= _MIN_PRIOR_GRAINS else None
@@ -167,7 +183,7 @@ class EdgeFit:
         for _ in range(_BLUR_PASSES):
             before = float(np.median(self.sigma))
             self.sweep(fix_sigma=False, rough=True)
-            good = self.fitted & ~cut_by_faces(self.centres, self.radii, self.shape)
+            good = self.fitted & ~self._cut()
             if good.any():
                 self.sigma[:] = np.median(self.sigma[good])
             if abs(self.sigma[0] - before) < _BLUR_SETTLED * before:
@@ -203,6 +219,11 @@ class EdgeFit:
         # of the larger one (a part of its region that the watershed split off).
         self._keep(~self._inside_fitted(smaller_only=True))
         return float(self.sigma[0])
+
+    def _cut(self) -> np.ndarray:
+        """Grains cut by the volume's faces or reaching out of its field of view."""
+        return (cut_by_faces(self.centres, self.radii, self.shape)
+                | cut_by_mask(self.centres, self.radii, self.depth))
 
     def _keep(self, keep: np.ndarray) -> None:
         """Keep only the grains ``keep``; the others' labels become 0, and every grain counts
@@ -250,7 +271,7 @@ class EdgeFit:
         from scipy import ndimage
         from skimage import morphology
 
-        residual = normalised - self.model_image()
+        residual = normalised - self.model_image()  # normalised is 0 outside the field of view
         candidates = ndimage.binary_opening(residual > _RESIDUAL_LEVEL,
                                             structure=morphology.ball(1))
         regions, count = ndimage.label(candidates)
@@ -295,6 +316,10 @@ class EdgeFit:
         stride = _ROUGH_STRIDE if rough else 1
         points, values, local, weights = self.shell_points(
             self.image, corner, dz, dy, dx, centre, radius, shell, stride, _SHELL_TAPER)
+        if self.depth is not None:  # voxels outside the field of view are no evidence
+            voxel = np.rint(points[:, ::-1]).astype(np.intp)
+            seen = self.depth[voxel[:, 0], voxel[:, 1], voxel[:, 2]] > 0
+            points, values, local, weights = (a[seen] for a in (points, values, local, weights))
         if len(values) * stride < _MIN_SHELL_VOXELS:
             return False
         others = self.neighbour_occupancy(points, np.ascontiguousarray(self.centres[neighbours]),

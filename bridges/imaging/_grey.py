@@ -4,6 +4,12 @@ The levels are smooth polynomial fields in (z, y, x) fitted to the cores of each
 takes slow drift and cupping out of the image before binarisation. They are held as
 :class:`GreyLevels`, polynomials in the whole scan's coordinates: fitted once (on the scan, or
 on a binned copy of a scan too large to hold), they normalise any block of it.
+
+Before the fit the scan is oriented (grains bright) and its outliers (zingers, stripes,
+unnormalised edges) are clipped to the range its voxels span once isolated voxels and thin
+lines are set aside (:func:`plausible_range`), so that one voxel cannot set a level; voxels
+outside the field of view (``inside`` False) take a void-like value and are never grain or
+void evidence. :meth:`GreyLevels.prepare` does the same to any block of the scan.
 """
 
 from __future__ import annotations
@@ -16,14 +22,25 @@ import numpy as np
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
+from bridges.imaging._field_of_view import MaskArray
 from bridges.imaging._markers import distance_to_void
 
-__all__ = ["BACKGROUND", "DENOISE", "MIN_BINNED", "GreyLevels", "binned", "binned_axes", "denoise",
-           "grey_levels", "level_binning", "normalise", "scan_levels"]
+__all__ = ["BACKGROUND", "DENOISE", "GRAINS", "MIN_BINNED", "GreyLevels", "binned",
+           "binned_axes", "denoise", "grey_levels", "level_binning", "normalise",
+           "plausible_range", "scan_levels"]
 
 DENOISE = ("median", "gaussian", "opening", "reconstruction", "none")
 # The degree of the polynomial level fields is the index of the name.
 BACKGROUND = ("none", "linear", "quadratic")
+# Which phase is the grains: brighter or darker than the void.
+GRAINS = ("bright", "dark")
+# Grey levels farther than this many times the plausible range beyond it are outliers; no
+# voxel of a scan with noise up to half its contrast comes near (its plausible range is the
+# contrast and more, its noise tails a fraction of it beyond).
+_OUTLIER_SPANS = 3.0
+# Residuals of the level fields' fit beyond this many robust spreads are outliers: Gaussian
+# noise leaves none (1e-15 of the voxels), a stripe through a phase's core all of its voxels.
+_TRIM_SPREADS = 8.0
 
 
 def denoise(volume: np.ndarray, method: str, engine: str = DEFAULT_ENGINE) -> np.ndarray:
@@ -116,6 +133,11 @@ class GreyLevels:
         extrapolate, the contrast is kept within a factor of 1.5 of it.
     shape : tuple of int
         Shape (nz, ny, nx) of the whole scan.
+    plausible : tuple of float
+        The scan's grey levels once oriented (grains bright), outliers set aside
+        (:func:`plausible_range`).
+    dark : bool
+        The grains are darker than the void: the scan is negated before anything else.
     """
 
     void: np.ndarray
@@ -123,6 +145,16 @@ class GreyLevels:
     degree: int
     typical: float
     shape: tuple
+    plausible: tuple = (-np.inf, np.inf)
+    dark: bool = False
+
+    def prepare(self, image: np.ndarray, inside: np.ndarray | None = None) -> np.ndarray:
+        """A block of the scan (float32) as the stages read it: oriented so that the grains
+        are bright, outliers clipped to ``_OUTLIER_SPANS`` plausible ranges beyond it, and the
+        voxels outside the field of view (``inside`` False) set to the lowest plausible
+        level. ``image`` itself is never modified; it is returned as it is when nothing
+        changes."""
+        return _prepared(image, self.dark, self.plausible, inside)
 
     def fields(self, corner=(0, 0, 0), shape=None):
         """The void level and grain - void contrast (float32) on the box of ``shape`` voxels
@@ -156,6 +188,47 @@ def level_binning(shape) -> int:
     return max(1, min(factor, _MAX_LEVEL_BINNING, min(shape) // MIN_BINNED))
 
 
+def _clip_bounds(plausible) -> tuple:
+    """The grey levels (float32) beyond which a voxel is an outlier, clipped to them:
+    ``_OUTLIER_SPANS`` plausible ranges beyond the ``plausible`` one."""
+    low, high = plausible
+    margin = _OUTLIER_SPANS * (high - low)
+    return np.float32(low - margin), np.float32(high + margin)
+
+
+def _prepared(image, dark: bool, plausible, inside) -> np.ndarray:
+    """:meth:`GreyLevels.prepare` with its parameters given."""
+    if dark:
+        image = np.negative(image)
+    low, high = _clip_bounds(plausible)
+    if image.min() < low or image.max() > high:
+        image = np.clip(image, low, high)
+    if inside is not None and not inside.all():
+        image = np.where(inside, image, np.float32(plausible[0]))
+    return image
+
+
+def plausible_range(image: np.ndarray, inside: np.ndarray | None = None) -> tuple:
+    """The range of the scan's grey levels once isolated outliers are set aside: the least
+    and greatest value of its 3^3 median (inside the field of view), which no single voxel,
+    line or plane one voxel thick can set, while any grain or pore two voxels across does.
+
+    Raises ValueError when that range is empty: the scan holds no contrast but its outliers.
+    """
+    from scipy import ndimage
+
+    median = ndimage.median_filter(image, size=3, mode="nearest")
+    values = median if inside is None else median[inside]
+    if values.size == 0:
+        raise ValueError("the mask holds no voxel of the scan: nothing to segment")
+    low, high = float(values.min()), float(values.max())
+    if not high > low:
+        raise ValueError(f"volume has no contrast apart from isolated outlier voxels (its "
+                         f"grey levels, single voxels and thin lines set aside, are all "
+                         f"{low:g}): nothing to segment")
+    return low, high
+
+
 def binned(volume, factor: int, reopen=None) -> np.ndarray:
     """Mean of ``factor``^3 cells of the volume (the remainder at the far faces dropped),
     float32, read ``factor`` slices at a time (from ``reopen(volume)``, when given)."""
@@ -170,20 +243,50 @@ def binned(volume, factor: int, reopen=None) -> np.ndarray:
 
 
 def scan_levels(image: np.ndarray, method: str, background: str, factor: int,
-                engine: str = DEFAULT_ENGINE, reopen=None) -> GreyLevels:
+                engine: str = DEFAULT_ENGINE, reopen=None, *, grains: str = "bright",
+                region=None) -> GreyLevels:
     """The grey levels of a scan (an array or memory map), fitted on its copy binned by
     ``factor`` (:func:`binned`; the scan itself when 1): the levels are smooth fields, and
-    binning averages the noise down and makes the cores' distance maps cheap."""
+    binning averages the noise down and makes the cores' distance maps cheap.
+
+    ``grains`` says which phase is the grains (:data:`GRAINS`); ``region`` is the scan's
+    field of view (a :class:`bridges.imaging._field_of_view.Region`, None: every voxel),
+    binned with the copy. The copy is prepared as
+    :meth:`GreyLevels.prepare` prepares a block, its plausible range measured on it first.
+    """
     copy = binned(image, factor, reopen) if factor > 1 else np.ascontiguousarray(
         image, dtype=np.float32)
     if not np.all(np.isfinite(copy)):
         raise ValueError("volume contains NaN or infinite values")
+    inside = None if region is None else region.binned(factor)
+    if inside is not None and not inside.any():
+        raise ValueError(f"the mask holds no voxel of the scan binned by {factor} to set its "
+                         f"grey levels")
+    dark = grains == "dark"
+    plausible = plausible_range(np.negative(copy) if dark else copy, inside)
+    copy = _prepared(copy, dark, plausible, inside)
     return grey_levels(denoise(copy, method, engine), copy, BACKGROUND.index(background),
-                       scan_shape=image.shape, binning=factor, engine=engine)
+                       scan_shape=image.shape, binning=factor, engine=engine,
+                       plausible=plausible, dark=dark, inside=inside)
+
+
+def _trimmed_fit(design: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Least-squares coefficients of ``values`` on ``design``, refitted without the values
+    farther from the first fit than ``_TRIM_SPREADS`` robust spreads (1.4826 median absolute
+    residuals) when there are any: outliers the clipping left (a stripe through a core) set
+    no level, and a scan without any is fitted once, as by plain least squares."""
+    coefficients = np.linalg.lstsq(design, values, rcond=None)[0]
+    residual = values - design @ coefficients
+    spread = 1.4826 * np.median(np.abs(residual))
+    kept = np.abs(residual) <= _TRIM_SPREADS * spread
+    if spread > 0 and not kept.all() and kept.sum() >= design.shape[1]:
+        coefficients = np.linalg.lstsq(design[kept], values[kept], rcond=None)[0]
+    return coefficients
 
 
 def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=None,
-                binning: int = 1, engine: str = DEFAULT_ENGINE) -> GreyLevels:
+                binning: int = 1, engine: str = DEFAULT_ENGINE, plausible=(-np.inf, np.inf),
+                dark: bool = False, inside: np.ndarray | None = None) -> GreyLevels:
     """Smooth void and grain grey-level fields (z, y, x), by least squares on phase cores.
 
     Grain and void are classified (Otsu on the first pass, then the normalised image at 1/2).
@@ -195,7 +298,12 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
 
     ``smooth`` and ``raw`` are the scan, or a copy of the scan of ``scan_shape`` binned by
     ``binning`` voxels along each axis (see :func:`binned_axes`); the levels are in the
-    scan's coordinates either way. ``engine`` runs the cores' distance maps.
+    scan's coordinates either way. ``engine`` runs the cores' distance maps. ``plausible``
+    and ``dark`` are stored in the result (see :class:`GreyLevels`); voxels of ``raw`` at
+    or beyond its clipping bounds (outliers) set neither Otsu's threshold nor a level.
+    Voxels outside ``inside`` (the field of view, None: all) are neither grain nor void:
+    they belong to no core, and the cores' depths are measured as if they continued either
+    phase.
     """
     from skimage import filters
 
@@ -203,51 +311,74 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
     stride = max(1, math.ceil((smooth.size / _LEVEL_SAMPLES) ** (1 / 3)))
     here = binned_axes(scan_shape, smooth.shape, binning)
     design = _design([axis[::stride, ::stride, ::stride] for axis in here], degree)
-    grain = smooth > filters.threshold_otsu(smooth)
+    seen = np.ones(smooth.shape, dtype=bool) if inside is None else inside
+    low, high = _clip_bounds(plausible)
+    evidence = seen & (raw > low) & (raw < high)
+    grain = smooth > filters.threshold_otsu(smooth if evidence.all() else smooth[evidence])
     levels = None
     for _ in range(2):
-        if grain.all() or not grain.any():
+        grain &= seen
+        if not grain.any() or grain.sum() == seen.sum():
             raise ValueError("volume has no contrast between grain and void")
-        depth_in = distance_to_void(grain, engine)
+        unseen = None if inside is None else ~inside
+        depth_in = distance_to_void(grain if unseen is None else grain | unseen, engine)
         depth_out = distance_to_void(~grain, engine)
-        cores = (depth_out >= min(2.0, max(1.0, 0.5 * depth_out.max())),
-                 depth_in >= max(1.5, 0.5 * np.percentile(depth_in[grain], 99)))
+        void_seen = ~grain & seen
+        cores = (evidence & void_seen
+                 & (depth_out >= min(2.0, max(1.0, 0.5 * depth_out[void_seen].max()))),
+                 evidence & grain
+                 & (depth_in >= max(1.5, 0.5 * np.percentile(depth_in[grain], 99))))
         coefficients = []
         for core in cores:
             pick = core[::stride, ::stride, ::stride].ravel()
             if pick.sum() < 4 * design.shape[1]:
-                raise ValueError("volume has too few grain or void voxels to set grey levels")
+                raise ValueError(f"volume has too few grain or void voxels to set grey levels "
+                                 f"({int(pick.sum())} in a phase's core, at least "
+                                 f"{4 * design.shape[1]} needed for background levels of "
+                                 f"degree {degree})")
             values = raw[::stride, ::stride, ::stride].ravel()[pick]
-            coefficients.append(np.linalg.lstsq(design[pick], values, rcond=None)[0])
+            coefficients.append(_trimmed_fit(design[pick], values))
         unclipped = _evaluate(coefficients[1], here, degree) - _evaluate(coefficients[0], here,
                                                                          degree)
         typical = float(np.median(unclipped[cores[1]]))
         del unclipped
         if not typical > 0:
-            raise ValueError("grains are not brighter than the void")
-        levels = GreyLevels(*coefficients, degree=degree, typical=typical, shape=scan_shape)
+            raise ValueError(f"grains are not {'darker' if dark else 'brighter'} than the "
+                             f"void; give grains='{'bright' if dark else 'dark'}' if they are "
+                             f"{'brighter' if dark else 'darker'}")
+        levels = GreyLevels(*coefficients, degree=degree, typical=typical, shape=scan_shape,
+                            plausible=plausible, dark=dark)
         void, contrast = levels.fields_at(here)
         grain = (smooth - void) / contrast > 0.5
     return levels
 
 
 def normalise(image: np.ndarray, method: str, background: str, *,
-              levels: GreyLevels | None = None, corner=(0, 0, 0), engine=DEFAULT_ENGINE):
-    """The grey-level stage: void and contrast fields, normalised image and binary grains.
+              levels: GreyLevels | None = None, corner=(0, 0, 0), engine=DEFAULT_ENGINE,
+              grains: str = "bright", inside: np.ndarray | None = None):
+    """The grey-level stage: prepared image, void and contrast fields, normalised image and
+    binary grains.
 
     ``method`` names the filter of :func:`denoise` (binarisation only), ``background`` the
     degree of the level fields, fitted here (:func:`scan_levels`, on a copy binned by
-    :func:`level_binning`) unless ``levels`` gives them (a block of a scan whose first voxel
-    is ``corner``); ``engine`` as in :func:`denoise`. Returns ``(void,
-    contrast, normalised, binary)``: the void level and grain - void contrast fields, the
-    unfiltered image scaled to void 0 and grain 1, and the filtered image's grain phase
-    (normalised above 1/2; a block may hold none).
+    :func:`level_binning`, with ``grains``) unless ``levels`` gives them (a block of a scan
+    whose first voxel is ``corner``); ``engine`` as in :func:`denoise`; ``inside`` the
+    field of view of ``image`` (None: all of it). Returns ``(prepared, void, contrast,
+    normalised, binary)``: the image as the stages read it (:meth:`GreyLevels.prepare`),
+    the void level and grain - void contrast fields, the prepared image scaled to void 0
+    and grain 1 (0 outside the field of view), and the filtered image's grain phase
+    (normalised above 1/2, inside the field of view; a block may hold none).
     """
     if levels is None:
-        levels = scan_levels(image, method, background, level_binning(image.shape), engine)
+        levels = scan_levels(image, method, background, level_binning(image.shape), engine,
+                             grains=grains, region=None if inside is None else MaskArray(inside))
         corner = (0, 0, 0)
+    image = levels.prepare(image, inside)
     smooth = denoise(image, method, engine)
     void, contrast = levels.fields(corner, image.shape)
     normalised = (image - void) / contrast
     binary = (smooth - void) / contrast > 0.5
-    return void, contrast, normalised, binary
+    if inside is not None:
+        normalised[~inside] = 0.0
+        binary &= inside
+    return image, void, contrast, normalised, binary

@@ -13,7 +13,7 @@ from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 
 __all__ = ["MARKERS", "distance_map", "distance_to_void", "estimate_radius", "h_maxima",
-           "label_spheres", "place_markers", "watershed_labels"]
+           "label_spheres", "place_markers", "seen_distance_map", "watershed_labels"]
 
 MARKERS = ("h-maxima", "peaks")
 # Labels smaller than this fraction of the expected grain volume are noise, not grains.
@@ -42,6 +42,18 @@ def distance_map(binary: np.ndarray, engine: str = DEFAULT_ENGINE) -> np.ndarray
     """Euclidean distance (voxels, float32) of each grain voxel to the void
     (:func:`distance_to_void`)."""
     return distance_to_void(binary, engine).astype(np.float32)
+
+
+def seen_distance_map(binary: np.ndarray, inside: np.ndarray | None,
+                      engine: str = DEFAULT_ENGINE) -> np.ndarray:
+    """:func:`distance_map` of the grain phase ``binary`` within a field of view (``inside``;
+    None: all of it), whose outside is no void evidence: as a face of the volume, it does
+    not end a grain, and its own distances are 0."""
+    if inside is None:
+        return distance_map(binary, engine)
+    distance = distance_map(binary | ~inside, engine)
+    distance[~inside] = 0.0
+    return distance
 
 
 def estimate_radius(distance: np.ndarray) -> float:
@@ -91,7 +103,7 @@ def place_markers(distance, binary, method, radius, depth, min_distance,
 
 def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
                      marker_depth: float | None, min_distance: float | None,
-                     engine: str = DEFAULT_ENGINE):
+                     engine: str = DEFAULT_ENGINE, distance: np.ndarray | None = None):
     """Watershed of the negated distance map inside ``binary``, with ridge lines.
 
     The flooding is Meyer's (:func:`bridges.imaging._morphology_kernels.watershed`): a voxel
@@ -102,11 +114,12 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
 
     ``radius`` (voxels) is the expected grain radius, None to estimate it from the distance
     map; ``marker_depth`` and ``min_distance`` (voxels) default to fractions of it; ``engine``
-    runs the distance map, the h-maxima's reconstruction (:func:`h_maxima`) and the flooding.
-    Returns the
-    labels (int32, 0 for void and ridges) and the radius used.
+    runs the distance map, the h-maxima's reconstruction (:func:`h_maxima`) and the flooding;
+    ``distance`` is the distance map when the caller has it (:func:`seen_distance_map`), None
+    to compute it. Returns the labels (int32, 0 for void and ridges) and the radius used.
     """
-    distance = distance_map(binary, engine)
+    if distance is None:
+        distance = distance_map(binary, engine)
     r_voxels = estimate_radius(distance) if radius is None else radius
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)

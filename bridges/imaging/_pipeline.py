@@ -15,9 +15,14 @@ import numpy as np
 from bridges._engine import implementation
 from bridges._reference import imaging as _reference
 from bridges.imaging import _fit_kernels
-from bridges.imaging._edge_fit import EdgeFit
+from bridges.imaging._edge_fit import EdgeFit, cut_by_mask
 from bridges.imaging._grey import GreyLevels, normalise
-from bridges.imaging._markers import label_spheres, watershed_labels
+from bridges.imaging._markers import (
+    distance_map,
+    label_spheres,
+    seen_distance_map,
+    watershed_labels,
+)
 
 __all__ = ["Options", "Stages", "run_stages"]
 
@@ -39,6 +44,7 @@ class Options:
     sweeps: int = 3
     cut_radius: str = "prior"
     engine: str = "numba"
+    grains: str = "bright"
 
 
 @dataclass(frozen=True)
@@ -52,22 +58,28 @@ class Stages:
     fitted: np.ndarray
     blur: float
     radius: float
+    masked: np.ndarray
 
 
 def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
                levels: GreyLevels | None = None, corner=(0, 0, 0),
-               blur_only: bool = False) -> Stages:
+               blur_only: bool = False, inside: np.ndarray | None = None) -> Stages:
     """Grey levels, markers and labels, first spheres and the edge fit on ``image``.
 
     ``radius`` (voxels) is the expected grain radius, None to estimate it here; ``levels``
     the scan's grey levels, None to fit them on ``image``; ``corner`` the first voxel (z, y, x)
     of ``image`` in the scan that ``levels`` describe. ``blur_only``: stop once the edge fit
-    has estimated the edge width (``options.blur`` None), the spheres left rough.
+    has estimated the edge width (``options.blur`` None), the spheres left rough. ``inside``
+    is the field of view of ``image`` (None: all of it); the result's ``masked`` flags the
+    grains reaching out of it (:func:`bridges.imaging._edge_fit.cut_by_mask`).
     """
     kernels = implementation(options.engine, _fit_kernels, _reference)
-    void, contrast, normalised, binary = normalise(image, options.denoise, options.background,
-                                                   levels=levels, corner=corner,
-                                                   engine=options.engine)
+    if inside is not None and inside.all():
+        inside = None  # a block wholly in the field of view is segmented as without one
+    image, void, contrast, normalised, binary = normalise(
+        image, options.denoise, options.background, levels=levels, corner=corner,
+        engine=options.engine, grains=options.grains, inside=inside)
+    depth = None if inside is None else distance_map(inside, options.engine)
     if not binary.any():
         if levels is None:
             raise ValueError("no grain voxels after binarisation")
@@ -77,21 +89,24 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
                       label_ids=np.zeros(0, dtype=int), centres=none, radii=none[:, 0],
                       fitted=np.zeros(0, dtype=bool),
                       blur=START_BLUR if options.blur is None else float(options.blur),
-                      radius=radius)
+                      radius=radius, masked=np.zeros(0, dtype=bool))
+    distance = seen_distance_map(binary, inside, options.engine)
     labels, r_voxels = watershed_labels(binary, options.markers, radius, options.marker_depth,
-                                        options.min_distance, options.engine)
+                                        options.min_distance, options.engine, distance=distance)
     del binary
+    del distance
     ids, centres, radii = label_spheres(normalised, labels, r_voxels, options.engine)
     fitted = np.zeros(len(ids), dtype=bool)
     sigma = START_BLUR if options.blur is None else float(options.blur)
     if options.refine == "fit" and len(ids):
         fit = EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma,
-                      options.cut_radius, kernels)
+                      options.cut_radius, kernels, depth=depth)
         if blur_only and options.blur is None:
             sigma = fit.estimate_blur()
         else:
             sigma = fit.run(normalised, estimate_blur=options.blur is None,
                             sweeps=options.sweeps)
         centres, radii, fitted, ids = fit.centres, fit.radii, fit.fitted, fit.label_ids
+    masked = cut_by_mask(centres, radii, depth)
     return Stages(labels=labels, label_ids=ids, centres=centres, radii=radii, fitted=fitted,
-                  blur=sigma, radius=r_voxels)
+                  blur=sigma, radius=r_voxels, masked=masked)

@@ -16,6 +16,7 @@ module validates the input, runs the stages in turn and assembles the result.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +27,8 @@ from bridges._engine import DEFAULT_ENGINE, check_engine
 from bridges._packing import Packing
 from bridges.imaging import _blocks
 from bridges.imaging._edge_fit import cut_by_faces
-from bridges.imaging._grey import BACKGROUND, DENOISE
+from bridges.imaging._field_of_view import field_of_view
+from bridges.imaging._grey import BACKGROUND, DENOISE, GRAINS
 from bridges.imaging._markers import MARKERS
 from bridges.imaging._pipeline import Options, run_stages
 
@@ -34,6 +36,12 @@ __all__ = ["Segmentation", "segment", "segment_grains"]
 
 _REFINE = ("fit", "centroid")
 _CUT_RADIUS = ("prior", "fit")
+# Below this fraction of grains whose edge fit converged the phase segmented is not balls:
+# all of them on the tests' scans, under half where the pore space is segmented as grains
+# (Finney's packing at 10 voxels per diameter, contrast inverted).
+_MIN_FITTED = 0.75
+# Voxel edges (dz, dy, dx) within this relative difference are one cubic voxel's.
+_CUBIC = 1e-6
 
 
 @dataclass(frozen=True)
@@ -46,8 +54,9 @@ class Segmentation:
         Centres and radii of all grains found (in the caller's length units, ``box=None``,
         ``floor=None``), including those cut by the volume's faces.
     cut : ndarray of bool, shape (N,)
-        The fitted sphere reaches beyond a face of the volume: its centre and radius come
-        from the visible part only (less reliable), and it may have neighbours outside.
+        The fitted sphere reaches beyond a face of the volume or out of the field of view
+        (``mask``): its centre and radius come from the visible part only (less reliable),
+        and it may have neighbours that were not seen.
     fitted : ndarray of bool, shape (N,)
         The last pass of the edge fit converged (``refine='fit'``); where False the grain
         keeps its last accepted estimate (its grey-weighted centroid and volume radius if no
@@ -162,21 +171,43 @@ def _check_volume(volume) -> np.ndarray:
     return array
 
 
+def _voxel_edge(voxel_size) -> float:
+    """The edge of a cubic voxel: ``voxel_size``, or the edge of three equal ones (dz, dy,
+    dx); anisotropic voxels are refused."""
+    try:
+        edges = np.asarray(voxel_size, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"voxel_size must be a number or three (dz, dy, dx), got "
+                         f"{voxel_size!r}") from None
+    if edges.shape not in ((), (3,)):
+        raise ValueError(f"voxel_size must be a number or three (dz, dy, dx), got "
+                         f"{voxel_size!r}")
+    if not (np.all(np.isfinite(edges)) and np.all(edges > 0)):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    if edges.shape == (3,) and np.ptp(edges) > _CUBIC * edges.max():
+        dz, dy, dx = (float(e) for e in edges)
+        raise ValueError(f"voxel_size (dz, dy, dx) = ({dz:g}, {dy:g}, {dx:g}) is anisotropic: "
+                         f"the segmentation needs cubic voxels (its distance map, markers and "
+                         f"edge-fit spheres are round in voxels); resample the scan to cubic "
+                         f"voxels first, e.g. scipy.ndimage.zoom(volume, ({dz / dx:g}, "
+                         f"{dy / dx:g}, 1), order=1) with voxel_size={dx:g}")
+    return float(edges.max())
+
+
 def _check_common(volume, voxel_size, radius, origin, denoise, background, markers,
-                  marker_depth, min_distance, whole=True):
+                  marker_depth, min_distance, whole=True, grains="bright"):
     """The checks :func:`segment_grains` and ``segmentation_stages`` share: the float volume
     (``whole``; else the array, read block by block later), the voxel size and the origin as
     numbers."""
     image = _check_volume(volume) if whole else _check_array(volume)
-    h = float(voxel_size)
-    if not (math.isfinite(h) and h > 0):
-        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    h = _voxel_edge(voxel_size)
     origin = np.asarray(origin, dtype=float)
     if origin.shape != (3,) or not np.all(np.isfinite(origin)):
         raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin!r}")
     check.choice(denoise, DENOISE, "denoise")
     check.choice(background, BACKGROUND, "background")
     check.choice(markers, MARKERS, "markers")
+    check.choice(grains, GRAINS, "grains")
     # (a NaN marker depth once made the h-maxima never end)
     for name, value in (("radius", radius), ("marker_depth", marker_depth),
                         ("min_distance", min_distance)):
@@ -186,7 +217,8 @@ def _check_common(volume, voxel_size, radius, origin, denoise, background, marke
 
 
 def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None, *,
-                   origin=(0.0, 0.0, 0.0), denoise: str = "reconstruction",
+                   origin=(0.0, 0.0, 0.0), mask=None, grains: str = "bright",
+                   denoise: str = "reconstruction",
                    background: str = "quadratic", markers: str = "h-maxima",
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
@@ -209,18 +241,40 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     missed (mostly caps cut by a face, merged into a neighbour's basin) are added where the
     image is bright but no fitted sphere explains it, and the fit is swept again.
 
+    Before step (1) the scan is oriented (``grains``) and its outliers are clipped: the
+    grey levels beyond three times the range its 3^3 median spans, beyond that range
+    (zingers, stripes, unnormalised edges: voxels, lines and planes a voxel thick), so that
+    no single voxel sets the levels; a scan with no contrast but its outliers is refused.
+
     Parameters
     ----------
     volume : array_like, shape (nz, ny, nx)
-        Grey levels (integer or float), grains brighter than void. Voxel (k, j, i) is
-        centred on ``origin + (i, j, k) * voxel_size``.
-    voxel_size : float
-        Edge of a voxel in the caller's length units.
+        Grey levels (integer or float). Voxel (k, j, i) is centred on
+        ``origin + (i, j, k) * voxel_size``.
+    voxel_size : float or sequence of 3 float
+        Edge of a voxel in the caller's length units. Voxels must be cubic: three edges
+        (dz, dy, dx) are taken when they are equal (to 1e-6), and anisotropic voxels are
+        refused with a ValueError (resample the scan to cubic voxels first).
     radius : float or None
         Expected grain radius, in length units. None: estimated from the distance map
         (median height of its peaks).
     origin : sequence of 3 float
         Position (x, y, z) of the centre of voxel (0, 0, 0).
+    mask : None, ndarray of bool or 'cylinder'
+        The field of view: the voxels that are evidence of grain or void (None: all). A
+        boolean array of the volume's shape, True inside; or 'cylinder', the
+        reconstruction's cylindrical field of view about the z axis, found from the scan
+        (its columns along z vary across grains and void inside, and are constant or noise
+        outside; the disc they make, shrunk by a voxel). Voxels outside are never grain or
+        void: no grey level, edge fit or grain comes from them, and a grain reaching out of
+        the field of view is cut (``.cut``), as a grain reaching past a face is. With an
+        array and ``memory_limit`` too small for the whole volume, the array is read block by
+        block like the volume.
+    grains : {'bright', 'dark'}
+        Whether the grains are brighter than the void (the default) or darker (some scanners
+        and phase-contrast setups). A phase segmented as grains whose regions the edge fit
+        mostly cannot fit as balls (the pore space, segmented with the wrong ``grains``)
+        gives a UserWarning that names the other choice (``refine='fit'`` only).
     denoise : {'median', 'gaussian', 'opening', 'reconstruction', 'none'}
         Filter for the binarisation: 3^3 median; Gaussian of one voxel; grey opening then
         closing with a unit ball (the paper's "erosion and dilation"); or opening and closing
@@ -288,9 +342,17 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     Raises
     ------
     ValueError
-        Not a 3-D volume of real numbers; empty, constant or non-finite; bad options.
+        Not a 3-D volume of real numbers; empty, constant (but for outliers) or non-finite;
+        anisotropic voxels; a mask of another shape, an empty one, or no cylinder found; bad
+        options.
     TypeError
-        ``engine`` is not a string, ``executor`` not an Executor.
+        ``engine`` is not a string, ``executor`` not an Executor, ``mask`` neither an array
+        nor a string.
+
+    Warns
+    -----
+    UserWarning
+        The grains found look like the pore space (see ``grains``).
 
     See Also
     --------
@@ -330,7 +392,8 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     [1. 1.] False True
     """
     array, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
-                                     markers, marker_depth, min_distance, whole=False)
+                                     markers, marker_depth, min_distance, whole=False,
+                                     grains=grains)
     check.choice(refine, _REFINE, "refine")
     check.choice(cut_radius, _CUT_RADIUS, "cut_radius")
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 1:
@@ -340,19 +403,29 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     options = Options(denoise=denoise, background=background, markers=markers,
                       marker_depth=marker_depth, min_distance=min_distance, refine=refine,
                       blur=blur, sweeps=sweeps, cut_radius=cut_radius,
-                      engine=check_engine(engine))
+                      engine=check_engine(engine), grains=grains)
     r_voxels = None if radius is None else radius / h
     limit = _blocks.memory_bytes(memory_limit)
+    region = field_of_view(mask, array, _blocks._reopened)
     if _block_shape is None and _blocks.fits_whole(array.shape, limit):
-        stages = run_stages(_check_volume(array), options, r_voxels)
+        stages = run_stages(_check_volume(array), options, r_voxels,
+                            inside=None if region is None else region.inside())
     else:
         stages = _blocks.segment_blocks(array, options, r_voxels, limit, executor, progress,
-                                        _block_shape, _keep_labels)
+                                        _block_shape, _keep_labels, region)
+    if refine == "fit" and len(stages.fitted) and stages.fitted.mean() < _MIN_FITTED:
+        other = GRAINS[1 - GRAINS.index(grains)]
+        warnings.warn(f"the {grains} phase segmented as grains may be the pore space: only "
+                      f"{stages.fitted.mean():.0%} of its {len(stages.fitted)} regions fit as "
+                      f"balls (all of them, nearly, in a scan of grains); if the grains are "
+                      f"{other}er than the void, give grains='{other}'", UserWarning,
+                      stacklevel=2)
     centres, radii = stages.centres, stages.radii
     # a scan gives what it gives: spheres of an over-split grain may overlap deeply, and
     # bridges.overlaps() reports them rather than the constructor refusing the result
     return Segmentation(packing=Packing(origin + centres * h, radii * h, max_overlap=None),
-                        cut=cut_by_faces(centres, radii, array.shape), fitted=stages.fitted,
+                        cut=cut_by_faces(centres, radii, array.shape) | stages.masked,
+                        fitted=stages.fitted,
                         label_ids=stages.label_ids, labels=stages.labels, voxel_size=h,
                         origin=origin, blur=stages.blur, radius_estimate=stages.radius)
 

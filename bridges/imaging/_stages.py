@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bridges.imaging._grey import BACKGROUND, grey_levels
 from bridges.imaging._grey import denoise as _denoise
+from bridges.imaging._grey import scan_levels
 from bridges.imaging._markers import (
     _MARKER_DEPTH,
     _MARKER_SPACING,
@@ -35,7 +35,8 @@ class SegmentationStages:
     raw : ndarray of float32
         The scan as given.
     denoised : ndarray of float32
-        After noise removal (the image binarisation sees).
+        After noise removal (the image binarisation sees), of the scan oriented (grains
+        bright) and its outliers clipped, as :func:`bridges.segment_grains` prepares it.
     normalised : ndarray of float32
         ``denoised`` with the fitted void and grain grey-level fields mapped to 0 and 1.
     binary : ndarray of bool
@@ -75,13 +76,14 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
                         origin=(0.0, 0.0, 0.0), denoise: str = "reconstruction",
                         background: str = "quadratic", markers: str = "h-maxima",
                         marker_depth: float | None = None,
-                        min_distance: float | None = None) -> SegmentationStages:
+                        min_distance: float | None = None,
+                        grains: str = "bright") -> SegmentationStages:
     """The images of the watershed segmentation of a scan, step by step.
 
     Parameters
     ----------
     volume, voxel_size, radius, origin, denoise, background, markers, marker_depth,
-    min_distance
+    min_distance, grains
         As in :func:`bridges.segment_grains` (same meanings and defaults).
 
     Returns
@@ -107,12 +109,13 @@ def segmentation_stages(volume, voxel_size: float = 1.0, radius: float | None = 
     from scipy import ndimage
 
     image, h, origin = _check_common(volume, voxel_size, radius, origin, denoise, background,
-                                     markers, marker_depth, min_distance)
+                                     markers, marker_depth, min_distance, grains=grains)
 
     # The grey-level stage of segment_grains (bridges.imaging._grey.normalise), keeping the
     # filtered image that binarisation sees.
-    smooth = _denoise(image, denoise)
-    void, contrast = grey_levels(smooth, image, BACKGROUND.index(background)).fields()
+    levels = scan_levels(image, denoise, background, 1, grains=grains)
+    smooth = _denoise(levels.prepare(image), denoise)
+    void, contrast = levels.fields()
     normalised = ((smooth - void) / contrast).astype(np.float32)
     binary = normalised > 0.5
     if not binary.any():
