@@ -5,7 +5,7 @@
     bridges analyse FILE --tol TOL [--rule R] [-o bridges.csv]
     bridges render PACKING --scene SCENE.toml -o SCAN.tif
     bridges segment SCAN --voxel-size V -o CENTRES.csv [--radius R] [--origin X Y Z]
-        [--memory 8G] [--workers W]
+        [--mask cylinder] [--grains dark] [--memory 8G] [--workers W]
     bridges simulate [--n N] (--phi PHI | --amplitude A) --cycles C [--seed S] -o OUT.npz
     bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
@@ -124,11 +124,26 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _segment_mask(text: str | None, shape):
+    """The ``--mask`` of ``bridges segment``: None, 'cylinder' or a boolean .npy file's array."""
+    if text is None or text == "cylinder":
+        return text
+    if Path(text).suffix.lower() != ".npy":
+        raise ValueError(f"--mask must be 'cylinder' or a boolean .npy file, got {text}")
+    mask = np.load(text, allow_pickle=False)
+    if mask.dtype != bool or mask.shape != tuple(shape):
+        raise ValueError(f"--mask {text}: a boolean array of the scan's shape {tuple(shape)} "
+                         f"needed, got {mask.dtype} of shape {mask.shape}")
+    return mask
+
+
 def _segment(args: argparse.Namespace) -> int:
     check.tol(args.tol)
-    _check_output(args.output, args.scan)
+    masks = [] if args.mask in (None, "cylinder") else [args.mask]
+    _check_output(args.output, args.scan, *masks)
     volume = bridges.read_volume(args.scan, dtype=args.dtype, shape=args.shape,
                                  offset=args.offset)
+    mask = _segment_mask(args.mask, volume.shape)
     # the command line wins over the geometry stored beside the scan
     stored = bridges.imaging.read_geometry(args.scan) or {}
     voxel_size = args.voxel_size if args.voxel_size is not None else stored.get("voxel_size")
@@ -141,13 +156,15 @@ def _segment(args: argparse.Namespace) -> int:
     # A scan larger than --memory is segmented block-wise, the blocks on --workers processes.
     with ensemble.executor(workers=args.workers) as pool:
         result = bridges.segment_grains(volume, voxel_size, args.radius, origin=origin,
+                                        mask=mask, grains=args.grains,
                                         denoise=args.denoise, markers=args.markers,
                                         refine=args.refine, memory_limit=args.memory,
                                         executor=pool, progress=not args.quiet)
     result.packing.save(args.output)
     n_contacts = len(result.contacts(tol=args.tol))
-    print(f"wrote {args.output}: {len(result)} grains ({int(result.cut.sum())} cut by the "
-          f"volume's faces), edge width {result.blur:.3g} voxels")
+    edges = "the volume's faces" if mask is None else "the volume's faces or the mask"
+    print(f"wrote {args.output}: {len(result)} grains ({int(result.cut.sum())} cut by "
+          f"{edges}), edge width {result.blur:.3g} voxels")
     print(f"contacts       {n_contacts} at tol {args.tol} (fitted spheres); "
           f"{len(result.label_adjacency())} by label adjacency")
     return 0
@@ -383,6 +400,12 @@ def build_parser() -> argparse.ArgumentParser:
                          help="median, gaussian, opening, reconstruction (default) or none")
     segment.add_argument("--markers", default="h-maxima", help="h-maxima (default) or peaks")
     segment.add_argument("--refine", default="fit", help="fit (default) or centroid")
+    segment.add_argument("--mask", default=None, metavar="MASK",
+                         help="field of view: 'cylinder' (the reconstruction's, about the z "
+                              "axis, found from the scan) or a boolean .npy of the scan's "
+                              "shape; voxels outside are no evidence (default: all voxels)")
+    segment.add_argument("--grains", default="bright", choices=("bright", "dark"),
+                         help="grains brighter than the void (default) or darker")
     segment.add_argument("--tol", type=float, default=0.02,
                          help="relative contact gap tolerance for the summary (default 0.02)")
     segment.add_argument("--memory", default=None, metavar="SIZE",

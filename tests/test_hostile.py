@@ -397,3 +397,52 @@ def test_descriptors_do_not_depend_on_the_numbering_of_grains(axis, seed):
                                        atol=1e-12, equal_nan=True)
             compared += 1
     assert compared > 3
+
+
+# ---------------------------------------------------------- 7. outliers set no grey level
+def _pair_scan():
+    """Two grains of radius 5 voxels, 0.2 voxel apart, in the smallest scan that holds them
+    (17 x 17 x 28 voxels): its few voxels let one outlier weigh most."""
+    from bridges.imaging import Blur, GaussianNoise, Scene
+
+    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
+    scene = Scene(voxel_size=1.0, effects=[Blur(1.0), GaussianNoise(0.05, seed=6)])
+    origin, _ = scene.grid(pair.centres, pair.radii)
+    return pair, br.render(pair, scene), origin
+
+
+def _zinger(value):
+    def spoil(volume):
+        volume[tuple(n // 2 for n in volume.shape)] = value
+    return spoil
+
+
+def _stripe(width):
+    def spoil(volume):
+        k, j = volume.shape[0] // 2, volume.shape[1] // 2
+        volume[k:k + width, j:j + width, :] = 50 * volume.max()
+    return spoil
+
+
+@pytest.mark.parametrize("spoil", [_zinger(1e30), _zinger(-1e30), _stripe(1), _stripe(2)],
+                         ids=["zinger", "negative zinger", "stripe", "stripe two wide"])
+@pytest.mark.parametrize("denoise", ["reconstruction", "none"])
+def test_an_outlier_sets_no_grey_level(spoil, denoise):
+    pair, volume, origin = _pair_scan()
+    clean = br.segment(volume, denoise=denoise, origin=origin)
+    spoilt = volume.copy()
+    spoil(spoilt)
+    found = br.segment(spoilt, denoise=denoise, origin=origin)
+    assert len(found) == len(clean) == 2
+    # in the order of the truth (the labels' order may differ)
+    found, clean = (p.centres[np.argsort(p.centres[:, 0])] for p in (found, clean))
+    np.testing.assert_allclose(found, clean, atol=0.05)
+    np.testing.assert_allclose(found, pair.centres, atol=0.1)
+
+
+def test_a_scan_of_outliers_alone_is_refused_saying_so():
+    volume = np.zeros((12, 12, 12))
+    volume[6, 6, 6] = 1e30
+    volume[2, 3, :] = 50.0
+    with pytest.raises(ValueError, match="no contrast apart from isolated outlier voxels"):
+        br.segment(volume)
