@@ -208,16 +208,45 @@ def _prepared(image, dark: bool, plausible, inside) -> np.ndarray:
     return image
 
 
+# Scans with fewer voxels than twice this on a side are read whole by plausible_range.
+_SAMPLE_EDGE = 24
+
+
+def _median5_along(image: np.ndarray, axis: int) -> np.ndarray:
+    """Median of each voxel and its two neighbours either side along ``axis`` (edges
+    repeated), by the seven compare-exchanges of a median-of-5 network."""
+    padded = np.pad(image, [(2, 2) if a == axis else (0, 0) for a in range(image.ndim)],
+                    mode="edge")
+    n = image.shape[axis]
+    p = [padded[(slice(None),) * axis + (slice(k, k + n),)] for k in range(5)]
+
+    def exchange(i, j):
+        p[i], p[j] = np.minimum(p[i], p[j]), np.maximum(p[i], p[j])
+
+    for i, j in ((0, 1), (3, 4), (0, 3), (1, 4), (1, 2), (2, 3), (1, 2)):
+        exchange(i, j)
+    return p[2]
+
+
 def plausible_range(image: np.ndarray, inside: np.ndarray | None = None) -> tuple:
     """The range of the scan's grey levels once isolated outliers are set aside: the least
-    and greatest value of its 3^3 median (inside the field of view), which no single voxel,
-    line or plane one voxel thick can set, while any grain or pore two voxels across does.
+    and greatest value of its median over five voxels along each axis in turn (inside the
+    field of view), which no single voxel, line or plane up to two voxels thick can set,
+    while any grain or pore three voxels across does. A scan at least
+    ``2 * _SAMPLE_EDGE`` voxels on every side is read at every second voxel (outliers up to
+    four voxels thick stay below the median's reach, grains and pores six across within
+    it), so that the range costs a few per cent of a segmentation; a 3^3 median filter
+    costs twice a whole segmentation.
 
     Raises ValueError when that range is empty: the scan holds no contrast but its outliers.
     """
-    from scipy import ndimage
-
-    median = ndimage.median_filter(image, size=3, mode="nearest")
+    if min(image.shape) >= 2 * _SAMPLE_EDGE:
+        image = image[::2, ::2, ::2]
+        inside = None if inside is None else inside[::2, ::2, ::2]
+    median = np.asarray(image, dtype=np.float32)
+    for axis in range(median.ndim):
+        if median.shape[axis] > 1:
+            median = _median5_along(median, axis)
     values = median if inside is None else median[inside]
     if values.size == 0:
         raise ValueError("the mask holds no voxel of the scan: nothing to segment")
