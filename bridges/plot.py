@@ -28,7 +28,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from mpl_toolkits.mplot3d import Axes3D
 
-from bridges import fits
+from bridges import fits, stats
 from bridges._clusters import Bridge
 from bridges._docs import filled
 from bridges._format import value_with_error
@@ -217,7 +217,8 @@ def _check_inputs(value, kind: type, name: str, fit, params: tuple[str, ...],
 @_shared_doc()
 def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = None, *,
                       ax: Axes | None = None, log_x: bool = False, label: str | None = None,
-                      color=None, marker: str = "o", error=None) -> Axes:
+                      color=None, marker: str = "o", error=None,
+                      log_bins: bool | None = None) -> Axes:
     """P(n) with counting error bars on log-linear (``log_x=False``) or log-log axes.
 
     Parameters
@@ -234,6 +235,10 @@ def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = Non
         Log-log axes (for τ) instead of log-linear (for α).
     %(style)s
     %(error)s
+    log_bins : bool, optional
+        Draw P(n) averaged over bins growing by a factor 2
+        (:func:`bridges.stats.log_binned`), as the paper draws P(n) of all bridges on
+        log-log axes; default: on log-log axes only. False draws every size's count.
 
     %(returns)s
 
@@ -251,11 +256,15 @@ def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = Non
             raise ValueError(f"the fit used {fit.n_used} bridges but the distribution holds "
                              f"{distribution.total}: they are not of the same bridges")
     ax = _axes(ax)
-    seen = distribution.p > 0
-    n, p, p_err = distribution.n[seen], distribution.p[seen], distribution.p_err[seen]
+    binned = log_x if log_bins is None else bool(log_bins)
+    shown = stats.log_binned(distribution) if binned else distribution
+    seen = shown.p > 0
+    n, p, p_err = shown.n[seen], shown.p[seen], shown.p_err[seen]
     lower = np.minimum(p_err, (1 - _LOG_FLOOR) * p)
     data_label = label if label is not None else (
         f"{distribution.kind} bridges ({distribution.total})")
+    if binned:
+        data_label += ", log bins"
     points = ax.errorbar(n, p, yerr=(lower, p_err), fmt=marker, color=color, ms=4, capsize=2,
                          lw=1, label=data_label)
     if fit is not None:

@@ -34,6 +34,7 @@ from bridges._table import KINDS
 MAX_BINS = 10**7
 
 __all__ = [
+    "BinnedSizeDistribution",
     "Ccdf",
     "ConditionalHistograms",
     "Histogram",
@@ -46,6 +47,8 @@ __all__ = [
     "conditional",
     "histogram",
     "linear_share",
+    "log_bin_edges",
+    "log_binned",
     "mean_square",
     "pooled",
     "size_distribution",
@@ -250,6 +253,71 @@ def size_distribution(tables, kind: str = "linear", n_min: int = 2, *,
     return SizeDistribution(np.arange(n_min, n_min + len(counts)), counts, p,
                             np.sqrt(p * (1 - p) / total), tail,
                             np.sqrt(tail * (1 - tail) / total), total, kind)
+
+
+def log_bin_edges(n_min: int, top: int, ratio: float = 2.0) -> np.ndarray:
+    """Integer bin edges n_min = e_0 < e_1 < ... with e_{k+1} ≈ ratio e_k; last edge > top.
+
+    Bin k holds the sizes e_k <= n < e_{k+1}.
+
+    Examples
+    --------
+    >>> log_bin_edges(2, 20).tolist()
+    [2, 4, 8, 16, 32]
+    """
+    if not ratio > 1:
+        raise ValueError(f"the bin ratio must be > 1, got {ratio!r}")
+    edges = [int(n_min)]
+    while edges[-1] <= top:
+        edges.append(max(edges[-1] + 1, round(edges[-1] * ratio)))
+    return np.array(edges, dtype=np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class BinnedSizeDistribution(check.FrozenArrays):
+    """P(n) averaged over bins of sizes growing geometrically (:func:`log_binned`).
+
+    ``p`` is the mean P(n) over the integer sizes of each bin, so that it reads on the same
+    axis as an unbinned P(n) and as the fitted law; ``n`` is each bin's geometric centre,
+    ``lower``/``upper`` its first and last size; only bins holding bridges are kept.
+    """
+
+    n: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    counts: np.ndarray
+    p: np.ndarray
+    p_err: np.ndarray
+    total: int
+    kind: str
+
+
+def log_binned(distribution: SizeDistribution, ratio: float = 2.0) -> BinnedSizeDistribution:
+    """A size distribution in logarithmic bins, as P(n) of all bridges is drawn on log-log
+    axes: the sparse large sizes pooled, so that the tail shows a slope and not a comb of
+    single bridges.
+
+    Examples
+    --------
+    >>> d = size_distribution({"size": [2, 2, 3, 5], "kind": ["linear"] * 4})
+    >>> b = log_binned(d)
+    >>> b.lower.tolist(), b.upper.tolist(), b.p.tolist()
+    ([2, 4], [3, 7], [0.375, 0.0625])
+    """
+    if not isinstance(distribution, SizeDistribution):
+        raise TypeError(f"distribution must be a SizeDistribution, got "
+                        f"{type(distribution).__name__}")
+    edges = log_bin_edges(int(distribution.n[0]), int(distribution.n[-1]), ratio)
+    counts = np.add.reduceat(np.append(distribution.counts, 0),
+                             np.minimum(edges[:-1] - edges[0], len(distribution.counts)))
+    widths = np.diff(edges)
+    share = counts / distribution.total
+    keep = counts > 0
+    return BinnedSizeDistribution(
+        np.sqrt(edges[:-1] * (edges[1:] - 1.0))[keep], edges[:-1][keep], edges[1:][keep] - 1,
+        counts[keep], (share / widths)[keep],
+        (np.sqrt(share * (1 - share) / distribution.total) / widths)[keep],
+        distribution.total, distribution.kind)
 
 
 @dataclass(frozen=True, eq=False)

@@ -93,6 +93,17 @@ def test_power_law_on_log_log_axes_with_a_quoted_bootstrap_error(sizes):
     assert any("interval 1.5–2.5" in text for text in _legend(interval))
 
 
+def test_log_log_p_of_n_is_log_binned_unless_asked_not_to(sizes):
+    distribution = stats.size_distribution(_table(sizes), kind="all")
+    binned = plot.size_distribution(distribution, log_x=True)
+    drawn = binned.containers[0].lines[0].get_xdata()
+    np.testing.assert_allclose(drawn, stats.log_binned(distribution).n)
+    assert any("log bins" in text for text in _legend(binned))
+    every = plot.size_distribution(distribution, log_x=True, log_bins=False)
+    assert sorted(every.containers[0].lines[0].get_xdata()) == \
+        distribution.n[distribution.p > 0].tolist()
+
+
 def test_size_distribution_refuses_what_it_cannot_draw(sizes):
     distribution = stats.size_distribution(_table(sizes))
     with pytest.raises(TypeError, match="SizeDistribution"):

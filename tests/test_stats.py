@@ -281,3 +281,21 @@ def test_linear_share_counts_each_size():
     assert stats.linear_share([first, second], n_min=3).n.tolist() == [7]
     with pytest.raises(ValueError, match="no bridges of size >= 8"):
         stats.linear_share(first, n_min=8)
+
+
+def test_log_binned_size_distribution_keeps_every_bridge_and_the_mean_density():
+    rng = np.random.default_rng(5)
+    sizes = np.round(2 * (1 - rng.random(4000)) ** (-1 / 1.2)).astype(int)
+    table = {"size": sizes, "kind": ["complex"] * len(sizes)}
+    distribution = stats.size_distribution(table, kind="all")
+    binned = stats.log_binned(distribution)
+    assert binned.counts.sum() == distribution.total
+    widths = binned.upper - binned.lower + 1
+    np.testing.assert_allclose((binned.p * widths).sum(), 1.0)
+    # each bin's p is the mean of the unbinned P(n) over its sizes
+    for lower, upper, p in zip(binned.lower, binned.upper, binned.p, strict=True):
+        inside = (distribution.n >= lower) & (distribution.n <= upper)
+        assert p == pytest.approx(distribution.p[inside].sum() / (upper - lower + 1))
+    assert np.all(np.diff(binned.n) > 0) and np.all(binned.upper >= binned.lower)
+    with pytest.raises(ValueError, match="ratio"):
+        stats.log_binned(distribution, ratio=1.0)

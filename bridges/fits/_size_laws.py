@@ -9,6 +9,7 @@ import numpy as np
 from bridges import _validate as check
 from bridges._hurwitz import log_moments
 from bridges.fits._fit import Fit, _real_array, _weights
+from bridges.stats import log_bin_edges
 
 __all__ = ["exponential", "power_law", "scaling"]
 
@@ -167,14 +168,6 @@ def exponential(sizes, n_min: int = 2, n_max: int | None = None, method: str = "
 
 
 # ------------------------------------------------------------------------------ power law
-def _log_bins(n_min: int, top: int, ratio: float) -> np.ndarray:
-    """Integer bin edges n_min = e_0 < e_1 < ... with e_{k+1} ≈ ratio e_k; last edge > top."""
-    edges = [n_min]
-    while edges[-1] <= top:
-        edges.append(max(edges[-1] + 1, round(edges[-1] * ratio)))
-    return np.array(edges, dtype=np.int64)
-
-
 def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0) -> Fit:
     """Fit τ of the discrete power law P(n) ∝ n^{-τ} on n >= n_min.
 
@@ -223,7 +216,7 @@ def power_law(sizes, n_min: int = 7, method: str = "mle", bin_ratio: float = 2.0
         if not bin_ratio > 1:
             raise ValueError(f"bin_ratio must be > 1, got {bin_ratio!r}")
         top = int(used.max())
-        edges = _log_bins(n_min, top, bin_ratio)
+        edges = log_bin_edges(n_min, top, bin_ratio)
         counts = np.histogram(used, bins=edges)[0]
         widths = np.diff(edges)
         centres = np.sqrt(edges[:-1] * (edges[1:] - 1.0))
