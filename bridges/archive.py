@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from bridges import ensemble, recipe
+from bridges._executors import resolve
 from bridges._io import atomic_write
 from bridges._packing import Packing
 from bridges.shaking import ShakeSettings
@@ -336,7 +337,7 @@ def grow(directory: str | os.PathLike, *, phi: Sequence[float], runs: int, confi
     batch = ensemble._count(batch, "batch", 1)
     todo = {value: missing_runs(directory, runs, phi=value) for value in phis}
     done = 0
-    with ensemble._resolve_executor(executor) as pool:
+    with resolve(executor) as pool:
         while any(todo.values()):
             for value in phis:
                 chosen, todo[value] = todo[value][:batch], todo[value][batch:]

@@ -40,15 +40,9 @@ not on ``every`` or ``equilibrate``, so a longer ensemble extends a shorter one'
 
 from __future__ import annotations
 
-import ast
-import concurrent.futures as cf
-import contextlib
 import hashlib
-import importlib.util
 import itertools
-import json
 import os
-import sys
 import warnings
 import zipfile
 from collections.abc import Callable, Iterator, Sequence
@@ -56,20 +50,19 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm  # the text bar: tqdm.auto warns in notebooks without ipywidgets
 
 from bridges import _validate as check
 from bridges import paths, recipe
+from bridges._cache import Store, digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._descriptors import DescriptorOptions
 from bridges._docs import filled
+from bridges._executors import SerialExecutor, drive, executor, resolve
 from bridges._io import atomic_write
 from bridges._packing import Packing, load
-from bridges._packing_io import check_archive
 from bridges._supports import supports
 from bridges._table import BridgeTable
-from bridges._version import __version__
 from bridges.shaking import (
     ShakeSettings,
     Stationarity,
@@ -96,8 +89,6 @@ __all__ = [
     "validate",
 ]
 
-# Bump when the layout of cached files changes: old entries are then never read.
-_CACHE_FORMAT = 1
 
 
 def default_cache() -> Path:
@@ -105,209 +96,13 @@ def default_cache() -> Path:
     return paths.CACHE / "ensemble"
 
 
-# ------------------------------------------------------------------------------ executors
-class SerialExecutor(cf.Executor):
-    """Run each task in this process when it is submitted (no parallelism, no pickling).
-
-    Examples
-    --------
-    >>> SerialExecutor().submit(pow, 2, 10).result()
-    1024
-    """
-
-    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
-        future: cf.Future = cf.Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except Exception as error:  # delivered through the future, as other executors do
-            future.set_exception(error)
-        return future
-
-
-@contextlib.contextmanager
-def executor(workers: int | None = None, scheduler: str | None = None,
-             timeout: float = 10.0) -> Iterator[cf.Executor]:
-    """An executor for :func:`run` and :func:`analyse`, shut down on exit.
-
-    Parameters
-    ----------
-    workers : int, optional
-        Local worker processes (default: every core); ``1`` runs the tasks in this process.
-        Ignored with ``scheduler``.
-    scheduler : str, optional
-        Address of a running ``dask scheduler`` (e.g. ``"tcp://10.0.0.1:8786"``): the tasks
-        run on its workers. Needs the ``distributed`` extra.
-    timeout : float
-        Seconds to wait for the scheduler to answer.
-
-    Yields
-    ------
-    concurrent.futures.Executor
-
-    Raises
-    ------
-    ValueError
-        For a bad worker count, when dask is missing or the scheduler cannot be reached.
-    """
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ValueError("a dask scheduler needs dask.distributed: "
-                             "pip install 'bridges[distributed]'") from None
-        try:
-            client = Client(scheduler, timeout=f"{float(timeout)}s")
-        except (OSError, TimeoutError, ValueError) as error:
-            raise ValueError(f"cannot reach the dask scheduler at {scheduler!r}: "
-                             f"{str(error).splitlines()[0] if str(error) else error!r}") from None
-        try:
-            yield client.get_executor()
-        finally:
-            client.close()
-        return
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    if workers == 1:
-        yield SerialExecutor()
-        return
-    pool = cf.ProcessPoolExecutor(max_workers=int(workers))
-    try:
-        yield pool
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-@contextlib.contextmanager
-def _resolve_executor(given) -> Iterator[cf.Executor]:
-    if given is None:
-        with executor() as pool:
-            yield pool
-    elif isinstance(given, cf.Executor):
-        yield given
-    else:
-        raise TypeError(f"executor must be a concurrent.futures.Executor or None, "
-                        f"got {type(given).__name__}")
-
-
-def _drive(pool: cf.Executor, chains: list, progress: bool, description: str) -> int:
-    """Run chains of dependent tasks on ``pool``; returns the number of tasks computed.
-
-    Each chain is an iterator protocol of its own: ``chain.next_task()`` gives
-    ``(fn, args, label)`` or None when the chain is done, ``chain.done(result)`` records
-    the result of the last task (and caches it). One task per chain is in flight at a time.
-    On a failure, tasks not yet started are cancelled, the running ones are awaited (their
-    results are kept) and a RuntimeError names the failed task.
-    """
-    pending: dict[cf.Future, tuple] = {}
-    computed = 0
-    total = sum(chain.remaining() for chain in chains)
-    failure = None
-    with tqdm(total=total, disable=not progress, unit="task", desc=description,
-              smoothing=0.05, file=sys.stderr) as bar:
-        # a serial executor computes at submission: one task at a time, so that each result
-        # is cached before the next starts; other executors get one task per chain
-        window = 1 if isinstance(pool, SerialExecutor) else len(chains)
-        ready = list(chains)
-
-        def fill():
-            nonlocal failure
-            while ready and len(pending) < window and failure is None:
-                chain = ready.pop(0)
-                task = chain.next_task()
-                if task is not None:
-                    fn, args, label = task
-                    try:
-                        pending[pool.submit(fn, *args)] = (chain, label)
-                    except Exception as error:  # e.g. a pool broken by a killed worker
-                        failure = (label, error)
-
-        fill()
-        while pending:
-            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-            for future in done:
-                chain, label = pending.pop(future)
-                if future.cancelled():
-                    continue
-                error = future.exception()
-                if error is not None:
-                    if failure is None:
-                        failure = (label, error)
-                        for other in pending:
-                            other.cancel()
-                    continue
-                chain.done(future.result())
-                computed += 1
-                bar.update()
-                ready.append(chain)
-            fill()
-    if failure is not None:
-        label, error = failure
-        raise RuntimeError(f"ensemble task {label} failed ({type(error).__name__}: {error}); "
-                           f"finished tasks are cached, run again to resume") from error
-    return computed
-
-
-# --------------------------------------------------------------------------------- keys
-def _module_file(name: str) -> Path | None:
-    """The source file of module ``name``, None when there is no such module."""
-    try:
-        spec = importlib.util.find_spec(name)
-    except ModuleNotFoundError:  # a name inside a module, not a submodule
-        return None
-    return Path(spec.origin) if spec is not None and spec.origin else None
-
-
-def _imported_sources(names: Sequence[str]) -> list[Path]:
-    """Files of the given ``bridges`` modules and of every ``bridges`` module they import,
-    transitively (read from their source, so the digest follows the code wherever it moves).
-    """
-    seen: dict[str, Path] = {}
-    todo = list(names)
-    while todo:
-        name = todo.pop()
-        if name in seen or (path := _module_file(name)) is None:
-            continue
-        seen[name] = path
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Import):
-                todo += [a.name for a in node.names if a.name.startswith("bridges.")]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
-                    and node.module.split(".")[0] == "bridges":
-                for alias in node.names:
-                    # `from bridges.x import y`: y is a module or a name of bridges.x
-                    child = f"{node.module}.{alias.name}"
-                    todo.append(child if _module_file(child) else node.module)
-    return sorted(set(seen.values()))
-
-
-def _source_digest(objects: Sequence) -> str:
-    """Digest of the source of the modules defining ``objects`` and of what they import."""
-    digest = hashlib.sha256()
-    for path in _imported_sources([obj.__module__ for obj in objects]):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
-
-
 def _simulation_source() -> str:
-    return _source_digest([simulate, shake])
+    return source_digest([simulate, shake])
 
 
 def _analysis_source() -> str:
-    return _source_digest([find_bridges, supports, contact_network, DescriptorOptions,
+    return source_digest([find_bridges, supports, contact_network, DescriptorOptions,
                            BridgeTable, Packing])
-
-
-def _digest(fields_: dict) -> str:
-    text = json.dumps(fields_, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def _versions() -> dict:
-    # numpy is part of the key: random streams are only stable within one numpy version
-    return {"format": _CACHE_FORMAT, "bridges": __version__, "numpy": np.__version__}
 
 
 # --------------------------------------------------------------------------- conditions
@@ -438,12 +233,12 @@ class Configuration:
 
 def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str,
                polydispersity: float = 0.0) -> str:
-    fields_ = {"what": "state", **_versions(), "source": source, "n": n,
+    fields_ = {"what": "state", **versions(), "source": source, "n": n,
                "amplitude": condition.amplitude, "settings": asdict(condition.settings),
                "seed": seed, "cycle": cycle}
     if polydispersity:  # absent for monodisperse runs, so their keys stay what they were
         fields_["polydispersity"] = polydispersity
-    return _digest(fields_)
+    return digest(fields_)
 
 
 @dataclass(frozen=True)
@@ -473,34 +268,6 @@ def _segment(n: int, amplitude: float, settings: ShakeSettings, seed: int,
         return simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
                         settings=settings, diameters=diameters)
     return shake(start, amplitude, cycles, seed, settings=settings, start_cycle=start_cycle)
-
-
-class _Store:
-    """Cache files ``<dir>/<kind>/<key>.npz``, or nothing when there is no directory."""
-
-    def __init__(self, directory: Path | None):
-        self.directory = directory
-
-    def path(self, kind: str, key: str) -> Path | None:
-        return None if self.directory is None else self.directory / kind / f"{key}.npz"
-
-    def has(self, kind: str, key: str) -> bool:
-        """Whether the entry is stored; a damaged one is named in a warning and recomputed
-        (its archive's directory and array headers are read, not its data)."""
-        path = self.path(kind, key)
-        if path is None or not path.is_file():
-            return False
-        try:
-            check_archive(path, require_zip=True)
-        except (ValueError, OSError) as error:
-            warnings.warn(f"damaged cache entry {path} ({error}): it is recomputed",
-                          UserWarning, stacklevel=2)
-            return False
-        return True
-
-    def prepare(self, kind: str) -> None:
-        if self.directory is not None:
-            (self.directory / kind).mkdir(parents=True, exist_ok=True)
 
 
 class _RunChain:
@@ -753,7 +520,7 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     conditions, runs, indices, configs, every, equilibrate, n, seed, width = (
         checked[key] for key in ("conditions", "runs", "run_indices", "configs", "every",
                                  "equilibrate", "n", "seed", "polydispersity"))
-    store = _Store(_cache_dir(cache))
+    store = Store(_cache_dir(cache))
     store.prepare("states")
     sampled_cycles = [equilibrate + k * every for k in range(configs)]
     checkpoints = sorted(set(range(every, equilibrate, every)) | set(sampled_cycles))
@@ -767,8 +534,8 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
             chains.append(_RunChain(condition, r, n, run_seed, checkpoints,
                                     dict.fromkeys(sampled_cycles), store, source, width))
     cached = sum(len(checkpoints) - chain.remaining() for chain in chains)
-    with _resolve_executor(executor) as pool:
-        computed = _drive(pool, chains, progress, "shaking")
+    with resolve(executor) as pool:
+        computed = drive(pool, chains, progress, "shaking")
 
     configurations = []
     for chain in chains:
@@ -1074,18 +841,18 @@ def analyse(runs: Ensemble, *, tol: float, rule: str = "lowest-centroid", axis: 
     # library validates them on a one-grain packing
     find_bridges(Packing([[0.0, 0.0, 0.5]], [0.5], box=(2.0, 2.0), floor=0.0),
                     tol=tol, rule=rule, axis=axis, linear_rule=linear_rule)
-    store = _Store(_cache_dir(cache))
+    store = Store(_cache_dir(cache))
     store.prepare("tables")
     source = _analysis_source()
     chains = []
     for configuration in runs:
-        key = _digest({"what": "table", **_versions(), "source": source,
+        key = digest({"what": "table", **versions(), "source": source,
                        "state": configuration.key, "tol": tol, "rule": rule, "axis": axis,
                        "linear_rule": linear_rule})
         chains.append(_TableChain(configuration, key, store, (tol, rule, axis, linear_rule)))
     cached = sum(1 - chain.remaining() for chain in chains)
-    with _resolve_executor(executor) as pool:
-        computed = _drive(pool, chains, progress, f"bridges at tol {tol:g}")
+    with resolve(executor) as pool:
+        computed = drive(pool, chains, progress, f"bridges at tol {tol:g}")
     return EnsembleTables(runs, tol, rule, axis, [chain.result() for chain in chains],
                           computed, cached, linear_rule)
 
@@ -1127,7 +894,7 @@ def burn_in(runs: Ensemble, value: float | None = None, z: float = 2.0) -> Stati
         value = values[0]
     if value not in values:
         raise ValueError(f"no condition {value!r}; conditions are {values}")
-    store = _Store(runs.cache)
+    store = Store(runs.cache)
     chains = [keys for (condition, _), keys in runs.checkpoints.items() if condition == value]
     cycles = np.array(sorted(chains[0]), dtype=np.int64)
     phi = np.array([[load(store.path("states", keys[c])).packing_fraction(

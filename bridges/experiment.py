@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from bridges import ensemble, paths, recipe
+from bridges._cache import digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
@@ -263,8 +264,8 @@ def _scene(beads: Beads, s: Scale) -> Scene:
 
 
 def _scan_key(state_key: str, scene: Scene) -> str:
-    source = ensemble._source_digest([render, segment_grains, Scene])
-    return ensemble._digest({"what": "scan", **ensemble._versions(), "source": source,
+    source = source_digest([render, segment_grains, Scene])
+    return digest({"what": "scan", **versions(), "source": source,
                              "state": state_key, "scene": repr(scene)})
 
 

@@ -30,8 +30,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tqdm import tqdm  # the text bar: tqdm.auto warns in notebooks without ipywidgets
 
-from bridges.ensemble import SerialExecutor
-from bridges.ensemble import executor as local_executor
+from bridges._executors import SerialExecutor
+from bridges._executors import executor as local_executor
 from bridges.imaging._edge_fit import _SHELL_MARGIN, _SHELL_SIGMAS, _TAIL_SIGMAS
 from bridges.imaging._grey import (
     MIN_BINNED,
