@@ -13,11 +13,11 @@ import warnings
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bridges import _packing_io
+from bridges import _lammps, _packing_io
 from bridges import _validate as check
 from bridges._geometry import sphere_box_volume
 
-__all__ = ["Packing", "check_packing", "load"]
+__all__ = ["Packing", "check_packing", "load", "read_lammps_dump"]
 
 _MIN_REGION_DIAMETERS = 2.0
 # Deepest overlap a packing may have, as a fraction of the smaller diameter of the pair:
@@ -351,15 +351,23 @@ def deep_overlaps(centres: np.ndarray, radii: np.ndarray, box, max_overlap: floa
             boxsize = None
         else:
             boxsize = [box[0], box[1], 0.0]
+    # No pair farther apart than this overlaps by more than max_overlap of the smaller
+    # diameter (r_i + r_j - 2 m min(r_i, r_j) at its largest): neighbours beyond it need not
+    # be searched, which makes the query several times faster on a packing without such
+    # overlaps, and finds the same pairs (the nearest ones within the bound).
+    r_max, r_min = float(radii.max()), float(radii.min())
+    bound = r_max + (1.0 - 2.0 * max_overlap) * (r_max if max_overlap <= 0.5 else r_min)
+    if bound <= 0.0:
+        return np.empty((0, 2), dtype=np.int64)
     tree = cKDTree(centres, boxsize=boxsize)
     k = min(_OVERLAP_NEIGHBOURS + 1, n)
-    distance, index = tree.query(centres, k=k)
-    i = np.repeat(np.arange(n), k - 1)
-    j = index[:, 1:].ravel()
-    d = distance[:, 1:].ravel()
-    # j == n pads a short neighbour list; j == i happens among identical points, where the
-    # query may list the point itself after a duplicate of it
-    valid = (j < n) & (j != i)
+    distance, index = tree.query(centres, k=k, distance_upper_bound=bound * (1.0 + 1e-9))
+    # index == n pads a short neighbour list (none left within the bound)
+    rows, cols = np.nonzero(index[:, 1:] < n)
+    i, j, d = rows, index[:, 1:][rows, cols], distance[:, 1:][rows, cols]
+    # j == i happens among identical points, where the query may list the point itself
+    # after a duplicate of it
+    valid = j != i
     i, j, d = i[valid], j[valid], d[valid]
     depth = radii[i] + radii[j] - d
     deep = depth > max_overlap * 2.0 * np.minimum(radii[i], radii[j])
@@ -386,8 +394,8 @@ def check_packing(packing) -> Packing:
     return packing
 
 
-def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
-    """Read a packing from ``.npz`` or ``.csv``.
+def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse", **options):
+    """Read a packing from ``.npz``, ``.csv`` or a LAMMPS / LIGGGHTS dump.
 
     Parameters
     ----------
@@ -398,20 +406,29 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
         or ``d``/``diameter`` (plus an optional ``fixed``; other columns are ignored), or
         already data, then read as ``x, y, z, r``. Commas or whitespace separate fields.
+        Or a LAMMPS or LIGGGHTS text dump (``.dump``, ``.lammpstrj``, either gzipped as
+        ``.gz``, or any file whose first line is ``ITEM: TIMESTEP``), read by
+        :func:`read_lammps_dump`.
     deep_overlaps : {"refuse", "drop", "allow"}
         Grains overlapping by more than :data:`MAX_OVERLAP` of a diameter (duplicated rows):
         refuse the file (default), drop the later grain of each such pair with a warning
         that counts them, or keep them all (``Packing(..., max_overlap=None)``).
+    **options
+        ``frame``, ``radius`` and ``floor`` of :func:`read_lammps_dump`, for dumps only.
 
     Returns
     -------
     Packing
+        Or, for a dump read with ``frame="all"``, a list of Packings, one per frame.
 
     Raises
     ------
     ValueError
         For an unknown suffix, missing fields or columns, unparsable numbers, or any value
         :class:`Packing` rejects; the message names the file.
+    TypeError
+        For ``options`` with a file that is not a dump, or an option the dump reader does
+        not take.
     FileNotFoundError
         If the file does not exist.
 
@@ -427,13 +444,136 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse") -> Packing:
     True
     """
     check.choice(deep_overlaps, DEEP_OVERLAPS, "deep_overlaps")
-    fields = _packing_io.read(path)
+    if _lammps.is_dump(path):
+        return read_lammps_dump(path, deep_overlaps=deep_overlaps, **options)
+    if options:
+        given = ", ".join(f"{name}=" for name in options)
+        raise TypeError(f"{given} {'applies' if len(options) == 1 else 'apply'} to LAMMPS "
+                        f"dumps only, and {path} is not one (.dump, .lammpstrj, optionally "
+                        f".gz, or a first line ITEM: TIMESTEP)")
+    return _validated(path, _packing_io.read(path), deep_overlaps)
+
+
+def _validated(path, fields: dict, deep_overlaps: str, where: str | None = None) -> Packing:
+    """The Packing of a file's fields, its errors prefixed by the file (and ``where`` in
+    it: a dump's frame)."""
+    source = str(path) if where is None else f"{path}: {where}"
     try:
         if deep_overlaps == "drop":
-            fields = _drop_deep_overlaps(path, Packing(**fields, max_overlap=None))
+            fields = _drop_deep_overlaps(source, Packing(**fields, max_overlap=None))
         return Packing(**fields, **({"max_overlap": None} if deep_overlaps == "allow" else {}))
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: {error}") from None
+        raise ValueError(f"{source}: {error}") from None
+
+
+def read_lammps_dump(path: str | os.PathLike, *, frame=-1, radius=None, floor="auto",
+                     deep_overlaps: str = "refuse"):
+    """Read a LAMMPS or LIGGGHTS text dump (``dump atom``, ``dump custom``) as packings.
+
+    Lengths stay in the file's unit (its LAMMPS ``units`` style); nothing is rescaled.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A text dump, optionally gzipped (recognised by its magic bytes). Each frame is a
+        header (``ITEM: TIMESTEP``, ``ITEM: NUMBER OF ATOMS``, ``ITEM: BOX BOUNDS``) and
+        ``ITEM: ATOMS`` with its columns, in any order and with any others beside them:
+        ``id``, ``type``, the coordinates ``x y z`` (or unwrapped ``xu yu zu``, scaled
+        ``xs ys zs``, scaled unwrapped ``xsu ysu zsu``; the first complete set in this order
+        is used) and ``radius`` or ``diameter``. A column named twice (``type type`` in many
+        LIGGGHTS decks) is read from its first occurrence.
+    frame : int or "all", optional
+        The frame to read: an index from 0, negative from the end; default -1, the last.
+        ``"all"``: every frame, as a list of packings.
+    radius : float or mapping of int to float, optional
+        Radius of every grain, or of each atom type (``{1: 0.5, 2: 0.75}``, with a ``type``
+        column), in the file's length unit; wins over the file's ``radius`` or ``diameter``
+        column, and is required without one (``dump atom`` has none).
+    floor : "auto", float or None, optional
+        Height of the floor. ``"auto"`` (default): the box's lower z bound when z is not
+        periodic and that bound is fixed (``f``) or shrink-wrapped with a minimum (``m``), as
+        under a ``fix wall/gran ... zplane`` at ``zlo``; else none. A bound shrink-wrapped
+        without a minimum (``s``) follows the lowest atom, not a wall: no floor then, with a
+        warning. A number sets the floor there (in the file's coordinates), ``None`` sets
+        none.
+    deep_overlaps : {"refuse", "drop", "allow"}
+        As for :func:`load`.
+
+    Returns
+    -------
+    Packing or list of Packing
+        One Packing, or one per frame for ``frame="all"``. Grains are in increasing ``id``
+        (in file order without an ``id`` column): grain ``i`` of the Packing, and of its
+        bridges, is the atom of the ``i``-th smallest id. None is fixed.
+
+    Raises
+    ------
+    ValueError
+        With one line naming the file, the frame and the problem: a truncated frame, rows
+        that disagree with ``NUMBER OF ATOMS`` or with the columns, no coordinate columns,
+        no radius column and no ``radius=``, a value that is no number, a repeated id, a
+        triclinic box with non-zero tilt, a frame the file does not have, or any value that
+        :class:`Packing` rejects.
+    TypeError
+        For a ``frame`` that is neither an integer nor ``"all"``.
+    FileNotFoundError
+        If the file does not exist.
+
+    Notes
+    -----
+    The box comes from ``ITEM: BOX BOUNDS``. When x and y are both periodic (``pp``) the
+    Packing's box is ``(xhi - xlo, yhi - ylo)`` and x, y are shifted by ``(xlo, ylo)``, so
+    that they lie in ``[0, Lx) x [0, Ly)`` (unwrapped coordinates are wrapped); z is never
+    shifted, so the floor and heights keep the file's values. Any other lateral boundary
+    gives ``box=None`` and coordinates as in the file: a Packing is periodic in x and y or in
+    neither, so a dump periodic in one of them only is read as not periodic, with a warning
+    (contacts across the periodic faces are lost). A periodic z is wrapped into
+    ``[zlo, zhi)``, not periodic in the Packing. A triclinic box (``xy xz yz`` in the
+    header) is refused unless every tilt factor is zero. A dump of an old LAMMPS version,
+    which names no boundary flags, is read as fixed on every side.
+
+    The file is read once, frame by frame, converting only the frame asked for and only the
+    columns needed, in whole blocks (:func:`numpy.loadtxt`): a dump of 10⁶ atoms reads in
+    about two seconds (``benchmarks/bench_lammps.py``), memory grows with one frame, not
+    with the file.
+
+    Examples
+    --------
+    Two grains that touch across the periodic x faces of a box whose origin is (-2, -2, 0):
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import bridges as br
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> dump = Path(folder.name) / "two.dump"
+    >>> _ = dump.write_text(
+    ...     "ITEM: TIMESTEP\\n1000\\nITEM: NUMBER OF ATOMS\\n2\\n"
+    ...     "ITEM: BOX BOUNDS pp pp fm\\n-2 2\\n-2 2\\n0 10\\n"
+    ...     "ITEM: ATOMS id type x y z radius\\n"
+    ...     "2 1 1.5 0 0.5 0.5\\n"
+    ...     "1 1 -1.5 0 0.5 0.5\\n")
+    >>> p = br.read_lammps_dump(dump)
+    >>> p.box, p.floor, p.centres.tolist()
+    ((4.0, 4.0), 0.0, [[0.5, 2.0, 0.5], [3.5, 2.0, 0.5]])
+    >>> len(br.contacts(p, tol=1e-9))
+    1
+    >>> len(br.load(dump, frame="all"))
+    1
+    >>> folder.cleanup()
+    """
+    check.choice(deep_overlaps, DEEP_OVERLAPS, "deep_overlaps")
+    packings = [packing for packing, _ in _dump_frames(path, frame=frame, radius=radius,
+                                                       floor=floor,
+                                                       deep_overlaps=deep_overlaps)]
+    return packings if frame == _lammps.FRAME_ALL else packings[0]
+
+
+def _dump_frames(path, *, frame=-1, radius=None, floor="auto",
+                 deep_overlaps: str = "refuse") -> list[tuple[Packing, _lammps.Frame]]:
+    """The chosen frames of a dump, each as a Packing and the frame it comes from."""
+    frames = _lammps.read(path, frame=frame, radius=radius, floor=floor)
+    return [(_validated(path, f.fields, deep_overlaps, f.describe()), f)
+            for f in frames]
 
 
 def _drop_deep_overlaps(path, packing: Packing) -> dict:

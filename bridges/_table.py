@@ -120,6 +120,52 @@ class BridgeTable:
             raise ValueError(f"mask must have shape ({len(self)},), got {mask.shape}")
         return BridgeTable({name: self._data[name][mask] for name in COLUMNS})
 
+    def to_pandas(self):
+        """The table as a :class:`pandas.DataFrame`, one row per bridge in table order.
+
+        Columns, in the order of ``COLUMNS``: ``size`` and ``n_base`` int64,
+        ``base_extension``, ``theta`` (radians) and ``end_to_end`` float64 (NaN where
+        undefined), ``kind`` pandas' string dtype, ``spans_box`` bool, and ``members`` and
+        ``base`` as Python lists of grain indices (object columns): ``len`` works on them,
+        and ``DataFrame.explode("members")`` gives one row per member grain. (The CSV's
+        space-separated form is what :meth:`to_csv` writes; the CSV stays the interchange
+        format.) The index is a RangeIndex named ``bridge``. Lengths are in the packing's
+        unit. The frame is a copy: changing it leaves the table as it is.
+
+        Requires pandas (``pip install 'bridges[pandas]'``).
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed.
+
+        Examples
+        --------
+        >>> import bridges as br
+        >>> table = br.find_bridges(br.datasets.finney(), tol=0.02).table()
+        >>> frame = table.to_pandas()
+        >>> len(frame) == len(table), frame["kind"].unique().tolist()
+        (True, ['linear'])
+        >>> members = frame.explode("members")  # one row per member grain
+        >>> members.groupby("bridge").size().equals(frame["size"])
+        True
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("BridgeTable.to_pandas needs pandas: pip install "
+                              "'bridges[pandas]' (or pip install 'pandas>=2')") from None
+        data = {}
+        for name in COLUMNS:
+            values = self._data[name]
+            if name in _IDS:
+                data[name] = pd.Series([list(ids) for ids in values], dtype=object)
+            elif name == "kind":
+                data[name] = pd.Series(values, dtype="string")
+            else:
+                data[name] = pd.Series(values.copy())
+        return pd.DataFrame(data, index=pd.RangeIndex(len(self), name="bridge"))
+
     def to_csv(self, path: str | os.PathLike) -> None:
         """Write the table as CSV (atomic); floats round-trip exactly."""
         buffer = io.StringIO()

@@ -2,10 +2,14 @@
 
 One self-contained HTML page (figures embedded as PNG) with P_lin(n) and α, P(n) of all
 bridges and τ, R_n and ν, p(b|n), p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of
-every file pooled. Error bars are a bootstrap over the files when there are at least two
-(each file an independent configuration), else the fits' analytic standard errors, and the
-page says which. A fit that cannot be made (too few bridges, too few sizes) is reported in
-words, the rest of the page stands.
+every configuration pooled: each file is one, and each frame of a LAMMPS dump read with
+``frame="all"``. Error bars are a bootstrap over the configurations when there are at least
+two, else the fits' analytic standard errors, and the page says which. A fit that cannot be
+made (too few bridges, too few sizes) is reported in words, the rest of the page stands.
+
+Lengths: b and R are drawn in mean grain diameters d of their own configuration (the table of
+the page gives d in the file's length unit), so that files in different units, or of other
+grain sizes, pool and compare with the paper; the exponents do not depend on the unit.
 """
 
 from __future__ import annotations
@@ -22,12 +26,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from bridges import _lammps, fits, plot, stats
 from bridges import _validate as check
-from bridges import fits, plot, stats
 from bridges._clusters import find_bridges
 from bridges._io import atomic_write
-from bridges._packing import Packing, load
+from bridges._packing import Packing, _dump_frames, load
 from bridges._supports import RULES
+from bridges._table import BridgeTable
 from bridges._version import __version__
 from bridges.imaging import read_geometry, read_volume, segment
 
@@ -49,35 +54,58 @@ class UserReport:
     path : Path
         The HTML file.
     files : int
-        Packings analysed.
+        Files analysed.
     bridges : int
         Bridges found in all of them.
     fits : dict
         Each fitted quantity ("alpha", "tau", "nu", "a") to its line of the report: the value
         and error bar, or why it could not be fitted.
+    configurations : int
+        Packings analysed: one per file, or per frame of a dump read with ``frame="all"``.
     """
 
     path: Path
     files: int
     bridges: int
     fits: dict = field(default_factory=dict)
+    configurations: int = 0
 
 
-def _read(path: Path, voxel_size: float | None) -> tuple[Packing, str]:
-    """A packing file as it is, a scan through :func:`bridges.segment`."""
+def _read(path: Path, voxel_size: float | None,
+          dump_options: dict) -> list[tuple[Packing, str]]:
+    """A packing file as it is (a dump: the frames asked for), a scan through
+    :func:`bridges.segment`; each packing with how it was read."""
     suffix = path.suffix.lower()
     if suffix in PACKING_SUFFIXES:
-        return load(path), "packing file"
+        return [(load(path), "packing file")]
+    if _lammps.is_dump(path):
+        frames = _dump_frames(path, **dump_options)
+        if dump_options.get("frame") == _lammps.FRAME_ALL:
+            # a pour's dump starts from an empty box: such frames are no configuration
+            frames = [(packing, frame) for packing, frame in frames if len(packing)]
+            if not frames:
+                raise ValueError(f"{path}: no frame holds any atom")
+        return [(packing, f"LAMMPS dump, {frame.describe()}"
+                 + (f", units {frame.units}" if frame.units else ""))
+                for packing, frame in frames]
     if not (path.is_dir() or suffix in SCAN_SUFFIXES):
-        raise ValueError(f"{path}: not a packing (.csv, .npz) or a scan (.tif, .tiff, .npy, "
-                         f"a directory of TIFF slices)")
+        raise ValueError(f"{path}: not a packing (.csv, .npz, a LAMMPS dump) or a scan "
+                         f"(.tif, .tiff, .npy, a directory of TIFF slices)")
     stored = read_geometry(path) or {}
     size = voxel_size if voxel_size is not None else stored.get("voxel_size")
     if size is None:
         raise ValueError(f"{path}: a scan needs --voxel-size (no geometry file beside it)")
     origin = stored.get("origin", (0.0, 0.0, 0.0))
     packing = segment(read_volume(path), size, origin=origin)
-    return packing, f"scan segmented at voxel size {size:g}"
+    return [(packing, f"scan segmented at voxel size {size:g}")]
+
+
+def _in_diameters(table: BridgeTable, diameter: float) -> BridgeTable:
+    """``table`` with b and R in units of ``diameter``."""
+    columns = {name: table[name] for name in table.columns}
+    for name in ("base_extension", "end_to_end"):
+        columns[name] = table[name] / diameter
+    return BridgeTable(columns)
 
 
 def _png(figure: Figure) -> str:
@@ -93,17 +121,23 @@ def _axes() -> tuple[Figure, object]:
 
 
 class _Errors:
-    """Error bars of a fit: bootstrap over the files when there are two or more."""
+    """Error bars of a fit: bootstrap over the configurations when there are two or more."""
 
-    def __init__(self, tables: list, n_boot: int, seed):
+    def __init__(self, tables: list, n_boot: int, seed, files: int | None = None):
         self.tables, self.n_boot, self.seed = tables, n_boot, seed
+        self.files = len(tables) if files is None else files
 
     @property
     def how(self) -> str:
-        if len(self.tables) >= 2:
+        if len(self.tables) >= 2 and self.files == len(self.tables):
             return (f"Error bars of the fitted values: bootstrap over the {len(self.tables)} "
                     f"files ({self.n_boot} replicates, each file an independent "
                     f"configuration)")
+        if len(self.tables) >= 2:
+            return (f"Error bars of the fitted values: bootstrap over the {len(self.tables)} "
+                    f"configurations of {self.files} file(s) ({self.n_boot} replicates, each "
+                    f"frame of a dump an independent configuration: frames closer in time "
+                    f"than the packing's correlation time make these error bars too small)")
         return ("Error bars of the fitted values: the fits' analytic standard errors (one "
                 "file: no bootstrap over files is possible; they treat bridges as "
                 "independent)")
@@ -176,7 +210,7 @@ def _end_to_end_panel(ax, moments: stats.SizeMoments, fit: fits.Fit | None, erro
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("$n - 1$")
-    ax.set_ylabel("$R_n$")
+    ax.set_ylabel("$R_n$ (d)")
     ax.legend(fontsize=8)
 
 
@@ -198,15 +232,16 @@ def _fit_line(name: str, fit, reason, errors: _Errors, refit) -> tuple[str, obje
 
 def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
                    voxel_size: float | None = None, n_boot: int = 500,
-                   seed=0) -> UserReport:
+                   seed=0, dump_options: dict | None = None) -> UserReport:
     """Run the paper's figures and fits on a user's packings and write one HTML report.
 
     Parameters
     ----------
     files : sequence of path-like
-        Packings (``.csv``, ``.npz``, read with :func:`bridges.load`) or scans (TIFF stack,
-        directory of TIFF slices, ``.npy``; segmented with :func:`bridges.segment`), each an
-        independent configuration; their bridges are pooled.
+        Packings (``.csv``, ``.npz``, LAMMPS / LIGGGHTS dumps, read with
+        :func:`bridges.load`) or scans (TIFF stack, directory of TIFF slices, ``.npy``;
+        segmented with :func:`bridges.segment`), each an independent configuration (a dump
+        read with ``frame="all"``: each of its frames); their bridges are pooled.
     tol : float
         Relative contact gap tolerance (no default: it sets every bridge statistic).
     output : path-like
@@ -219,6 +254,10 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
         Bootstrap replicates (with two files or more).
     seed : int, optional
         Seed of the bootstrap.
+    dump_options : dict, optional
+        ``frame``, ``radius`` and ``floor`` of :func:`bridges.read_lammps_dump`, for the
+        dumps among ``files`` (the other files ignore them). With ``frame="all"``, frames
+        without atoms (the start of a pour) are left out.
 
     Returns
     -------
@@ -247,29 +286,38 @@ def packing_report(files, tol, output, *, rule: str = "lowest-centroid",
     for path in paths:
         if not path.exists():
             raise FileNotFoundError(f"no such file: {path}")
+    dump_options = dict(dump_options or {})
+    unknown = sorted(set(dump_options) - {"frame", "radius", "floor"})
+    if unknown:
+        raise TypeError(f"dump_options takes frame, radius and floor, not {unknown}")
     # everything is read and analysed before anything is written
-    packings = [_read(path, voxel_size) for path in paths]
-    found = [find_bridges(packing, tol=tol, rule=rule) for packing, _ in packings]
-    tables = [bridges.table() for bridges in found]
+    read = [(path, packing, how) for path in paths
+            for packing, how in _read(path, voxel_size, dump_options)]
+    found = [find_bridges(packing, tol=tol, rule=rule) for _, packing, _ in read]
+    # b and R in mean diameters of each configuration (the module docstring)
+    diameters = [2.0 * float(packing.radii.mean()) if len(packing) else 1.0
+                 for _, packing, _ in read]
+    tables = [_in_diameters(b.table(), d) for b, d in zip(found, diameters, strict=True)]
     total = sum(len(b) for b in found)
     rows = "".join(
         f"<tr><td>{html.escape(str(path))}</td><td>{html.escape(how)}</td>"
-        f"<td>{len(packing)}</td><td>{len(b)}</td><td>{int(b.linear.sum())}</td>"
-        f"<td>{int((~b.linear).sum())}</td><td>{b.fraction_in_bridges:.3f}</td></tr>"
-        for path, (packing, how), b in zip(paths, packings, found, strict=True))
-    errors = _Errors(tables, n_boot, seed)
+        f"<td>{len(packing)}</td><td>{d:.4g}</td><td>{len(b)}</td>"
+        f"<td>{int(b.linear.sum())}</td><td>{int((~b.linear).sum())}</td>"
+        f"<td>{b.fraction_in_bridges:.3f}</td></tr>"
+        for (path, packing, how), b, d in zip(read, found, diameters, strict=True))
+    errors = _Errors(tables, n_boot, seed, files=len(paths))
     sections, quoted = [], {}
     if total == 0:
         sections.append(_section("No bridges", None, [
-            f"No bridges were found in {len(paths)} file(s) at tol {tol:g} with the {rule} "
-            f"rule: no grain is stabilised by a grain it stabilises. There is nothing to fit "
-            f"or draw. A larger tolerance finds more contacts, hence more supports."]))
+            f"No bridges were found in {len(read)} configuration(s) at tol {tol:g} with the "
+            f"{rule} rule: no grain is stabilised by a grain it stabilises. There is nothing "
+            f"to fit or draw. A larger tolerance finds more contacts, hence more supports."]))
     else:
         sections.extend(_analyses(tables, errors, tol, rule, quoted))
-    page = _page(paths, tol, rule, rows, total, errors.how, sections)
+    page = _page(len(read), tol, rule, rows, total, errors.how, sections)
     with atomic_write(output, "w") as handle:
         handle.write(page)
-    return UserReport(output, len(paths), total, quoted)
+    return UserReport(output, len(paths), total, quoted, configurations=len(read))
 
 
 def _analyses(tables: list, errors: _Errors, tol: float, rule: str, quoted: dict) -> list[str]:
@@ -346,7 +394,7 @@ def _moment_section(tables, errors: _Errors, described: dict, quoted: dict, colu
     return _section(title, figure, [line, *notes])
 
 
-def _page(paths, tol, rule, rows, total, how, sections) -> str:
+def _page(configurations: int, tol, rule, rows, total, how, sections) -> str:
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>bridges report</title>
 <style>
@@ -354,12 +402,17 @@ body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; color: #222;
 table {{ border-collapse: collapse; }} td, th {{ border: 1px solid #ccc; padding: 0.2em 0.5em; }}
 section {{ border-top: 1px solid #ccc; margin-top: 1.5em; }} img {{ max-width: 100%; }}
 </style></head><body>
-<h1>Bridges in {len(paths)} packing(s)</h1>
+<h1>Bridges in {configurations} packing(s)</h1>
 <p>bridges {html.escape(__version__)}; contacts where the gap is below {tol:g} × (r_i + r_j);
-stabilising triplets by the {html.escape(rule)} rule; bridges of every file pooled
+stabilising triplets by the {html.escape(rule)} rule; bridges of every configuration pooled
 ({total} in all). {html.escape(how)}. Error bars on the points are counting errors.</p>
-<table><tr><th>file</th><th>read as</th><th>grains</th><th>bridges</th><th>linear</th>
-<th>complex</th><th>fraction of grains in bridges</th></tr>{rows}</table>
+<p>Lengths: the base extension b and the end-to-end distance R are in mean grain diameters d
+of their own configuration (d below, in the file's length unit: for a LAMMPS dump its
+<code>units</code> style), not in the files' units; Θ is an angle, the exponents α, τ, ν and
+the a of Eq. 1 have no unit.</p>
+<table><tr><th>file</th><th>read as</th><th>grains</th><th>mean diameter d (file's unit)</th>
+<th>bridges</th><th>linear</th><th>complex</th><th>fraction of grains in bridges</th></tr>
+{rows}</table>
 {"".join(sections)}
 </body></html>
 """

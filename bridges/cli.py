@@ -1,15 +1,21 @@
 """The ``bridges`` command line.
 
     bridges --version
-    bridges info FILE [--tol TOL] [--margin M]
-    bridges analyse FILE --tol TOL [--rule R] [-o bridges.csv]
-    bridges render PACKING --scene SCENE.toml -o SCAN.tif
+    bridges info FILE [--tol TOL] [--margin M] [--frame K] [--radius R] [--floor Z]
+    bridges analyse FILE --tol TOL [--rule R] [-o bridges.csv] [--frame K] [--radius R]
+        [--floor Z]
+    bridges render PACKING --scene SCENE.toml -o SCAN.tif [--frame K] [--radius R] [--floor Z]
     bridges segment SCAN --voxel-size V -o CENTRES.csv [--radius R] [--origin X Y Z]
         [--memory 8G] [--workers W]
     bridges simulate [--n N] (--phi PHI | --amplitude A) --cycles C [--seed S] -o OUT.npz
     bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
-    bridges report FILE... --tol T [--rule R] [--voxel-size V] -o REPORT.html
+    bridges report FILE... --tol T [--rule R] [--voxel-size V] [--frame K|all] [--radius R]
+        [--floor Z] -o REPORT.html
+
+A packing FILE is an .npz, a .csv or a LAMMPS / LIGGGHTS text dump (.dump, .lammpstrj, either
+optionally .gz, or any file whose first line is ITEM: TIMESTEP); --frame, --radius and --floor
+apply to dumps only.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import bridges
+from bridges import _lammps
 from bridges import _validate as check
 from bridges._io import STDOUT, write_target
 
@@ -32,6 +39,9 @@ DEFAULT_INFO_TOL = 0.01
 # by tests/test_first_run.py).
 RULE_NAMES = ("lowest-centroid", "lowest-separation")
 AXIS_NAMES = ("chain", "member-triangles", "pca")
+PACKING_HELP = ("packing file: .npz, .csv (x, y, z, r) or a LAMMPS / LIGGGHTS dump (.dump, "
+                ".lammpstrj, optionally .gz)")
+DUMP_OPTIONS = ("frame", "radius", "floor")
 
 
 def _check_output(output, *inputs) -> None:
@@ -45,12 +55,43 @@ def _check_output(output, *inputs) -> None:
     write_target(path)
 
 
+def _dump_options(args: argparse.Namespace) -> dict:
+    """The dump options given on the command line (absent ones are the reader's defaults)."""
+    return {name: getattr(args, name) for name in DUMP_OPTIONS if hasattr(args, name)}
+
+
+def _flags(options) -> str:
+    return ", ".join(f"--{name}" for name in options)
+
+
+def _read_packing(path, args: argparse.Namespace):
+    """One packing from a file, and for a dump the frame it is (else None)."""
+    options = _dump_options(args)
+    if not _lammps.is_dump(path):
+        if options:
+            raise ValueError(f"{_flags(options)}: for LAMMPS dumps only, and {path} is not one "
+                             f"(.dump, .lammpstrj, optionally .gz, or a file starting with "
+                             f"ITEM: TIMESTEP)")
+        return bridges.load(path), None
+    if options.get("frame") == _lammps.FRAME_ALL:
+        raise ValueError(f"--frame all gives one packing per frame, and `bridges {args.verb}` "
+                         f"takes one: give a frame index (default -1, the last), or use "
+                         f"`bridges report`, which takes every frame as a configuration")
+    from bridges._packing import _dump_frames
+
+    ((packing, frame),) = _dump_frames(path, **options)
+    units = f"; LAMMPS units {frame.units}" if frame.units else ""
+    return packing, f"{frame.describe()} of a LAMMPS dump; lengths in the file's unit{units}"
+
+
 def _info(args: argparse.Namespace) -> int:
     check.tol(args.tol)
     check.non_negative(args.margin, "--margin")
-    packing = bridges.load(args.file)
+    packing, frame = _read_packing(args.file, args)
     n = len(packing)
     print(f"file           {args.file}")
+    if frame is not None:
+        print(f"dump           {frame}")
     print(f"grains         {n}  (fixed: {int(packing.fixed.sum())})")
     if n:
         radii = packing.radii
@@ -85,9 +126,11 @@ def _info(args: argparse.Namespace) -> int:
 def _analyse(args: argparse.Namespace) -> int:
     check.tol(args.tol)
     _check_output(args.output, args.file)
-    packing = bridges.load(args.file)
+    packing, frame = _read_packing(args.file, args)
     bridge_set = bridges.find_bridges(packing, tol=args.tol, rule=args.rule, axis=args.axis)
     print(f"file           {args.file}")
+    if frame is not None:
+        print(f"dump           {frame}")
     print(f"contact rule   gap < {args.tol} * (r_i + r_j); triplet rule {args.rule}; "
           f"axis {args.axis}")
     for name, value in bridge_set.summary().items():
@@ -109,7 +152,7 @@ def _analyse(args: argparse.Namespace) -> int:
 def _render(args: argparse.Namespace) -> int:
     for output in (args.output, bridges.imaging.geometry_path(args.output)):
         _check_output(output, args.packing, args.scene)
-    packing = bridges.load(args.packing)
+    packing, _ = _read_packing(args.packing, args)
     scene = bridges.Scene.from_toml(args.scene)
     origin, _ = scene.grid(packing.centres, packing.radii)
     if Path(args.output).suffix.lower() == ".npy":  # slab by slab, never held whole
@@ -286,10 +329,16 @@ def _ensemble(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from bridges.reports import packing_report
 
+    options = _dump_options(args)
+    if options and not any(_lammps.is_dump(path) for path in args.files):
+        raise ValueError(f"{_flags(options)}: for LAMMPS dumps only, and no FILE is one")
     report = packing_report(args.files, args.tol, args.output, rule=args.rule,
-                            voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed)
-    print(f"wrote {report.path}: {report.files} file(s), {report.bridges} bridges at tol "
-          f"{args.tol:g} ({args.rule})")
+                            voxel_size=args.voxel_size, n_boot=args.boot, seed=args.seed,
+                            dump_options=options)
+    frames = ("" if report.configurations == report.files
+              else f" ({report.configurations} configurations)")
+    print(f"wrote {report.path}: {report.files} file(s){frames}, {report.bridges} bridges at "
+          f"tol {args.tol:g} ({args.rule})")
     if report.bridges == 0:
         print("no bridges found: the report says so, nothing to fit")
     for line in report.fits.values():
@@ -322,6 +371,70 @@ def _check_target(args: argparse.Namespace) -> None:
         raise ValueError("give exactly one of --phi and --amplitude")
 
 
+def _frame_argument(text: str):
+    if text == _lammps.FRAME_ALL:
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a frame index or 'all', got {text!r}") from None
+
+
+def _floor_argument(text: str):
+    lowered = text.strip().lower()
+    if lowered == "auto":
+        return "auto"
+    if lowered == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a height, 'none' or 'auto', got {text!r}")
+    return value
+
+
+def _radius_argument(text: str):
+    try:
+        if ":" not in text:
+            value = float(text)
+            if np.isfinite(value) and value > 0:
+                return value
+        else:
+            pairs = [part.split(":") for part in text.split(",")]
+            radii = {int(kind): float(radius) for kind, radius in pairs}
+            if all(np.isfinite(r) and r > 0 for r in radii.values()):
+                return radii
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"expected a positive radius (0.5) or radii by atom type "
+                                     f"(1:0.5,2:0.75), got {text!r}")
+
+
+def _dump_arguments(parser: argparse.ArgumentParser, *, several: bool) -> None:
+    """``--frame``, ``--radius`` and ``--floor``: how to read a LAMMPS / LIGGGHTS dump;
+    ``several``: ``--frame all`` is allowed (every frame a configuration)."""
+    group = parser.add_argument_group(
+        "LAMMPS / LIGGGHTS dumps", "how to read a text dump (lengths stay in the file's "
+        "unit; grains in id order); not for .npz or .csv")
+    # SUPPRESS: an option not given is absent, and the reader's default applies
+    group.add_argument("--frame", type=_frame_argument, default=argparse.SUPPRESS,
+                       metavar="K" + ("|all" if several else ""),
+                       help="frame to read: index from 0, negative from the end (default "
+                            "-1, the last)" + ("; 'all': every frame, each an independent "
+                                               "configuration" if several else ""))
+    group.add_argument("--radius", type=_radius_argument, default=argparse.SUPPRESS,
+                       metavar="R",
+                       help="grain radius in the file's unit, or radii by atom type "
+                            "(1:0.5,2:0.75); overrides the dump's radius or diameter column, "
+                            "required without one (dump atom)")
+    group.add_argument("--floor", type=_floor_argument, default=argparse.SUPPRESS,
+                       metavar="Z",
+                       help="floor height, or 'none' (default 'auto': the box's lower z when "
+                            "z is not periodic and its lower bound is fixed, f or m)")
+
+
 def _verb(verbs, name: str, run, help: str, *, output: str | None = None,
           aliases: tuple[str, ...] = ()) -> argparse.ArgumentParser:
     """A subcommand that calls ``run(args)``; with ``output`` (its help), a required
@@ -341,16 +454,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"bridges {bridges.__version__}")
     verbs = parser.add_subparsers(dest="verb", metavar="COMMAND")
-    info = _verb(verbs, "info", _info, "summary of a packing file (.npz or .csv)")
-    info.add_argument("file", help="packing file, .npz or .csv (x, y, z, r)")
+    info = _verb(verbs, "info", _info, "summary of a packing file (.npz, .csv or a LAMMPS dump)")
+    info.add_argument("file", help=PACKING_HELP)
     info.add_argument("--tol", type=float, default=DEFAULT_INFO_TOL,
                       help=f"relative contact gap tolerance (default {DEFAULT_INFO_TOL})")
     info.add_argument("--margin", type=float, default=3.0,
                       help="bulk region margin in mean diameters for phi (default 3)")
+    _dump_arguments(info, several=False)
     analyse = _verb(verbs, "analyse", _analyse,
                     "find the bridges of a packing, print counts, write a table",
                     aliases=("analyze",))
-    analyse.add_argument("file", help="packing file, .npz or .csv (x, y, z, r)")
+    analyse.add_argument("file", help=PACKING_HELP)
     analyse.add_argument("--tol", type=float, required=True,
                          help="relative contact gap tolerance (required: it sets Z)")
     analyse.add_argument("--rule", choices=RULE_NAMES,
@@ -358,10 +472,12 @@ def build_parser() -> argparse.ArgumentParser:
     analyse.add_argument("--axis", choices=AXIS_NAMES, default="chain",
                          help="main-axis construction for theta")
     analyse.add_argument("-o", "--output", help="write the bridge table as CSV")
+    _dump_arguments(analyse, several=False)
     render = _verb(verbs, "render", _render, "synthetic tomogram of a packing (TIFF or .npy)",
                    output="volume to write, .tif or .npy")
-    render.add_argument("packing", help="packing file, .npz or .csv (x, y, z, r)")
+    render.add_argument("packing", help=PACKING_HELP)
     render.add_argument("--scene", required=True, help="scene file (TOML): grid and effects")
+    _dump_arguments(render, several=False)
 
     segment = _verb(verbs, "segment", _segment, "grain centres and radii from a tomogram",
                     output="packing to write, .csv (x, y, z, r) or .npz")
@@ -426,8 +542,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep = _verb(verbs, "report", _report, "the paper's figures and fits on your packings or "
                 "scans, pooled: one self-contained HTML file", output="the report, .html")
     rep.add_argument("files", nargs="+", metavar="FILE",
-                     help="packings (.csv, .npz) or scans (.tif, .npy, directory of TIFF "
-                          "slices; segmented), each an independent configuration")
+                     help="packings (.csv, .npz, LAMMPS / LIGGGHTS dumps) or scans (.tif, "
+                          ".npy, directory of TIFF slices; segmented), each an independent "
+                          "configuration (a dump read with --frame all: each of its frames)")
     rep.add_argument("--tol", type=float, required=True,
                      help="relative contact gap tolerance (required: it sets Z)")
     rep.add_argument("--rule", choices=sorted(RULE_NAMES), default="lowest-centroid",
@@ -435,8 +552,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--voxel-size", type=float, default=None,
                      help="voxel size of the scans (default: SCAN.geometry.json)")
     rep.add_argument("--boot", type=int, default=500,
-                     help="bootstrap replicates over the files (default 500)")
+                     help="bootstrap replicates over the configurations (default 500)")
     rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    _dump_arguments(rep, several=True)
     return parser
 
 

@@ -914,6 +914,42 @@ class EnsembleTables:
                 for name, attribute in (("run", "run"), ("config", "index"),
                                         ("cycle", "cycle"))}
 
+    def to_pandas(self):
+        """Every bridge of every condition in one :class:`pandas.DataFrame`.
+
+        The columns of :meth:`to_csv`: ``phi`` (or ``amplitude``: the condition's value),
+        ``run``, ``config`` and ``cycle`` (int64), then those of
+        :meth:`bridges.BridgeTable.to_pandas`; rows condition by condition, each as
+        :meth:`pooled` orders them, on a fresh RangeIndex named ``bridge``. Select a
+        condition with ``frame[frame.phi == 0.58]``, group configurations by
+        ``["phi", "run", "config"]``.
+
+        Requires pandas (``pip install 'bridges[pandas]'``).
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("EnsembleTables.to_pandas needs pandas: pip install "
+                              "'bridges[pandas]' (or pip install 'pandas>=2')") from None
+        parts = []
+        for condition in self.ensemble.conditions:
+            frame = self.pooled(condition.value).to_pandas()
+            origin = self.origin(condition.value)
+            front = {condition.label: np.full(len(frame), float(condition.value)),
+                     **{name: np.asarray(values, dtype=np.int64)
+                        for name, values in origin.items()}}
+            for position, (name, values) in enumerate(front.items()):
+                frame.insert(position, name, values)
+            parts.append(frame)
+        frame = pd.concat(parts, ignore_index=True)
+        frame.index.name = "bridge"
+        return frame
+
     def to_csv(self, directory: str | os.PathLike) -> list[Path]:
         """Write each condition's pooled table as CSV; returns the paths written.
 
