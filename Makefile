@@ -86,7 +86,7 @@ reports/%.html: reports/%.ipynb
 
 # Every report with a thumbnail of its main figure and its headline numbers.
 reports/index.html: $(REPORTS) paper/results.md $(LIB)
-	$(BIN)/python -c 'from bridges.reports import write_index; write_index()'
+	$(BIN)/python -c 'from bridges.paper import write_index; write_index()'
 
 # ------------------------------------------------------------------------ clean
 clean:

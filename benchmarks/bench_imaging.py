@@ -26,7 +26,6 @@ import tracemalloc
 import numpy as np
 
 import bridges as br
-from bridges.accuracy import plain_watershed
 from bridges.imaging import (
     Blur,
     Drift,
@@ -36,6 +35,7 @@ from bridges.imaging import (
     _occupancy,
     compare,
 )
+from bridges.paper.accuracy import plain_watershed
 
 if __package__ in (None, ""):
     from common import best_time, header

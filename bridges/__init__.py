@@ -13,8 +13,8 @@ from bridges._version import __version__
 
 # Where each public name lives; a public module maps to None.
 _HOMES = {
-    **dict.fromkeys(("accuracy", "archive", "datasets", "ensemble", "experiment", "fidelity",
-                     "fits", "imaging", "paths", "recipe", "results", "shaking", "stats")),
+    **dict.fromkeys(("archive", "datasets", "ensemble", "fits", "imaging", "paper", "paths",
+                     "recipe", "shaking", "stats")),
     **dict.fromkeys(("Bridge", "BridgeSet", "find_bridges", "mutual_pairs"), "_clusters"),
     **dict.fromkeys(("bridge_agreement", "match_grains"), "_compare"),
     **dict.fromkeys(("ContactNetwork", "Overlaps", "contact_network", "contacts", "overlaps",
@@ -69,7 +69,6 @@ __all__ = [
     "contacts",
     "datasets",
     "ensemble",
-    "experiment",
     "find_bridges",
     "fits",
     "load",
@@ -77,13 +76,13 @@ __all__ = [
     "mutual_pairs",
     "overlaps",
     "pair_distances",
+    "paper",
     "paths",
     "read_lammps_dump",
     "read_table",
     "read_volume",
     "recipe",
     "render",
-    "results",
     "save_figure",
     "segment",
     "segment_grains",

@@ -51,6 +51,7 @@ __all__ = [
     "ccdf",
     "colour",
     "conditional",
+    "cost_curves",
     "describe",
     "end_to_end",
     "label_slice",
@@ -60,6 +61,7 @@ __all__ = [
     "size_distribution",
     "slice_circles",
     "theta2",
+    "tornado",
     "volume_slice",
 ]
 
@@ -213,6 +215,41 @@ def _check_inputs(value, kind: type, name: str, fit, params: tuple[str, ...],
     if not any(name in fit.params for name in params):
         raise ValueError(f"fit must be {what}, got {fit.name}")
     return True
+
+@_shared_doc()
+def tornado(effects: Sequence[dict], *, label: str, default: float, ax: Axes | None = None,
+            top: int | None = None) -> Axes:
+    """Tornado plot of one quantity: each knob's change from the default with its error
+    bar, largest on top (measurement knobs blue, simulation knobs orange).
+
+    Parameters
+    ----------
+    effects : sequence of dict
+        Rows with ``group``, ``knob``, ``value``, ``delta`` and ``delta_err``, largest first
+        (:meth:`bridges.paper.fidelity.FidelityStudy.effects` of one quantity).
+    label : str
+        The quantity's symbol, for the axis.
+    default : float
+        The default's value of it.
+    %(ax)s
+    top : int, optional
+        Only the first ``top`` effects.
+
+    %(returns)s
+    """
+    effects = list(effects)[:top]
+    if ax is None:
+        ax = plt.figure(figsize=(5.5, 0.28 * max(len(effects), 4) + 1)).gca()
+    y = np.arange(len(effects))[::-1]
+    colours = ["tab:blue" if e["group"] == "measurement" else "tab:orange" for e in effects]
+    ax.barh(y, [e["delta"] for e in effects], xerr=[e["delta_err"] for e in effects],
+            color=colours, alpha=0.8, error_kw={"lw": 1})
+    ax.set_yticks(y, [f"{e['knob']}: {e['value']}" for e in effects], fontsize=7)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel(f"Δ{label} from the default ({default:.3g})")
+    ax.set_title("blue: measurement, orange: simulation", fontsize=8)
+    return ax
+
 
 @_shared_doc()
 def size_distribution(distribution: SizeDistribution, fit: fits.Fit | None = None, *,
@@ -940,3 +977,66 @@ def segmentation_steps(stages: SegmentationStages, k: int, truth: Packing | None
     for axis, title in zip(axes, titles, strict=True):
         axis.set_title(title, fontsize=10)
     return figure
+
+
+def _curve(ax, rows, x, y, label, **style):
+    """One curve of rows, |y| against x, the default setting starred."""
+    rows = [r for r in rows if r[y] == r[y]]  # NaN-free
+    line, = ax.plot([r[x] for r in rows], [abs(r[y]) for r in rows], "o-", label=label,
+                    **style)
+    for r in rows:
+        if r["default"]:
+            ax.plot(r[x], abs(r[y]), "*", ms=14, color=line.get_color())
+
+
+def cost_curves(curves: dict, noise: float):
+    """The six panels of error (or value) against CPU seconds, the defaults starred.
+
+    Parameters
+    ----------
+    curves : dict
+        Rows per knob, as the functions of :mod:`bridges.paper.accuracy` return them: keys
+        ``configurations``, ``segmentation``, ``partial_volume``, ``shaking``, ``fits`` and
+        ``tolerance``.
+    noise : float
+        The noise level of the segmentation cases drawn (one curve per method).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(15, 9))
+    for name in ("alpha", "tau", "nu"):
+        _curve(axes[0, 0], curves["configurations"], "cpu_seconds", f"{name}_stderr", name)
+    axes[0, 0].set(title="configurations per φ", ylabel="bootstrap stderr")
+    for method in ("fit", "centroid", "plain scikit-image"):
+        rows = [r for r in curves["segmentation"]
+                if r["method"] == method and r["noise"] == noise]
+        _curve(axes[0, 1], rows, "cpu_seconds", "centre_rms_voxels", method)
+    axes[0, 1].set(title="segmentation, 6..10 voxels/d", ylabel="centre rms error (voxels)")
+    _curve(axes[0, 2], curves["partial_volume"], "cpu_seconds", "rms_error", "vs exact")
+    axes[0, 2].set(title="partial-volume model", ylabel="rms voxel error (contrast)")
+    for knob in ("mc_sweeps", "contact_eps", "burn_in"):
+        rows = [r for r in curves["shaking"] if r["knob"] == knob]
+        _curve(axes[1, 0], rows, "cpu_seconds", "phi_error", knob)
+    axes[1, 0].set(title="shaking (error 0 at the costliest: off the log axis)",
+                   ylabel="|φ - φ(costliest)|")
+    for law in ("alpha", "tau"):
+        rows = [r for r in curves["fits"] if r["law"] == law and r["method"] != "bootstrap"]
+        _curve(axes[1, 1], rows, "cpu_seconds", "spread", f"{law}: mle / lsq spread")
+    _curve(axes[1, 1], [r for r in curves["fits"] if r["method"] == "bootstrap"], "cpu_seconds",
+          "spread", "bootstrap stderr spread")
+    axes[1, 1].set(title="fits on known laws", ylabel="spread")
+    _curve(axes[1, 2], curves["tolerance"], "tol", "alpha", "α")
+    _curve(axes[1, 2], curves["tolerance"], "tol", "Z", "Z")
+    seconds = max(r["cpu_seconds"] for r in curves["tolerance"])
+    axes[1, 2].set(title=f"contact tolerance (≤ {seconds:.2g} CPU s each, one search)",
+                   ylabel="value (not an error)", xlabel="tol (relative gap)")
+    for ax in axes.flat:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.legend(fontsize=8)
+        if not ax.get_xlabel():
+            ax.set_xlabel("CPU s")
+    fig.tight_layout()
+    return fig

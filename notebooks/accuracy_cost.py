@@ -16,7 +16,7 @@
 #
 # Measured curves of error against CPU seconds (`time.process_time`) for the knobs a user
 # turns, each with the package's default marked (★). The measuring code is
-# `bridges.accuracy`; each curve's rows are written beside the figure as
+# `bridges.paper.accuracy`; each curve's rows are written beside the figure as
 # `figures/accuracy_cost_<knob>.csv`. Errors are against a known truth where there is one
 # (Finney's measured packing for segmentation, sampled laws for the fits, the exact
 # partial volume) and otherwise against the costliest setting of the sweep.
@@ -47,7 +47,8 @@ boot_sizes = [50, 200, 1000]
 import time
 
 import bridges as br
-from bridges import accuracy
+from bridges import plot
+from bridges.paper import accuracy
 from bridges.paths import FIGURES
 
 FIGURES.mkdir(parents=True, exist_ok=True)
@@ -119,7 +120,7 @@ for name, rows in curves.items():
 
 
 # %%
-fig = accuracy.summary_figure(curves, noise=segmentation_cases[0][1])
+fig = plot.cost_curves(curves, noise=segmentation_cases[0][1])
 br.save_figure(fig, FIGURES / "accuracy_cost.png")
 
 # %%

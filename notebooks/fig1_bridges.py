@@ -42,7 +42,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges import interactive, plot, results, views
+from bridges import interactive, plot, views
+from bridges.paper import results
 from bridges.paths import FIGURES
 
 amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))

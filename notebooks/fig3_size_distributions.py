@@ -18,7 +18,7 @@
 # all bridges with power laws for n ≥ 7 (τ), (c), (d) the same for simulations at
 # φ = 0.58, 0.59, 0.60, 0.62. The "experiment" systems here are synthetic scans of shaken
 # bead packings like the paper's, each beside its true packing (squares); simulations and
-# scans come from `bridges.experiment.systems`, computed once, cached for every notebook.
+# scans come from `bridges.paper.experiment.systems`, computed once, cached for every notebook.
 #
 # Readings (algorithms.md §2): lowest-centroid triplets (`rule`); a bridge is linear when its
 # backbone of mutual-stabilisation bonds is a simple path; α is the maximum-likelihood fit of
@@ -28,7 +28,7 @@
 # every bridge in P_lin, least squares on ln P and the lowest-separation rule is below.
 
 # %% tags=["parameters"]
-scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
+scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
 tol_scan = 0.02           # contact tolerance of the scans and their true packings
 rule = "lowest-centroid"  # the paper's triplet rule
@@ -40,7 +40,8 @@ import math
 import matplotlib.pyplot as plt
 
 import bridges as br
-from bridges import experiment, fits, plot, stats
+from bridges import fits, plot, stats
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -132,12 +133,12 @@ for s in systems:
     for quantity in ("alpha", "tau"):
         headlines += experiment.headline(s, results[s.key][quantity],
                                          "fig3_size_distributions", S.name)
-    headlines.append(br.results.Headline(s.key, "phi", s.phi, s.phi_err,
+    headlines.append(br.paper.results.Headline(s.key, "phi", s.phi, s.phi_err,
                                          "bulk slab, margin 3 d", "fig3_size_distributions",
                                          S.name))
     if not math.isnan(results[s.key]["share10"][0]):  # NaN: no bridge of n = 10
-        headlines.append(br.results.Headline(s.key, "linear_share_n10",
+        headlines.append(br.paper.results.Headline(s.key, "linear_share_n10",
                                              *results[s.key]["share10"],
                                              f"binomial error, tol {s.tol:g}, {s.rule}",
                                              "fig3_size_distributions", S.name))
-print(br.results.record("fig3_size_distributions", headlines))
+print(br.paper.results.record("fig3_size_distributions", headlines))

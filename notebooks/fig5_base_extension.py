@@ -18,7 +18,7 @@
 # flattening as n grows; (b) log p(b) against b/<b> pooled over n, with an exponential tail;
 # (c), (d) the same from simulations, the tail independent of φ. The "experiment" here is
 # the synthetic scan of the monodisperse beads beside its true packing; the simulations are
-# the shared ensemble of the scale (`bridges.experiment.systems`, cached).
+# the shared ensemble of the scale (`bridges.paper.experiment.systems`, cached).
 #
 # Readings (algorithms.md §3): b is the radius of gyration of the base particles about the
 # **vertical axis through their centroid** (the paper's "about the z-axis"); the paper's
@@ -29,7 +29,7 @@
 # axis, `extension_axis="main-axis"`) is shown on one configuration set below.
 
 # %% tags=["parameters"]
-scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
+scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
 tol_scan = 0.02           # contact tolerance of the scans and their true packings
 rule = "lowest-centroid"  # the paper's triplet rule
@@ -42,8 +42,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges import experiment, plot, stats
+from bridges import plot, stats
 from bridges.fits import exponential_tail
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -117,8 +118,8 @@ for name, tables in (("vertical axis (default)", simulation.configurations),
 headlines = []
 for s in systems:
     headlines += experiment.headline(s, tails[s.key], "fig5_base_extension", S.name)
-    headlines.append(br.results.Headline(
+    headlines.append(br.paper.results.Headline(
         s.key, "b_mean", float(stats.column(s.configurations, "base_extension").mean()),
         float("nan"), f"mean b of linear bridges, d; tol {s.tol:g}", "fig5_base_extension",
         S.name))
-print(br.results.record("fig5_base_extension", headlines))
+print(br.paper.results.record("fig5_base_extension", headlines))

@@ -17,7 +17,7 @@
 # The paper's Fig. 6: ln R_n against ln(n − 1) for linear bridges, (a) experiment with
 # ν = 0.61 ± 0.02, (b) simulations at every φ with ν = 0.60 ± 0.01. Here (a) shows the
 # synthetic scans of both bead systems beside their true packings and (b) the shared
-# simulated ensemble of the scale (`bridges.experiment.systems`, cached).
+# simulated ensemble of the scale (`bridges.paper.experiment.systems`, cached).
 #
 # Readings (algorithms.md §3): R_n is the rms distance between the two end members (the
 # degree-1 nodes of the backbone) of linear bridges of size n, unwrapped across the periodic
@@ -28,7 +28,7 @@
 # spread) pin the line, and the fit without the dimers; their effect is tabulated below.
 
 # %% tags=["parameters"]
-scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
+scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
 tol_scan = 0.02           # contact tolerance of the scans and their true packings
 rule = "lowest-centroid"  # the paper's triplet rule
@@ -38,7 +38,8 @@ n_boot = 200              # bootstrap replicates
 import matplotlib.pyplot as plt
 
 import bridges as br
-from bridges import experiment, plot, stats
+from bridges import plot, stats
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -97,4 +98,4 @@ headlines = []
 for s in systems:
     for name in ("unweighted", "without n = 2"):
         headlines += experiment.headline(s, results[s.key][name], "fig6_end_to_end", S.name)
-print(br.results.record("fig6_end_to_end", headlines))
+print(br.paper.results.record("fig6_end_to_end", headlines))

@@ -18,7 +18,7 @@
 # and Θ decreasing with n; (b) <Θ²> against n with the fit of Eq. 1; (c), (d) the same from
 # simulations. Here the "experiment" is the synthetic scan of the monodisperse beads beside
 # its true packing; the simulations are the shared ensemble of the scale
-# (`bridges.experiment.systems`, cached).
+# (`bridges.paper.experiment.systems`, cached).
 #
 # Readings (algorithms.md §3): the main axis is the sum of the upward unit normals of the
 # consecutive triangles of base particles along the chain (`axis="chain"`, unit weights); Θ
@@ -29,7 +29,7 @@
 # the linearised error. The main alternative, s = n, is fitted beside it.
 
 # %% tags=["parameters"]
-scale = "quick"           # "quick" or "paper": the shared systems (bridges.experiment.SCALES)
+scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
 tol_scan = 0.02           # contact tolerance of the scans and their true packings
 rule = "lowest-centroid"  # the paper's triplet rule
@@ -43,8 +43,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges import experiment, plot, stats
+from bridges import plot, stats
 from bridges.fits import eq1
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
@@ -103,7 +104,7 @@ plt.show()
 headlines = []
 for s in systems:
     headlines += experiment.headline(s, results[s.key][1], "fig7_orientation", S.name)
-    headlines.append(br.results.Headline(s.key, "theta_peak_degrees", peaks[s.key],
+    headlines.append(br.paper.results.Headline(s.key, "theta_peak_degrees", peaks[s.key],
                                          float("nan"), f"mode of pooled p(Θ), {bins} bins",
                                          "fig7_orientation", S.name))
-print(br.results.record("fig7_orientation", headlines))
+print(br.paper.results.record("fig7_orientation", headlines))

@@ -18,12 +18,12 @@
 # else) is set beside the value the figure notebooks reproduce, with its error bar, how it
 # was obtained (fit method, range, error bar) and the deviation in units of the combined
 # error. Each figure notebook records its headline numbers in `build/results/<notebook>.csv`
-# (`bridges.results.record`); Make runs this notebook after every other report. A paper
+# (`bridges.paper.results.record`); Make runs this notebook after every other report. A paper
 # number that no report records is listed as not reproduced; a reproduced number the paper
 # does not quote (a variant such as the true packing of a segmented scan, `system:truth`)
 # is listed without a paper value. Above the table, one verdict per quantity says whether
 # it is reproduced within 2σ, or by how much it is not, with the reconstructed choices that
-# move it most (the knob effects of the fidelity report, `bridges.results.verdicts`). The
+# move it most (the knob effects of the fidelity report, `bridges.paper.results.verdicts`). The
 # table is written to `paper/results.md` and `paper/results.csv`, generated files that are
 # never edited by hand.
 
@@ -41,7 +41,8 @@ import math
 
 from IPython.display import Markdown, display
 
-from bridges import paths, results
+from bridges import paths
+from bridges.paper import results
 
 references = results.read_reference(paths.ROOT / reference_file)
 headlines = results.gather()

@@ -5,7 +5,7 @@
 Every finished batch of runs is written to ``paper/data/simulations/`` (one folder per φ,
 see :mod:`bridges.archive`) at once, so that the runs can be committed as they come and a
 later call, on this machine or a fresh clone, shakes only the runs the archive lacks. The
-parameters are those of the paper scale (:data:`bridges.experiment.SCALES`).
+parameters are those of the paper scale (:data:`bridges.paper.experiment.SCALES`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ import sys
 from dataclasses import replace
 
 import bridges as br
-from bridges import archive, experiment, paths
+from bridges import archive, paths
+from bridges.paper import experiment
 
 
 def _commit() -> str:

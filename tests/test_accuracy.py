@@ -1,4 +1,4 @@
-"""bridges.accuracy: the measurements behind notebooks/accuracy_cost.py, on tiny inputs."""
+"""bridges.paper.accuracy: the measurements behind notebooks/accuracy_cost.py, on tiny inputs."""
 
 import csv
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import bridges as br
-from bridges import accuracy
 from bridges.datasets import jittered_fcc
+from bridges.paper import accuracy
 
 
 def test_write_csv_round_trips_floats(tmp_path):

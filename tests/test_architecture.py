@@ -15,9 +15,9 @@ import bridges as br
 PACKAGE = Path(br.__file__).resolve().parent
 PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imaging",
                      "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
-                     "bridges.views", "bridges.ensemble", "bridges.results",
-                     "bridges.reports", "bridges.interactive", "bridges.fidelity",
-                     "bridges.experiment")
+                     "bridges.views", "bridges.ensemble", "bridges.paper.results",
+                     "bridges.reports", "bridges.interactive", "bridges.paper.fidelity",
+                     "bridges.paper.experiment")
 
 
 def _module_name(path: Path) -> str:
@@ -135,3 +135,51 @@ def test_tol_is_keyword_only_in_every_public_function():
                 if parameter is not None and parameter.kind is not parameter.KEYWORD_ONLY:
                     positional.append(f"{info.name}.{name}.{function.__name__}")
     assert not positional, f"tol is positional in {sorted(set(positional))}"
+
+
+def _reach(start: str) -> set[str]:
+    seen, stack = set(), list(GRAPH[start])
+    while stack:
+        name = stack.pop()
+        if name not in seen:
+            seen.add(name)
+            stack.extend(GRAPH[name])
+    return seen
+
+
+def _third_party(name: str) -> set[str]:
+    """Top-level names of the outside packages module ``name`` imports anywhere."""
+    found = set()
+    for node in ast.walk(ast.parse(MODULES[name].read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            found.add(node.module.split(".")[0])
+    return found - {"bridges"}
+
+
+LIBRARY = sorted(name for name in MODULES if not name.startswith("bridges.paper"))
+
+
+@pytest.mark.parametrize("name", LIBRARY)
+def test_the_library_never_imports_the_paper_harness(name):
+    """What a user points at their own data stands without the reproduction of one paper."""
+    assert not [t for t in GRAPH[name] if t.startswith("bridges.paper")], name
+
+
+@pytest.mark.parametrize("name", sorted(n for n in MODULES if n.startswith("bridges.imaging")))
+def test_segmentation_does_not_import_the_simulation(name):
+    reached = _reach(name)
+    assert not [t for t in reached if t == "bridges.ensemble" or t.startswith("bridges.shaking")]
+
+
+# Modules that draw: the panels, the 3D viewer that takes their colours, and the user's
+# report, which is a page of figures. Analysis modules return data.
+DRAWING = {"bridges.plot", "bridges._viewer", "bridges._user_report"}
+
+
+@pytest.mark.parametrize("name", LIBRARY)
+def test_only_the_drawing_modules_import_matplotlib(name):
+    if name not in DRAWING:
+        assert "matplotlib" not in _third_party(name) and "mpl_toolkits" not in \
+            _third_party(name), f"{name} draws: move it to bridges.plot"

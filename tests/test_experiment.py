@@ -1,4 +1,4 @@
-"""bridges.experiment: the shared systems of the figure notebooks, their scans and blocks."""
+"""bridges.paper.experiment: the shared systems of the figure notebooks, their scans and blocks."""
 
 import dataclasses
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import bridges as br
-from bridges import experiment
-from bridges.experiment import BEADS, SCALES, Beads
+from bridges.paper import experiment
+from bridges.paper.experiment import BEADS, SCALES, Beads
 
 # A monodisperse stand-in for the beads (the stored table's monodisperse rows reach 0.59)
 # and a scale small enough for seconds: one scan of 120 grains at 9 voxels per diameter.

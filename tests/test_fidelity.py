@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import bridges as br
-from bridges import fidelity, fits
+from bridges import fits
+from bridges.paper import fidelity
 from bridges.shaking import stationarity
 
 
@@ -229,7 +230,7 @@ def test_the_knob_table_and_effects_files(tmp_path):
     with pytest.raises(ValueError, match="quantity"):
         study.markdown(["beta"])
     # the effects file names the quantities as the results table does, largest first
-    effects = br.results.read_effects(study.effects_csv(tmp_path / "effects.csv"))
+    effects = br.paper.results.read_effects(study.effects_csv(tmp_path / "effects.csv"))
     assert [e.label for e in effects if e.quantity == "fraction_in_bridges"] == [
         "settling scheme layered 2 d", "contact tol 0.01"]
     written = study.to_csv(tmp_path / "table.csv", comment="made by a test\nsecond line")

@@ -330,3 +330,17 @@ def test_log_pdf_and_ccdf_of_scaled_base_extensions():
     assert ax.lines[0].get_xdata().max() == pytest.approx(values.max() / values.mean())
     with pytest.raises(TypeError):
         plot.ccdf(values)
+
+
+def test_tornado_draws_the_largest_effects_on_top_with_their_error_bars():
+    effects = [{"group": "measurement", "knob": "tol", "value": "0.02", "delta": 0.3,
+                "delta_err": 0.03},
+               {"group": "simulation", "knob": "MC", "value": "off", "delta": -0.1,
+                "delta_err": 0.02},
+               {"group": "simulation", "knob": "box", "value": "x2", "delta": 0.01,
+                "delta_err": 0.01}]
+    ax = plot.tornado(effects, label="α", default=0.64, top=2)
+    bars = ax.patches
+    assert len(bars) == 2 and bars[0].get_width() == pytest.approx(0.3)
+    assert bars[0].get_y() > bars[1].get_y()  # the first effect is drawn on top
+    assert "Δα from the default (0.64)" in ax.get_xlabel()

@@ -8,8 +8,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pytest
 
-from bridges import reports, results
-from bridges._index import THUMBNAIL_WIDTH
+from bridges import paper
+from bridges.paper import results
+from bridges.paper._index import THUMBNAIL_WIDTH
 
 
 def _png(colour: str) -> str:
@@ -44,7 +45,7 @@ def test_index_lists_reports_with_thumbnail_and_headlines(tmp_path):
                    csvs)
     table = tmp_path / "results.md"
     table.write_text("# table")
-    index = reports.write_index(pages, csvs, results_table=table)
+    index = paper.write_index(pages, csvs, results_table=table)
     text = index.read_text()
     assert index == pages / "index.html"
     assert "Figure 3: sizes" in text and "Notes without figures" in text
@@ -60,17 +61,17 @@ def test_index_lists_reports_with_thumbnail_and_headlines(tmp_path):
     assert thumbnail.width == THUMBNAIL_WIDTH
     assert thumbnail.convert("RGB").getpixel((160, 120))[0] > 200   # red, not blue
     # a second call rewrites the same page (the index is itself not a report)
-    assert reports.write_index(pages, csvs, results_table=table).read_text() == text
+    assert paper.write_index(pages, csvs, results_table=table).read_text() == text
 
 
 def test_main_figure_and_bad_input(tmp_path):
-    assert reports.main_figure({"cells": []}) is None
+    assert paper.main_figure({"cells": []}) is None
     with pytest.raises(TypeError, match="notebook"):
-        reports.main_figure("x.ipynb")
+        paper.main_figure("x.ipynb")
     with pytest.raises(FileNotFoundError):
-        reports.write_index(tmp_path / "missing")
+        paper.write_index(tmp_path / "missing")
     (tmp_path / "bad.ipynb").write_text("{")
     (tmp_path / "bad.html").write_text("")
     with pytest.raises(ValueError, match="notebook"):
-        reports.write_index(tmp_path, tmp_path / "none")
+        paper.write_index(tmp_path, tmp_path / "none")
     assert not (tmp_path / "index.html").exists()

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from bridges import results
+from bridges.paper import results
 
 
 def test_recorded_headlines_are_gathered_back(tmp_path):

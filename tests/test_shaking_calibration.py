@@ -106,7 +106,7 @@ def test_a_table_without_the_column_is_monodisperse(table_path):
 
 
 def test_stored_table_has_rows_for_the_experiment_beads():
-    from bridges.experiment import BEADS
+    from bridges.paper.experiment import BEADS
 
     for beads in BEADS.values():
         wanted = br.ShakeSettings(diameter_sd=beads.diameter_sd)

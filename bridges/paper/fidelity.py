@@ -4,11 +4,11 @@ of the reproduction: change one choice at a time from the default reconstruction
 .. code-block:: python
 
     import bridges as br
-    result = br.fidelity.study(0.59, br.fidelity.KNOBS, n=500, runs=3, configs=3,
+    result = br.paper.fidelity.study(0.59, br.paper.fidelity.KNOBS, n=500, runs=3, configs=3,
                                every=20, equilibrate=60)
     result.rows            # one dict per knob: each quantity, its change and error bars
     result.to_csv("fidelity.csv"); result.effects_csv("effects.csv")
-    br.fidelity.tornado(result, "alpha")
+    br.plot.tornado([e for e in result.effects() if e["quantity"] == "alpha"], ...)
 
 **Knobs.** A :class:`Knob` changes one :class:`Measurement` choice (contact tolerance,
 triplet rule, linear/complex criterion, fit method and range) or one :class:`Simulation`
@@ -46,7 +46,7 @@ from bridges import ensemble, fits, recipe, stats
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
-from bridges.results import Headline
+from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, Stationarity, settings_for_phi
 
 __all__ = [
@@ -64,7 +64,6 @@ __all__ = [
     "measure",
     "read_rows",
     "study",
-    "tornado",
 ]
 
 # name -> (label, unit-free description) of the quantities of the study
@@ -77,7 +76,7 @@ QUANTITIES = {
     "linear_share": "linear share at n = 10",
     "phi": "φ",
 }
-# Names of the quantities in the results table (bridges.results), where they differ (as the
+# Names of the quantities in the results table (bridges.paper.results), where they differ (as the
 # figure notebooks record them: fig3 records "linear_share_n10").
 HEADLINE_NAMES = {"fraction": "fraction_in_bridges", "linear_share": "linear_share_n10"}
 # The size at which the share of linear bridges is read: the paper's "linear bridges
@@ -419,7 +418,7 @@ class FidelityStudy:
 
     def effects_csv(self, path: str | os.PathLike, comment: str = "") -> Path:
         """:meth:`effects` as CSV (atomic): the knob effects the results page reads
-        (:func:`bridges.results.read_effects`), quantities named as in the results table
+        (:func:`bridges.paper.results.read_effects`), quantities named as in the results table
         (:data:`HEADLINE_NAMES`); ``comment`` lines first, as in :meth:`to_csv`."""
         effects = [{**e, "quantity": HEADLINE_NAMES.get(e["quantity"], e["quantity"])}
                    for e in self.effects()]
@@ -427,7 +426,7 @@ class FidelityStudy:
         return self._write(path, names, [[e[k] for k in names] for e in effects], comment)
 
     def headlines(self, source: str, scale: str) -> list[Headline]:
-        """The default's quantities as :class:`bridges.results.Headline` rows of
+        """The default's quantities as :class:`bridges.paper.results.Headline` rows of
         ``simulation.<φ>``."""
         d, p = self.default, self.parameters
         how = (f"default reconstruction, N={p['n']}, {d['configurations']} configurations "
@@ -495,7 +494,7 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
     """
     knobs = tuple(knobs)
     if not all(isinstance(k, Knob) for k in knobs):
-        raise TypeError("knobs must be Knob objects (bridges.fidelity.knob)")
+        raise TypeError("knobs must be Knob objects (bridges.paper.fidelity.knob)")
     n_boot = check.count(n_boot, "n_boot", 2)
     common = {"n": n, "runs": runs, "configs": configs, "every": every,
               "equilibrate": equilibrate, "seed": seed, "executor": executor,
@@ -550,28 +549,3 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
     parameters = {"n": n, "runs": runs, "configs": configs, "every": every,
                   "equilibrate": equilibrate, "seed": seed, "n_boot": n_boot}
     return FidelityStudy(float(phi), tuple(rows), ensemble.burn_in(base), parameters)
-
-
-# --------------------------------------------------------------------------------- plot
-def tornado(result: FidelityStudy, quantity: str, ax=None, top: int | None = None):
-    """Tornado plot of one quantity: each knob's change from the default, with its error
-    bar, largest on top. Draws only (the numbers are :meth:`FidelityStudy.effects`).
-
-    Returns the matplotlib Axes.
-    """
-    check.choice(quantity, tuple(QUANTITIES), "quantity")
-    import matplotlib.pyplot as plt
-
-    effects = [e for e in result.effects() if e["quantity"] == quantity][:top]
-    if ax is None:
-        ax = plt.figure(figsize=(5.5, 0.28 * max(len(effects), 4) + 1)).gca()
-    y = np.arange(len(effects))[::-1]
-    colours = ["tab:blue" if e["group"] == "measurement" else "tab:orange" for e in effects]
-    ax.barh(y, [e["delta"] for e in effects], xerr=[e["delta_err"] for e in effects],
-            color=colours, alpha=0.8, error_kw={"lw": 1})
-    ax.set_yticks(y, [f"{e['knob']}: {e['value']}" for e in effects], fontsize=7)
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel(f"Δ{QUANTITIES[quantity]} from the default "
-                  f"({result.default[quantity]:.3g})")
-    ax.set_title("blue: measurement, orange: simulation", fontsize=8)
-    return ax

@@ -38,7 +38,7 @@ from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
 from bridges.imaging import Scene, render, segment_grains
-from bridges.results import Headline
+from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
@@ -75,7 +75,7 @@ class Beads:
 
     @property
     def system(self) -> str:
-        """The name of the system in :mod:`bridges.results`, e.g. ``"experiment.mono"``."""
+        """The name of the system in :mod:`bridges.paper.results`, e.g. ``"experiment.mono"``."""
         return f"experiment.{self.name}"
 
     @property
@@ -426,7 +426,7 @@ class System:
     Attributes
     ----------
     key : str
-        Its name in :mod:`bridges.results` (``"simulation.0.58"``, ``"experiment.mono"``,
+        Its name in :mod:`bridges.paper.results` (``"simulation.0.58"``, ``"experiment.mono"``,
         ``"experiment.mono:truth"``...).
     label : str
         Legend text.
@@ -570,7 +570,7 @@ def estimate_fit(fit, system, n_boot: int, *, quantity: str, method: str, seed: 
 
 
 def headline(system: System, result: recipe.Estimate, source: str, scale_name: str) -> list:
-    """The :class:`bridges.results.Headline` of an estimate (none for a failed fit), its
+    """The :class:`bridges.paper.results.Headline` of an estimate (none for a failed fit), its
     method completed with the contact tolerance, rule and error bar."""
     if not math.isfinite(result.value):
         return []

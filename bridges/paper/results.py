@@ -386,7 +386,7 @@ class KnobEffect:
 
 
 def read_effects(path: str | os.PathLike) -> list[KnobEffect]:
-    """The knob effects written by :meth:`bridges.fidelity.FidelityStudy.effects_csv`
+    """The knob effects written by :meth:`bridges.paper.fidelity.FidelityStudy.effects_csv`
     (columns ``quantity``, ``knob``, ``value``, ``delta``, ``delta_err``; others ignored;
     ``#`` lines are comments).
 

@@ -35,8 +35,8 @@ from bridges.imaging._segment import Segmentation, segment_grains
 from bridges.shaking._simulate import ShakeSettings, shake, simulate
 
 __all__ = ["configurations_cost", "contact_tolerance", "fit_methods", "partial_volume_cost",
-           "plain_watershed", "segmentation_cost", "shaking_cost", "summary_figure",
-           "summary_table", "write_csv"]
+           "plain_watershed", "segmentation_cost", "shaking_cost", "summary_table",
+           "write_csv"]
 
 
 def _timed(function: Callable):
@@ -449,68 +449,3 @@ def summary_table(curves: dict) -> str:
                      f"alpha {row['alpha']:.2f}, tau {row['tau']:.2f}, {row['linear']} linear, "
                      f"{row['complex']} complex, {row['n_ge_7']} with n >= 7")
     return "\n".join(lines)
-
-
-def _curve(ax, rows, x, y, label, **style):
-    """One curve of rows, |y| against x, the default setting starred."""
-    rows = [r for r in rows if r[y] == r[y]]  # NaN-free
-    line, = ax.plot([r[x] for r in rows], [abs(r[y]) for r in rows], "o-", label=label,
-                    **style)
-    for r in rows:
-        if r["default"]:
-            ax.plot(r[x], abs(r[y]), "*", ms=14, color=line.get_color())
-
-
-def summary_figure(curves: dict, noise: float):
-    """The six panels of error (or value) against CPU seconds, the defaults starred.
-
-    Parameters
-    ----------
-    curves : dict
-        Rows per knob, as the functions of this module return them: keys
-        ``configurations``, ``segmentation``, ``partial_volume``, ``shaking``, ``fits`` and
-        ``tolerance``.
-    noise : float
-        The noise level of the segmentation cases drawn (one curve per method).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 3, figsize=(15, 9))
-    for name in ("alpha", "tau", "nu"):
-        _curve(axes[0, 0], curves["configurations"], "cpu_seconds", f"{name}_stderr", name)
-    axes[0, 0].set(title="configurations per φ", ylabel="bootstrap stderr")
-    for method in ("fit", "centroid", "plain scikit-image"):
-        rows = [r for r in curves["segmentation"]
-                if r["method"] == method and r["noise"] == noise]
-        _curve(axes[0, 1], rows, "cpu_seconds", "centre_rms_voxels", method)
-    axes[0, 1].set(title="segmentation, 6..10 voxels/d", ylabel="centre rms error (voxels)")
-    _curve(axes[0, 2], curves["partial_volume"], "cpu_seconds", "rms_error", "vs exact")
-    axes[0, 2].set(title="partial-volume model", ylabel="rms voxel error (contrast)")
-    for knob in ("mc_sweeps", "contact_eps", "burn_in"):
-        rows = [r for r in curves["shaking"] if r["knob"] == knob]
-        _curve(axes[1, 0], rows, "cpu_seconds", "phi_error", knob)
-    axes[1, 0].set(title="shaking (error 0 at the costliest: off the log axis)",
-                   ylabel="|φ - φ(costliest)|")
-    for law in ("alpha", "tau"):
-        rows = [r for r in curves["fits"] if r["law"] == law and r["method"] != "bootstrap"]
-        _curve(axes[1, 1], rows, "cpu_seconds", "spread", f"{law}: mle / lsq spread")
-    _curve(axes[1, 1], [r for r in curves["fits"] if r["method"] == "bootstrap"], "cpu_seconds",
-          "spread", "bootstrap stderr spread")
-    axes[1, 1].set(title="fits on known laws", ylabel="spread")
-    _curve(axes[1, 2], curves["tolerance"], "tol", "alpha", "α")
-    _curve(axes[1, 2], curves["tolerance"], "tol", "Z", "Z")
-    seconds = max(r["cpu_seconds"] for r in curves["tolerance"])
-    axes[1, 2].set(title=f"contact tolerance (≤ {seconds:.2g} CPU s each, one search)",
-                   ylabel="value (not an error)", xlabel="tol (relative gap)")
-    for ax in axes.flat:
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.legend(fontsize=8)
-        if not ax.get_xlabel():
-            ax.set_xlabel("CPU s")
-    fig.tight_layout()
-    return fig
