@@ -102,6 +102,27 @@ def test_simulations_are_the_scales_ensemble(tmp_path):
     assert tables.ensemble.n == 120
 
 
+def test_an_archived_scale_reads_its_committed_runs_and_shakes_only_the_missing(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(experiment, "simulation_archive", lambda: tmp_path / "archive")
+    archived = dataclasses.replace(TINY, archived=True)
+    first = experiment.simulations(archived, tol=1e-3, executor=br.ensemble.SerialExecutor(),
+                                   cache=None)
+    assert br.archive.missing_runs(tmp_path / "archive", TINY.runs, phi=0.58) == []
+    plain = experiment.simulations(TINY, tol=1e-3, executor=br.ensemble.SerialExecutor(),
+                                   cache=None)
+    assert first.pooled(0.58)["size"].tolist() == plain.pooled(0.58)["size"].tolist()
+
+    class Refuse(br.ensemble.SerialExecutor):
+        def submit(self, fn, /, *args, **kwargs):
+            if fn.__name__ == "_segment":
+                raise AssertionError("shook a run the archive holds")
+            return super().submit(fn, *args, **kwargs)
+
+    again = experiment.simulations(archived, tol=1e-3, executor=Refuse(), cache=None)
+    assert again.pooled(0.58)["size"].tolist() == first.pooled(0.58)["size"].tolist()
+
+
 def _system(configurations, key="experiment.mono:truth"):
     return experiment.System(key, "test", configurations, 0.02, "lowest-centroid", "k", "s",
                              0.6, 0.001, 0.62)

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridges import ensemble, paths, recipe
+from bridges import archive, ensemble, paths, recipe
 from bridges._cache import digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._packing import Packing, load
@@ -115,6 +115,9 @@ class Scale:
     margin : float
         Width (mean diameters) of the band along the scan's side faces whose grains may not
         be bridge members: their neighbours beyond the face are not in the scan.
+    archived : bool
+        The simulations are kept as data in :func:`simulation_archive` (committed, read
+        without shaking; only missing runs are shaken) rather than in the cache alone.
     """
 
     name: str
@@ -132,6 +135,7 @@ class Scale:
     voxels_per_diameter: float | None
     blocks: int
     margin: float
+    archived: bool = False
 
     def bead_count(self, beads: Beads) -> int:
         """Beads per scan of a system at this scale."""
@@ -171,7 +175,8 @@ SCALES = {
     # the longest burn-in a fresh deposit of 1630 grains needed in the calibration (300)
     "paper": Scale("paper", (0.58, 0.59, 0.60, 0.62), n=1630, box=10.0, runs=100, configs=2,
                    every=500, equilibrate=600, seed=0, beads=None, scans=1,
-                   scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0),
+                   scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0,
+                   archived=True),
 }
 """The two parameter scales of the reports."""
 
@@ -212,10 +217,17 @@ def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=N
     bridges.ensemble.EnsembleTables
     """
     s = scale(scale_)
-    runs = ensemble.run(phi=list(s.phis), runs=s.runs, configs=s.configs, every=s.every,
-                        equilibrate=s.equilibrate, n=s.n,
-                        settings=ShakeSettings(box=(s.box, s.box)), seed=s.seed,
-                        executor=executor, cache=cache, progress=progress)
+    shaking = {"configs": s.configs, "every": s.every, "equilibrate": s.equilibrate,
+               "n": s.n, "settings": ShakeSettings(box=(s.box, s.box)), "seed": s.seed}
+    if s.archived:
+        # the committed runs are the record: only the runs they lack are shaken (and added)
+        directory = simulation_archive()
+        archive.grow(directory, phi=s.phis, runs=s.runs, executor=executor, cache=cache,
+                     progress=progress, **shaking)
+        runs = archive.read(directory, phi=list(s.phis), runs=range(s.runs))
+    else:
+        runs = ensemble.run(phi=list(s.phis), runs=s.runs, executor=executor, cache=cache,
+                            progress=progress, **shaking)
     return ensemble.analyse(runs, tol=tol, rule=rule, executor=executor, cache=cache,
                             progress=progress)
 
