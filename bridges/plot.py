@@ -162,6 +162,10 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
              configurations: int | None = None, where: str = "lower left") -> Axes:
     """State a panel's contact tolerance, triplet rule and number of configurations on it.
 
+    On a panel with a legend the statement becomes the legend's title, so that the two never
+    overlap and matplotlib places them together where they hide the least data; elsewhere it
+    goes in the corner ``where``.
+
     Parameters
     ----------
     ax : Axes
@@ -189,6 +193,10 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
         raise ValueError("nothing to describe: give tol, rule or configurations")
     x, y, ha, va = corners[where]
     text = ", ".join(parts)
+    legend = ax.get_legend()
+    if legend is not None and not isinstance(ax, Axes3D):
+        ax.legend(fontsize=8, title=text, title_fontsize=8, loc="best", framealpha=0.85)
+        return ax
     if isinstance(ax, Axes3D):
         ax.text2D(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=8, color="0.3")
     else:

@@ -344,3 +344,12 @@ def test_tornado_draws_the_largest_effects_on_top_with_their_error_bars():
     assert len(bars) == 2 and bars[0].get_width() == pytest.approx(0.3)
     assert bars[0].get_y() > bars[1].get_y()  # the first effect is drawn on top
     assert "Δα from the default (0.64)" in ax.get_xlabel()
+
+
+def test_describe_titles_the_legend_so_the_two_never_overlap(sizes):
+    ax = plot.size_distribution(stats.size_distribution(_table(sizes)))
+    plot.describe(ax, tol=1e-3, rule="lowest-centroid", configurations=3)
+    assert ax.get_legend().get_title().get_text() == "tol 0.001, lowest-centroid, 3 configurations"
+    assert not ax.texts  # nothing written in a corner where the legend could fall
+    bare = plot.describe(plt.figure().gca(), tol=0.02)
+    assert bare.texts[0].get_text() == "tol 0.02"
