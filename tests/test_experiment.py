@@ -87,6 +87,28 @@ class Refuse(br.ensemble.SerialExecutor):
         raise AssertionError("computed although everything is cached")
 
 
+def test_archived_scans_keep_the_packing_and_its_segmentation_as_data(
+        tiny_tables, tmp_path, monkeypatch):
+    tables, _ = tiny_tables
+    monkeypatch.setattr(experiment, "scan_archive", lambda: tmp_path / "scans")
+    archived = dataclasses.replace(TINY, archived=True)
+    (scan,) = experiment.scans(TINY_BEADS, archived, executor=br.ensemble.SerialExecutor(),
+                               cache=None)
+    folder = next((tmp_path / "scans" / "mono").glob("phi_*"))
+    assert (folder / "run000.npz").is_file() and (folder / "found000.npz").is_file()
+    # the same packing and grains as the cached path gives
+    np.testing.assert_array_equal(scan.truth.centres, tables.scans[0].truth.centres)
+    np.testing.assert_array_equal(scan.found.centres, tables.scans[0].found.centres)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("rendered a scan the archive holds")
+
+    monkeypatch.setattr(experiment, "render", refuse)
+    (again,) = experiment.scans(TINY_BEADS, archived, executor=Refuse(), cache=None)
+    np.testing.assert_array_equal(again.found.centres, scan.found.centres)
+    np.testing.assert_array_equal(again.cut, scan.cut)
+
+
 def test_scans_refuse_unknown_beads():
     with pytest.raises(ValueError, match="beads must be one of"):
         experiment.scans("glass", TINY)

@@ -42,8 +42,8 @@ from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
-           "estimate", "estimate_fit", "experiment_tables", "headline", "scale", "scans",
-           "simulation_archive", "simulations", "systems"]
+           "estimate", "estimate_fit", "experiment_tables", "headline", "scale",
+           "scan_archive", "scans", "simulation_archive", "simulations", "systems"]
 
 
 @dataclass(frozen=True)
@@ -198,6 +198,12 @@ def simulation_archive() -> Path:
     return paths.ROOT / "paper" / "data" / "simulations"
 
 
+def scan_archive() -> Path:
+    """Where the paper-scale scans are kept as data: per bead system, the shaken packing
+    (:mod:`bridges.archive`) and beside it the grains segmented from its scan."""
+    return paths.ROOT / "paper" / "data" / "scans"
+
+
 def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=None,
                 cache=True, progress: bool = False) -> ensemble.EnsembleTables:
     """The simulated ensemble of a scale, analysed at ``tol`` and ``rule`` (both cached).
@@ -315,22 +321,32 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
     target = float(np.clip(beads.phi, *calibrated_range(settings)))
     # checkpoints every 500 cycles at most, so that a long paper-scale run resumes
-    runs = ensemble.run(phi=target, runs=s.scans, configs=1,
-                        every=min(500, s.scan_equilibrate), equilibrate=s.scan_equilibrate,
-                        n=s.bead_count(beads), settings=settings, seed=s.seed,
-                        executor=executor, cache=cache, progress=progress)
+    shaking = {"configs": 1, "every": min(500, s.scan_equilibrate),
+               "equilibrate": s.scan_equilibrate, "n": s.bead_count(beads),
+               "settings": settings, "seed": s.seed}
+    if s.archived:
+        # the committed packing and its segmentation are the record (scan_archive)
+        record = scan_archive() / beads.name
+        archive.grow(record, phi=[target], runs=s.scans, executor=executor, cache=cache,
+                     progress=progress, **shaking)
+        runs = archive.read(record, phi=target, runs=range(s.scans))
+        directory = record / archive.folder_name("phi", target)
+    else:
+        runs = ensemble.run(phi=target, runs=s.scans, executor=executor, cache=cache,
+                            progress=progress, **shaking)
+        directory = runs.cache / "scans" if runs.cache is not None else None
     scene = _scene(beads, s)
-    directory = runs.cache / "scans" if runs.cache is not None else None
     found = []
     for configuration in runs:
         truth = configuration.packing()
         origin, shape = scene.grid(truth.centres, truth.radii)
         key = _scan_key(configuration.key, scene)
-        path = directory / f"{key}.npz" if directory is not None else None
+        name = f"found{configuration.run:03d}" if s.archived else key
+        path = directory / f"{name}.npz" if directory is not None else None
         if path is not None and path.is_file():
             packing = load(path, deep_overlaps="allow")  # our own segmentation, stored
-            with np.load(path, allow_pickle=False) as archive:
-                cut = archive["cut"]
+            with np.load(path, allow_pickle=False) as stored:
+                cut = stored["cut"]
         else:
             volume = render(truth, scene)
             segmentation = segment_grains(volume, scene.voxel_size, origin=origin)
