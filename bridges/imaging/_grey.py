@@ -299,12 +299,16 @@ def scan_levels(image: np.ndarray, method: str, background: str, factor: int,
                        plausible=plausible, dark=dark, inside=inside)
 
 
-def _trimmed_fit(design: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Least-squares coefficients of ``values`` on ``design``, refitted without the values
-    farther from the first fit than ``_TRIM_SPREADS`` robust spreads (1.4826 median absolute
-    residuals) when there are any: outliers the clipping left (a stripe through a core) set
-    no level, and a scan without any is fitted once, as by plain least squares."""
+def _trimmed_fit(design: np.ndarray, values: np.ndarray, trim: bool) -> np.ndarray:
+    """Least-squares coefficients of ``values`` on ``design``; with ``trim`` (the scan had
+    outliers to clip), refitted without the values farther from the first fit than
+    ``_TRIM_SPREADS`` robust spreads (1.4826 median absolute residuals): outliers the
+    clipping left (a stripe through a core) set no level. A scan without outliers is fitted
+    by plain least squares, as before outliers were handled: on a scan with cupping and
+    drift the residuals' tails pass 8 spreads, and trimming them would move its levels."""
     coefficients = np.linalg.lstsq(design, values, rcond=None)[0]
+    if not trim:
+        return coefficients
     residual = values - design @ coefficients
     spread = 1.4826 * np.median(np.abs(residual))
     kept = np.abs(residual) <= _TRIM_SPREADS * spread
@@ -343,6 +347,7 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
     seen = np.ones(smooth.shape, dtype=bool) if inside is None else inside
     low, high = _clip_bounds(plausible)
     evidence = seen & (raw > low) & (raw < high)
+    clipped = bool((seen & ~evidence).any())
     grain = smooth > filters.threshold_otsu(smooth if evidence.all() else smooth[evidence])
     levels = None
     for _ in range(2):
@@ -366,7 +371,7 @@ def grey_levels(smooth: np.ndarray, raw: np.ndarray, degree: int, *, scan_shape=
                                  f"{4 * design.shape[1]} needed for background levels of "
                                  f"degree {degree})")
             values = raw[::stride, ::stride, ::stride].ravel()[pick]
-            coefficients.append(_trimmed_fit(design[pick], values))
+            coefficients.append(_trimmed_fit(design[pick], values, clipped))
         unclipped = _evaluate(coefficients[1], here, degree) - _evaluate(coefficients[0], here,
                                                                          degree)
         typical = float(np.median(unclipped[cores[1]]))
