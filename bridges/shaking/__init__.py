@@ -5,9 +5,18 @@ calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
 :func:`amplitude_for_phi`, :func:`calibrated_range`) maps a target packing fraction to its
 settings, and :func:`burn_in_for_phi` to the cycles its φ needs to become stationary;
 :func:`bond_order` flags crystallisation; :func:`stationarity` finds the burn-in of
-a φ series. Implementations live in private modules.
+a φ series and :func:`autocorrelation_time` how many cycles apart its configurations are
+independent (:func:`read_decorrelation` reads the measured table back). Implementations live
+in private modules.
 """
 
+from bridges.shaking._autocorrelation import (
+    Autocorrelation,
+    DecorrelationRow,
+    autocorrelation_time,
+    decorrelation_summary,
+    read_decorrelation,
+)
 from bridges.shaking._calibration import (
     amplitude_for_phi,
     burn_in_for_phi,
@@ -30,16 +39,21 @@ from bridges.shaking._stationarity import Stationarity, stationarity
 
 __all__ = [
     "SETTLING_MODES",
+    "Autocorrelation",
     "BondOrder",
+    "DecorrelationRow",
     "ShakeSettings",
     "Stationarity",
     "amplitude_for_phi",
+    "autocorrelation_time",
     "bond_order",
     "burn_in_for_phi",
     "calibrated_range",
     "calibration_table",
+    "decorrelation_summary",
     "deposit",
     "load_state",
+    "read_decorrelation",
     "save_state",
     "settings_for_phi",
     "shake",
