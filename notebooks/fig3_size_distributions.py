@@ -141,3 +141,27 @@ for s in systems:
                                              f"binomial error, tol {s.tol:g}, {s.rule}",
                                              "fig3_size_distributions", S.name))
 print(br.results.record("fig3_size_distributions", headlines))
+
+# %% [markdown]
+# ## Were 500 cycles between configurations needed?
+# The paper keeps configurations 500 cycles apart "to avoid correlation effects". The
+# integrated autocorrelation times of φ, Z, the fraction in bridges and the linear bridges,
+# measured along runs at the paper's scale (`python scripts/decorrelation.py`, note in
+# `paper/decorrelation.md`), give the independent configurations the paper's 100 runs x 2
+# are worth at that spacing and at 50 cycles.
+
+# %%
+try:
+    decorrelation = br.shaking.read_decorrelation()
+except FileNotFoundError as missing:
+    print(f"no decorrelation table ({missing.filename}): run python scripts/decorrelation.py")
+else:
+    print(f"{'φ':>5} {'quantity':<20} {'τ_int (cycles)':>15} {'spacing':>8} "
+          f"{'independent':>12} {'error bar x':>12}")
+    for row in decorrelation:
+        print(f"{row.phi:>5g} {row.quantity:<20} "
+              f"{br.recipe.format_value(row.tau_int_cycles, row.tau_int_err):>15} "
+              f"{row.spacing:>8g} "
+              f"{f'{row.effective_configurations:.0f} of {row.configurations}':>12} "
+              f"{row.error_inflation:>12.3f}")
+    print(br.shaking.decorrelation_summary(decorrelation))
