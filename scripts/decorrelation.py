@@ -124,16 +124,22 @@ PAPER_RUNS, PAPER_PER_RUN, PAPER_SPACING = 100, 2, 500
 CLOSE_SPACING = 50
 TABLE_COLUMNS = ("phi", "quantity", "tau_int_cycles", "tau_int_err", "samples", "runs",
                  "interval", "spacing", "configurations", "effective_configurations",
-                 "effective_err", "error_inflation", "window_cycles", "phi_measured", "note")
+                 "effective_err", "error_inflation", "window_cycles", "rho_measured", "rho_model",
+                 "phi_measured", "note")
 
 
 def _protocol_row(result, spacing: float) -> dict:
-    """Effective configurations of the paper's layout at ``spacing``, error from tau's."""
+    """Effective configurations of the paper's layout at ``spacing``, error from tau's; the
+    correlation at ``spacing`` measured (NaN beyond the window, where it is noise) beside
+    the AR(1) model's that they come from."""
     configurations = PAPER_RUNS * PAPER_PER_RUN
     if result is None:
         return {"spacing": spacing, "configurations": configurations,
                 "effective_configurations": math.nan, "effective_err": math.nan,
-                "error_inflation": math.nan}
+                "error_inflation": math.nan, "rho_measured": math.nan, "rho_model": math.nan}
+    lag = spacing / result.interval
+    measured = float(result.acf[int(lag)]) if lag == int(lag) and lag <= result.window \
+        else math.nan
     effective = result.effective_configurations(PAPER_RUNS, PAPER_PER_RUN, spacing)
     low, high = (result.effective_configurations(PAPER_RUNS, PAPER_PER_RUN, spacing,
                                                  tau_int=result.tau_int + sign
@@ -141,7 +147,8 @@ def _protocol_row(result, spacing: float) -> dict:
                  for sign in (1, -1))
     return {"spacing": spacing, "configurations": configurations,
             "effective_configurations": effective, "effective_err": abs(high - low) / 2,
-            "error_inflation": math.sqrt(configurations / effective)}
+            "error_inflation": math.sqrt(configurations / effective),
+            "rho_measured": measured, "rho_model": result.correlation(spacing)}
 
 
 def table(rows: list[dict], phis, protocol: Protocol) -> list[dict]:
@@ -203,6 +210,12 @@ def _configurations(row: dict) -> str:
     return recipe.format_value(row["effective_configurations"], row["effective_err"])
 
 
+def _rho(row: dict) -> str:
+    measured = ("— (beyond the window)" if math.isnan(row["rho_measured"])
+                else f"{row['rho_measured']:.3f}")
+    return f"{measured} / {row['rho_model']:.3f}"
+
+
 def report(out: list[dict], rows: list[dict], phis, protocol: Protocol, command: str,
            table_path: Path) -> str:
     """The Markdown note: the table, the command, the CPU time and what it means."""
@@ -231,18 +244,20 @@ def report(out: list[dict], rows: list[dict], phis, protocol: Protocol, command:
                f"remakes this note without shaking), the table in `{table_path.name}`.\n\n")
     text.write("| φ | measured φ | quantity | τ_int (cycles) | window (cycles) | independent "
                f"samples in the series | effective configurations, s = {PAPER_SPACING} | "
-               f"s = {CLOSE_SPACING} | error bar at {CLOSE_SPACING} / at {PAPER_SPACING} |\n")
-    text.write("|---|---|---|---|---|---|---|---|---|\n")
+               f"s = {CLOSE_SPACING} | error bar at {CLOSE_SPACING} / at {PAPER_SPACING} | "
+               f"ρ({CLOSE_SPACING}) measured / AR(1) |\n")
+    text.write("|---|---|---|---|---|---|---|---|---|---|\n")
     for first, second in zip(out[::2], out[1::2], strict=True):
         tau = first["tau_int_cycles"]
         if math.isnan(tau):
-            cells = ["—", "—", "—", "—", "—", first["note"]]
+            cells = ["—", "—", "—", "—", "—", "—", first["note"]]
         else:
             independent = first["runs"] * first["samples"] * protocol.every / tau
             cells = [recipe.format_value(tau, first["tau_int_err"]),
                      f"{first['window_cycles']:.0f}", f"{independent:.0f}",
                      _configurations(first), _configurations(second),
-                     f"{second['error_inflation'] / first['error_inflation']:.3f}"]
+                     f"{second['error_inflation'] / first['error_inflation']:.3f}",
+                     _rho(second)]
         text.write(f"| {first['phi']:g} | {first['phi_measured']:.4f} | "
                    f"{QUANTITIES[first['quantity']]} | " + " | ".join(cells) + " |\n")
     text.write("\n")

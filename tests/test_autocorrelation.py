@@ -159,6 +159,40 @@ def test_script_remakes_the_table_from_stored_series(tmp_path):
     assert summary in note
 
 
+def test_independent_spacing_of_the_ar1_model():
+    # tau_int = 3 samples of 5 cycles: a = 0.5, and sqrt(1 + 0.5 ** k) <= 1.01 from k = 5.64
+    spacing = br.shaking.independent_spacing(15.0, 5.0)
+    assert spacing == pytest.approx(5 * math.log(1.01**2 - 1) / math.log(0.5))
+    assert math.sqrt(1 + 0.5 ** (spacing / 5)) == pytest.approx(1.01)
+    assert br.shaking.independent_spacing(4.0, 5.0) == 0.0  # below one sample: independent
+    assert br.shaking.independent_spacing(15.0, 5.0, tolerance=0.1) < spacing
+    with pytest.raises(ValueError, match="tau_int"):
+        br.shaking.independent_spacing(-1.0, 5.0)
+
+
+def _rows(quantity, tau, err, inflation_close):
+    common = {"phi": 0.6, "quantity": quantity, "tau_int_cycles": tau, "tau_int_err": err,
+              "samples": 300, "runs": 2, "interval": 5.0, "configurations": 200,
+              "effective_err": 0.0}
+    return [br.shaking.DecorrelationRow(**common, spacing=500.0, effective_configurations=200,
+                                        error_inflation=1.0),
+            br.shaking.DecorrelationRow(**common, spacing=50.0, effective_configurations=150,
+                                        error_inflation=inflation_close)]
+
+
+def test_summary_names_the_slowest_quantity_and_the_bridges():
+    rows = _rows("phi", 80.0, 20.0, 1.12) + _rows("n_linear", 5.0, 1.0, 1.0)
+    summary = br.shaking.decorrelation_summary(rows)
+    assert summary.startswith("phi at φ 0.6 decorrelates slowest (tau_int = 80 ± 20 cycles)")
+    assert "was more than needed" in summary and "1.120 times" in summary
+    assert "bridge statistics decorrelate within 5 ± 1 cycles (n_linear" in summary
+    # slow enough that even 500 cycles are barely independent
+    slow = br.shaking.decorrelation_summary(_rows("z", 400.0, 100.0, 2.0))
+    assert "500 cycles apart was needed" in slow and "bridge statistics" not in slow
+    nothing = _rows("z", math.nan, math.nan, math.nan)
+    assert "too short" in br.shaking.decorrelation_summary(nothing)
+
+
 def test_read_decorrelation_refuses_a_broken_table(tmp_path):
     with pytest.raises(FileNotFoundError):
         br.shaking.read_decorrelation(tmp_path / "absent.csv")

@@ -15,6 +15,7 @@ from bridges.shaking._autocorrelation import (
     DecorrelationRow,
     autocorrelation_time,
     decorrelation_summary,
+    independent_spacing,
     read_decorrelation,
 )
 from bridges.shaking._calibration import (
@@ -52,6 +53,7 @@ __all__ = [
     "calibration_table",
     "decorrelation_summary",
     "deposit",
+    "independent_spacing",
     "load_state",
     "read_decorrelation",
     "save_state",

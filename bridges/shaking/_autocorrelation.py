@@ -28,7 +28,7 @@ from bridges import _validate as check
 from bridges import paths
 
 __all__ = ["Autocorrelation", "DecorrelationRow", "autocorrelation_time",
-           "decorrelation_summary", "read_decorrelation"]
+           "decorrelation_summary", "independent_spacing", "read_decorrelation"]
 
 # Below this many samples per run the window (a few tau_int) cannot be told from the series.
 MIN_SAMPLES = 10
@@ -287,27 +287,58 @@ def read_decorrelation(path: str | os.PathLike | None = None) -> list[Decorrelat
     return rows
 
 
-def decorrelation_summary(rows: list[DecorrelationRow], *, paper_spacing: float = 500.0,
-                          close_spacing: float = 50.0, tolerance: float = 0.05) -> str:
-    """One sentence on what the table says: was ``paper_spacing`` needed, and what would
-    ``close_spacing`` cost in error bars.
+BRIDGE_QUANTITIES = ("fraction_in_bridges", "n_linear")
 
-    The quantity that decorrelates slowest decides. ``paper_spacing`` counts as needed when
-    ``close_spacing`` would make its error bars more than ``1 + tolerance`` times those at
-    ``paper_spacing``.
+
+def independent_spacing(tau_int: float, interval: float, tolerance: float = 0.01) -> float:
+    """Spacing (units of ``interval``) beyond which two configurations of a run are worth two
+    independent ones to ``tolerance`` in error bars, for the AR(1) model of ``tau_int``
+    (given in the same units): ``sqrt(1 + rho) <= 1 + tolerance``."""
+    tau = check.positive(tau_int, "tau_int") / check.positive(interval, "interval")
+    tolerance = check.positive(tolerance, "tolerance")
+    if tau <= 1.0:
+        return 0.0
+    allowed = (1.0 + tolerance) ** 2 - 1.0
+    return interval * max(math.log(allowed) / math.log((tau - 1.0) / (tau + 1.0)), 0.0)
+
+
+def decorrelation_summary(rows: list[DecorrelationRow], *, paper_spacing: float = 500.0,
+                          close_spacing: float = 50.0) -> str:
+    """What the table says, in two sentences: for the quantity that decorrelates slowest,
+    the spacing from which configurations are independent (within 1 % in error bars, see
+    :func:`independent_spacing`), so whether ``paper_spacing`` was needed (judged at
+    ``tau_int`` two errors above its estimate), and what
+    ``close_spacing`` would cost in error bars; then the same cost for the bridge statistics
+    (``fraction_in_bridges``, ``n_linear``) when another quantity is slower.
     """
     measured = [row for row in rows if math.isfinite(row.tau_int_cycles)]
     if not measured:
         return "No quantity gave an autocorrelation time: the series were too short."
+
+    def cost(slowest):
+        inflation = {row.spacing: row.error_inflation for row in measured
+                     if (row.phi, row.quantity) == (slowest.phi, slowest.quantity)}
+        return inflation.get(close_spacing, math.nan) / inflation.get(paper_spacing, math.nan)
+
     slowest = max(measured, key=lambda row: row.tau_int_cycles)
-    inflation = {row.spacing: row.error_inflation for row in measured
-                 if (row.phi, row.quantity) == (slowest.phi, slowest.quantity)}
-    cost = inflation.get(close_spacing, math.nan) / inflation.get(paper_spacing, math.nan)
-    verdict = ("was needed" if cost > 1 + tolerance
-               else f"was not needed (a spacing of {close_spacing:g} would do within "
-                    f"{tolerance:.0%})")
-    return (f"The slowest quantity ({slowest.quantity} at φ {slowest.phi:g}) has tau_int = "
-            f"{slowest.tau_int_cycles:.3g} ± {slowest.tau_int_err:.2g} cycles, so "
-            f"{paper_spacing:g} cycles apart {verdict}: configurations {close_spacing:g} "
-            f"cycles apart would make its error bars {cost:.3f} times those of the paper's "
-            f"spacing, for the same number of configurations.")
+    enough = independent_spacing(slowest.tau_int_cycles, slowest.interval)
+    # the verdict allows for tau_int being underestimated by two of its errors
+    cautious = independent_spacing(slowest.tau_int_cycles + 2 * slowest.tau_int_err,
+                                   slowest.interval)
+    verdict = ("was needed" if cautious >= paper_spacing
+               else f"was more than needed ({cautious:.0f} would have done)")
+    text = (f"{slowest.quantity} at φ {slowest.phi:g} decorrelates slowest (tau_int = "
+            f"{slowest.tau_int_cycles:.3g} ± {slowest.tau_int_err:.2g} cycles): two "
+            f"configurations of a run are independent to 1 % in error bars from "
+            f"{enough:.0f} cycles apart ({cautious:.0f} at tau_int + 2σ), so "
+            f"{paper_spacing:g} cycles apart {verdict}, and "
+            f"{close_spacing:g} cycles apart would make its error bars {cost(slowest):.3f} "
+            f"times those at {paper_spacing:g} for the same configurations.")
+    bridges = [row for row in measured if row.quantity in BRIDGE_QUANTITIES]
+    if bridges and slowest.quantity not in BRIDGE_QUANTITIES:
+        bridge = max(bridges, key=lambda row: row.tau_int_cycles)
+        text += (f" The bridge statistics decorrelate within {bridge.tau_int_cycles:.2g} "
+                 f"± {bridge.tau_int_err:.1g} cycles ({bridge.quantity} at φ "
+                 f"{bridge.phi:g}): at {close_spacing:g} cycles apart their error bars "
+                 f"would be {cost(bridge):.3f} times those at {paper_spacing:g}.")
+    return text
