@@ -10,9 +10,10 @@ AR(1) process ``x_t = a x_{t-1} + noise``). The sum is cut at a self-consistent 
 (Sokal's automatic windowing), because the estimated ``rho(k)`` at large lags is noise
 whose sum does not converge.
 
-:func:`read_decorrelation` reads back the table ``scripts/decorrelation.py`` writes from it,
-and :func:`decorrelation_summary` says in one sentence what that table means for the
-spacing of the paper's configurations.
+:func:`independent_spacing` turns ``tau_int`` into the spacing from which two configurations
+are as good as independent; :func:`read_decorrelation` reads back the table
+``scripts/decorrelation.py`` writes from these, and :func:`decorrelation_summary` says what
+that table means for the spacing of the paper's configurations.
 """
 
 from __future__ import annotations
@@ -52,7 +53,8 @@ class Autocorrelation(check.FrozenArrays):
     interval : float
         Time (e.g. cycles) between samples, the unit ``tau_int`` is converted with.
     mean, mean_err : float
-        Mean of all samples and its standard error, correlations included.
+        Mean of all samples and its standard error, correlations within runs included
+        (``sqrt(variance tau_int / (runs samples))``).
     variance : float
         Variance of the samples about their run's mean.
     """
@@ -122,11 +124,11 @@ def autocorrelation_time(series, *, interval: float = 1.0, c: float = 5.0) -> Au
     is cut at the smallest window ``M`` with ``M >= c tau_int(M)`` (Sokal's automatic
     windowing: A. D. Sokal, "Monte Carlo methods in statistical mechanics: foundations and
     new algorithms", Cargèse lectures 1996, section 3; N. Madras and A. D. Sokal, J. Stat.
-    Phys. 50, 109 (1988), whose error formula is reported). With ``c = 5`` the cut-off bias
-    is about ``exp(-5)`` of ``tau_int`` for an exponential decay; centring each run on its
-    own mean biases ``tau_int`` low by a relative ``O(tau_int / samples)``, and leaves
-    offsets between runs out of it (the runs are independent, so they do not correlate
-    samples).
+    Phys. 50, 109 (1988), whose error formula is reported). For an exponential decay
+    (``rho(k) = exp(-k / tau_exp)``, ``tau_int ~ 2 tau_exp``) the tail left out is about
+    ``exp(-2 c)`` of ``tau_int``; centring each run on its own mean biases ``tau_int`` low
+    by a relative ``O(tau_int / samples)``, and leaves offsets between runs out of it (the
+    runs are independent, so they do not correlate samples).
 
     Parameters
     ----------
