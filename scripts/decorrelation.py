@@ -270,7 +270,13 @@ def report(out: list[dict], rows: list[dict], phis, protocol: Protocol, command:
     summary = br.shaking.decorrelation_summary(
         br.shaking.read_decorrelation(table_path), paper_spacing=PAPER_SPACING,
         close_spacing=CLOSE_SPACING)
-    text.write(f"**What it means.** {summary}\n")
+    paper_cycles = PAPER_RUNS * (protocol.equilibrate + (PAPER_PER_RUN - 1) * PAPER_SPACING)
+    close_cycles = PAPER_RUNS * (protocol.equilibrate + (PAPER_PER_RUN - 1) * CLOSE_SPACING)
+    text.write(f"**What it means.** {summary} In time: per φ the paper's layout shakes "
+               f"{PAPER_RUNS} x ({protocol.equilibrate} + {PAPER_SPACING}) = {paper_cycles} "
+               f"cycles, at a spacing of {CLOSE_SPACING} it shakes {close_cycles} "
+               f"({1 - close_cycles / paper_cycles:.0%} fewer) with the burn-in kept at "
+               f"{protocol.equilibrate}.\n")
     return text.getvalue()
 
 
