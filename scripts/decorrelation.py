@@ -266,7 +266,14 @@ def report(out: list[dict], rows: list[dict], phis, protocol: Protocol, command:
                f"{protocol.every}): " + ", ".join(
                    f"φ {phi:g} from cycle {cycle}" if cycle is not None
                    else f"φ {phi:g} not stationary" for phi, cycle in burn_ins.items())
-               + f"; the series above start after cycle {protocol.equilibrate}.\n\n")
+               + f"; the series above start after cycle {protocol.equilibrate}.")
+    drifting = [f"{phi:g}" for phi, cycle in burn_ins.items()
+                if cycle is None or cycle > protocol.equilibrate]
+    if drifting:
+        text.write(f" At φ {', '.join(drifting)} φ was still drifting after cycle "
+                   f"{protocol.equilibrate}: part of its τ_int there is that drift, not "
+                   f"fluctuation about a steady state.")
+    text.write("\n\n")
     summary = br.shaking.decorrelation_summary(
         br.shaking.read_decorrelation(table_path), paper_spacing=PAPER_SPACING,
         close_spacing=CLOSE_SPACING)

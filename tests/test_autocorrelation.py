@@ -185,7 +185,7 @@ def test_summary_names_the_slowest_quantity_and_the_bridges():
     summary = br.shaking.decorrelation_summary(rows)
     assert summary.startswith("phi at φ 0.6 decorrelates slowest (tau_int = 80 ± 20 cycles)")
     assert "was more than needed" in summary and "1.120 times" in summary
-    assert "bridge statistics decorrelate within 5 ± 1 cycles (n_linear" in summary
+    assert "bridge statistics decorrelate within 5.0 ± 1.0 cycles (n_linear" in summary
     # slow enough that even 500 cycles are barely independent
     slow = br.shaking.decorrelation_summary(_rows("z", 400.0, 100.0, 2.0))
     assert "500 cycles apart was needed" in slow and "bridge statistics" not in slow

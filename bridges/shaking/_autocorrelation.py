@@ -27,6 +27,7 @@ import numpy as np
 
 from bridges import _validate as check
 from bridges import paths
+from bridges._format import value_with_error
 
 __all__ = ["Autocorrelation", "DecorrelationRow", "autocorrelation_time",
            "decorrelation_summary", "independent_spacing", "read_decorrelation"]
@@ -330,7 +331,7 @@ def decorrelation_summary(rows: list[DecorrelationRow], *, paper_spacing: float 
     verdict = ("was needed" if cautious >= paper_spacing
                else f"was more than needed ({cautious:.0f} would have done)")
     text = (f"{slowest.quantity} at φ {slowest.phi:g} decorrelates slowest (tau_int = "
-            f"{slowest.tau_int_cycles:.3g} ± {slowest.tau_int_err:.2g} cycles): two "
+            f"{value_with_error(slowest.tau_int_cycles, slowest.tau_int_err)} cycles): two "
             f"configurations of a run are independent to 1 % in error bars from "
             f"{enough:.0f} cycles apart ({cautious:.0f} at tau_int + 2σ), so "
             f"{paper_spacing:g} cycles apart {verdict}, and "
@@ -339,8 +340,9 @@ def decorrelation_summary(rows: list[DecorrelationRow], *, paper_spacing: float 
     bridges = [row for row in measured if row.quantity in BRIDGE_QUANTITIES]
     if bridges and slowest.quantity not in BRIDGE_QUANTITIES:
         bridge = max(bridges, key=lambda row: row.tau_int_cycles)
-        text += (f" The bridge statistics decorrelate within {bridge.tau_int_cycles:.2g} "
-                 f"± {bridge.tau_int_err:.1g} cycles ({bridge.quantity} at φ "
+        text += (f" The bridge statistics decorrelate within "
+                 f"{value_with_error(bridge.tau_int_cycles, bridge.tau_int_err)} cycles "
+                 f"({bridge.quantity} at φ "
                  f"{bridge.phi:g}): at {close_spacing:g} cycles apart their error bars "
                  f"would be {cost(bridge):.3f} times those at {paper_spacing:g}.")
     return text
