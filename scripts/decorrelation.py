@@ -188,6 +188,20 @@ def burn_in(rows: list[dict], phi: float) -> int | None:
     return br.shaking.stationarity(cycles, series).burn_in
 
 
+def _steady_tau(rows: list[dict], phi: float, start: int | None, protocol: Protocol) -> str:
+    """τ_int of φ over the cycles after ``start`` (its burn-in), formatted."""
+    if start is None:
+        return "not measured (never stationary)"
+    steady = [row for row in rows if row["phi_target"] == phi and row["cycle"] > start]
+    runs = sorted({row["run"] for row in steady})
+    values = [[row["phi"] for row in steady if row["run"] == run] for run in runs]
+    try:
+        result = br.shaking.autocorrelation_time(values, interval=protocol.every)
+    except ValueError as error:
+        return f"not measured ({error})"
+    return recipe.format_value(result.tau_int_time, result.tau_int_time_err)
+
+
 def write_table(path: Path, out: list[dict]) -> None:
     def cell(value):
         return f"{value:.6g}" if isinstance(value, float) else value
@@ -271,8 +285,10 @@ def report(out: list[dict], rows: list[dict], phis, protocol: Protocol, command:
                 if cycle is None or cycle > protocol.equilibrate]
     if drifting:
         text.write(f" At φ {', '.join(drifting)} φ was still drifting after cycle "
-                   f"{protocol.equilibrate}: part of its τ_int there is that drift, not "
-                   f"fluctuation about a steady state.")
+                   f"{protocol.equilibrate}: part of its τ_int there may be that drift, not "
+                   f"fluctuation about a steady state. From the burn-in on, φ's τ_int is "
+                   + ", ".join(f"{_steady_tau(rows, float(phi), burn_ins[float(phi)], protocol)}"
+                               f" cycles at φ {phi}" for phi in drifting) + ".")
     text.write("\n\n")
     summary = br.shaking.decorrelation_summary(
         br.shaking.read_decorrelation(table_path), paper_spacing=PAPER_SPACING,
