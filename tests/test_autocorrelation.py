@@ -5,13 +5,13 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.signal import lfilter
 
 import bridges as br
-from bridges import paths
 from bridges.shaking import autocorrelation_time
 
 
@@ -116,7 +116,7 @@ def test_result_arrays_are_read_only():
 # -------------------------------------------------------------- the script and its table
 def _script():
     spec = importlib.util.spec_from_file_location(
-        "decorrelation_script", paths.ROOT / "scripts" / "decorrelation.py")
+        "decorrelation_script", Path(__file__).parents[1] / "scripts" / "decorrelation.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # its dataclasses look their module up there
     spec.loader.exec_module(module)
