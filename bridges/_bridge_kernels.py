@@ -29,14 +29,31 @@ EXTENSION_VERTICAL = 0
 EXTENSION_MAIN_AXIS = 1
 
 
+# The kernels spell out their 3-vector arithmetic component by component: numba compiles a
+# whole-array expression or row assignment (``position[i] = a + b``) through its broadcasting
+# machinery, which made up most of the first run's compilation time; the arithmetic, and so
+# every result, is the same.
+
+
 @njit(cache=True)
-def _image(delta, lx, ly):
-    """Minimum image of a displacement (3,) in place of a copy."""
-    out = delta.copy()
+def _displacement(centres, grain, anchor, lx, ly):
+    """Minimum image of ``centres[grain] - centres[anchor]``, a new (3,) array."""
+    out = np.empty(3)
+    for c in range(3):
+        out[c] = centres[grain, c] - centres[anchor, c]
     if lx > 0.0:
         out[0] -= lx * np.round(out[0] / lx)
         out[1] -= ly * np.round(out[1] / ly)
     return out
+
+
+@njit(cache=True)
+def _beside(grain, anchor, position, centres, lx, ly):
+    """The image of ``grain`` nearest the placed ``anchor``, a new (3,) array."""
+    step = _displacement(centres, grain, anchor, lx, ly)
+    for c in range(3):
+        step[c] += position[anchor, c]
+    return step
 
 
 @njit(cache=True)
@@ -46,7 +63,9 @@ def _place(grain, anchor, k, stamp, position, centres, lx, ly):
     if stamp[grain] == k:
         return False
     stamp[grain] = k
-    position[grain] = position[anchor] + _image(centres[grain] - centres[anchor], lx, ly)
+    placed = _beside(grain, anchor, position, centres, lx, ly)
+    for c in range(3):
+        position[grain, c] = placed[c]
     return True
 
 
@@ -56,7 +75,7 @@ def _wraps(grain, anchor, position, centres, lx, ly):
     from the placed ``anchor`` says: the bridge then closes on itself around the box."""
     if lx <= 0.0:
         return False
-    step = _image(centres[grain] - centres[anchor], lx, ly)
+    step = _displacement(centres, grain, anchor, lx, ly)
     return (abs(position[anchor, 0] + step[0] - position[grain, 0]) > 0.5 * lx
             or abs(position[anchor, 1] + step[1] - position[grain, 1]) > 0.5 * ly)
 
@@ -103,9 +122,10 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
         score = np.empty(m)
         for a in range(m):
             j = neighbours[start + a]
-            delta = _image(centres[i] - centres[j], lx, ly)
+            delta = _displacement(centres, i, j, lx, ly)
             distance = np.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
-            normals[a] = delta / distance
+            for dim in range(3):
+                normals[a, dim] = delta[dim] / distance
             if rule == RULE_LOWEST_CENTROID:
                 score[a] = centres[j, 2]
             else:
@@ -166,14 +186,32 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
 
 
 @njit(cache=True)
+def _length(v):
+    """Euclidean length of a (3,) vector, summed in the order ``np.sum`` sums."""
+    total = 0.0
+    for c in range(3):
+        total += v[c] ** 2
+    return np.sqrt(total)
+
+
+@njit(cache=True)
+def _distance(p, q):
+    """Euclidean distance between two (3,) points, summed in the order ``np.sum`` sums."""
+    total = 0.0
+    for c in range(3):
+        total += (p[c] - q[c]) ** 2
+    return np.sqrt(total)
+
+
+@njit(cache=True)
 def _nearer_first(p0, p1, reference):
     """Whether p0 is nearer ``reference`` than p1.
 
     Equal distances (within 1e-9 relative, e.g. a symmetric pair) are ordered by handedness
     seen from above, so that the order survives translation, rotation and relabelling.
     """
-    d0 = np.sqrt(np.sum((p0 - reference) ** 2))
-    d1 = np.sqrt(np.sum((p1 - reference) ** 2))
+    d0 = _distance(p0, reference)
+    d1 = _distance(p1, reference)
     if abs(d0 - d1) > 1e-9 * (d0 + d1):
         return d0 < d1
     return ((p1[0] - p0[0]) * (reference[1] - p0[1])
@@ -183,8 +221,11 @@ def _nearer_first(p0, p1, reference):
 @njit(cache=True)
 def _upward_normal(p0, p1, p2, area_weighted):
     """Upward normal of the triangle p0 p1 p2 (unit, or of length = area); zeros if flat."""
-    u = p1 - p0
-    v = p2 - p0
+    u = np.empty(3)
+    v = np.empty(3)
+    for c in range(3):
+        u[c] = p1[c] - p0[c]
+        v[c] = p2[c] - p0[c]
     normal = np.empty(3)
     normal[0] = u[1] * v[2] - u[2] * v[1]
     normal[1] = u[2] * v[0] - u[0] * v[2]
@@ -194,11 +235,10 @@ def _upward_normal(p0, p1, p2, area_weighted):
     # A triangle of (numerically) collinear points has no normal.
     if scale == 0.0 or length <= 1e-12 * scale:
         return np.zeros(3)
-    if normal[2] < 0.0:
-        normal = -normal
-    if area_weighted:
-        return normal / 2.0
-    return normal / length
+    sign = -1.0 if normal[2] < 0.0 else 1.0
+    for c in range(3):
+        normal[c] = (sign * normal[c]) / 2.0 if area_weighted else (sign * normal[c]) / length
+    return normal
 
 
 @njit(cache=True)
@@ -206,10 +246,9 @@ def _local_normal(anchor, a, b, c, position, centres, lx, ly, area_weighted):
     """Upward normal of the triangle a, b, c, its vertices taken at their minimum images
     relative to ``anchor``: the same whichever member first placed a grain, so that a
     triangle never takes a vertex from another periodic image (numbering-independent)."""
-    p = position[anchor]
-    return _upward_normal(p + _image(centres[a] - centres[anchor], lx, ly),
-                          p + _image(centres[b] - centres[anchor], lx, ly),
-                          p + _image(centres[c] - centres[anchor], lx, ly), area_weighted)
+    return _upward_normal(_beside(a, anchor, position, centres, lx, ly),
+                          _beside(b, anchor, position, centres, lx, ly),
+                          _beside(c, anchor, position, centres, lx, ly), area_weighted)
 
 
 @njit(cache=True)
@@ -270,7 +309,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         size = bridge_indptr[k + 1] - start
         # unwrap the members by breadth-first search over mutual edges
         root = bridge_members[start]
-        position[root] = centres[root]
+        for c in range(3):
+            position[root, c] = centres[root, c]
         stamp[root] = k
         queue[0] = root
         head = 0
@@ -304,8 +344,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                         break
                 previous = current
                 current = following
-            end_to_end[k] = np.sqrt(np.sum(
-                (position[ordered[start]] - position[ordered[start + size - 1]]) ** 2))
+            end_to_end[k] = _distance(position[ordered[start]],
+                                      position[ordered[start + size - 1]])
         else:
             for q in range(size):
                 ordered[start + q] = bridge_members[start + q]
@@ -333,10 +373,9 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 # the first member, first for every later one.
                 neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
                 # images relative to the member: the same whoever placed the grains first
-                here = position[member]
-                if _nearer_first(here + _image(centres[chosen[0]] - centres[member], lx, ly),
-                                 here + _image(centres[chosen[1]] - centres[member], lx, ly),
-                                 here + _image(centres[neighbour] - centres[member], lx, ly)
+                if _nearer_first(_beside(chosen[0], member, position, centres, lx, ly),
+                                 _beside(chosen[1], member, position, centres, lx, ly),
+                                 _beside(neighbour, member, position, centres, lx, ly)
                                  ) == (q == 0):
                     chosen[0], chosen[1] = chosen[1], chosen[0]
             for t in range(n_chosen):
@@ -363,22 +402,25 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                 normal = _local_normal(chain[t], chain[t], chain[t + 1], chain[t + 2],
                                        position, centres, lx, ly, area_weighted)
                 if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
-                    main_axis += normal
+                    for c in range(3):
+                        main_axis[c] += normal[c]
                     link_angles[n_links_total] = _angle_to_vertical(normal)
                     n_links_total += 1
         elif axis == AXIS_PCA:
             if n_base >= 3:
                 points = np.empty((n_base, 3))
-                for t in range(n_base):
-                    points[t] = position[base[base_start + t]]
-                mean = np.empty(3)
                 for c in range(3):
-                    mean[c] = points[:, c].mean()
-                points -= mean
+                    mean = 0.0
+                    for t in range(n_base):
+                        points[t, c] = position[base[base_start + t], c]
+                        mean += points[t, c]
+                    mean /= n_base
+                    for t in range(n_base):
+                        points[t, c] -= mean
                 _, vectors = np.linalg.eigh(points.T @ points)
-                main_axis = vectors[:, 0].copy()
-                if main_axis[2] < 0.0:
-                    main_axis = -main_axis
+                sign = -1.0 if vectors[2, 0] < 0.0 else 1.0
+                for c in range(3):
+                    main_axis[c] = sign * vectors[c, 0]
         else:
             # one triangle per member, of its three supports (members or base)
             for q in range(size):
@@ -387,7 +429,8 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
                                        triplets[member, 2], position, centres, lx, ly,
                                        area_weighted)
                 if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
-                    main_axis += normal
+                    for c in range(3):
+                        main_axis[c] += normal[c]
                     link_angles[n_links_total] = _angle_to_vertical(normal)
                     n_links_total += 1
         link_indptr[k + 1] = n_links_total
@@ -397,19 +440,24 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
         if n_base > 0:
             centroid = np.zeros(3)
             for t in range(n_base):
-                centroid += position[base[base_start + t]]
-            centroid /= n_base
+                for c in range(3):
+                    centroid[c] += position[base[base_start + t], c]
+            for c in range(3):
+                centroid[c] /= n_base
             direction = np.zeros(3)
             direction[2] = 1.0
             if extension == EXTENSION_MAIN_AXIS:
-                length = np.sqrt(np.sum(main_axis ** 2))
+                length = _length(main_axis)
                 if length == 0.0:
                     direction[2] = np.nan
                 else:
-                    direction = main_axis / length
+                    for c in range(3):
+                        direction[c] = main_axis[c] / length
             total = 0.0
+            d = np.empty(3)
             for t in range(n_base):
-                d = position[base[base_start + t]] - centroid
+                for c in range(3):
+                    d[c] = position[base[base_start + t], c] - centroid[c]
                 along = d[0] * direction[0] + d[1] * direction[1] + d[2] * direction[2]
                 total += d[0] ** 2 + d[1] ** 2 + d[2] ** 2 - along * along
             base_extension[k] = np.sqrt(max(total / n_base, 0.0))
