@@ -38,9 +38,12 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-# One stamp per extra; each is redone when pyproject.toml changes.
+# One stamp per extra; each is redone when pyproject.toml changes. `bridges warm` compiles the
+# numba kernels into NUMBA_CACHE_DIR, so that no test or notebook waits for them (the first
+# install compiles, minutes; later ones load the cache, seconds).
 $(VENV)/.installed-%: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -q -e '.[$*]'
+	$(BIN)/bridges warm
 	touch $@
 
 # ------------------------------------------------------------------------ tests

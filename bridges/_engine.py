@@ -55,7 +55,14 @@ def announce_compilation(kernels: ModuleType) -> None:
     if any(_will_compile(d) for d in dispatchers):
         _announced = True
         print("bridges: compiling numba kernels for this machine on first use (tens of "
-              "seconds, once; cached for later runs)", file=sys.stderr, flush=True)
+              "seconds, once; cached for later runs; `bridges warm` compiles them all ahead)",
+              file=sys.stderr, flush=True)
+
+
+def skip_notice() -> None:
+    """Announce no compilation in this process: for a caller that reports it itself."""
+    global _announced
+    _announced = True
 
 
 def implementation(engine, kernels: ModuleType, reference: ModuleType) -> ModuleType:

@@ -10,6 +10,10 @@
     bridges ensemble (--phi PHI... | --amplitude A...) --runs R --configs K --every E
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
     bridges report FILE... --tol T [--rule R] [--voxel-size V] -o REPORT.html
+    bridges warm [FAMILY...]
+
+Run ``bridges warm`` once after installing: it compiles the numba kernels that the first
+command would otherwise compile (tens of seconds, once per machine; see :mod:`bridges.warm`).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import numpy as np
 
 import bridges
 from bridges import _validate as check
+from bridges import warm
 from bridges._format import value_with_error
 from bridges._io import check_outputs, output_lock
 
@@ -342,6 +347,11 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warm(args: argparse.Namespace) -> int:
+    warm.warm(args.families or tuple(warm.FAMILIES))
+    return 0
+
+
 def _shaking_arguments(parser: argparse.ArgumentParser, *, seed_help: str,
                        several: bool) -> None:
     """The options of the shaking simulation that ``simulate`` and ``ensemble`` share;
@@ -384,6 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bridges",
         description="Find and measure bridges in 3D granular packings.",
+        epilog="After installing, run `bridges warm` once: the first command otherwise "
+               "compiles the numba kernels it needs (tens of seconds).",
     )
     parser.add_argument("--version", action="version", version=f"bridges {bridges.__version__}")
     verbs = parser.add_subparsers(dest="verb", metavar="COMMAND")
@@ -496,6 +508,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"bootstrap replicates over the files (default 500, at most "
                           f"{check.MAX_REPLICATES})")
     rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    warm.add_arguments(_verb(verbs, "warm", _warm, "compile the numba kernels ahead of their "
+                             "first use (once, after installing: minutes)"))
     return parser
 
 
