@@ -1,11 +1,12 @@
 """The report on a user's packings: the paper's figures and fits on files a user brings.
 
-One self-contained HTML page (figures embedded as PNG) with P_lin(n) and α, P(n) of all
-bridges and τ, R_n and ν, p(b|n), p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of
-every file pooled. Error bars are a bootstrap over the files when there are at least two
-(each file an independent configuration), else the fits' analytic standard errors, and the
-page says which. A fit that cannot be made (too few bridges, too few sizes) is reported in
-words, the rest of the page stands.
+One self-contained HTML page (figures embedded as PNG) with an interactive 3D view of the
+largest and a typical bridge, P_lin(n) and α, P(n) of all bridges and τ, R_n and ν, p(b|n),
+p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of every file pooled. The page says in
+which length unit b and R_n are given (:func:`_length_unit`). Error bars are a bootstrap
+over the files when there are at least two (each file an independent configuration), else the
+fits' analytic standard errors, and the page says which. A fit that cannot be made (too few
+bridges, too few sizes) is reported in words, the rest of the page stands.
 """
 
 from __future__ import annotations
@@ -24,18 +25,26 @@ from matplotlib.figure import Figure
 
 from bridges import _validate as check
 from bridges import fits, plot, recipe, stats
-from bridges._clusters import find_bridges
+from bridges._clusters import BridgeSet, find_bridges
 from bridges._io import atomic_write
 from bridges._packing import Packing, load
 from bridges._supports import RULES
 from bridges._version import __version__
+from bridges._viewer import bridge_viewer
 from bridges.imaging import read_geometry, read_volume, segment
+from bridges.shaking._simulate import _STATE_PREFIX
+from bridges.views import typical_bridge
 
 PACKING_SUFFIXES = (".csv", ".npz")
 SCAN_SUFFIXES = (".tif", ".tiff", ".npy")
 MIN_PER_SIZE = 3
 """Fewest bridges of a size for its p(b|n), p(Θ|n), R_n and <Θ²> to be drawn."""
 MAX_SIZES_SHOWN = 6
+MAX_BRIDGES_IN_3D = 60
+"""Bridges the 3D view holds: the largest, the typical ones, then the others by size."""
+# Arrays that only the package's simulations write beside a packing (bridges simulate's
+# resumable state, an ensemble's configuration key): their lengths are in mean diameters.
+SIMULATION_MARKS = (_STATE_PREFIX, "ensemble_key")
 
 
 @dataclass(frozen=True)
@@ -76,6 +85,77 @@ def _read(path: Path, voxel_size: float | None) -> tuple[Packing, str]:
     origin = stored.get("origin", (0.0, 0.0, 0.0))
     packing = segment(read_volume(path), size, origin=origin)
     return packing, f"scan segmented at voxel size {size:g}"
+
+
+def _simulated(path: Path) -> bool:
+    """Whether ``path`` is an .npz that one of the package's simulations wrote."""
+    if path.suffix.lower() != ".npz":
+        return False
+    with np.load(path, allow_pickle=False) as archive:
+        return any(name.startswith(SIMULATION_MARKS) for name in archive.files)
+
+
+def _length_unit(paths: Sequence[Path], packings: Sequence[Packing]) -> tuple[str, str]:
+    """The unit of the report's lengths (b, R_n, the 3D view): its symbol and a sentence.
+
+    Simulated packings are told apart by what their file carries (:data:`SIMULATION_MARKS`):
+    their unit is the mean grain diameter. Any other packing file or scan does not say its
+    unit, so the lengths are the file's (for a scan, the unit of its voxel size), and the
+    sentence gives the mean grain diameter in it.
+    """
+    simulated = [_simulated(path) for path in paths]
+    if all(simulated):
+        return "d", ("Lengths (b, R_n, the 3D view) are in mean grain diameters d: every file "
+                     "carries the state of one of the package's simulations (bridges "
+                     "simulate or ensemble), whose length unit is the mean diameter.")
+    diameters = [2 * float(packing.radii.mean()) for packing in packings if len(packing)]
+    mean = ("" if not diameters else
+            f" the mean grain diameter is {min(diameters):.4g} there" if
+            np.isclose(min(diameters), max(diameters), rtol=1e-3) else
+            f" the mean grain diameter is {min(diameters):.4g} to {max(diameters):.4g} there")
+    sentence = (f"Lengths (b, R_n, the 3D view) are in the file's length unit (for a scan, "
+                f"the unit of its voxel size): a packing file does not say its unit;{mean}.")
+    if any(simulated):
+        sentence += (" Some files are the package's simulations (lengths in mean diameters) "
+                     "and some are not: their pooled lengths agree only if the units do.")
+    return "length units", sentence
+
+
+def _view_section(paths: Sequence[Path], packings: Sequence[Packing],
+                  found: Sequence[BridgeSet], unit: str) -> str:
+    """The interactive 3D view of the largest bridge of all files and of typical bridges of
+    the same file, with the other bridges of that file by size."""
+    holder = max(range(len(found)),
+                 key=lambda k: (int(found[k].sizes.max()) if len(found[k]) else 0, -k))
+    bridges, packing = found[holder], packings[holder]
+    largest = bridges[int(np.argmax(bridges.sizes))]
+    shown, lines = [largest], [f"It opens on the largest bridge of all files: {largest.kind}, "
+                               f"n = {largest.size}, in {paths[holder]}."]
+
+    def same(a, b) -> bool:  # a grain belongs to one bridge at most
+        return a.members[0] in b.members
+
+    for kind in ("linear", "complex"):
+        typical, _ = _attempt(lambda kind=kind: typical_bridge(bridges, kind))
+        if typical is None:
+            lines.append(f"That file has no {kind} bridge of 4 grains or more to show as "
+                         f"typical.")
+        elif same(typical, largest):
+            lines.append(f"The largest is also the file's typical {kind} bridge.")
+        else:
+            shown.append(typical)
+            lines.append(f"Entry {len(shown)} of the list is a typical {kind} bridge "
+                         f"(n = {typical.size}).")
+    lines.append("Typical: of the bridges of a kind with 4 grains or more, the first of the "
+                 "median size (bridges.views.typical_bridge). The other bridges of the file "
+                 "follow, largest first. Members, base particles and the backbone are "
+                 "coloured as in the paper's Fig. 1; drag to rotate, wheel to zoom.")
+    others = sorted((b for b in bridges if not any(same(b, s) for s in shown)),
+                    key=lambda b: -b.size)
+    view = bridge_viewer(packing, [*shown, *others], max_bridges=MAX_BRIDGES_IN_3D,
+                         unit=unit, order="given")
+    body = "".join(f"<p>{html.escape(line)}</p>" for line in lines)
+    return f"<section><h2>The bridges in 3D</h2>{body}{view.html}</section>"
 
 
 def _png(figure: Figure) -> str:
@@ -220,6 +300,7 @@ def packing_report(files, output, *, tol: float, rule: str = "lowest-centroid",
         f"<td>{int((~b.linear).sum())}</td><td>{b.fraction_in_bridges:.3f}</td></tr>"
         for path, (packing, how), b in zip(paths, packings, found, strict=True))
     fitting = _Fitting(n_boot, seed)
+    unit, unit_sentence = _length_unit(paths, [packing for packing, _ in packings])
     sections, quoted = [], {}
     if total == 0:
         sections.append(_section("No bridges", None, [
@@ -227,15 +308,18 @@ def packing_report(files, output, *, tol: float, rule: str = "lowest-centroid",
             f"rule: no grain is stabilised by a grain it stabilises. There is nothing to fit "
             f"or draw. A larger tolerance finds more contacts, hence more supports."]))
     else:
-        sections.extend(_analyses(tables, fitting, tol, rule, quoted))
-    page = _page(paths, tol, rule, rows, total, _how(len(tables), n_boot), sections)
+        sections.append(_view_section(paths, [packing for packing, _ in packings], found,
+                                      unit))
+        sections.extend(_analyses(tables, fitting, tol, rule, quoted, unit))
+    page = _page(paths, tol, rule, rows, total, _how(len(tables), n_boot), unit_sentence,
+                 sections)
     with atomic_write(output, "w") as handle:
         handle.write(page)
     return UserReport(output, len(paths), total, quoted)
 
 
 def _analyses(tables: list, fitting: _Fitting, tol: float, rule: str,
-              quoted: dict) -> list[str]:
+              quoted: dict, length_unit: str) -> list[str]:
     sections = []
     described = {"tol": tol, "rule": rule, "configurations": len(tables)}
     for kind, key, log_x in (("linear", "alpha", False), ("all", "tau", True)):
@@ -259,7 +343,7 @@ def _analyses(tables: list, fitting: _Fitting, tol: float, rule: str,
         lambda ax, moments, fit, error: plot.end_to_end(moments, fit, ax=ax, error=error),
         "R_n, the rms end-to-end distance of linear bridges (ν)", []))
 
-    for name, symbol, unit, angle in (("base_extension", "b", "d", False),
+    for name, symbol, unit, angle in (("base_extension", "b", length_unit, False),
                                       ("theta", r"\Theta", "", True)):
         sizes = _sizes(tables, name)
         title = ("p(b|n), the base extension of linear bridges of size n" if not angle
@@ -311,7 +395,7 @@ def _moment_section(tables, described: dict, quoted: dict, column: str, key: str
     return _section(title, figure, [line, *notes])
 
 
-def _page(paths, tol, rule, rows, total, how, sections) -> str:
+def _page(paths, tol, rule, rows, total, how, unit_sentence, sections) -> str:
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>bridges report</title>
 <style>
@@ -323,6 +407,7 @@ section {{ border-top: 1px solid #ccc; margin-top: 1.5em; }} img {{ max-width: 1
 <p>bridges {html.escape(__version__)}; contacts where the gap is below {tol:g} × (r_i + r_j);
 stabilising triplets by the {html.escape(rule)} rule; bridges of every file pooled
 ({total} in all). {html.escape(how)}. Error bars on the points are counting errors.</p>
+<p>{html.escape(unit_sentence)}</p>
 <table><tr><th>file</th><th>read as</th><th>grains</th><th>bridges</th><th>linear</th>
 <th>complex</th><th>fraction of grains in bridges</th></tr>{rows}</table>
 {"".join(sections)}

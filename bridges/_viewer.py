@@ -197,7 +197,8 @@ class BridgeViewer:
 
 
 def bridge_viewer(packing: Packing, bridges, *, selected: int | Bridge = 0, width: int = 640,
-                  height: int = 480, max_bridges: int = 200, unit: str = "d") -> BridgeViewer:
+                  height: int = 480, max_bridges: int = 200, unit: str = "d",
+                  order: str = "size") -> BridgeViewer:
     """An interactive 3D view of bridges: rotate (drag), zoom (wheel), pick a bridge (list,
     previous/next) or a grain (click); members, base particles and backbone coloured as in
     :func:`bridges.plot.bridge_3d` (:data:`bridges.plot.ROLE_COLOURS`).
@@ -218,10 +219,13 @@ def bridge_viewer(packing: Packing, bridges, *, selected: int | Bridge = 0, widt
     width, height : int
         Canvas size in pixels.
     max_bridges : int
-        At most this many bridges are kept (the selected one, then the largest), so that a
-        packing with thousands of bridges gives a file of reasonable size.
+        At most this many bridges are kept (the selected one, then as ``order`` says), so
+        that a packing with thousands of bridges gives a file of reasonable size.
     unit : str
         Length unit shown.
+    order : {"size", "given"}
+        The list after the selected bridge: the largest first (default), or the order of
+        ``bridges``.
 
     Returns
     -------
@@ -254,6 +258,8 @@ def bridge_viewer(packing: Packing, bridges, *, selected: int | Bridge = 0, widt
     for name, value in (("width", width), ("height", height), ("max_bridges", max_bridges)):
         if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if order not in ("size", "given"):
+        raise ValueError(f"order must be 'size' or 'given', got {order!r}")
     if isinstance(selected, Bridge):
         matches = [k for k, b in enumerate(bridges)
                    if b is selected or np.array_equal(b.members, selected.members)]
@@ -267,8 +273,9 @@ def bridge_viewer(packing: Packing, bridges, *, selected: int | Bridge = 0, widt
         raise ValueError(f"selected must be a bridge or an index below {len(bridges)}, got "
                          f"{selected!r}")
     # the selected bridge first, then the largest (stable: ties keep the set's order)
-    others = sorted((k for k in range(len(bridges)) if k != first),
-                    key=lambda k: -bridges[k].size)
+    others = [k for k in range(len(bridges)) if k != first]
+    if order == "size":
+        others.sort(key=lambda k: -bridges[k].size)
     kept = [first, *others][:max_bridges]
     entries = []
     for k in kept:
@@ -289,7 +296,8 @@ def bridge_viewer(packing: Packing, bridges, *, selected: int | Bridge = 0, widt
     # "</" would end the inline script element early
     data = data.replace("</", "<\\/")
     identifier = "bridges-viewer-" + hashlib.sha1(data.encode()).hexdigest()[:12]
-    shown = (f"{len(kept)} of {len(bridges)} bridges (the largest)" if len(kept) < len(bridges)
+    shown = (f"{len(kept)} of {len(bridges)} bridges"
+             f"{' (the largest)' if order == 'size' else ''}" if len(kept) < len(bridges)
              else f"{len(bridges)} bridges")
     fragment = f"""<div id="{identifier}" class="bridges-viewer" style="font-family:sans-serif">
 <div style="margin-bottom:4px">

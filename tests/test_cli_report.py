@@ -1,5 +1,7 @@
 """`bridges report`: the paper's figures and fits on a user's packings."""
 
+import html
+import json
 import re
 
 import numpy as np
@@ -93,3 +95,59 @@ def test_report_output_must_be_html(tmp_path, capsys):
     assert cli.main(["report", str(tmp_path / "finney.npz"), "--tol", "0.01",
                      "-o", str(tmp_path / "report.pdf")]) == 2
     assert ".html" in capsys.readouterr().err
+
+
+def _views(page: str) -> list[dict]:
+    """The data of every 3D view on a report page."""
+    return [json.loads(text.replace("<\\/", "</")) for text in
+            re.findall(r"<script type=\"application/json\">(.*?)</script>", page, re.S)]
+
+
+def test_report_shows_the_largest_and_typical_bridges_in_3d(shaken, tmp_path):
+    output = tmp_path / "shaken.html"
+    assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "20",
+                     "-o", str(output)]) == 0
+    page = output.read_text()
+    assert "The bridges in 3D" in page and page.count("<canvas") == 1
+    assert "http" not in page.replace("http-equiv", "")
+    (view,) = _views(page)
+    found = [br.find_bridges(br.load(path), tol=0.001) for path in shaken]
+    holder = max(range(2), key=lambda k: (found[k].sizes.max(), -k))
+    largest = int(found[holder].sizes.max())
+    assert len(view["bridges"][0]["members"]) == largest
+    assert f"n = {largest}, in {shaken[holder]}" in page
+    # the typical linear bridge of the same file comes next, unless it is the largest
+    typical = br.views.typical_bridge(found[holder], "linear")
+    if typical.size != largest:
+        assert view["bridges"][1]["member_ids"] == typical.members.tolist()
+    # then the others of that file, largest first: every bridge once
+    ids = [tuple(sorted(b["member_ids"])) for b in view["bridges"]]
+    assert len(set(ids)) == len(ids) == min(len(found[holder]), 60)
+
+
+def test_report_says_lengths_are_mean_diameters_for_simulations(shaken, tmp_path):
+    output = tmp_path / "shaken.html"
+    assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "20",
+                     "-o", str(output)]) == 0
+    page = html.unescape(output.read_text())
+    assert "Lengths (b, R_n, the 3D view) are in mean grain diameters d" in page
+    assert re.search(r'b = [0-9.]+ d"', page)  # the 3D view's descriptions
+
+
+def test_report_says_lengths_are_the_files_for_user_packings(shaken, tmp_path):
+    # Finney's coordinates are in units of the ball bearings' radius: diameter 2
+    packing = tmp_path / "finney.csv"
+    br.datasets.finney().save(packing)
+    output = tmp_path / "finney.html"
+    assert cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)]) == 0
+    page = html.unescape(output.read_text())
+    assert "are in the file's length unit" in page
+    assert "the mean grain diameter is 2 there" in page
+    assert "mean grain diameters d" not in page
+    assert re.search(r'b = [0-9.]+ length units"', page)
+    assert "The bridges in 3D" in page and len(_views(page)) == 1
+    # a simulation and a user's file pooled: the page warns that the units may differ
+    mixed = tmp_path / "mixed.html"
+    assert cli.main(["report", shaken[0], str(packing), "--tol", "0.01", "--boot", "20",
+                     "-o", str(mixed)]) == 0
+    assert "Some files are the package's simulations" in html.unescape(mixed.read_text())

@@ -47,6 +47,16 @@ def test_view_holds_the_bridges_inline_and_fetches_nothing(packing_and_bridges):
     assert bridge_viewer(packing, bs, selected=largest, max_bridges=5).html == view.html
 
 
+def test_view_keeps_the_given_order_when_asked(packing_and_bridges):
+    packing, bs = packing_and_bridges
+    smallest_first = sorted(bs, key=lambda b: b.size)
+    ids = [b["member_ids"] for b in
+           _data(bridge_viewer(packing, smallest_first, order="given"))["bridges"]]
+    assert ids == [[int(g) for g in b.members] for b in smallest_first]
+    by_size = _data(bridge_viewer(packing, smallest_first))["bridges"]
+    assert len(by_size[1]["members"]) == bs.sizes.max() > len(smallest_first[1].members)
+
+
 def test_view_refuses_bad_input(packing_and_bridges):
     packing, bs = packing_and_bridges
     with pytest.raises(TypeError, match="Packing"):
@@ -59,6 +69,8 @@ def test_view_refuses_bad_input(packing_and_bridges):
         bridge_viewer(packing, bs, selected=len(bs))
     with pytest.raises(ValueError, match="width"):
         bridge_viewer(packing, bs, width=0)
+    with pytest.raises(ValueError, match="order"):
+        bridge_viewer(packing, bs, order="random")
 
 
 def _screenshot(page: Path, tmp_path: Path) -> np.ndarray:
