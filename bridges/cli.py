@@ -348,7 +348,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _warm(args: argparse.Namespace) -> int:
-    warm.warm(args.families or tuple(warm.FAMILIES))
+    warm.compile_kernels(args.families or tuple(warm.FAMILIES))
     return 0
 
 

@@ -54,7 +54,7 @@ def _imaging_kernels() -> None:
     scene = Scene(voxel_size=voxel, shape=(24, 24, 24), origin=(-11.5 * voxel,) * 3,
                   effects=(Blur(1.0), GaussianNoise(0.05, seed=1)))
     volume = bridges.render(bridges.datasets.finney(), scene)
-    bridges.segment_grains(volume, voxel, 1.0, origin=scene.origin, progress=False)
+    bridges.segment_grains(volume, voxel, origin=scene.origin, progress=False)
 
 
 COMPILE: dict[str, Callable[[], None]] = {
@@ -64,7 +64,7 @@ COMPILE: dict[str, Callable[[], None]] = {
 }
 
 
-def warm(families=tuple(FAMILIES), *, log=sys.stderr) -> dict[str, float]:
+def compile_kernels(families=tuple(FAMILIES), *, log=sys.stderr) -> dict[str, float]:
     """Compile (or load from the cache) the numba kernels of ``families``.
 
     Parameters
@@ -112,7 +112,7 @@ def main(argv=None) -> int:
                                      description=__doc__.split("\n", 1)[0])
     add_arguments(parser)
     args = parser.parse_args(argv)
-    warm(args.families or tuple(FAMILIES))
+    compile_kernels(args.families or tuple(FAMILIES))
     return 0
 
 

@@ -37,14 +37,9 @@ def rng():
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():
     """Load (or compile) every numba kernel once, before the first test: a test's duration is
-    then its own work, and a kernel that fails to compile fails here, once."""
-    packing = br.datasets.jittered_fcc((2, 2, 2), 0.05, 0)
-    br.find_bridges(packing, tol=0.05)
-    settings = br.ShakeSettings(box=(4.0, 4.0))
-    br.simulate(n=8, amplitude=0.05, cycles=1, seed=0, settings=settings)
-    # the domain-decomposed cycle too, or a child process (the CLI tests) would announce
-    # its compilation
-    br.simulate(n=8, amplitude=0.05, cycles=1, seed=0,
-                settings=br.ShakeSettings(box=(12.5, 3.0), domains=2))
-    pair = br.Packing([[0.0, 0.0, 0.0], [10.2, 0.0, 0.0]], 5.0)
-    br.segment_grains(br.render(pair, br.Scene(voxel_size=1.0)))
+    then its own work, and a kernel that fails to compile fails here, once. The same as
+    ``bridges warm``, the domain-decomposed cycle included, or a child process (the CLI
+    tests) would announce its compilation."""
+    from bridges.warm import compile_kernels
+
+    compile_kernels(log=None)

@@ -126,7 +126,7 @@ def test_warm_leaves_no_kernel_to_compile(tmp_path):
                     for key, obj in vars(importlib.import_module(name)).items()
                     if hasattr(obj, "_cache") and _will_compile(obj)]
         from bridges import warm
-        warm.warm(log=None)
+        warm.compile_kernels(log=None)
         print(uncached, misses(*{modules!r}))
     """), NUMBA_CACHE_DIR=cache)
     assert checked.stdout.split() == ["[]", "0"]
