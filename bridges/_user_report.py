@@ -109,12 +109,12 @@ def _length_unit(paths: Sequence[Path], packings: Sequence[Packing]) -> tuple[st
                      "carries the state of one of the package's simulations (bridges "
                      "simulate or ensemble), whose length unit is the mean diameter.")
     diameters = [2 * float(packing.radii.mean()) for packing in packings if len(packing)]
-    mean = ("" if not diameters else
-            f" the mean grain diameter is {min(diameters):.4g} there" if
-            np.isclose(min(diameters), max(diameters), rtol=1e-3) else
-            f" the mean grain diameter is {min(diameters):.4g} to {max(diameters):.4g} there")
-    sentence = (f"Lengths (b, R_n, the 3D view) are in the file's length unit (for a scan, "
-                f"the unit of its voxel size): a packing file does not say its unit;{mean}.")
+    sentence = ("Lengths (b, R_n, the 3D view) are in the file's length unit (for a scan, "
+                "the unit of its voxel size): a packing file does not say its unit.")
+    if diameters:
+        low, high = min(diameters), max(diameters)
+        shown = f"{low:.4g}" if np.isclose(low, high, rtol=1e-3) else f"{low:.4g} to {high:.4g}"
+        sentence += f" In it, the mean grain diameter is {shown}."
     if any(simulated):
         sentence += (" Some files are the package's simulations (lengths in mean diameters) "
                      "and some are not: their pooled lengths agree only if the units do.")

@@ -142,7 +142,7 @@ def test_report_says_lengths_are_the_files_for_user_packings(shaken, tmp_path):
     assert cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)]) == 0
     page = html.unescape(output.read_text())
     assert "are in the file's length unit" in page
-    assert "the mean grain diameter is 2 there" in page
+    assert "In it, the mean grain diameter is 2." in page
     assert "mean grain diameters d" not in page
     assert re.search(r'b = [0-9.]+ length units"', page)
     assert "The bridges in 3D" in page and len(_views(page)) == 1
