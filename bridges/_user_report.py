@@ -1,15 +1,17 @@
 """The report on a user's packings: the paper's figures and fits on files a user brings.
 
-One self-contained HTML page (figures embedded as PNG) with P_lin(n) and α, P(n) of all
-bridges and τ, R_n and ν, p(b|n), p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of
-every configuration pooled: each file is one, and each frame of a LAMMPS dump read with
-``frame="all"``. Error bars are a bootstrap over the configurations when there are at least
-two, else the fits' analytic standard errors, and the page says which. A fit that cannot be
-made (too few bridges, too few sizes) is reported in words, the rest of the page stands.
+One self-contained HTML page (figures embedded as PNG) with an interactive 3D view of the
+largest and a typical bridge, P_lin(n) and α, P(n) of all bridges and τ, R_n and ν, p(b|n),
+p(Θ|n) and <Θ²>(n) with the Eq. 1 fit, on the bridges of every configuration pooled: each
+file is one, and each frame of a LAMMPS dump read with ``frame="all"``. Error bars are a
+bootstrap over the configurations when there are at least two, else the fits' analytic
+standard errors, and the page says which. A fit that cannot be made (too few bridges, too few
+sizes) is reported in words, the rest of the page stands.
 
 Lengths: b and R are drawn in mean grain diameters d of their own configuration (the table of
 the page gives d in the file's length unit), so that files in different units, or of other
-grain sizes, pool and compare with the paper; the exponents do not depend on the unit.
+grain sizes, pool and compare with the paper; the exponents do not depend on the unit. The 3D
+view shows the grains in the file's own length unit.
 """
 
 from __future__ import annotations
@@ -28,19 +30,23 @@ from matplotlib.figure import Figure
 
 from bridges import _lammps, fits, plot, recipe, stats
 from bridges import _validate as check
-from bridges._clusters import find_bridges
+from bridges._clusters import BridgeSet, find_bridges
 from bridges._io import atomic_write
 from bridges._packing import Packing, _dump_frames, load
 from bridges._supports import RULES
 from bridges._table import BridgeTable
 from bridges._version import __version__
+from bridges._viewer import bridge_viewer
 from bridges.imaging import read_geometry, read_volume, segment
+from bridges.views import typical_bridge
 
 PACKING_SUFFIXES = (".csv", ".npz")
 SCAN_SUFFIXES = (".tif", ".tiff", ".npy")
 MIN_PER_SIZE = 3
 """Fewest bridges of a size for its p(b|n), p(Θ|n), R_n and <Θ²> to be drawn."""
 MAX_SIZES_SHOWN = 6
+MAX_BRIDGES_IN_3D = 60
+"""Bridges the 3D view holds: the largest, the typical ones, then the others by size."""
 
 
 @dataclass(frozen=True)
@@ -104,6 +110,43 @@ def _in_diameters(table: BridgeTable, diameter: float) -> BridgeTable:
     for name in ("base_extension", "end_to_end"):
         columns[name] = table[name] / diameter
     return BridgeTable(columns)
+
+
+def _view_section(paths: Sequence[Path], packings: Sequence[Packing],
+                  found: Sequence[BridgeSet], unit: str) -> str:
+    """The interactive 3D view of the largest bridge of all files and of typical bridges of
+    the same file, with the other bridges of that file by size."""
+    holder = max(range(len(found)),
+                 key=lambda k: (int(found[k].sizes.max()) if len(found[k]) else 0, -k))
+    bridges, packing = found[holder], packings[holder]
+    largest = bridges[int(np.argmax(bridges.sizes))]
+    shown, lines = [largest], [f"It opens on the largest bridge of all files: {largest.kind}, "
+                               f"n = {largest.size}, in {paths[holder]}."]
+
+    def same(a, b) -> bool:  # a grain belongs to one bridge at most
+        return a.members[0] in b.members
+
+    for kind in ("linear", "complex"):
+        typical, _ = _attempt(lambda kind=kind: typical_bridge(bridges, kind))
+        if typical is None:
+            lines.append(f"That file has no {kind} bridge of 4 grains or more to show as "
+                         f"typical.")
+        elif same(typical, largest):
+            lines.append(f"The largest is also the file's typical {kind} bridge.")
+        else:
+            shown.append(typical)
+            lines.append(f"Entry {len(shown)} of the list is a typical {kind} bridge "
+                         f"(n = {typical.size}).")
+    lines.append("Typical: of the bridges of a kind with 4 grains or more, the first of the "
+                 "median size (bridges.views.typical_bridge). The other bridges of the file "
+                 "follow, largest first. Members, base particles and the backbone are "
+                 "coloured as in the paper's Fig. 1; drag to rotate, wheel to zoom.")
+    others = sorted((b for b in bridges if not any(same(b, s) for s in shown)),
+                    key=lambda b: -b.size)
+    view = bridge_viewer(packing, [*shown, *others], max_bridges=MAX_BRIDGES_IN_3D,
+                         unit=unit, order="given")
+    body = "".join(f"<p>{html.escape(line)}</p>" for line in lines)
+    return f"<section><h2>The bridges in 3D</h2>{body}{view.html}</section>"
 
 
 def _png(figure: Figure) -> str:
@@ -275,7 +318,10 @@ def packing_report(files, output, *, tol: float, rule: str = "lowest-centroid",
             f"{rule} rule: no grain is stabilised by a grain it stabilises. There is nothing "
             f"to fit or draw. A larger tolerance finds more contacts, hence more supports."]))
     else:
-        sections.extend(_analyses(tables, fitting, tol, rule, quoted))
+        sections.append(_view_section([path for path, _, _ in read],
+                                      [packing for _, packing, _ in read], found,
+                                      "the file's length unit"))
+        sections.extend(_analyses(tables, fitting, tol, rule, quoted, "d"))
     page = _page(len(read), tol, rule, rows, total, _how(len(tables), len(paths), n_boot),
                  sections)
     with atomic_write(output, "w") as handle:
@@ -284,7 +330,7 @@ def packing_report(files, output, *, tol: float, rule: str = "lowest-centroid",
 
 
 def _analyses(tables: list, fitting: _Fitting, tol: float, rule: str,
-              quoted: dict) -> list[str]:
+              quoted: dict, length_unit: str) -> list[str]:
     sections = []
     described = {"tol": tol, "rule": rule, "configurations": len(tables)}
     for kind, key, log_x in (("linear", "alpha", False), ("all", "tau", True)):
@@ -308,7 +354,7 @@ def _analyses(tables: list, fitting: _Fitting, tol: float, rule: str,
         lambda ax, moments, fit, error: plot.end_to_end(moments, fit, ax=ax, error=error),
         "R_n, the rms end-to-end distance of linear bridges (ν)", []))
 
-    for name, symbol, unit, angle in (("base_extension", "b", "d", False),
+    for name, symbol, unit, angle in (("base_extension", "b", length_unit, False),
                                       ("theta", r"\Theta", "", True)):
         sizes = _sizes(tables, name)
         title = ("p(b|n), the base extension of linear bridges of size n" if not angle

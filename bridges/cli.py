@@ -12,10 +12,13 @@
         [--n N] [--tol T...] [--workers W | --scheduler ADDRESS] -o DIR
     bridges report FILE... --tol T [--rule R] [--voxel-size V] [--frame K|all] [--radius R]
         [--floor Z] -o REPORT.html
+    bridges warm [FAMILY...]
 
 A packing FILE is an .npz, a .csv or a LAMMPS / LIGGGHTS text dump (.dump, .lammpstrj, either
 optionally .gz, or any file whose first line is ITEM: TIMESTEP); --frame, --radius and --floor
-apply to dumps only.
+apply to dumps only. Run ``bridges warm`` once after installing: it compiles the numba kernels
+that the first command would otherwise compile (tens of seconds, once per machine; see
+:mod:`bridges.warm`).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import bridges
-from bridges import _lammps
+from bridges import _lammps, warm
 from bridges import _validate as check
 from bridges._format import value_with_error
 from bridges._io import check_outputs, output_lock
@@ -391,6 +394,11 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warm(args: argparse.Namespace) -> int:
+    warm.compile_kernels(args.families or tuple(warm.FAMILIES))
+    return 0
+
+
 def _shaking_arguments(parser: argparse.ArgumentParser, *, seed_help: str,
                        several: bool) -> None:
     """The options of the shaking simulation that ``simulate`` and ``ensemble`` share;
@@ -497,6 +505,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bridges",
         description="Find and measure bridges in 3D granular packings.",
+        epilog="After installing, run `bridges warm` once: the first command otherwise "
+               "compiles the numba kernels it needs (tens of seconds).",
     )
     parser.add_argument("--version", action="version", version=f"bridges {bridges.__version__}")
     verbs = parser.add_subparsers(dest="verb", metavar="COMMAND")
@@ -614,6 +624,8 @@ def build_parser() -> argparse.ArgumentParser:
                           f"most {check.MAX_REPLICATES})")
     rep.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     _dump_arguments(rep, several=True)
+    warm.add_arguments(_verb(verbs, "warm", _warm, "compile the numba kernels ahead of their "
+                             "first use (once, after installing: minutes)"))
     return parser
 
 
