@@ -171,10 +171,12 @@ SCALES = {
                    every=25, equilibrate=100, seed=0, beads=1000, scans=2,
                    scan_equilibrate=120, voxels_per_diameter=10.0, blocks=2, margin=1.0),
     # paper: 1630 grains, 100 starts x 2 configurations 500 cycles apart (~200 per φ), the
-    # paper's bead counts at the scanner's resolution; 600 cycles of equilibration are twice
-    # the longest burn-in a fresh deposit of 1630 grains needed in the calibration (300)
+    # paper's bead counts at the scanner's resolution; 1500 cycles of equilibration from a
+    # fresh deposit: runs of 2100 cycles at each φ (paper/decorrelation.md) found φ
+    # stationary from about cycle 950 at 0.59-0.62 (the calibration's 600-cycle runs saw
+    # only 300), and 600 cycles left φ rising by 0.003 between the two kept configurations
     "paper": Scale("paper", (0.58, 0.59, 0.60, 0.62), n=1630, box=10.0, runs=100, configs=2,
-                   every=500, equilibrate=600, seed=0, beads=None, scans=1,
+                   every=500, equilibrate=1500, seed=0, beads=None, scans=1,
                    scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0,
                    archived=True),
 }
