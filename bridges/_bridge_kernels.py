@@ -32,10 +32,12 @@ EXTENSION_MAIN_AXIS = 1
 # The kernels spell out their 3-vector arithmetic component by component: numba compiles a
 # whole-array expression or row assignment (``position[i] = a + b``) through its broadcasting
 # machinery, which made up most of the first run's compilation time; the arithmetic, and so
-# every result, is the same.
+# every result, is the same. Division follows numpy's error model, as the whole-array
+# expressions did: a zero distance (grains at one point) gives inf or NaN, which the cone test
+# refuses, instead of raising ZeroDivisionError.
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _displacement(centres, grain, anchor, lx, ly):
     """Minimum image of ``centres[grain] - centres[anchor]``, a new (3,) array."""
     out = np.empty(3)
@@ -47,7 +49,7 @@ def _displacement(centres, grain, anchor, lx, ly):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _beside(grain, anchor, position, centres, lx, ly):
     """The image of ``grain`` nearest the placed ``anchor``, a new (3,) array."""
     step = _displacement(centres, grain, anchor, lx, ly)
@@ -56,7 +58,7 @@ def _beside(grain, anchor, position, centres, lx, ly):
     return step
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _place(grain, anchor, k, stamp, position, centres, lx, ly):
     """Unwrap ``grain`` next to the placed ``anchor`` unless bridge ``k`` placed it already;
     True when it was placed now."""
@@ -69,7 +71,7 @@ def _place(grain, anchor, k, stamp, position, centres, lx, ly):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wraps(grain, anchor, position, centres, lx, ly):
     """Whether the placed ``grain`` sits at another periodic image than the minimum image
     from the placed ``anchor`` says: the bridge then closes on itself around the box."""
@@ -80,7 +82,7 @@ def _wraps(grain, anchor, position, centres, lx, ly):
             or abs(position[anchor, 1] + step[1] - position[grain, 1]) > 0.5 * ly)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _triple(a, b, c):
     """a . (b x c)."""
     return (a[0] * (b[1] * c[2] - b[2] * c[1])
@@ -88,7 +90,7 @@ def _triple(a, b, c):
             + a[2] * (b[0] * c[1] - b[1] * c[0]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lex_less(a0, a1, a2, b0, b1, b2):
     if a0 != b0:
         return a0 < b0
@@ -97,7 +99,7 @@ def _lex_less(a0, a1, a2, b0, b1, b2):
     return a2 < b2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, rule,
                          eps_det, eps_lam, tie_tol):
     """Each grain's stabilising triplet by the cone test and the chosen ranking rule.
@@ -185,7 +187,7 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
     return triplets, min_multiplier, n_stabilising
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _length(v):
     """Euclidean length of a (3,) vector, summed in the order ``np.sum`` sums."""
     total = 0.0
@@ -194,7 +196,7 @@ def _length(v):
     return np.sqrt(total)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _distance(p, q):
     """Euclidean distance between two (3,) points, summed in the order ``np.sum`` sums."""
     total = 0.0
@@ -203,7 +205,7 @@ def _distance(p, q):
     return np.sqrt(total)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _nearer_first(p0, p1, reference):
     """Whether p0 is nearer ``reference`` than p1.
 
@@ -218,7 +220,7 @@ def _nearer_first(p0, p1, reference):
             - (p1[1] - p0[1]) * (reference[0] - p0[0])) > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _upward_normal(p0, p1, p2, area_weighted):
     """Upward normal of the triangle p0 p1 p2 (unit, or of length = area); zeros if flat."""
     u = np.empty(3)
@@ -241,7 +243,7 @@ def _upward_normal(p0, p1, p2, area_weighted):
     return normal
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _local_normal(anchor, a, b, c, position, centres, lx, ly, area_weighted):
     """Upward normal of the triangle a, b, c, its vertices taken at their minimum images
     relative to ``anchor``: the same whichever member first placed a grain, so that a
@@ -251,7 +253,7 @@ def _local_normal(anchor, a, b, c, position, centres, lx, ly, area_weighted):
                           _beside(c, anchor, position, centres, lx, ly), area_weighted)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _angle_to_vertical(vector):
     length = np.sqrt(vector[0] ** 2 + vector[1] ** 2 + vector[2] ** 2)
     if length == 0.0:
@@ -259,7 +261,7 @@ def _angle_to_vertical(vector):
     return np.arccos(min(1.0, max(-1.0, vector[2] / length)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _extent(position, members, base, axis):
     """Width along ``axis`` of the unwrapped members and base particles."""
     low = np.inf
@@ -271,7 +273,7 @@ def _extent(position, members, base, axis):
     return high - low
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_members,
                        adj_indptr, adj, linear, axis, area_weighted, extension):
     """Descriptors of every bridge, on coordinates unwrapped across the periodic boundary.
