@@ -62,12 +62,17 @@ def reference():
     return ensemble_and_tables(SERIAL, None)
 
 
-def test_serial_process_pool_and_dask_give_bit_identical_tables(reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+def test_serial_and_process_pool_give_bit_identical_tables(reference, tmp_path):
     _, expected = reference
     with cf.ProcessPoolExecutor(2) as pool:
         _, pooled = ensemble_and_tables(pool, tmp_path / "pool")
     assert_identical(expected, pooled)
+
+
+@pytest.mark.slow  # a local dask cluster takes ~20 s to start and stop
+def test_serial_and_dask_give_bit_identical_tables(reference, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, expected = reference
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:

@@ -85,6 +85,7 @@ _MISSES = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # compiles the bridge kernels into an empty cache
 def test_warm_compiles_what_analyse_then_runs(tmp_path):
     cache = str(tmp_path / "cache")
     warmed = subprocess.run([sys.executable, "-m", "bridges.cli", "warm", "bridges"],

@@ -34,7 +34,8 @@ def _outside(shape):
     return (ii - middle[1]) ** 2 + (jj - middle[0]) ** 2 > FIELD_RADIUS**2
 
 
-@pytest.fixture(scope="module", params=["constant", "noise"])
+# the noisy outside repeats every case of the constant one at twice the cost: slow tier
+@pytest.fixture(scope="module", params=["constant", pytest.param("noise", marks=pytest.mark.slow)])
 def cylinder_scan(request, coarse_scan):
     """The coarse scan with the outside of the cylinder constant (below the void) or
     noise about the void level: (volume, h, origin, full-scan result)."""
