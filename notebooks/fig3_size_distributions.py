@@ -100,10 +100,8 @@ plt.show()
 
 # %% [markdown]
 # ## The main alternatives and their effect on α
-# Each column changes one reading: every bridge (linear and complex) in P_lin; least
-# squares on ln P over n = 2..10 instead of maximum likelihood; the lowest-separation rule
-# (the ensemble's tables at that rule are cached beside the others). Then the scans and
-# their true packings at the simulations' contact tolerance.
+# One reading changed per column: every bridge in P_lin; least squares on ln P; the
+# lowest-separation rule. Then the scans and their truth at the simulations' tolerance.
 
 # %%
 other_rule = "lowest-separation" if rule == "lowest-centroid" else "lowest-centroid"
@@ -128,41 +126,26 @@ for name in experiment.BEADS:
         print(f"{name} {part}: at tol {tol:g} (instead of {tol_scan:g}) {result}")
 
 # %%
-headlines = []
+Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", []
 for s in systems:
     for quantity in ("alpha", "tau"):
-        headlines += experiment.headline(s, results[s.key][quantity],
-                                         "fig3_size_distributions", S.name)
-    headlines.append(br.paper.results.Headline(s.key, "phi", s.phi, s.phi_err,
-                                         "bulk slab, margin 3 d", "fig3_size_distributions",
-                                         S.name))
+        headlines += experiment.headline(s, results[s.key][quantity], source, S.name)
+    headlines.append(Headline(s.key, "phi", s.phi, s.phi_err, "bulk slab, margin 3 d", source,
+                              S.name))
     if not math.isnan(results[s.key]["share10"][0]):  # NaN: no bridge of n = 10
-        headlines.append(br.paper.results.Headline(s.key, "linear_share_n10",
-                                             *results[s.key]["share10"],
-                                             f"binomial error, tol {s.tol:g}, {s.rule}",
-                                             "fig3_size_distributions", S.name))
+        headlines.append(Headline(s.key, "linear_share_n10", *results[s.key]["share10"],
+                                  f"binomial error, tol {s.tol:g}, {s.rule}", source, S.name))
 print(br.paper.results.record("fig3_size_distributions", headlines))
 
 # %% [markdown]
 # ## Were 500 cycles between configurations needed?
-# The paper keeps configurations 500 cycles apart "to avoid correlation effects". The
-# integrated autocorrelation times of φ, Z, the fraction in bridges and the linear bridges,
-# measured along runs at the paper's scale (`python scripts/decorrelation.py`, note in
-# `paper/decorrelation.md`), give the independent configurations the paper's 100 runs x 2
-# are worth at that spacing and at 50 cycles.
+# The paper keeps configurations 500 cycles apart "to avoid correlation effects". Integrated
+# autocorrelation times measured at the paper's scale (`scripts/decorrelation.py`, note in
+# `paper/decorrelation.md`) give what its 100 runs x 2 are worth at 500 and at 50 cycles.
 
 # %%
 try:
-    decorrelation = br.shaking.read_decorrelation()
+    rows = br.shaking.read_decorrelation()
+    print(br.shaking.decorrelation_table(rows), br.shaking.decorrelation_summary(rows), sep="\n")
 except FileNotFoundError as missing:
     print(f"no decorrelation table ({missing.filename}): run python scripts/decorrelation.py")
-else:
-    print(f"{'φ':>5} {'quantity':<20} {'τ_int (cycles)':>15} {'spacing':>8} "
-          f"{'independent':>12} {'error bar x':>12}")
-    for row in decorrelation:
-        print(f"{row.phi:>5g} {row.quantity:<20} "
-              f"{br.recipe.format_value(row.tau_int_cycles, row.tau_int_err):>15} "
-              f"{row.spacing:>8g} "
-              f"{f'{row.effective_configurations:.0f} of {row.configurations}':>12} "
-              f"{row.error_inflation:>12.3f}")
-    print(br.shaking.decorrelation_summary(decorrelation))

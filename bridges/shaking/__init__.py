@@ -15,6 +15,7 @@ from bridges.shaking._autocorrelation import (
     DecorrelationRow,
     autocorrelation_time,
     decorrelation_summary,
+    decorrelation_table,
     independent_spacing,
     read_decorrelation,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "calibrated_range",
     "calibration_table",
     "decorrelation_summary",
+    "decorrelation_table",
     "deposit",
     "independent_spacing",
     "load_state",

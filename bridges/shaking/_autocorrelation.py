@@ -30,7 +30,8 @@ from bridges import paths
 from bridges._format import value_with_error
 
 __all__ = ["Autocorrelation", "DecorrelationRow", "autocorrelation_time",
-           "decorrelation_summary", "independent_spacing", "read_decorrelation"]
+           "decorrelation_summary", "decorrelation_table", "independent_spacing",
+           "read_decorrelation"]
 
 # Below this many samples per run the window (a few tau_int) cannot be told from the series.
 MIN_SAMPLES = 10
@@ -303,6 +304,18 @@ def independent_spacing(tau_int: float, interval: float, tolerance: float = 0.01
         return 0.0
     allowed = (1.0 + tolerance) ** 2 - 1.0
     return interval * max(math.log(allowed) / math.log((tau - 1.0) / (tau + 1.0)), 0.0)
+
+
+def decorrelation_table(rows: list[DecorrelationRow]) -> str:
+    """The rows of :func:`read_decorrelation` as a plain-text table, one line a row."""
+    lines = [f"{'φ':>5} {'quantity':<20} {'τ_int (cycles)':>15} {'spacing':>8} "
+             f"{'independent':>12} {'error bar x':>12}"]
+    for row in rows:
+        independent = f"{row.effective_configurations:.0f} of {row.configurations}"
+        lines.append(f"{row.phi:>5g} {row.quantity:<20} "
+                     f"{value_with_error(row.tau_int_cycles, row.tau_int_err):>15} "
+                     f"{row.spacing:>8g} {independent:>12} {row.error_inflation:>12.3f}")
+    return "\n".join(lines)
 
 
 def decorrelation_summary(rows: list[DecorrelationRow], *, paper_spacing: float = 500.0,
