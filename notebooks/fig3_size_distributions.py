@@ -21,11 +21,9 @@
 # scans come from `bridges.paper.experiment.systems`, computed once, cached for every notebook.
 #
 # Readings (algorithms.md §2): lowest-centroid triplets (`rule`); a bridge is linear when its
-# backbone of mutual-stabilisation bonds is a simple path; α is the maximum-likelihood fit of
-# the exponential law truncated to n = 2..10, τ that of the discrete power law for n ≥ 7;
-# the paper's fit method is not stated. Error bars: bootstrap over configurations (lateral
-# blocks of the scans); the scans' contact threshold (§4) is `tol_scan`. The effect on α of
-# every bridge in P_lin, least squares on ln P and the lowest-separation rule is below.
+# backbone of mutual-stabilisation bonds is a simple path; α and τ by `bridges.recipe` (MLE
+# over n = 2..10 and n ≥ 7; the paper states no method), error bars by bootstrap over
+# configurations (lateral blocks of the scans); the scans' contact threshold is `tol_scan`.
 
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
