@@ -155,7 +155,8 @@ def _write_readme(folder: Path, record: dict) -> None:
             phi.append(archive["packing_fraction"])
     phi = np.array(phi)  # (runs, configs)
     cycles = [record["equilibrate"] + k * record["every"] for k in range(record["configs"])]
-    lines = [f"# {record['label']} = {record['value']:g}: {len(record['runs'])} runs",
+    held = len(record["runs"])
+    lines = [f"# {record['label']} = {record['value']:g}: {held} run{'s' if held != 1 else ''}",
              "",
              "Written by `bridges.archive.write`; do not edit by hand. Each `runNNN.npz` holds",
              "the run's sampled configurations (`centres` of shape (configs, N, 3), float64;",
@@ -173,9 +174,10 @@ def _write_readme(folder: Path, record: dict) -> None:
              f"of '{record['label']}={record['value']!r}', r)); each file holds its seed",
              f"- runs held: {_ranges(record['runs'])}"]
     if phi.size and np.isfinite(phi).all():
-        per_config = ", ".join(f"{m:.4f} ± {e:.4f}" for m, e in zip(
-            phi.mean(axis=0), phi.std(axis=0, ddof=1) / np.sqrt(len(phi))
-            if len(phi) > 1 else np.full(phi.shape[1], np.nan), strict=True))
+        errors = (phi.std(axis=0, ddof=1) / np.sqrt(len(phi)) if len(phi) > 1
+                  else np.full(phi.shape[1], np.nan))
+        per_config = ", ".join(recipe.format_value(m, e, digits=1)
+                               for m, e in zip(phi.mean(axis=0), errors, strict=True))
         lines.append(f"- measured φ per sampled cycle (mean ± s.e. over runs): {per_config}")
     lines.append(f"- settings: `{json.dumps(record['settings'], sort_keys=True)}`")
     for key, value in (record.get("provenance") or {}).items():
