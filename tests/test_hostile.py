@@ -706,3 +706,28 @@ def test_a_scan_of_outliers_alone_is_refused_saying_so():
     volume[2, 3, :] = 50.0
     with pytest.raises(ValueError, match="no contrast apart from isolated outlier voxels"):
         br.segment(volume)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"voxel_size": 1e300}, "voxel_size 1e\\+300 makes the scan"),
+    ({"voxel_size": 1e-300}, "voxel_size 1e-300 makes the scan"),
+    ({"radius": 1e300}, "more than the scan's 12 voxels across"),
+])
+def test_lengths_whose_squares_cannot_be_formed_are_refused(kwargs, message):
+    volume = np.zeros((12, 12, 12), np.float32)
+    volume[3:9, 3:9, 3:9] = 1.0
+    with pytest.raises(ValueError, match=message):
+        br.segment(volume, **kwargs)
+
+
+def test_the_command_line_refuses_an_absurd_voxel_size_in_one_line(tmp_path):
+    scan = tmp_path / "scan.npy"
+    volume = np.zeros((12, 12, 12), np.float32)
+    volume[3:9, 3:9, 3:9] = 1.0
+    np.save(scan, volume)
+    done = subprocess.run([sys.executable, "-m", "bridges.cli", "segment", str(scan),
+                           "--voxel-size", "1e300", "-o", str(tmp_path / "c.csv")],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and "makes the scan" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "c.csv").exists()

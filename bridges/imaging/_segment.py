@@ -171,6 +171,10 @@ def _check_volume(volume) -> np.ndarray:
     return array
 
 
+# The lengths, in the caller's unit, whose squares stay normal float64 numbers.
+_LENGTH_RANGE = (1e-150, 1e150)
+
+
 def _voxel_edge(voxel_size) -> float:
     """The edge of a cubic voxel: ``voxel_size``, or the edge of three equal ones (dz, dy,
     dx); anisotropic voxels are refused."""
@@ -213,6 +217,15 @@ def _check_common(volume, voxel_size, radius, origin, denoise, background, marke
                         ("min_distance", min_distance)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    # squared lengths (contacts, fits) must neither overflow nor underflow
+    extent = h * max(image.shape) + float(np.abs(origin).max())
+    if not (_LENGTH_RANGE[0] < h and extent < _LENGTH_RANGE[1]):
+        raise ValueError(f"voxel_size {h:g} makes the scan {extent:g} across: squared lengths "
+                         f"that large or small overflow or vanish; give the voxel size in a "
+                         f"unit near the grains' size")
+    if radius is not None and radius / h > max(image.shape):
+        raise ValueError(f"radius {radius:g} is {radius / h:g} voxels, more than the scan's "
+                         f"{max(image.shape)} voxels across: no such grain can be in it")
     return image, h, origin
 
 
@@ -343,7 +356,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     ------
     ValueError
         Not a 3-D volume of real numbers; empty, constant (but for outliers) or non-finite;
-        anisotropic voxels; a mask of another shape, an empty one, or no cylinder found; bad
+        anisotropic voxels; a voxel size that makes the scan's squared lengths overflow or
+        vanish (a scan beyond 1e150 or a voxel below 1e-150 in the caller's unit), a radius
+        wider than the scan; a mask of another shape, an empty one, or no cylinder found; bad
         options.
     TypeError
         ``engine`` is not a string, ``executor`` not an Executor, ``mask`` neither an array
