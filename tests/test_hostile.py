@@ -731,3 +731,19 @@ def test_the_command_line_refuses_an_absurd_voxel_size_in_one_line(tmp_path):
     assert done.returncode == 2 and "makes the scan" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "c.csv").exists()
+
+
+def test_dot_files_are_not_slices_and_a_sidecar_may_omit_its_origin(tmp_path):
+    import tifffile
+
+    slices = tmp_path / "slices"
+    slices.mkdir()
+    for k in range(3):
+        tifffile.imwrite(slices / f"s{k:03d}.tif", np.full((4, 5), k, np.uint8))
+    (slices / "._s000.tif").write_bytes(b"\x00\x05\x16\x07 resource fork")  # not a TIFF
+    volume = br.read_volume(slices)
+    assert volume.shape == (3, 4, 5) and volume[:, 0, 0].tolist() == [0, 1, 2]
+    scan = tmp_path / "scan.npy"
+    np.save(scan, np.zeros((4, 4, 4), np.float32))
+    br.imaging.geometry_path(scan).write_text('{"voxel_size": 0.5}')
+    assert br.imaging.read_geometry(scan) == {"voxel_size": 0.5, "origin": (0.0, 0.0, 0.0)}

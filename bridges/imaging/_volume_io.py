@@ -54,8 +54,10 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
     if not path.exists():
         raise FileNotFoundError(f"no such file or directory: {path}")
     if path.is_dir():
-        # natural order: slice_2 before slice_10
-        files = sorted((p for p in path.iterdir() if p.suffix.lower() in _TIFF),
+        # natural order: slice_2 before slice_10; dot-files (macOS's ._slice_000.tif
+        # resource forks, editors' backups) are not slices
+        files = sorted((p for p in path.iterdir()
+                        if p.suffix.lower() in _TIFF and not p.name.startswith(".")),
                        key=lambda p: [int(part) if part.isdigit() else part
                                       for part in re.split(r"(\d+)", p.name)])
         if not files:
@@ -206,6 +208,8 @@ def write_scan(path: str | os.PathLike, volume, voxel_size: float, origin) -> Pa
 def read_geometry(path: str | os.PathLike) -> dict | None:
     """The voxel size and origin stored beside a scan, or None if there is no sidecar.
 
+    A sidecar without an ``origin`` takes (0, 0, 0), the default of :func:`bridges.segment`.
+
     Raises
     ------
     ValueError
@@ -217,7 +221,7 @@ def read_geometry(path: str | os.PathLike) -> dict | None:
     try:
         data = json.loads(target.read_text(encoding="utf-8"))
         voxel_size = float(data["voxel_size"])
-        origin = tuple(float(v) for v in data["origin"])
+        origin = tuple(float(v) for v in data.get("origin", (0.0, 0.0, 0.0)))
     except (ValueError, KeyError, TypeError) as error:
         raise ValueError(f"{target}: not a scan geometry file ({error})") from None
     if not np.isfinite(voxel_size) or voxel_size <= 0 or len(origin) != 3 \
