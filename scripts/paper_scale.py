@@ -1,11 +1,18 @@
 """Shake the paper-scale simulations into the committed archive, resuming what is missing.
 
     python scripts/paper_scale.py [--workers 2] [--runs 100] [--phi 0.58 0.59 0.60 0.62]
+    python scripts/paper_scale.py --scans mono poly
+
 
 Every finished batch of runs is written to ``paper/data/simulations/`` (one folder per φ,
 see :mod:`bridges.archive`) at once, so that the runs can be committed as they come and a
 later call, on this machine or a fresh clone, shakes only the runs the archive lacks. The
 parameters are those of the paper scale (:data:`bridges.paper.experiment.SCALES`).
+
+``--scans`` shakes the packings of the "experiment" systems instead (18 000 and 5 000 beads,
+one run each, hours on one core), into ``paper/data/scans/``: only the shaking, which
+checkpoints every 500 cycles in the cache and so resumes where a killed call stopped;
+rendering and segmenting them is left to the figures' first paper-scale build.
 """
 
 from __future__ import annotations
@@ -40,12 +47,20 @@ def main(argv=None) -> int:
     parser.add_argument("--phi", type=float, nargs="+", default=list(scale.phis))
     parser.add_argument("--batch", type=int, default=None,
                         help="runs per φ and turn (default: the number of workers)")
+    parser.add_argument("--scans", nargs="+", choices=sorted(experiment.BEADS),
+                        help="shake these bead systems' scanned packings instead")
     args = parser.parse_args(argv)
     directory = experiment.simulation_archive()
     settings = br.ShakeSettings(box=(scale.box, scale.box))
     provenance = {"made by": f"python scripts/paper_scale.py (bridges {br.__version__}, "
                              f"numpy {__import__('numpy').__version__})",
                   "code": f"commit {_commit()}"}
+    if args.scans:
+        for beads in args.scans:
+            runs, _, _ = experiment.scanned_packings(beads, scale, progress=True,
+                                                     provenance=provenance)
+            print(f"{beads}: {len(runs)} packing(s) in the archive")
+        return 0
     with br.ensemble.executor(workers=args.workers) as pool:
         done = archive.grow(directory, phi=args.phi, runs=args.runs, configs=scale.configs,
                             every=scale.every, equilibrate=scale.equilibrate, n=scale.n,

@@ -43,7 +43,8 @@ from bridges.shaking import ShakeSettings, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
            "estimate", "estimate_fit", "experiment_tables", "headline", "scale",
-           "scan_archive", "scans", "simulation_archive", "simulations", "systems"]
+           "scan_archive", "scanned_packings", "scans", "simulation_archive", "simulations",
+           "systems"]
 
 
 @dataclass(frozen=True)
@@ -289,6 +290,66 @@ def _scan_key(state_key: str, scene: Scene) -> str:
                              "state": state_key, "scene": repr(scene)})
 
 
+def _beads(beads) -> Beads:
+    if isinstance(beads, str):
+        if beads not in BEADS:
+            raise ValueError(f"beads must be one of {sorted(BEADS)}, got {beads!r}")
+        return BEADS[beads]
+    if not isinstance(beads, Beads):
+        raise TypeError(f"beads must be a name or a Beads, got {type(beads).__name__}")
+    return beads
+
+
+def scanned_packings(beads, scale_, *, executor=None, cache=True, progress: bool = False,
+                     provenance: dict | None = None):
+    """The shaken packings of a bead system's scans, before any imaging.
+
+    At an archived scale the runs the archive lacks are shaken and added to it (resumable:
+    a long run checkpoints every 500 cycles in the cache), which lets the shaking run on its
+    own, ahead of rendering and segmentation.
+
+    Parameters
+    ----------
+    beads : str or Beads
+        ``"mono"``, ``"poly"`` or a :class:`Beads`.
+    scale_ : str or Scale
+    executor, cache, progress
+        As in :func:`bridges.ensemble.run`.
+    provenance : dict, optional
+        Written with archived runs (:func:`bridges.archive.write`).
+
+    Returns
+    -------
+    runs : bridges.ensemble.Ensemble
+        The shaken runs, one configuration each.
+    directory : Path or None
+        Where their segmentations are kept (None without a cache at the quick scale).
+    target : float
+        The φ they were shaken to (see :func:`scans`).
+    """
+    beads = _beads(beads)
+    s = scale(scale_)
+    box = s.scan_box(beads)
+    settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
+    target = float(np.clip(beads.phi, *calibrated_range(settings)))
+    # checkpoints every 500 cycles at most, so that a long paper-scale run resumes
+    shaking = {"configs": 1, "every": min(500, s.scan_equilibrate),
+               "equilibrate": s.scan_equilibrate, "n": s.bead_count(beads),
+               "settings": settings, "seed": s.seed}
+    if s.archived:
+        # the committed packing and its segmentation are the record (scan_archive)
+        record = scan_archive() / beads.name
+        archive.grow(record, phi=[target], runs=s.scans, executor=executor, cache=cache,
+                     progress=progress, provenance=provenance, **shaking)
+        runs = archive.read(record, phi=target, runs=range(s.scans))
+        directory = record / archive.folder_name("phi", target)
+    else:
+        runs = ensemble.run(phi=target, runs=s.scans, executor=executor, cache=cache,
+                            progress=progress, **shaking)
+        directory = runs.cache / "scans" if runs.cache is not None else None
+    return runs, directory, target
+
+
 def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -> list[Scan]:
     """The scans of a bead system at a scale: shaken, rendered, segmented, all cached.
 
@@ -312,31 +373,10 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     0.62 in the stored calibration), the nearest calibrated φ is the target instead and
     ``Scan.target_phi`` says so; the φ reached is measured, never assumed.
     """
-    if isinstance(beads, str):
-        if beads not in BEADS:
-            raise ValueError(f"beads must be one of {sorted(BEADS)}, got {beads!r}")
-        beads = BEADS[beads]
-    if not isinstance(beads, Beads):
-        raise TypeError(f"beads must be a name or a Beads, got {type(beads).__name__}")
+    beads = _beads(beads)
     s = scale(scale_)
-    box = s.scan_box(beads)
-    settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
-    target = float(np.clip(beads.phi, *calibrated_range(settings)))
-    # checkpoints every 500 cycles at most, so that a long paper-scale run resumes
-    shaking = {"configs": 1, "every": min(500, s.scan_equilibrate),
-               "equilibrate": s.scan_equilibrate, "n": s.bead_count(beads),
-               "settings": settings, "seed": s.seed}
-    if s.archived:
-        # the committed packing and its segmentation are the record (scan_archive)
-        record = scan_archive() / beads.name
-        archive.grow(record, phi=[target], runs=s.scans, executor=executor, cache=cache,
-                     progress=progress, **shaking)
-        runs = archive.read(record, phi=target, runs=range(s.scans))
-        directory = record / archive.folder_name("phi", target)
-    else:
-        runs = ensemble.run(phi=target, runs=s.scans, executor=executor, cache=cache,
-                            progress=progress, **shaking)
-        directory = runs.cache / "scans" if runs.cache is not None else None
+    runs, directory, target = scanned_packings(beads, s, executor=executor, cache=cache,
+                                               progress=progress)
     scene = _scene(beads, s)
     found = []
     for configuration in runs:
