@@ -61,6 +61,7 @@ __all__ = [
     "size_distribution",
     "slice_circles",
     "theta2",
+    "tolerance_scores",
     "tornado",
     "volume_slice",
 ]
@@ -169,7 +170,8 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
     Parameters
     ----------
     ax : Axes
-    tol : float, optional
+    tol : float or sequence of float, optional
+        Several (systems analysed at their own tolerances) are listed once each.
     rule : str, optional
     configurations : int, optional
     where : {"lower left", "lower right", "upper left", "upper right"}
@@ -184,7 +186,8 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
         raise ValueError(f"where must be one of {sorted(corners)}, got {where!r}")
     parts = []
     if tol is not None:
-        parts.append(f"tol {tol:g}")
+        parts.append("tol " + "/".join(f"{value:g}" for value in
+                                       sorted(set(np.atleast_1d(tol).tolist()))))
     if rule is not None:
         parts.append(rule)
     if configurations is not None:
@@ -540,6 +543,47 @@ def linear_share(share: LinearShare, *, ax: Axes | None = None, label: str | Non
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("bridge size $n$")
     ax.set_ylabel("share of linear bridges")
+    if label is not None:
+        ax.legend(fontsize=8)
+    return ax
+
+
+@_shared_doc()
+def tolerance_scores(tols, precision, recall, f1, *, ax: Axes | None = None,
+                     label: str | None = None, color=None) -> Axes:
+    """Contact scores of segmented spheres against the contact tolerance: F1 (solid, its
+    maximum marked), precision (dashed) and recall (dotted), on a log axis.
+
+    Parameters
+    ----------
+    tols, precision, recall, f1 : array_like
+        One value per tolerance, e.g. a ``ToleranceRule``'s fields.
+    %(ax)s
+    %(style)s
+
+    %(returns)s
+
+    Raises
+    ------
+    ValueError
+        The four arrays differ in length, or hold no tolerance.
+    """
+    tols, precision, recall, f1 = (np.asarray(v, dtype=float).ravel()
+                                   for v in (tols, precision, recall, f1))
+    if not len(tols) or not len(tols) == len(precision) == len(recall) == len(f1):
+        raise ValueError(f"tols, precision, recall and f1 must be non-empty and of one length, "
+                         f"got {len(tols)}, {len(precision)}, {len(recall)}, {len(f1)}")
+    ax = _axes(ax)
+    (line,) = ax.plot(tols, f1, "-", lw=1.5, color=color, label=label)
+    colour_ = line.get_color()
+    ax.plot(tols, precision, "--", lw=0.9, color=colour_)
+    ax.plot(tols, recall, ":", lw=0.9, color=colour_)
+    best = int(np.argmax(f1))
+    ax.plot(tols[best], f1[best], "o", ms=5, color=colour_)
+    ax.set_xscale("log")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("contact tolerance of the segmented spheres")
+    ax.set_ylabel("F1 (—), precision (--), recall (··)")
     if label is not None:
         ax.legend(fontsize=8)
     return ax

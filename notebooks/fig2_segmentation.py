@@ -40,6 +40,8 @@ scene_file = "params/scenes/experiment_mono.toml"
 voxels_per_diameter = 11.0  # quick scale: coarser than the scene's ~29; None: the scene's
 slice_height = 3.0        # height of the slice shown, diameters above the floor
 tol = 0.02                # contact tolerance of the contact scores
+scale = "quick"           # the scans' tolerance rule at this scale (bridges.paper.experiment)
+tol_simulations = 1e-3    # the simulations' tolerance, whose true contacts the rule aims at
 
 # %%
 import dataclasses
@@ -50,6 +52,7 @@ import numpy as np
 import bridges as br
 from bridges import plot
 from bridges.imaging import Scene, compare, segmentation_stages
+from bridges.paper import experiment
 from bridges.paths import FIGURES, ROOT
 
 amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
@@ -93,4 +96,25 @@ figure = plot.segmentation_steps(stages, k, truth=truth, found=segmented.packing
 figure.suptitle(f"slice z = {origin[2] + k * scene.voxel_size:.2f} d of a synthetic scan "
                 f"({1 / scene.voxel_size:.0f} voxels per diameter)")
 br.save_figure(figure, FIGURES / "fig2_segmentation.png", dpi=130)
+plt.show()
+
+# %% [markdown]
+# ## The scans' contact tolerance, measured
+# The paper gives no contact tolerance for its scans. The figures' rule
+# (`experiment.contact_tolerance`): on an independent scan of each bead system, at the
+# analysed scans' resolution and noise, the tolerance at which the contacts of the segmented
+# spheres best match the true contacts at the simulations' tolerance (highest F1, the dot).
+# The analysed scans never choose their own tolerance; fig3 shows α and τ a factor of two
+# either side of it.
+
+# %%
+figure, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
+for name in experiment.BEADS:
+    rule = experiment.contact_tolerance(name, scale, tol=tol_simulations)
+    print(rule.describe())
+    plot.tolerance_scores(rule.tols, rule.precision, rule.recall, rule.f1, ax=ax,
+                          label=f"{name}: {rule.voxels_per_diameter:.3g} voxels per diameter",
+                          color=plot.colour(system=name))
+ax.set_title(f"segmented contacts against the true ones at tol {tol_simulations:g}")
+br.save_figure(figure, FIGURES / "fig2_contact_tolerance.png", dpi=110)
 plt.show()

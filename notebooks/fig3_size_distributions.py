@@ -28,7 +28,8 @@
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
-tol_scan = 0.02           # contact tolerance of the scans and their true packings
+tol_scan = None           # contact tolerance of the scans and their truth; None: by the rule
+                          # of experiment.contact_tolerance, measured per bead system
 rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 
@@ -48,6 +49,7 @@ print(f"scale {S.name}: simulations of {S.n} grains, {S.runs} runs x {S.configs}
       f"{S.voxels_per_diameter or 'the scene'} voxels per diameter; shaking from an empty "
       f"cache about {S.expected_minutes():.0f} min on 2 cores")
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
+scan_tols = [s.tol for s in systems if s.experiment]
 for s in systems:
     print(f"{s.label:<24} phi {s.phi:.3f}, {len(s.configurations)} configurations, "
           f"{sum(len(stats.column([c], 'size', 'all')) for c in s.configurations)} bridges")
@@ -91,7 +93,7 @@ for (row, col), title in titles.items():
     axes[row, col].set_title(title)
     experimental = row == 0
     n_conf = sum(len(s.configurations) for s in systems if s.experiment == experimental)
-    plot.describe(axes[row, col], tol=tol_scan if experimental else tol, rule=rule,
+    plot.describe(axes[row, col], tol=scan_tols if experimental else tol, rule=rule,
                   configurations=n_conf, where="upper right" if col == 2 else "lower left")
 br.save_figure(figure, FIGURES / "fig3_size_distributions.png", dpi=110)
 plt.show()
@@ -115,16 +117,25 @@ for s in systems:
                 experiment.estimate("alpha", others[s.key], n_boot)]
     cells = [v.text() for v in variants]
     print(f"{s.label:<24} " + " ".join(f"{c:>16}" for c in cells))
-# imaging forces a coarser contact tolerance on the scans: the true packings at the
-# simulations' tolerance separate the effect of the tolerance from that of the imaging
-for name in experiment.BEADS:
-    strict = experiment.experiment_tables(name, S, tol=tol, rule=rule)
-    for part in ("found", "truth"):
-        result = experiment.estimate("alpha", strict.tables(part), n_boot)
-        print(f"{name} {part}: at tol {tol:g} (instead of {tol_scan:g}) {result}")
+
+# %% [markdown]
+# ## What hangs on the scans' contact tolerance
+# The scans' tolerance comes from a measured rule (fig2, `experiment.contact_tolerance`).
+# α and τ of each scan and its truth at that tolerance, a factor of two below and above it,
+# and at the simulations' tolerance, which separates the tolerance's effect from imaging's.
 
 # %%
-Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", []
+variants, chosen = [], {s.key: s.tol for s in systems}
+for name in experiment.BEADS:
+    for key, at, result in experiment.tolerance_bracket(name, S, tol=tol, rule=rule,
+                                                        n_boot=n_boot):
+        print(f"{key:<36} {result}")
+        if at != chosen[key.partition(":tol=")[0]]:  # the chosen tolerance's rows are above
+            variants += experiment.headline(key, result, "fig3_size_distributions", S.name,
+                                            tol=at)
+
+# %%
+Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", variants
 for s in systems:
     for quantity in ("alpha", "tau"):
         headlines += experiment.headline(s, results[s.key][quantity], source, S.name)

@@ -31,7 +31,8 @@
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
-tol_scan = 0.02           # contact tolerance of the scans and their true packings
+tol_scan = None           # contact tolerance of the scans and their truth; None: by the rule
+                          # of experiment.contact_tolerance, measured per bead system
 rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 sizes = [2, 3, 4, 6]      # the n of p(b|n)
@@ -49,6 +50,7 @@ from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
+scan_tols = [s.tol for s in systems if s.experiment]
 shown = [s for s in systems if s.key in ("experiment.mono", "experiment.mono:truth")
          or not s.experiment]
 print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} configurations"
@@ -92,7 +94,7 @@ for row, name in ((0, "scan and true packing"), (1, "simulations")):
     axes[row, 2].set_title(f"complementary CDF of b/<b>, {name}")
     for ax in axes[row]:
         n_conf = sum(len(s.configurations) for s in shown if s.experiment == (row == 0))
-        plot.describe(ax, tol=tol_scan if row == 0 else tol, rule=rule,
+        plot.describe(ax, tol=scan_tols if row == 0 else tol, rule=rule,
                       configurations=n_conf, where="lower left")
 br.save_figure(figure, FIGURES / "fig5_base_extension.png", dpi=110)
 plt.show()

@@ -30,7 +30,8 @@
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
-tol_scan = 0.02           # contact tolerance of the scans and their true packings
+tol_scan = None           # contact tolerance of the scans and their truth; None: by the rule
+                          # of experiment.contact_tolerance, measured per bead system
 rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 
@@ -44,6 +45,7 @@ from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
+scan_tols = [s.tol for s in systems if s.experiment]
 print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} configurations"
                                       for s in systems))
 
@@ -87,7 +89,7 @@ for s in systems:
 for ax, title, experimental in ((axes[0], "(a) scans and true packings", True),
                                 (axes[1], "(b) simulations", False)):
     ax.set_title(title)
-    plot.describe(ax, tol=tol_scan if experimental else tol, rule=rule,
+    plot.describe(ax, tol=scan_tols if experimental else tol, rule=rule,
                   configurations=sum(len(s.configurations) for s in systems
                                      if s.experiment == experimental), where="lower right")
 br.save_figure(figure, FIGURES / "fig6_end_to_end.png", dpi=110)

@@ -31,7 +31,8 @@
 # %% tags=["parameters"]
 scale = "quick"           # "quick" or "paper": the shared systems (bridges.paper.experiment.SCALES)
 tol = 1e-3                # contact tolerance of the simulations
-tol_scan = 0.02           # contact tolerance of the scans and their true packings
+tol_scan = None           # contact tolerance of the scans and their truth; None: by the rule
+                          # of experiment.contact_tolerance, measured per bead system
 rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 sizes = [2, 3, 4, 6]      # the n of p(Θ|n)
@@ -50,6 +51,7 @@ from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
+scan_tols = [s.tol for s in systems if s.experiment]
 print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} configurations"
                                       for s in systems))
 
@@ -94,7 +96,7 @@ for row, experimental in enumerate((True, False)):
                     label=s.label, color=s.colour, marker=s.marker, error=result.interval)
     axes[row, 1].set_title(f"({'bd'[row]}) <Θ²>(n) with Eq. 1 (s = n − 1)")
     for ax in axes[row]:
-        plot.describe(ax, tol=tol_scan if experimental else tol, rule=rule,
+        plot.describe(ax, tol=scan_tols if experimental else tol, rule=rule,
                       configurations=sum(len(s.configurations) for s in shown[experimental]),
                       where="lower right")
 br.save_figure(figure, FIGURES / "fig7_orientation.png", dpi=110)

@@ -16,7 +16,7 @@ TINY_BEADS = Beads("mono", 200.0, 0.0, 120, 0.59)
 TINY = dataclasses.replace(SCALES["quick"], name="tiny", phis=(0.58,), n=120, box=4.0,
                            runs=2, configs=1, every=2, equilibrate=2, beads=120, scans=1,
                            scan_equilibrate=2, voxels_per_diameter=9.0, blocks=2,
-                           margin=0.5)
+                           margin=0.5, tolerance_beads=100)
 
 
 def test_beads_and_scales():
@@ -107,6 +107,54 @@ def test_archived_scans_keep_the_packing_and_its_segmentation_as_data(
     (again,) = experiment.scans(TINY_BEADS, archived, executor=Refuse(), cache=None)
     np.testing.assert_array_equal(again.found.centres, scan.found.centres)
     np.testing.assert_array_equal(again.cut, scan.cut)
+
+
+def _row_of_grains(gaps):
+    """Grains of diameter 1 along x, the i-th gap after grain i (in diameters)."""
+    x = np.concatenate([[0.0], np.cumsum(1.0 + np.asarray(gaps, dtype=float))])
+    return br.Packing(np.column_stack([x, np.zeros_like(x), np.ones_like(x)]), 0.5)
+
+
+def test_tolerance_scores_against_a_known_network():
+    truth = _row_of_grains([0.0005, 0.004, 0.03, 0.5])  # true contacts at 1e-3: one pair
+    nothing_cut = np.zeros(len(truth), dtype=bool)
+    precision, recall, f1, true_contacts = experiment.tolerance_scores(
+        truth, truth, nothing_cut, tol_truth=1e-3, tols=(1e-3, 5e-3, 0.05))
+    assert true_contacts == 1
+    np.testing.assert_allclose(recall, 1.0)
+    # wider tolerances add the gaps of 0.004 and 0.03 as false contacts (gap < tol * (2r))
+    np.testing.assert_allclose(precision, [1.0, 1 / 2, 1 / 3])
+    np.testing.assert_allclose(f1, [1.0, 2 / 3, 1 / 2])
+    # a found grain cut by a face leaves the score, with its true partner's pairs
+    cut = nothing_cut.copy()
+    cut[1] = True
+    _, _, _, scored = experiment.tolerance_scores(truth, truth, cut, tol_truth=1e-3)
+    assert scored == 0
+    # found spheres shrunk by a segmentation bias need the wider tolerance
+    shrunk = br.Packing(truth.centres, truth.radii - 0.002)
+    _, _, f1, _ = experiment.tolerance_scores(truth, shrunk, nothing_cut, tol_truth=1e-3,
+                                              tols=(1e-3, 5e-3))
+    assert f1.tolist() == [0.0, 1.0]  # gaps 0.0045 and 0.008 of 0.996: one within 5e-3
+
+
+def test_the_contact_tolerance_is_measured_on_an_independent_scan(tiny_tables):
+    tables, cache = tiny_tables
+    found = experiment.contact_tolerance(TINY_BEADS, TINY, tol=1e-3, cache=cache,
+                                         executor=br.ensemble.SerialExecutor())
+    assert found.tols == experiment.TOLERANCES and len(found.f1) == len(found.tols)
+    assert found.best == found.tols[int(np.argmax(found.f1))]
+    assert found.bracket == (found.best / 2, found.best, found.best * 2)
+    assert found.true_contacts > 0 and found.voxels_per_diameter == pytest.approx(9.0)
+    assert "F1" in found.describe()
+    (independent,) = experiment.scans(TINY_BEADS, TINY, independent=True, cache=cache)
+    assert np.sum(~independent.truth.fixed) == TINY.tolerance_beads
+    assert not np.array_equal(independent.truth.centres[:5], tables.scans[0].truth.centres[:5])
+    rows = experiment.tolerance_bracket(TINY_BEADS, TINY, tol=1e-3, n_boot=20, cache=cache,
+                                        quantities=("alpha",))
+    tols = sorted({1e-3, *found.bracket})
+    assert [(key, at) for key, at, _ in rows] == [
+        (f"experiment.mono{part}:tol={at:.3g}", at) for at in tols for part in ("", ":truth")]
+    assert all(result.quantity == "alpha" for _, _, result in rows)
 
 
 def test_scans_refuse_unknown_beads():

@@ -35,16 +35,19 @@ import numpy as np
 from bridges import archive, ensemble, paths, recipe
 from bridges._cache import digest, source_digest, versions
 from bridges._clusters import find_bridges
+from bridges._compare import match_grains
+from bridges._contacts import contacts as _contacts
 from bridges._packing import Packing, load
 from bridges._table import BridgeTable
-from bridges.imaging import Scene, render, segment_grains
+from bridges.imaging import Scene, pair_scores, render, segment_grains
 from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, calibrated_range
 
-__all__ = ["BEADS", "SCALES", "Beads", "ExperimentTables", "Scale", "Scan", "System",
-           "estimate", "estimate_fit", "experiment_tables", "headline", "scale",
-           "scan_archive", "scanned_packings", "scans", "simulation_archive", "simulations",
-           "systems"]
+__all__ = ["BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables", "Scale", "Scan",
+           "System", "ToleranceRule", "contact_tolerance", "estimate", "estimate_fit",
+           "experiment_tables", "headline", "scale", "scan_archive", "scanned_packings", "scans",
+           "simulation_archive", "simulations", "systems", "tolerance_bracket",
+           "tolerance_scores"]
 
 
 @dataclass(frozen=True)
@@ -116,6 +119,9 @@ class Scale:
     margin : float
         Width (mean diameters) of the band along the scan's side faces whose grains may not
         be bridge members: their neighbours beyond the face are not in the scan.
+    tolerance_beads : int
+        Beads of the independent scan that measures the scans' contact tolerance
+        (:func:`contact_tolerance`), at the scans' resolution and noise.
     archived : bool
         The simulations are kept as data in :func:`simulation_archive` (committed, read
         without shaking; only missing runs are shaken) rather than in the cache alone.
@@ -136,23 +142,26 @@ class Scale:
     voxels_per_diameter: float | None
     blocks: int
     margin: float
+    tolerance_beads: int
     archived: bool = False
 
     def bead_count(self, beads: Beads) -> int:
         """Beads per scan of a system at this scale."""
         return beads.count if self.beads is None else self.beads
 
-    def scan_box(self, beads: Beads) -> float:
-        """Lateral box of a scanned packing: as wide as the bed is high (a cubic sample)."""
+    def scan_box(self, beads: Beads, count: int | None = None) -> float:
+        """Lateral box of a scanned packing of ``count`` beads (by default the scale's):
+        as wide as the bed is high (a cubic sample)."""
         mean_volume = math.pi / 6 * (1 + 3 * beads.diameter_sd**2)  # <d³> of the Gaussian
-        return (self.bead_count(beads) * mean_volume / beads.phi) ** (1 / 3)
+        count = self.bead_count(beads) if count is None else count
+        return (count * mean_volume / beads.phi) ** (1 / 3)
 
     def grain_cycles(self) -> int:
         """Grain-cycles of shaking the whole scale takes from an empty cache."""
         simulations = len(self.phis) * self.runs * self.n * (
             self.equilibrate + (self.configs - 1) * self.every)
-        experiment = sum(self.scans * self.bead_count(b) * self.scan_equilibrate
-                         for b in BEADS.values())
+        experiment = sum((self.scans * self.bead_count(b) + self.tolerance_beads)
+                         * self.scan_equilibrate for b in BEADS.values())
         return simulations + experiment
 
     def expected_minutes(self, workers: int = 2) -> float:
@@ -170,7 +179,8 @@ SCALES = {
     # carry large error bars and their φ falls short of the targets (short equilibration)
     "quick": Scale("quick", (0.58, 0.59, 0.60, 0.62), n=500, box=6.0, runs=4, configs=3,
                    every=25, equilibrate=100, seed=0, beads=1000, scans=2,
-                   scan_equilibrate=120, voxels_per_diameter=10.0, blocks=2, margin=1.0),
+                   scan_equilibrate=120, voxels_per_diameter=10.0, blocks=2, margin=1.0,
+                   tolerance_beads=500),
     # paper: 1630 grains, 100 starts x 2 configurations 500 cycles apart (~200 per φ), the
     # paper's bead counts at the scanner's resolution; 1500 cycles of equilibration from a
     # fresh deposit: runs of 2100 cycles at each φ (paper/decorrelation.md) found φ
@@ -179,7 +189,7 @@ SCALES = {
     "paper": Scale("paper", (0.58, 0.59, 0.60, 0.62), n=1630, box=10.0, runs=100, configs=2,
                    every=500, equilibrate=1500, seed=0, beads=None, scans=1,
                    scan_equilibrate=2000, voxels_per_diameter=None, blocks=4, margin=2.0,
-                   archived=True),
+                   tolerance_beads=2000, archived=True),
 }
 """The two parameter scales of the reports."""
 
@@ -300,8 +310,8 @@ def _beads(beads) -> Beads:
     return beads
 
 
-def scanned_packings(beads, scale_, *, executor=None, cache=True, progress: bool = False,
-                     provenance: dict | None = None):
+def scanned_packings(beads, scale_, *, independent: bool = False, executor=None, cache=True,
+                     progress: bool = False, provenance: dict | None = None):
     """The shaken packings of a bead system's scans, before any imaging.
 
     At an archived scale the runs the archive lacks are shaken and added to it (resumable:
@@ -313,6 +323,10 @@ def scanned_packings(beads, scale_, *, executor=None, cache=True, progress: bool
     beads : str or Beads
         ``"mono"``, ``"poly"`` or a :class:`Beads`.
     scale_ : str or Scale
+    independent : bool
+        The independent packing of ``Scale.tolerance_beads`` beads (its own seed and archive
+        folder ``<beads>-tolerance``) whose scan measures the contact tolerance, instead of
+        the analysed ones.
     executor, cache, progress
         As in :func:`bridges.ensemble.run`.
     provenance : dict, optional
@@ -329,28 +343,32 @@ def scanned_packings(beads, scale_, *, executor=None, cache=True, progress: bool
     """
     beads = _beads(beads)
     s = scale(scale_)
-    box = s.scan_box(beads)
+    count = s.tolerance_beads if independent else s.bead_count(beads)
+    box = s.scan_box(beads, count)
     settings = ShakeSettings(box=(box, box), diameter_sd=beads.diameter_sd)
     target = float(np.clip(beads.phi, *calibrated_range(settings)))
     # checkpoints every 500 cycles at most, so that a long paper-scale run resumes
     shaking = {"configs": 1, "every": min(500, s.scan_equilibrate),
-               "equilibrate": s.scan_equilibrate, "n": s.bead_count(beads),
-               "settings": settings, "seed": s.seed}
+               "equilibrate": s.scan_equilibrate,
+               "n": count,
+               "settings": settings, "seed": s.seed + 1 if independent else s.seed}
+    runs_wanted = 1 if independent else s.scans
     if s.archived:
         # the committed packing and its segmentation are the record (scan_archive)
-        record = scan_archive() / beads.name
-        archive.grow(record, phi=[target], runs=s.scans, executor=executor, cache=cache,
+        record = scan_archive() / (f"{beads.name}-tolerance" if independent else beads.name)
+        archive.grow(record, phi=[target], runs=runs_wanted, executor=executor, cache=cache,
                      progress=progress, provenance=provenance, **shaking)
-        runs = archive.read(record, phi=target, runs=range(s.scans))
+        runs = archive.read(record, phi=target, runs=range(runs_wanted))
         directory = record / archive.folder_name("phi", target)
     else:
-        runs = ensemble.run(phi=target, runs=s.scans, executor=executor, cache=cache,
+        runs = ensemble.run(phi=target, runs=runs_wanted, executor=executor, cache=cache,
                             progress=progress, **shaking)
         directory = runs.cache / "scans" if runs.cache is not None else None
     return runs, directory, target
 
 
-def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -> list[Scan]:
+def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True,
+          progress: bool = False) -> list[Scan]:
     """The scans of a bead system at a scale: shaken, rendered, segmented, all cached.
 
     Parameters
@@ -358,6 +376,9 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     beads : str or Beads
         ``"mono"``, ``"poly"`` or a :class:`Beads`.
     scale_ : str or Scale
+    independent : bool
+        The scan of the independent packing that measures the contact tolerance
+        (:func:`scanned_packings`).
     executor, cache, progress
         As in :func:`bridges.ensemble.run` (the shaking runs on the executor; rendering and
         segmentation in this process).
@@ -375,7 +396,8 @@ def scans(beads, scale_, *, executor=None, cache=True, progress: bool = False) -
     """
     beads = _beads(beads)
     s = scale(scale_)
-    runs, directory, target = scanned_packings(beads, s, executor=executor, cache=cache,
+    runs, directory, target = scanned_packings(beads, s, independent=independent,
+                                               executor=executor, cache=cache,
                                                progress=progress)
     scene = _scene(beads, s)
     found = []
@@ -488,6 +510,134 @@ def experiment_tables(beads, scale_, *, tol: float, rule: str = "lowest-centroid
     return ExperimentTables(taken[0].beads, float(tol), rule, found, truth, taken)
 
 
+# ----------------------------------------------------------------------- contact tolerance
+TOLERANCES = tuple(float(t) for t in np.round(np.geomspace(1e-3, 0.1, 17), 6))
+"""Candidate contact tolerances of the scans: 1e-3 to 0.1 in steps of a factor 10^(1/8)."""
+
+
+@dataclass(frozen=True)
+class ToleranceRule:
+    """The contact tolerance of a bead system's scans, measured (:func:`contact_tolerance`).
+
+    Attributes
+    ----------
+    beads : str
+    tol_truth : float
+        Tolerance of the true network the scan's is scored against (the simulations').
+    tols, precision, recall, f1 : tuple of float
+        Candidate tolerances of the segmented spheres and the scores of their contacts.
+    true_contacts : int
+        True contacts among the scored grains.
+    voxels_per_diameter : float
+    """
+
+    beads: str
+    tol_truth: float
+    tols: tuple[float, ...]
+    precision: tuple[float, ...]
+    recall: tuple[float, ...]
+    f1: tuple[float, ...]
+    true_contacts: int
+    voxels_per_diameter: float
+
+    @property
+    def best(self) -> float:
+        """The candidate of highest F1 (the smallest of equals)."""
+        return self.tols[int(np.argmax(self.f1))]
+
+    @property
+    def bracket(self) -> tuple[float, float, float]:
+        """The best tolerance with a factor of two below and above it, where the notebooks
+        show how much the scans' numbers depend on it."""
+        return (self.best / 2, self.best, self.best * 2)
+
+    def describe(self) -> str:
+        """One line: the rule and its outcome."""
+        i = int(np.argmax(self.f1))
+        return (f"{self.beads} scans: tol {self.best:.3g}, where the contacts of the segmented "
+                f"spheres best match the true ones at tol {self.tol_truth:g} (F1 "
+                f"{self.f1[i]:.3f}, precision {self.precision[i]:.3f}, recall "
+                f"{self.recall[i]:.3f}, {self.true_contacts} true contacts; independent scan "
+                f"at {self.voxels_per_diameter:.3g} voxels per diameter)")
+
+
+def tolerance_scores(truth: Packing, found: Packing, cut, *, tol_truth: float,
+                     tols=TOLERANCES) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Precision, recall and F1 of the found spheres' contacts at each of ``tols`` against
+    the true contacts at ``tol_truth``.
+
+    Both sides are taken as measured (no periodic box: the scan does not wrap) and scored on
+    the pairs of true grains matched one-to-one by a found grain that no face of the scan
+    cuts.
+
+    Parameters
+    ----------
+    truth, found : Packing
+    cut : array of bool
+        Found grains cut by a face of the scan.
+    tol_truth : float
+    tols : sequence of float
+
+    Returns
+    -------
+    precision, recall, f1 : ndarray
+        One value per tolerance.
+    true_contacts : int
+    """
+    measured = Packing(truth.centres, truth.radii, box=None, floor=None, max_overlap=None)
+    segmented = Packing(found.centres, found.radii, box=None, floor=None, max_overlap=None)
+    to_truth = match_grains(measured, segmented, 0.5 * float(np.mean(truth.radii)))
+    to_truth[np.asarray(cut, dtype=bool)] = -1
+    scored = np.zeros(len(truth), dtype=bool)
+    scored[to_truth[to_truth >= 0]] = True
+
+    def kept(pairs):
+        return pairs[scored[pairs[:, 0]] & scored[pairs[:, 1]]]
+
+    true_pairs = kept(_contacts(measured, tol=tol_truth))
+    scores = []
+    for tol in tols:
+        pairs = to_truth[_contacts(segmented, tol=float(tol))]
+        scores.append(pair_scores(true_pairs, kept(pairs[np.all(pairs >= 0, axis=1)])))
+    precision, recall, f1 = np.array(scores).T
+    return precision, recall, f1, len(true_pairs)
+
+
+def contact_tolerance(beads, scale_, *, tol: float, executor=None, cache=True,
+                      progress: bool = False) -> ToleranceRule:
+    """The scans' contact tolerance by a measured rule: the tolerance at which the segmented
+    contact network best matches the true one at the simulations' ``tol``.
+
+    The paper gives no tolerance for its scans. A segmented sphere's centre and radius carry
+    an error of a fraction of a voxel, so at the simulations' tolerance most true contacts
+    would be lost, and at a wide one many gaps would count as contacts. The rule scores the
+    contacts of the segmented spheres at each of :data:`TOLERANCES` against the true contacts
+    at ``tol`` (F1, :func:`tolerance_scores`) on an independent scan — a packing of
+    ``Scale.tolerance_beads`` beads of the same system, rendered with the same scene — and
+    takes the tolerance of highest F1, so the analysed scans never choose their own.
+
+    Parameters
+    ----------
+    beads : str or Beads
+    scale_ : str or Scale
+    tol : float
+        The simulations' contact tolerance.
+    executor, cache, progress
+        As in :func:`scans`.
+
+    Returns
+    -------
+    ToleranceRule
+    """
+    (scan,) = scans(beads, scale_, independent=True, executor=executor, cache=cache,
+                    progress=progress)
+    precision, recall, f1, true_contacts = tolerance_scores(scan.truth, scan.found, scan.cut,
+                                                            tol_truth=tol)
+    return ToleranceRule(scan.beads.name, float(tol), TOLERANCES, tuple(precision.tolist()),
+                         tuple(recall.tolist()), tuple(f1.tolist()), true_contacts,
+                         float(1.0 / scan.voxel_size))
+
+
 # ------------------------------------------------------------------------------- systems
 @dataclass(frozen=True, eq=False)
 class System:
@@ -549,7 +699,7 @@ def _scan_phi(scan: Scan, packing: Packing, margin: float) -> float:
                    max_overlap=None).packing_fraction(region=region)
 
 
-def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid",
+def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "lowest-centroid",
             which=("simulation", "experiment"), executor=None, cache=True,
             progress: bool = False) -> list[System]:
     """Every system of a scale: the simulations at each φ, then each bead system's scan and
@@ -560,8 +710,9 @@ def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid
     scale_ : str or Scale
     tol : float
         Contact tolerance of the simulations.
-    tol_scan : float
-        Contact tolerance of the scans and of their truth (the paper gives none).
+    tol_scan : float, optional
+        Contact tolerance of the scans and of their truth (the paper gives none); by default
+        each bead system's measured by the rule of :func:`contact_tolerance`.
     rule : str
         Stabilising-triplet rule.
     which : sequence of {"simulation", "experiment"}
@@ -590,14 +741,17 @@ def systems(scale_, *, tol: float, tol_scan: float, rule: str = "lowest-centroid
                                 chosen, tol, rule, colour(phi=phi), "o", mean, err, phi))
     if "experiment" in which:
         for name, beads in BEADS.items():
-            analysed = experiment_tables(beads, s, tol=tol_scan, rule=rule,
+            chosen_tol = (tol_scan if tol_scan is not None else
+                          contact_tolerance(beads, s, tol=tol, executor=executor, cache=cache,
+                                            progress=progress).best)
+            analysed = experiment_tables(beads, s, tol=chosen_tol, rule=rule,
                                          executor=executor, cache=cache, progress=progress)
             for part, suffix, marker, words in (("found", "", "o", "scan"),
                                                 ("truth", ":truth", "s", "true packing")):
                 mean, err = _mean_err([_scan_phi(scan, getattr(scan, part), s.margin)
                                        for scan in analysed.scans])
                 found.append(System(f"{beads.system}{suffix}", f"{name} {words}",
-                                    analysed.tables(part), tol_scan, rule,
+                                    analysed.tables(part), chosen_tol, rule,
                                     colour(system=name), marker, mean, err,
                                     analysed.scans[0].target_phi))
     return found
@@ -639,14 +793,68 @@ def estimate_fit(fit, system, n_boot: int, *, quantity: str, method: str, seed: 
                                n_boot=n_boot, seed=seed, unit=unit)
 
 
-def headline(system: System, result: recipe.Estimate, source: str, scale_name: str) -> list:
+def headline(system, result: recipe.Estimate, source: str, scale_name: str, *,
+             tol: float | None = None) -> list:
     """The :class:`bridges.paper.results.Headline` of an estimate (none for a failed fit), its
-    method completed with the contact tolerance, rule and error bar."""
+    method completed with the contact tolerance, rule and error bar.
+
+    Parameters
+    ----------
+    system : System or str
+        The system, or the key of a variant of one (``"experiment.mono:tol=0.005"``), which
+        then needs ``tol``; its rule is the recipe's name of the estimate's.
+    result : bridges.recipe.Estimate
+    source, scale_name : str
+        The report and the scale it comes from.
+    tol : float, optional
+        The contact tolerance, by default the system's.
+    """
     if not math.isfinite(result.value):
         return []
-    full = ", ".join(part for part in (result.method, f"tol {system.tol:g}", system.rule,
-                                       result.error) if part)
+    key, rule = (system.key, system.rule) if isinstance(system, System) else (system, None)
+    tol = system.tol if tol is None else tol
+    full = ", ".join(part for part in (result.method, f"tol {tol:g}", rule, result.error)
+                     if part)
     if result.note:
         full += f"; {result.note}"
-    return [Headline(system.key, result.quantity, result.value, result.stderr, full, source,
+    return [Headline(key, result.quantity, result.value, result.stderr, full, source,
                      scale_name)]
+
+
+def tolerance_bracket(beads, scale_, *, tol: float, rule: str = "lowest-centroid",
+                      n_boot: int, quantities=("alpha", "tau"), executor=None, cache=True,
+                      progress: bool = False) -> list[tuple[str, float, recipe.Estimate]]:
+    """How a scan's numbers hang on its contact tolerance: ``quantities`` of the scans and
+    their true packings at the measured tolerance (:func:`contact_tolerance`), a factor of
+    two below and above it, and at the simulations' ``tol``.
+
+    Parameters
+    ----------
+    beads : str or Beads
+    scale_ : str or Scale
+    tol : float
+        The simulations' contact tolerance.
+    rule : str
+    n_boot : int
+        Bootstrap replicates (over lateral blocks).
+    quantities : sequence of {"alpha", "tau", "nu"}
+    executor, cache, progress
+        As in :func:`scans`.
+
+    Returns
+    -------
+    list of (key, tol, Estimate)
+        ``key`` names the system and its tolerance (``"experiment.mono:truth:tol=0.005"``).
+    """
+    beads = _beads(beads)
+    measured = contact_tolerance(beads, scale_, tol=tol, executor=executor, cache=cache,
+                                 progress=progress)
+    rows = []
+    for chosen in sorted({tol, *measured.bracket}):
+        analysed = experiment_tables(beads, scale_, tol=chosen, rule=rule, executor=executor,
+                                     cache=cache, progress=progress)
+        for part, suffix in (("found", ""), ("truth", ":truth")):
+            key = f"{beads.system}{suffix}:tol={chosen:.3g}"
+            rows.extend((key, chosen, estimate(quantity, analysed.tables(part), n_boot))
+                        for quantity in quantities)
+    return rows

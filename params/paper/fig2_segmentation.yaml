@@ -8,3 +8,5 @@ scene_file: params/scenes/experiment_mono.toml
 voxels_per_diameter: null
 slice_height: 5.0
 tol: 0.02
+scale: paper
+tol_simulations: 0.001

@@ -1,5 +1,5 @@
 scale: paper
 tol: 0.001
-tol_scan: 0.02
+tol_scan: null
 rule: lowest-centroid
 n_boot: 1000

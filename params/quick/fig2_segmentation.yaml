@@ -7,3 +7,5 @@ scene_file: params/scenes/experiment_mono.toml
 voxels_per_diameter: 11.0
 slice_height: 3.0
 tol: 0.02
+scale: quick
+tol_simulations: 0.001
