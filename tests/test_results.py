@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import pytest
@@ -228,3 +229,34 @@ def test_bad_knob_effects_are_refused(tmp_path, text, match):
     path.write_text(text)
     with pytest.raises(ValueError, match=match):
         results.read_effects(path)
+
+
+def test_each_scale_has_its_directory_and_the_paper_scale_comes_first(tmp_path, monkeypatch):
+    monkeypatch.setattr(results.paths, "BUILD", tmp_path / "build")
+    monkeypatch.setattr(results.paths, "ROOT", tmp_path)
+    quick = _headline("simulation.0.58", "alpha", 0.66, 0.02, "fig3")
+    paper = dataclasses.replace(quick, value=0.64, stderr=0.01, scale="paper")
+    assert results.record("fig3", [quick]) == tmp_path / "build" / "results" / "fig3.csv"
+    assert results.record("fig3", [paper]) == (
+        tmp_path / "paper" / "data" / "headlines" / "fig3.csv")
+    assert [h.scale for h in results.gather()] == ["paper", "quick"]
+    with pytest.raises(ValueError, match="one scale"):
+        results.record("fig3", [quick, paper])
+    with pytest.raises(ValueError, match="scale must be one of"):
+        results.results_dir("huge")
+    # an empty record of the paper scale empties the paper file, not the quick one
+    results.record("fig3", [], scale="paper")
+    assert [h.scale for h in results.gather()] == ["quick"]
+
+
+def test_verdicts_are_read_from_the_paper_scale_rows(tmp_path):
+    path = tmp_path / "ref.toml"
+    path.write_text('[simulation."0.58"]\nalpha = { value = 0.49, stderr = 0.02 }\n',
+                    encoding="utf-8")
+    quick = _headline("simulation.0.58", "alpha", 0.49, 0.02, "fig3")
+    paper = dataclasses.replace(quick, value=0.66, stderr=0.01, scale="paper")
+    rows = results.compare(results.read_reference(path), [paper, quick])
+    (verdict,) = results.verdicts(rows)
+    assert not verdict.reproduced and "at the paper scale" in verdict.text
+    (quick_only,) = results.verdicts(results.compare(results.read_reference(path), [quick]))
+    assert quick_only.reproduced and "paper scale" not in quick_only.text

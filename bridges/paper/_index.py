@@ -96,7 +96,8 @@ def write_index(reports: str | os.PathLike | None = None,
     reports : path-like, optional
         Directory of the reports; default ``reports/`` of the project.
     headlines : path-like, optional
-        Directory of the headline CSVs; default :func:`bridges.paper.results.results_dir`.
+        Directory of the headline CSVs; by default every scale's
+        (:func:`bridges.paper.results.results_dir`).
     output : path-like, optional
         Default ``<reports>/index.html``.
     results_table : path-like, optional
@@ -121,8 +122,7 @@ def write_index(reports: str | os.PathLike | None = None,
     output = Path(output) if output is not None else reports / "index.html"
     table = Path(results_table) if results_table is not None else (
         paths.ROOT / "paper" / "results.md")
-    recorded = results.gather(headlines) if (
-        Path(headlines) if headlines is not None else results.results_dir()).is_dir() else []
+    recorded = results.gather(headlines) if headlines is None or Path(headlines).is_dir() else []
     entries = []
     for page in sorted(reports.glob("*.html")):
         executed = page.with_suffix(".ipynb")

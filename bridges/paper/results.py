@@ -1,8 +1,11 @@
 """Headline numbers of the reports: written by each figure notebook, gathered by ``results``.
 
 Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) with
-:func:`record`, one CSV per notebook under ``build/results/``. The ``results`` notebook reads
-them all with :func:`gather` and sets them beside the paper's values
+:func:`record`, one CSV per notebook and scale (:func:`results_dir`): the quick scale's under
+``build/results/``, rebuilt by every ``make figures``; the paper scale's committed under
+``paper/data/headlines/``, beside the data they come from, so that the table shows them
+without hours of shaking. The ``results`` notebook reads both with :func:`gather` (the paper
+scale's first) and sets them beside the paper's values
 (``paper/reference_values.toml``, read only there, with :func:`read_reference`):
 :func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed
 by the system it is of and the quantity: ``system`` uses the names of the reference file
@@ -81,12 +84,21 @@ class Headline:
 _FIELDS = tuple(item.name for item in fields(Headline))
 
 
-def results_dir() -> Path:
-    """Where the notebooks' headline CSVs go: ``build/results``."""
-    return paths.BUILD / "results"
+SCALES = ("paper", "quick")
+"""The parameter scales, in the order the table shows their rows."""
 
 
-def record(source: str, headlines, directory: str | os.PathLike | None = None) -> Path:
+def results_dir(scale: str = "quick") -> Path:
+    """Where the headline CSVs of a scale go: ``build/results`` for the quick scale (built
+    by every run), ``paper/data/headlines`` for the paper scale (committed)."""
+    if scale not in SCALES:
+        raise ValueError(f"scale must be one of {SCALES}, got {scale!r}")
+    return paths.BUILD / "results" if scale == "quick" else (
+        paths.ROOT / "paper" / "data" / "headlines")
+
+
+def record(source: str, headlines, directory: str | os.PathLike | None = None, *,
+           scale: str | None = None) -> Path:
     """Write the headline numbers of one notebook, replacing its earlier ones (atomically).
 
     Parameters
@@ -94,8 +106,11 @@ def record(source: str, headlines, directory: str | os.PathLike | None = None) -
     source : str
         The notebook's name; the file is ``<directory>/<source>.csv``.
     headlines : iterable of Headline
+        All of one scale.
     directory : path, optional
-        Default :func:`results_dir`.
+        Default :func:`results_dir` of their scale.
+    scale : str, optional
+        The scale, needed only to place an empty list; by default the headlines'.
 
     Returns
     -------
@@ -107,7 +122,11 @@ def record(source: str, headlines, directory: str | os.PathLike | None = None) -
     rows = list(headlines)
     if not all(isinstance(row, Headline) for row in rows):
         raise TypeError("headlines must be Headline objects")
-    directory = Path(directory) if directory is not None else results_dir()
+    scales = {row.scale for row in rows} | ({scale} if scale is not None else set())
+    if len(scales) > 1:
+        raise ValueError(f"headlines of one record must be of one scale, got {sorted(scales)}")
+    directory = (Path(directory) if directory is not None else
+                 results_dir(scales.pop() if scales else "quick"))
     directory.mkdir(parents=True, exist_ok=True)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=_FIELDS, lineterminator="\n")
@@ -122,17 +141,24 @@ def record(source: str, headlines, directory: str | os.PathLike | None = None) -
 
 
 def gather(directory: str | os.PathLike | None = None) -> list[Headline]:
-    """Every headline of every notebook's CSV in ``directory``, sorted by system, quantity
-    and source.
+    """Every headline of every notebook's CSV in ``directory``, sorted by system, quantity,
+    scale (:data:`SCALES` order) and source.
+
+    Parameters
+    ----------
+    directory : path-like, optional
+        By default the :func:`results_dir` of every scale.
 
     Raises
     ------
     ValueError
         For a CSV whose columns are not those of :class:`Headline`, or unreadable numbers.
     """
-    directory = Path(directory) if directory is not None else results_dir()
+    directories = ([Path(directory)] if directory is not None else
+                   [results_dir(scale) for scale in SCALES])
+    files = sorted(path for folder in directories for path in folder.glob("*.csv"))
     headlines = []
-    for path in sorted(directory.glob("*.csv")):
+    for path in files:
         with open(path, encoding="utf-8", newline="") as handle:
             reader = csv.DictReader(handle)
             if tuple(reader.fieldnames or ()) != _FIELDS:
@@ -143,7 +169,9 @@ def gather(directory: str | os.PathLike | None = None) -> list[Headline]:
                 except ValueError:
                     raise ValueError(f"{path}:{line}: unreadable number") from None
                 headlines.append(Headline(**row))
-    return sorted(headlines, key=lambda h: (h.system, h.quantity, h.source))
+    order = {scale: k for k, scale in enumerate(SCALES)}
+    return sorted(headlines, key=lambda h: (h.system, h.quantity, order.get(h.scale, len(order)),
+                                            h.source))
 
 
 def deviation(value: float, stderr: float, reference: float, reference_stderr: float) -> float:
@@ -333,7 +361,9 @@ def _markdown(rows: list[Comparison], title: str, generator: str,
              f"<!-- Generated by {generator}; do not edit by hand: `make figures` rewrites "
              f"it. -->",
              f"*Generated by `{generator}` from `paper/reference_values.toml` and the headline "
-             f"numbers the reports record (`build/results/*.csv`); do not edit by hand.*", "",
+             f"numbers the reports record (`build/results/*.csv` at the quick scale, the "
+             f"committed `paper/data/headlines/*.csv` at the paper scale, whose row comes "
+             f"first); do not edit by hand.*", "",
              f"{quoted} numbers quoted by the paper, {reproduced} reproduced; parameter "
              f"scale of the runs: {', '.join(scales) or 'none'}. Deviation: (reproduced − "
              f"paper) / √(σ_reproduced² + σ_paper²), a missing error bar counted as 0; blank "
@@ -496,6 +526,10 @@ def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3) -> list[Verdict]
                    if row.reference and row.system == "qualitative"}
     out = []
     for (family, quantity), group in groups.items():
+        # read from the paper-scale rows where there are any (the quick scale is a stand-in)
+        scaled = [row for row in group if row.headline and row.headline.scale == "paper"]
+        if scaled:
+            group = scaled + [row for row in group if not row.headline]
         ours = [row.headline.value for row in group if row.headline]
         paper = ([row.reference.value for row in group if row.reference]
                  or ([qualitative[quantity]] if quantity in qualitative else []))
@@ -517,6 +551,8 @@ def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3) -> list[Verdict]
             text = (f"not tested (no error bar): ours {_range(ours, '.3g')}, paper "
                     f"{_range(paper, '.3g')}" if paper else
                     f"no paper value: ours {_range(ours, '.3g')}")
+        if scaled:
+            text += " at the paper scale"
         if family == "simulation":
             text += _movers(effects, quantity, 0.0 if reproduced else sign, top)
         out.append(Verdict(family, quantity, reproduced, deviations, text))
