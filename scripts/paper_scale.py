@@ -10,7 +10,8 @@ later call, on this machine or a fresh clone, shakes only the runs the archive l
 parameters are those of the paper scale (:data:`bridges.paper.experiment.SCALES`).
 
 ``--scans`` shakes the packings of the "experiment" systems instead (18 000 and 5 000 beads,
-one run each, hours on one core), into ``paper/data/scans/``: only the shaking, which
+one run each, and the 2000-bead packing of each whose scan measures the contact tolerance;
+about an hour on one core), into ``paper/data/scans/``: only the shaking, which
 checkpoints every 500 cycles in the cache and so resumes where a killed call stopped;
 rendering and segmenting them is left to the figures' first paper-scale build.
 """
@@ -57,9 +58,11 @@ def main(argv=None) -> int:
                   "code": f"commit {_commit()}"}
     if args.scans:
         for beads in args.scans:
-            runs, _, _ = experiment.scanned_packings(beads, scale, progress=True,
-                                                     provenance=provenance)
-            print(f"{beads}: {len(runs)} packing(s) in the archive")
+            for independent in (False, True):
+                runs, directory, _ = experiment.scanned_packings(
+                    beads, scale, independent=independent, progress=True,
+                    provenance=provenance)
+                print(f"{beads}: {len(runs)} packing(s) in {directory.parent}")
         return 0
     with br.ensemble.executor(workers=args.workers) as pool:
         done = archive.grow(directory, phi=args.phi, runs=args.runs, configs=scale.configs,
