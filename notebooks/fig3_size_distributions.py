@@ -56,6 +56,9 @@ for s in systems:
 
 # %% [markdown]
 # ## Fits, with bootstrap error bars over configurations
+# Beside them, for the simulations, the order the paper blames for τ at 0.62: the mean local
+# Steinhardt q6 of the bulk's grains and their fraction of solid-like grains
+# (`experiment.order`, `br.shaking.bond_order`), ± standard error over configurations.
 
 # %%
 results = {}
@@ -68,6 +71,10 @@ for s in systems:
                                  if at10.any() else (float("nan"), float("nan")))
     print(f"{s.label:<24} {results[s.key]['alpha']}\n{'':<24} {results[s.key]['tau']}\n"
           f"{'':<24} linear share at n = 10: {results[s.key]['share10'][0]:.2f}")
+    if not s.experiment:
+        results[s.key]["order"] = experiment.order(s)
+        print(f"{'':<24} " + ", ".join(f"{name} {br.recipe.format_value(*value)}" for name, value
+                                        in results[s.key]["order"].items()))
 
 # %% [markdown]
 # ## The figure
@@ -101,7 +108,7 @@ plt.show()
 # %% [markdown]
 # ## The main alternatives and their effect on α
 # One reading changed per column: every bridge in P_lin; least squares on ln P; the
-# lowest-separation rule. Then the scans and their truth at the simulations' tolerance.
+# lowest-separation rule.
 
 # %%
 other_rule = "lowest-separation" if rule == "lowest-centroid" else "lowest-centroid"
@@ -125,22 +132,25 @@ for s in systems:
 # and at the simulations' tolerance, which separates the tolerance's effect from imaging's.
 
 # %%
-variants, chosen = [], {s.key: s.tol for s in systems}
+bracketed, chosen = [], {s.key: s.tol for s in systems}
 for name in experiment.BEADS:
     for key, at, result in experiment.tolerance_bracket(name, S, tol=tol, rule=rule,
                                                         n_boot=n_boot):
         print(f"{key:<36} {result}")
         if at != chosen[key.partition(":tol=")[0]]:  # the chosen tolerance's rows are above
-            variants += experiment.headline(key, result, "fig3_size_distributions", S.name,
-                                            tol=at)
+            bracketed += experiment.headline(key, result, "fig3_size_distributions", S.name,
+                                             tol=at)
 
 # %%
-Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", variants
+Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", bracketed
 for s in systems:
     for quantity in ("alpha", "tau"):
         headlines += experiment.headline(s, results[s.key][quantity], source, S.name)
     headlines.append(Headline(s.key, "phi", s.phi, s.phi_err, "bulk slab, margin 3 d", source,
                               S.name))
+    for name, value in results[s.key].get("order", {}).items():
+        headlines.append(Headline(s.key, name, *value, "bond_order of the bulk, cutoff 1.4 "
+                                  "(r_i + r_j), mean over configurations", source, S.name))
     if not math.isnan(results[s.key]["share10"][0]):  # NaN: no bridge of n = 10
         headlines.append(Headline(s.key, "linear_share_n10", *results[s.key]["share10"],
                                   f"binomial error, tol {s.tol:g}, {s.rule}", source, S.name))

@@ -222,3 +222,18 @@ def test_estimates_become_headlines_and_failures_become_words():
     simulated_result = experiment.estimate("alpha", simulated, n_boot=30)
     assert "configurations" in experiment.headline(simulated, simulated_result, "t",
                                                    "quick")[0].method
+
+
+def test_the_order_of_a_simulated_system_is_its_configurations_bond_order(tmp_path):
+    tables = experiment.simulations(dataclasses.replace(TINY, n=300), tol=1e-3, cache=tmp_path,
+                                    executor=br.ensemble.SerialExecutor())
+    chosen = tables[0.58]
+    system = experiment.System("simulation.0.58", "φ 0.58", chosen, 1e-3, "lowest-centroid",
+                               "k", "o", math.nan, math.nan, 0.58)
+    found = experiment.order(system)
+    q = [br.shaking.bond_order(c.configuration.packing()).q_local for c in chosen]
+    assert found["q_local"] == pytest.approx((np.mean(q), np.std(q, ddof=1) / math.sqrt(2)))
+    assert 0 <= found["solid_fraction"][0] <= 1
+    scan = dataclasses.replace(system, key="experiment.mono")
+    with pytest.raises(ValueError, match="simulated configurations"):
+        experiment.order(scan)

@@ -41,13 +41,13 @@ from bridges._packing import Packing, load
 from bridges._table import BridgeTable
 from bridges.imaging import Scene, pair_scores, render, segment_grains
 from bridges.paper.results import Headline
-from bridges.shaking import ShakeSettings, calibrated_range
+from bridges.shaking import ShakeSettings, bond_order, calibrated_range
 
 __all__ = ["BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables", "Scale", "Scan",
            "System", "ToleranceRule", "contact_tolerance", "estimate", "estimate_fit",
-           "experiment_tables", "headline", "scale", "scan_archive", "scanned_packings", "scans",
-           "simulation_archive", "simulations", "systems", "tolerance_bracket",
-           "tolerance_scores"]
+           "experiment_tables", "headline", "order", "scale", "scan_archive",
+           "scanned_packings", "scans", "simulation_archive", "simulations", "systems",
+           "tolerance_bracket", "tolerance_scores"]
 
 
 @dataclass(frozen=True)
@@ -755,6 +755,23 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
                                     colour(system=name), marker, mean, err,
                                     analysed.scans[0].target_phi))
     return found
+
+
+def order(system: System) -> dict[str, tuple[float, float]]:
+    """Bond order of a simulated system (:func:`bridges.shaking.bond_order` of each
+    configuration's bulk): the mean local q6 and the fraction of solid-like grains, each as
+    (mean, standard error over configurations).
+
+    Raises
+    ------
+    ValueError
+        For an experiment system, whose blocks hold bridge tables, not packings.
+    """
+    if system.experiment:
+        raise ValueError(f"{system.key}: the order is measured on simulated configurations")
+    orders = [bond_order(c.configuration.packing()) for c in system.configurations]
+    return {name: _mean_err([getattr(o, name) for o in orders])
+            for name in ("q_local", "solid_fraction")}
 
 
 def _configurations_of(system) -> tuple[list, str]:
