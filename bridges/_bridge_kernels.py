@@ -28,6 +28,11 @@ AXIS_PCA = 2
 EXTENSION_VERTICAL = 0
 EXTENSION_MAIN_AXIS = 1
 
+# Two triplet scores, or two support positions, are equal within this fraction of the grains'
+# length scale (its square for squared gaps): far below any measured difference, far above
+# the round-off of coordinates near the packing.
+TIE = 1e-12
+
 
 # The kernels spell out their 3-vector arithmetic component by component: numba compiles a
 # whole-array expression or row assignment (``position[i] = a + b``) through its broadcasting
@@ -91,18 +96,52 @@ def _triple(a, b, c):
 
 
 @njit(cache=True, error_model="numpy")
-def _lex_less(a0, a1, a2, b0, b1, b2):
-    if a0 != b0:
-        return a0 < b0
-    if a1 != b1:
-        return a1 < b1
-    return a2 < b2
+def _row_less(rows, p, q):
+    """Whether ``rows[p]`` comes before ``rows[q]`` lexicographically (x, then y, then z)."""
+    for c in range(3):
+        if rows[p, c] != rows[q, c]:
+            return rows[p, c] < rows[q, c]
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _sorted3(rows, a, b, c):
+    """The row indices a, b, c in the lexicographic order of their rows."""
+    if _row_less(rows, b, a):
+        a, b = b, a
+    if _row_less(rows, c, b):
+        b, c = c, b
+    if _row_less(rows, b, a):
+        a, b = b, a
+    return a, b, c
+
+
+@njit(cache=True, error_model="numpy")
+def _geometry_less(rows, first, second):
+    """Whether the triplet ``first`` (three row indices) comes before ``second`` in the
+    geometric tie-break: each triplet's support positions relative to the grain, sorted,
+    compared lexicographically."""
+    p = _sorted3(rows, first[0], first[1], first[2])
+    q = _sorted3(rows, second[0], second[1], second[2])
+    for t in range(3):
+        if _row_less(rows, p[t], q[t]):
+            return True
+        if _row_less(rows, q[t], p[t]):
+            return False
+    return False
 
 
 @njit(cache=True, error_model="numpy")
 def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, rule,
-                         eps_det, eps_lam, tie_tol):
+                         eps_det, eps_lam, scale):
     """Each grain's stabilising triplet by the cone test and the chosen ranking rule.
+
+    The triplet chosen has the lowest score; among those within ``TIE`` of it (relative to
+    ``scale``, the grains' length, or its square for squared gaps), the largest smallest
+    multiplier; among those within ``eps_lam`` of that, the first in the geometric order of
+    :func:`_geometry_less`, on support positions rounded to ``TIE * scale``. Each step looks
+    at every candidate, so the choice does not depend on the order in which the contacts are
+    listed.
 
     Returns ``(triplets (N, 3) int64, min_multiplier (N,) float64, n_stabilising (N,) int64)``;
     ``min_multiplier`` is the smallest cone multiplier of the chosen triplet (NaN when none)
@@ -112,6 +151,8 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
     triplets = np.full((n, 3), NO_SUPPORT, dtype=np.int64)
     min_multiplier = np.full(n, np.nan)
     n_stabilising = np.zeros(n, dtype=np.int64)
+    quantum = TIE * scale
+    tie_tol = quantum if rule == RULE_LOWEST_CENTROID else quantum * scale
     for i in range(n):
         if grounded[i]:
             triplets[i, :] = FLOOR
@@ -121,6 +162,9 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
         if m < 3:
             continue
         normals = np.empty((m, 3))
+        # support positions relative to the grain, on a grid of the tie tolerance so that
+        # round-off cannot order positions that are equal: the geometry that breaks ties
+        offsets = np.empty((m, 3))
         score = np.empty(m)
         for a in range(m):
             j = neighbours[start + a]
@@ -128,14 +172,18 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
             distance = np.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
             for dim in range(3):
                 normals[a, dim] = delta[dim] / distance
+                offsets[a, dim] = np.round(-delta[dim] / quantum)
             if rule == RULE_LOWEST_CENTROID:
-                score[a] = centres[j, 2]
+                # heights relative to the grain: the same ranking as absolute heights, with
+                # no digits lost to the magnitude of the coordinates
+                score[a] = -delta[2]
             else:
                 gap = distance - radii[i] - radii[j]
                 score[a] = gap * gap
-        best_score = np.inf
-        best_low = -np.inf
-        b0 = b1 = b2 = NO_SUPPORT
+        n_triplets = m * (m - 1) * (m - 2) // 6
+        members = np.empty((n_triplets, 3), dtype=np.int64)
+        scores = np.empty(n_triplets)
+        lows = np.empty(n_triplets)
         count = 0
         for a in range(m - 2):
             for b in range(a + 1, m - 1):
@@ -151,39 +199,38 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
                     lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
                     if not (la >= -eps_lam and lb >= -eps_lam and lc >= -eps_lam):
                         continue
-                    low = min(la, min(lb, lc))
+                    members[count, 0] = a
+                    members[count, 1] = b
+                    members[count, 2] = c
+                    scores[count] = (score[a] + score[b] + score[c]) / 3.0
+                    lows[count] = min(la, min(lb, lc))
                     count += 1
-                    s = (score[a] + score[b] + score[c]) / 3.0
-                    ja = neighbours[start + a]
-                    jb = neighbours[start + b]
-                    jc = neighbours[start + c]
-                    # sort the ids so that the lexicographic tie-break sees a set
-                    if ja > jb:
-                        ja, jb = jb, ja
-                    if jb > jc:
-                        jb, jc = jc, jb
-                    if ja > jb:
-                        ja, jb = jb, ja
-                    if s < best_score - tie_tol:
-                        better = True
-                    elif s > best_score + tie_tol:
-                        better = False
-                    elif low > best_low + eps_lam:
-                        better = True
-                    elif low < best_low - eps_lam:
-                        better = False
-                    else:
-                        better = _lex_less(ja, jb, jc, b0, b1, b2) or b0 == NO_SUPPORT
-                    if better:
-                        best_score = s
-                        best_low = low
-                        b0, b1, b2 = ja, jb, jc
         n_stabilising[i] = count
-        if count:
-            triplets[i, 0] = b0
-            triplets[i, 1] = b1
-            triplets[i, 2] = b2
-            min_multiplier[i] = best_low
+        if count == 0:
+            continue
+        best_score = scores[:count].min()
+        best_low = -np.inf
+        for t in range(count):
+            if scores[t] <= best_score + tie_tol:
+                best_low = max(best_low, lows[t])
+        best = -1
+        for t in range(count):
+            if (scores[t] <= best_score + tie_tol and lows[t] >= best_low - eps_lam
+                    and (best < 0 or _geometry_less(offsets, members[t], members[best]))):
+                best = t
+        ja = neighbours[start + members[best, 0]]
+        jb = neighbours[start + members[best, 1]]
+        jc = neighbours[start + members[best, 2]]
+        if ja > jb:
+            ja, jb = jb, ja
+        if jb > jc:
+            jb, jc = jc, jb
+        if ja > jb:
+            ja, jb = jb, ja
+        triplets[i, 0] = ja
+        triplets[i, 1] = jb
+        triplets[i, 2] = jc
+        min_multiplier[i] = lows[best]
     return triplets, min_multiplier, n_stabilising
 
 

@@ -347,7 +347,10 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     tol : float
         Relative contact gap tolerance (see :func:`bridges.contacts`); required.
     rule : {"lowest-centroid", "lowest-separation"}
-        Choice of the stabilising triplet (see :mod:`bridges._supports`).
+        Choice of the stabilising triplet (see :mod:`bridges._supports`). Equal triplets
+        are told apart by the geometry (the larger smallest multiplier, then the supports
+        furthest towards -x, -y, -z), never by the grains' numbers: renumbering the grains
+        renumbers the bridges and changes nothing else.
     contacts : ContactNetwork or ndarray of int, shape (M, 2), optional
         A contact network to filter to ``tol`` (build it once for a tolerance sweep), or pairs
         to use as they are; see :func:`bridges.supports`.

@@ -32,6 +32,35 @@ __all__ = ["ContactNetwork", "Overlaps", "contact_network", "contacts", "overlap
 # The k-d tree prunes with its own rounding; widening its search radius by this relative
 # amount keeps every pair the exact gap test would accept.
 _SEARCH_SLACK = 1e-9
+# Significant digits of the contact gap ``tol * (r_i + r_j)`` that the coordinates must carry:
+# with fewer, rounding the positions to float64 moves gaps across the threshold by more than
+# a thousandth of it, and the contacts, and with them the bridges, are the rounding's.
+CONTACT_DIGITS = 3
+
+
+def check_resolution(packing: Packing, tol: float) -> None:
+    """Refuse a tolerance that the packing's coordinates, as float64, cannot resolve.
+
+    The smallest contact gap that decides a contact, ``|tol| * 2 r_min`` (a diameter at
+    ``tol = 0``), must span ``10**CONTACT_DIGITS`` steps of float64 at the largest coordinate
+    the packing was given (:attr:`Packing.resolution`).
+
+    Raises
+    ------
+    ValueError
+        Naming the magnitude, the step and the digits lost.
+    """
+    if not len(packing):
+        return
+    gap = (abs(tol) or 1.0) * 2.0 * float(packing.radii.min())
+    kept = float(np.log10(gap / packing.resolution))
+    if kept < CONTACT_DIGITS:
+        raise ValueError(
+            f"coordinates this far from zero (float64 steps by {packing.resolution:.3g} "
+            f"there) resolve a contact gap of {gap:.3g} (tol={tol:g}) to {max(kept, 0):.1f} "
+            f"significant digits, not {CONTACT_DIGITS}: {CONTACT_DIGITS - max(kept, 0):.1f} "
+            f"digits are lost; give the coordinates relative to a point of the packing "
+            f"(bridges.load does so for a text file), or a larger tol")
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,6 +155,7 @@ class ContactNetwork(check.FrozenArrays):
             If ``tol`` exceeds the network's own (pairs beyond it were never searched).
         """
         tol = check.tol(tol)
+        check_resolution(self.packing, tol)
         if tol > self.tol:
             raise ValueError(f"cannot filter a network built at tol={self.tol:g} to the larger "
                              f"tol={tol:g}: build it at the largest tolerance needed")
@@ -229,8 +259,10 @@ def contact_network(packing: Packing, *, tol: float) -> ContactNetwork:
     TypeError
         If ``packing`` is not a Packing or ``tol`` not a real number.
     ValueError
-        If ``tol`` is not finite or ``<= -1``, or if a periodic box is shorter than twice the
-        largest contact distance (the minimum image would then miss contacts).
+        If ``tol`` is not finite or ``<= -1``, if a periodic box is shorter than twice the
+        largest contact distance (the minimum image would then miss contacts), or if the
+        coordinates lie so far from zero that float64 cannot resolve the contact gap to
+        :data:`CONTACT_DIGITS` digits (:func:`check_resolution`).
 
     Notes
     -----
@@ -250,6 +282,7 @@ def contact_network(packing: Packing, *, tol: float) -> ContactNetwork:
     """
     check_packing(packing)
     tol = check.tol(tol)
+    check_resolution(packing, tol)
     if len(packing) < 2:
         return ContactNetwork(packing, tol, np.empty((0, 2), dtype=np.int64), np.empty(0))
     radii = packing.radii
@@ -316,6 +349,7 @@ def touches_floor(packing: Packing, *, tol: float) -> np.ndarray:
     """
     check_packing(packing)
     tol = check.tol(tol)
+    check_resolution(packing, tol)
     if packing.floor is None:
         return np.zeros(len(packing), dtype=bool)
     gap = packing.centres[:, 2] - packing.radii - packing.floor

@@ -1,4 +1,5 @@
-"""Geometry shared by several stages: minimum image and sphere-box volumes.
+"""Geometry shared by several stages: minimum image, sphere-box volumes, and when
+positions are too far from zero for float64.
 
 Private module: inputs are assumed validated by the public callers.
 """
@@ -12,6 +13,18 @@ import numpy as np
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)
 _QUAD_POSITION = 0.5 * (_NODES + 1.0)
 _QUAD_WEIGHT = 0.5 * _WEIGHTS
+
+
+# Positions whose float64 step exceeds this fraction of the extent of what they describe
+# (a packing, a scan) are kept relative to an origin (``Packing.origin``): nearer zero every
+# contact tolerance in use is carried, and nothing changes.
+RELATIVE_STEP = 1e-9
+
+
+def far_from_zero(magnitude: float, extent: float) -> bool:
+    """Whether float64 steps, at ``magnitude``, by more than :data:`RELATIVE_STEP` of
+    ``extent``: positions so far from zero are kept relative to an origin."""
+    return bool(np.spacing(abs(magnitude)) > RELATIVE_STEP * extent)
 
 
 def minimum_image(delta: np.ndarray, box: tuple[float, float] | None) -> np.ndarray:

@@ -77,6 +77,12 @@ class Packing:
         (default 0.5), coincident grains among them: such rows are duplicates or corruption,
         and a contact normal of coincident centres is undefined. ``None`` accepts anything
         (then :func:`bridges.overlaps` reports it).
+    origin : (float, float, float), optional
+        Where the zero of ``centres`` (and ``floor``) lies in the frame they came from: a
+        grain's position there is ``origin + centre`` (to float64's precision at the origin).
+        Default (0, 0, 0). Readers and
+        :func:`bridges.segment` set it when positions lie so far from zero that float64 would
+        lose their digits (see :attr:`resolution`); the geometry uses ``centres`` alone.
 
     Raises
     ------
@@ -102,7 +108,7 @@ class Packing:
     """
 
     def __init__(self, centres, radii, box=None, floor=None, fixed=None, *,
-                 max_overlap: float | None = MAX_OVERLAP):
+                 max_overlap: float | None = MAX_OVERLAP, origin=None):
         if max_overlap is not None:
             max_overlap = check.positive(max_overlap, "max_overlap")
         centres = _lengths(centres, "centres must be an (N, 3) array of real numbers")
@@ -114,6 +120,10 @@ class Packing:
         bad = ~np.isfinite(centres)
         if bad.any():
             raise ValueError(f"centres contain NaN or inf (first at grain {_first_bad(bad)})")
+        origin = _lengths((0.0, 0.0, 0.0) if origin is None else origin,
+                          "origin must be three real numbers (x, y, z)")
+        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+            raise ValueError(f"origin must be three finite numbers (x, y, z), got {origin}")
 
         radii = _lengths(radii, "radii must be real numbers")
         if radii.ndim == 0:
@@ -132,6 +142,12 @@ class Packing:
                 f"radii must be positive (grain {first} has radius {radii[first]})"
             )
 
+        # before wrapping into the box, which hides how far from zero the centres were given
+        if floor is not None:
+            floor = check.real(floor, "floor")
+        largest = max(float(np.abs(centres).max(initial=0.0)), abs(floor or 0.0))
+        self._resolution = float(np.spacing(largest))
+
         if box is not None:
             box_array = _lengths(box, f"box must be (Lx, Ly) or None, got {box!r}")
             if box_array.shape != (2,):
@@ -144,9 +160,6 @@ class Packing:
                 # np.mod of a tiny negative number rounds up to exactly `length`.
                 wrapped[wrapped >= length] = 0.0
                 centres[:, axis] = wrapped
-
-        if floor is not None:
-            floor = check.real(floor, "floor")
 
         if fixed is None:
             fixed = np.zeros(n, dtype=bool)
@@ -177,6 +190,7 @@ class Packing:
             check.readonly(array)
         self._centres, self._radii, self._fixed = centres, radii, fixed
         self._box, self._floor = box, floor
+        self._origin = tuple(float(v) for v in origin)
 
     # ----------------------------------------------------------------- fields
     @property
@@ -204,13 +218,25 @@ class Packing:
         """Fixed (base) grains, (N,) bool, read-only."""
         return self._fixed
 
+    @property
+    def origin(self) -> tuple[float, float, float]:
+        """Where the zero of the centres lies in the frame they came from (see the class)."""
+        return self._origin
+
+    @property
+    def resolution(self) -> float:
+        """The step of float64 at the largest coordinate the packing was given (centres
+        before wrapping into the box, floor): no position is known better than this."""
+        return self._resolution
+
     def __len__(self) -> int:
         return len(self._radii)
 
     def __repr__(self) -> str:
+        origin = f", origin={self._origin}" if any(self._origin) else ""
         return (
             f"Packing(n={len(self)}, box={self._box}, floor={self._floor}, "
-            f"fixed={int(self._fixed.sum())})"
+            f"fixed={int(self._fixed.sum())}{origin})"
         )
 
     def __eq__(self, other) -> bool:
@@ -219,6 +245,7 @@ class Packing:
         return (
             self._box == other._box
             and self._floor == other._floor
+            and self._origin == other._origin
             and np.array_equal(self._centres, other._centres)
             and np.array_equal(self._radii, other._radii)
             and np.array_equal(self._fixed, other._fixed)
@@ -309,8 +336,9 @@ class Packing:
         """Write the packing to ``.npz`` (every field, lossless) or ``.csv``.
 
         The CSV holds columns ``x, y, z, r`` (and ``fixed`` when any grain is fixed) written
-        with 17 significant digits, so float64 values survive a round trip; box and floor go
-        in a ``# bridges:`` comment line. The write is atomic: on error no file is left.
+        with 17 significant digits, so float64 values survive a round trip; box, floor and a
+        non-zero origin go in a ``# bridges:`` comment line. The write is atomic: on error
+        no file is left.
 
         Parameters
         ----------
@@ -326,7 +354,7 @@ class Packing:
             names one of the packing's own arrays, or holds an object array.
         """
         _packing_io.write(path, self._centres, self._radii, self._box, self._floor,
-                          self._fixed, extra)
+                          self._fixed, extra, self._origin)
 
 
 def _pair_distance(centres, box, i: int, j: int) -> float:
@@ -408,7 +436,11 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse", **options):
     path : str or path-like
         An ``.npz`` written by :meth:`Packing.save` (keys ``centres``, ``radii`` and optional
         ``box``, ``floor``, ``fixed``; never unpickled), or a ``.csv``. A CSV may start with
-        ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z`` line sets box and floor. Its
+        ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z origin=x,y,z`` line sets box,
+        floor and origin (each optional). A coordinate column so far from zero that float64
+        would keep fewer than 9 significant digits of the packing's extent is read from its
+        text relative to its smallest value (to a multiple of the box length if periodic),
+        exactly, and that offset becomes the Packing's ``origin``. Its
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
         or ``d``/``diameter`` (several must agree; plus an optional ``fixed``; other columns
         are ignored), or already data, then read as ``x, y, z, r``. Commas or whitespace
@@ -602,4 +634,5 @@ def _drop_deep_overlaps(path, packing: Packing) -> dict:
         warnings.warn(f"{path}: dropped {dropped} grains overlapping others by more than "
                       f"{MAX_OVERLAP:g} of a diameter (duplicated rows)", stacklevel=3)
     return {"centres": packing.centres[keep], "radii": packing.radii[keep],
-            "box": packing.box, "floor": packing.floor, "fixed": packing.fixed[keep]}
+            "box": packing.box, "floor": packing.floor, "fixed": packing.fixed[keep],
+            "origin": packing.origin}

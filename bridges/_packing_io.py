@@ -9,6 +9,7 @@ are read with ``allow_pickle=False``, and every write is atomic.
 from __future__ import annotations
 
 import collections
+import decimal
 import io
 import os
 import zipfile
@@ -17,12 +18,17 @@ from pathlib import Path
 import numpy as np
 
 from bridges import _validate as check
+from bridges._geometry import far_from_zero
 from bridges._io import atomic_write
 
 SUFFIXES = (".npz", ".csv")
 _NPZ_FORMAT = "bridges-packing-1"
-_NPZ_KEYS = ("format", "centres", "radii", "box", "floor", "fixed")
+_NPZ_KEYS = ("format", "centres", "radii", "box", "floor", "fixed", "origin")
 _CSV_META_PREFIX = "# bridges:"
+_META_KEYS = ("box", "floor", "origin")
+# Digits of the exact decimal arithmetic that subtracts the origin: enough for the whole
+# float64 range (exponents to 308) and 17 significant digits besides.
+_DECIMAL_DIGITS = 400
 
 
 def _suffix(path: Path) -> str:
@@ -50,13 +56,15 @@ def _extra_arrays(extra: dict | None, suffix: str) -> dict:
 
 
 def write(path: str | os.PathLike, centres: np.ndarray, radii: np.ndarray, box, floor,
-          fixed: np.ndarray, extra: dict | None = None) -> None:
+          fixed: np.ndarray, extra: dict | None = None, origin=(0.0, 0.0, 0.0)) -> None:
     """Write validated packing fields to ``.npz`` (lossless) or ``.csv``, atomically.
 
     The CSV holds columns ``x, y, z, r`` (and ``fixed`` when any grain is fixed) with 17
-    significant digits, so float64 values survive a round trip; box and floor go in a
-    ``# bridges:`` comment line. ``extra`` arrays go only into an ``.npz``.
+    significant digits, so float64 values survive a round trip; box, floor and a non-zero
+    origin go in a ``# bridges:`` comment line. ``extra`` arrays go only into an ``.npz``.
     """
+    # only a non-zero origin is written: files of packings near zero stay as they were
+    shifted = {"origin": np.array(origin, dtype=float)} if any(origin) else {}
     path = Path(path)
     suffix = _suffix(path)
     extra_arrays = _extra_arrays(extra, suffix)
@@ -65,6 +73,7 @@ def write(path: str | os.PathLike, centres: np.ndarray, radii: np.ndarray, box, 
             np.savez(
                 handle,
                 **extra_arrays,
+                **shifted,
                 format=np.array(_NPZ_FORMAT),
                 centres=centres,
                 radii=radii,
@@ -76,7 +85,8 @@ def write(path: str | os.PathLike, centres: np.ndarray, radii: np.ndarray, box, 
     text = io.StringIO()
     box_text = "none" if box is None else f"{box[0]!r},{box[1]!r}"
     floor_text = "none" if floor is None else repr(floor)
-    text.write(f"{_CSV_META_PREFIX} box={box_text} floor={floor_text}\n")
+    origin_text = f" origin={','.join(repr(float(v)) for v in origin)}" if shifted else ""
+    text.write(f"{_CSV_META_PREFIX} box={box_text} floor={floor_text}{origin_text}\n")
     columns = [centres, radii[:, None]]
     header = "x,y,z,r"
     if fixed.any():
@@ -194,24 +204,49 @@ def _read_npz(path: Path) -> dict:
         "box": None if np.size(box) == 0 else box,
         "floor": None if np.size(floor) == 0 else np.ravel(floor)[0],
         "fixed": fields.get("fixed"),
+        "origin": fields.get("origin"),
     }
 
 
 def _parse_meta(line: str) -> dict:
+    """The values of a ``# bridges:`` line, each as its text split at commas (None for
+    ``none``), checked to be numbers."""
     meta = {}
     for token in line[len(_CSV_META_PREFIX) :].split():
         key, _, value = token.partition("=")
-        if key not in ("box", "floor"):
+        if key not in _META_KEYS:
             continue
         if value.lower() == "none":
             meta[key] = None
         else:
+            parts = value.split(",")
             try:
-                numbers = [float(part) for part in value.split(",")]
+                [float(part) for part in parts]
             except ValueError:
                 raise ValueError(f"cannot read {key}={value!r} in the metadata line") from None
-            meta[key] = numbers if key == "box" else numbers[0]
+            meta[key] = parts
     return meta
+
+
+def _relative(tokens: list[str], period: float | None) -> tuple[float, np.ndarray]:
+    """A column's values relative to its smallest, subtracted exactly from their text, and
+    that smallest value as the float nearest it (the origin).
+
+    On a periodic axis the values are taken relative to the multiple of the period below the
+    smallest instead, which leaves every position where it was in the box: the origin is 0.
+    """
+    with decimal.localcontext() as context:
+        context.prec = _DECIMAL_DIGITS
+        values = [decimal.Decimal(token) for token in tokens]
+        lowest = min(values)
+        if period is None:
+            # the origin may be a float away from it (1e284 at 1e300): the positions
+            # relative to each other are what must be exact
+            origin, shift = float(lowest), lowest
+        else:
+            length = decimal.Decimal(period)
+            origin, shift = 0.0, length * (lowest / length).to_integral_value(decimal.ROUND_FLOOR)
+        return origin, np.array([float(value - shift) for value in values])
 
 
 def _radii(column: dict, names: list) -> np.ndarray:
@@ -267,10 +302,30 @@ def _read_csv(path: Path) -> dict:
     column = {name: table[:, k] for k, name in enumerate(names)}
     if not {"x", "y", "z"} <= column.keys():
         raise ValueError(f"columns x, y, z are required (found {names})")
+    radii = _radii(column, names)
+    box, floor, origin = (None if meta.get(key) is None else [float(v) for v in meta[key]]
+                          for key in _META_KEYS)
+    origin = np.zeros(3) if origin is None else np.array(origin)
+    floor_text = None if floor is None else meta["floor"][0]
+    centres = np.column_stack([column["x"], column["y"], column["z"]])
+    extent = float(np.ptp(centres, axis=0).max() + 2 * radii.max()) if len(radii) else 0.0
+    for axis, name in enumerate("xyz"):
+        if not (len(radii) and far_from_zero(np.abs(centres[:, axis]).max(), extent)):
+            continue
+        index = names.index(name)
+        tokens = [line.split(delimiter)[index].strip() for line in lines]
+        with_floor = axis == 2 and floor_text is not None
+        shift, values = _relative(tokens + [floor_text] * with_floor,
+                                  box[axis] if box is not None and axis < 2 else None)
+        origin[axis] += shift
+        centres[:, axis] = values[:len(tokens)]
+        if with_floor:
+            floor = [values[-1]]
     return {
-        "centres": np.column_stack([column["x"], column["y"], column["z"]]),
-        "radii": _radii(column, names),
-        "box": meta.get("box"),
-        "floor": meta.get("floor"),
+        "centres": centres,
+        "radii": radii,
+        "box": box,
+        "floor": None if floor is None else floor[0],
         "fixed": column.get("fixed"),
+        "origin": origin,
     }

@@ -19,8 +19,17 @@ Among the stabilising triplets of a grain one is chosen by a rule:
 ``"lowest-separation"`` (LSQS, Jenkins et al. 2011)
     the lowest mean squared gap ``(|x_i - x_m| - r_i - r_m)**2`` of the three contacts.
 
-Ties (scores equal within ``1e-12`` of the mean radius, or its square for LSQS) go to the
-larger smallest multiplier, then to the lexicographically smallest sorted ids.
+Ties are broken by the geometry alone, so that renumbering the grains never changes a
+choice. Among the triplets whose score is within ``1e-12`` of the mean radius (its square for
+LSQS) of the lowest, the one with the largest smallest multiplier is taken; among those
+within ``eps_lam`` of that, the one whose supports, as positions relative to the grain
+(equal within ``1e-12`` of the mean radius) sorted lexicographically by (x, y, z), come
+first: the supports furthest towards -x, then -y, then -z. Exact ties happen only in
+symmetric arrangements (lattices, grains resting on a base of one height); in a simple
+cubic lattice, where every grain has four equal marginal triplets, this gives every grain
+the same choice of direction and so no bridges, where a choice by index would make bridges
+of the numbering. Each step compares every candidate, so the order in which the contacts
+are listed does not matter either.
 
 Grains touching the floor and fixed base grains are grounded: their row is ``FLOOR``. Grains
 with no stabilising triplet (rattlers, or contacts missed in measured data) get
@@ -135,13 +144,12 @@ def support_details(packing: Packing, contacts=None, *, tol: float,
     n = len(packing)
     grounded = packing.fixed | network.touches_floor
     scale = float(packing.radii.mean()) if n else 1.0
-    tie_tol = 1e-12 * (scale if rule == "lowest-centroid" else scale ** 2)
     lx, ly = packing.box if packing.box is not None else (0.0, 0.0)
     triplets, min_multiplier, n_stabilising = run.stabilising_triplets(
         np.ascontiguousarray(packing.centres), np.ascontiguousarray(packing.radii),
         float(lx), float(ly), np.ascontiguousarray(network.indptr),
         np.ascontiguousarray(network.neighbours), grounded, RULES[rule],
-        eps_det, eps_lam, tie_tol)
+        eps_det, eps_lam, scale)
     return Supports(triplets, min_multiplier, n_stabilising, grounded, rule)
 
 
@@ -162,7 +170,10 @@ def supports(packing: Packing, contacts=None, *, tol: float, rule: str = "lowest
         :func:`bridges.contacts` and :func:`bridges.touches_floor`). Required: it sets the
         coordination number and with it every bridge statistic.
     rule : {"lowest-centroid", "lowest-separation"}
-        How to choose among several stabilising triplets (module docstring).
+        How to choose among several stabilising triplets. Ties (scores within 1e-12 of the
+        mean radius, or its square) go to the larger smallest multiplier, then to the
+        supports lying furthest towards -x, -y, -z: a rule of the geometry, never of the
+        numbering (module docstring).
     eps_det : float
         Triplets with ``|det|`` of their unit normals below this are degenerate and skipped.
     eps_lam : float

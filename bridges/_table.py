@@ -227,6 +227,9 @@ def read_table(path: str | os.PathLike) -> BridgeTable:
             except (TypeError, ValueError) as error:
                 raise ValueError(f"{path}, line {line}: {error}") from None
             columns["kind"].append(row["kind"])
+    for name in _BOOL:
+        if name in columns:  # typed, so that a table of no rows still reads as boolean
+            columns[name] = np.array(columns[name], dtype=bool)
     try:
         return BridgeTable(columns)
     except ValueError as error:

@@ -100,6 +100,8 @@ def _info(args: argparse.Namespace) -> int:
               f"max {radii.max():.6g}")
     print(f"box            {'none (not periodic)' if packing.box is None else packing.box}")
     print(f"floor          {'none' if packing.floor is None else packing.floor}")
+    if any(packing.origin):
+        print(f"origin         {packing.origin} (the centres are relative to it)")
     if n == 0:
         return 0
     try:

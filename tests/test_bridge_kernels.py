@@ -30,7 +30,7 @@ def _kernel_inputs(packing, tol):
 @pytest.mark.parametrize("rule", sorted(RULES))
 def test_stabilising_triplets_match_reference(packing, tol, rule):
     inputs = _kernel_inputs(packing, tol)
-    args = (*inputs, RULES[rule], 1e-9, 1e-9, 1e-12)
+    args = (*inputs, RULES[rule], 1e-9, 1e-9, float(packing.radii.mean()))
     fast = kernels.stabilising_triplets(*args)
     slow = reference.stabilising_triplets(*args)
     np.testing.assert_array_equal(fast[0], slow[0])

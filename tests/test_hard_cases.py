@@ -79,7 +79,9 @@ def test_marginal_triplets_are_kept_and_counted(rng):
         seat = _square_seat(noise=1e-15, angle=0.3 * k, rng=rng)
         moved = br.support_details(seat, tol=1e-6)
         assert moved.triplets[0].min() >= 1 and moved.n_marginal == 1
-    assert chosen == [1, 2, 3]  # the lexicographic tie-break among equals
+    # the geometric tie-break among equals: the supports furthest towards -x (grains 2
+    # and 3), then towards -y (grain 4), whatever their numbers
+    assert chosen == [2, 3, 4]
 
 
 def test_coplanar_contact_normals_give_no_support():

@@ -659,6 +659,40 @@ def test_raw_file_options_on_a_tiff_are_refused(tmp_path):
                             mentions="--dtype describe a raw file")
 
 
+@pytest.mark.parametrize("names, order", [
+    (["s-1", "s0", "s1", "s-10", "s10"], ["s-10", "s-1", "s0", "s1", "s10"]),
+    (["scan-0002", "scan-0010", "scan-0001"], ["scan-0001", "scan-0002", "scan-0010"]),
+], ids=["negative indices", "a dash that separates"])
+def test_slices_stack_in_the_numeric_order_of_their_names(tmp_path, names, order):
+    import tifffile
+
+    for k, name in enumerate(names):
+        tifffile.imwrite(tmp_path / f"{name}.tif", np.full((2, 2), k, np.uint8))
+    stacked = br.read_volume(tmp_path)[:, 0, 0].tolist()
+    assert [names[k] for k in stacked] == order
+
+
+def test_a_packing_of_no_grains_gives_empty_results_never_nan(tmp_path):
+    empty = tmp_path / "empty.csv"
+    empty.write_text("x,y,z,r\n")
+    packing = br.load(empty)
+    bridge_set = br.find_bridges(packing, tol=0.01)
+    assert len(bridge_set) == 0 and len(bridge_set.table()) == 0
+    assert bridge_set.summary()["fraction in bridges"] == 0.0
+    with pytest.raises(ValueError, match="an empty packing has no analysis region"):
+        packing.packing_fraction()
+    assert br.Packing(np.empty((0, 3)), [], box=(3.0, 3.0), floor=0.0).packing_fraction(
+        region=([0, 0, 0], [3, 3, 3])) == 0.0
+    table = tmp_path / "table.csv"
+    for args in (["info", empty], ["analyse", empty, "--tol", "0.01", "-o", table],
+                 ["report", empty, "--tol", "0.01", "-o", tmp_path / "r.html"]):
+        result = run(*args)
+        assert result.returncode == 0, result.stderr
+        assert "nan" not in (result.stdout + result.stderr).lower()
+    assert "nan" not in (tmp_path / "r.html").read_text().lower()
+    assert len(br.read_table(table)) == 0  # the empty table reads back
+
+
 # ---------------------------------------------------------- 12. outliers set no grey level
 def _pair_scan():
     """Two grains of radius 5 voxels, 0.2 voxel apart, in the smallest scan that holds them
@@ -747,3 +781,151 @@ def test_dot_files_are_not_slices_and_a_sidecar_may_omit_its_origin(tmp_path):
     np.save(scan, np.zeros((4, 4, 4), np.float32))
     br.imaging.geometry_path(scan).write_text('{"voxel_size": 0.5}')
     assert br.imaging.read_geometry(scan) == {"voxel_size": 0.5, "origin": (0.0, 0.0, 0.0)}
+
+
+# ------------------------------------------------- 13. ties broken by geometry, not numbering
+def _layers(sites, spacing, n_layers, box):
+    """Horizontal layers of grains of diameter 1: ``sites(k)`` the (x, y) of layer k,
+    ``spacing`` the height from one layer to the next, the first on the floor."""
+    centres = [np.column_stack([sites(k), np.full(len(sites(k)), 0.5 + k * spacing)])
+               for k in range(n_layers)]
+    return br.Packing(np.concatenate(centres), 0.5, box=box, floor=0.0)
+
+
+def _square(n, offset):
+    return np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + offset
+
+
+def _simple_cubic(n=5):
+    """Every grain on the one below and beside four: four equal marginal triplets."""
+    return _layers(lambda k: _square(n, 0.5), 1.0, n, (n, n))
+
+
+def _fcc_square_layers(n=4):
+    """fcc with (100) layers horizontal: every grain in the hollow of four below, on four
+    equal marginal triplets."""
+    return _layers(lambda k: _square(n, 0.25 + 0.5 * (k % 2)), np.sqrt(0.5), n, (n, n))
+
+
+def _hcp(n=4):
+    """Triangular layers stacked ABAB: every grain in the hollow of three."""
+    rows = _square(n, 0.0)
+    layer = np.column_stack([rows[:, 0] + 0.5 * (rows[:, 1] % 2), rows[:, 1] * np.sqrt(0.75)])
+    shift = np.array([0.5, np.sqrt(3) / 6])
+    return _layers(lambda k: layer + (k % 2) * shift, np.sqrt(2 / 3), n,
+                   (n, n * np.sqrt(0.75)))
+
+
+def _micrometre_cubic_with_noise():
+    """The simple cubic lattice in micrometres, off the origin, its centres moved by 1e-14
+    of a diameter (a hundred times round-off): ties within the tolerances (1e-12 of the
+    radius), which scale with the grains."""
+    cubic = _simple_cubic()
+    noise = np.random.default_rng(5).normal(scale=1e-14, size=cubic.centres.shape)
+    return br.Packing((cubic.centres + noise + 30.0) * 1e-6, cubic.radii * 1e-6,
+                      box=(5e-6, 5e-6), floor=30e-6)
+
+
+@pytest.mark.parametrize("make, tol, n_bridges", [
+    (_simple_cubic, 1e-6, 0),
+    (_micrometre_cubic_with_noise, 1e-6, 0),
+    (_fcc_square_layers, 1e-6, 0),
+    (_hcp, 1e-6, 0),
+    (lambda: br.datasets.jittered_fcc((4, 4, 3), 0.06, 3), 0.02, 24),
+    (br.datasets.finney, 0.02, 17),
+], ids=["simple cubic", "simple cubic in micrometres, noisy", "fcc (100) layers", "hcp",
+        "jittered fcc", "finney"])
+def test_renumbering_the_grains_changes_no_support_and_no_bridge(make, tol, n_bridges):
+    packing = make()
+    supports = br.supports(packing, tol=tol)
+    bridges = {frozenset(b.members.tolist()) for b in br.find_bridges(packing, tol=tol)}
+    assert len(bridges) == n_bridges
+    for seed in range(3):
+        order = np.random.default_rng(seed).permutation(len(packing))
+        renumbered = br.Packing(packing.centres[order], packing.radii[order], box=packing.box,
+                                floor=packing.floor, fixed=packing.fixed[order])
+        # grain order[k] of the packing is grain k of the renumbered one
+        again = br.supports(renumbered, tol=tol)
+        back = np.where(again >= 0, order[np.maximum(again, 0)], again)
+        inverse = np.argsort(order)
+        assert [set(row) for row in back[inverse].tolist()] == [set(row)
+                                                                for row in supports.tolist()]
+        assert {frozenset(order[b.members].tolist())
+                for b in br.find_bridges(renumbered, tol=tol)} == bridges
+
+
+# ------------------------------------------------------ 14. precision that is lost is said
+def _shifted_text(tmp_path, shift):
+    """Finney's packing as a CSV whose coordinates are shifted by ``shift``, exactly in
+    decimal, as a file of absolute positions far from zero would hold them."""
+    import decimal
+
+    context = decimal.Context(prec=400)
+    lines = Path(FINNEY).read_text().splitlines()
+    rows = [line.split(",") for line in lines if not line.startswith("#")]
+    text = "x,y,z,r\n" + "".join(
+        ",".join([*(str(context.add(decimal.Decimal(v), decimal.Decimal(shift)))
+                    for v in row[:3]), row[3]]) + "\n" for row in rows)
+    path = tmp_path / "far.csv"
+    path.write_text(text)
+    return path
+
+
+def _members(bridge_set):
+    return {frozenset(b.members.tolist()) for b in bridge_set}
+
+
+@pytest.mark.parametrize("shift", ["1e6", "1e10", "1e14", "1e300"])
+def test_a_file_far_from_zero_gives_the_bridges_of_the_packing_near_it(tmp_path, shift):
+    far = br.load(_shifted_text(tmp_path, shift))
+    finney = br.datasets.finney()
+    for tol in (1e-3, 0.01):
+        assert _members(br.find_bridges(far, tol=tol)) == _members(
+            br.find_bridges(finney, tol=tol))
+    # beyond 1e9 float64 keeps too few digits: the offset is kept apart, the smallest x
+    lowest_x = float(finney.centres[:, 0].min())
+    assert far.origin[0] == (0.0 if shift == "1e6" else float(shift) + lowest_x)
+    # and a round trip through either format keeps it
+    for suffix in (".csv", ".npz"):
+        far.save(tmp_path / f"again{suffix}")
+        assert br.load(tmp_path / f"again{suffix}") == far
+
+
+@pytest.mark.parametrize("shift", [1e6, 1e10])
+def test_coordinates_that_keep_the_digits_of_tol_give_the_same_bridges(shift):
+    finney = br.datasets.finney()
+    far = br.Packing(finney.centres + shift, finney.radii)
+    assert _members(br.find_bridges(far, tol=0.01)) == _members(
+        br.find_bridges(finney, tol=0.01))
+
+
+def test_coordinates_that_lost_the_digits_of_tol_are_refused_naming_them(tmp_path):
+    finney = br.datasets.finney()
+    far = br.Packing(finney.centres + 1e14, finney.radii)
+    with pytest.raises(ValueError, match=r"steps by 0\.0156 .* 3\.0 digits are lost"):
+        br.find_bridges(far, tol=1e-3)
+    with pytest.raises(ValueError, match="digits are lost"):
+        br.contact_network(br.Packing(finney.centres, finney.radii, floor=-1e14), tol=0.01)
+    # periodic: wrapping into the box hides the magnitude, not what it cost
+    wrapped = br.Packing(finney.centres + np.array([1e15, 0.0, 10.0]), finney.radii,
+                         box=(40.0, 40.0))
+    with pytest.raises(ValueError, match="digits are lost"):
+        br.supports(wrapped, tol=0.01)
+    far.save(tmp_path / "far.npz")  # binary: the digits were lost before the file
+    assert_one_line_failure(run("analyse", tmp_path / "far.npz", "--tol", "0.01"),
+                            mentions="digits are lost")
+
+
+def test_a_scan_origin_far_from_zero_is_kept_apart_from_the_grains(tmp_path):
+    _, volume, origin = _pair_scan()
+    near = br.segment(volume, origin=origin)
+    for far in ([1e300, 0.0, 0.0], [1e14, -1e20, 5.0]):
+        found = br.segment(volume, origin=np.add(far, origin))
+        np.testing.assert_array_equal(found.centres + origin, near.centres)
+        assert found.origin == tuple(np.add(far, origin))
+    scan = tmp_path / "scan.npy"
+    br.imaging.write_scan(scan, volume, 1.0, np.add([1e300, 0.0, 0.0], origin))
+    assert run("segment", scan, "-o", tmp_path / "grains.csv").returncode == 0
+    grains = br.load(tmp_path / "grains.csv")
+    assert grains.origin[0] == 1e300 and len(grains) == 2
+    assert run("analyse", tmp_path / "grains.csv", "--tol", "0.05").returncode == 0

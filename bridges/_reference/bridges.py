@@ -21,6 +21,7 @@ from bridges._bridge_kernels import (
     FLOOR,
     NO_SUPPORT,
     RULE_LOWEST_CENTROID,
+    TIE,
 )
 
 
@@ -33,7 +34,9 @@ def _image(delta, lx, ly):
 
 
 def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, rule,
-                         eps_det, eps_lam, tie_tol):
+                         eps_det, eps_lam, scale):
+    quantum = TIE * scale
+    tie_tol = quantum if rule == RULE_LOWEST_CENTROID else quantum * scale
     n = len(centres)
     triplets = np.full((n, 3), NO_SUPPORT, dtype=np.int64)
     min_multiplier = np.full(n, np.nan)
@@ -54,31 +57,31 @@ def stabilising_triplets(centres, radii, lx, ly, indptr, neighbours, grounded, r
             if not multipliers.min() >= -eps_lam:
                 continue
             if rule == RULE_LOWEST_CENTROID:
-                score = np.mean([centres[j][2] for j in triple])
+                score = np.mean([-d[2] for d in deltas])  # heights relative to the grain
             else:
                 score = np.mean([(np.linalg.norm(d) - radii[i] - radii[j]) ** 2
                                  for d, j in zip(deltas, triple, strict=True)])
-            candidates.append((score, multipliers.min(), tuple(sorted(int(j) for j in triple))))
+            # the supports' positions relative to the grain, on the grid of the tie
+            # tolerance, in lexicographic order
+            geometry = sorted(tuple(np.round(-d / quantum)) for d in deltas)
+            candidates.append((score, multipliers.min(), geometry,
+                               sorted(int(j) for j in triple)))
         n_stabilising[i] = len(candidates)
         if not candidates:
             continue
-        best = candidates[0]
-        for candidate in candidates[1:]:
-            if _better(candidate, best, tie_tol, eps_lam):
-                best = candidate
-        triplets[i] = best[2]
+        best = _choice(candidates, tie_tol, eps_lam)
+        triplets[i] = best[3]
         min_multiplier[i] = best[1]
     return triplets, min_multiplier, n_stabilising
 
 
-def _better(candidate, best, tie_tol, eps_lam):
-    """Ranking: lower score, then larger smallest multiplier, then smaller ids."""
-    (score, low, ids), (best_score, best_low, best_ids) = candidate, best
-    if abs(score - best_score) > tie_tol:
-        return score < best_score
-    if abs(low - best_low) > eps_lam:
-        return low > best_low
-    return ids < best_ids
+def _choice(candidates, tie_tol, eps_lam):
+    """Lowest score; within ``tie_tol`` of it, the largest smallest multiplier; within
+    ``eps_lam`` of that, the first geometry."""
+    lowest = min(score for score, *_ in candidates)
+    near = [c for c in candidates if c[0] <= lowest + tie_tol]
+    largest = max(low for _, low, *_ in near)
+    return min((c for c in near if c[1] >= largest - eps_lam), key=lambda c: c[2])
 
 
 def _wraps(position, centres, grain, anchor, lx, ly):

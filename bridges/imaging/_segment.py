@@ -24,6 +24,7 @@ import numpy as np
 from bridges import _validate as check
 from bridges._contacts import contact_network
 from bridges._engine import DEFAULT_ENGINE, check_engine
+from bridges._geometry import far_from_zero
 from bridges._packing import Packing
 from bridges.imaging import _blocks
 from bridges.imaging._edge_fit import cut_by_faces
@@ -217,8 +218,9 @@ def _check_common(volume, voxel_size, radius, origin, denoise, background, marke
                         ("min_distance", min_distance)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    # squared lengths (contacts, fits) must neither overflow nor underflow
-    extent = h * max(image.shape) + float(np.abs(origin).max())
+    # squared lengths (contacts, fits) must neither overflow nor underflow; a far origin is
+    # kept apart (Packing.origin), so only the scan's own extent enters them
+    extent = h * max(image.shape)
     if not (_LENGTH_RANGE[0] < h and extent < _LENGTH_RANGE[1]):
         raise ValueError(f"voxel_size {h:g} makes the scan {extent:g} across: squared lengths "
                          f"that large or small overflow or vanish; give the voxel size in a "
@@ -272,7 +274,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         Expected grain radius, in length units. None: estimated from the distance map
         (median height of its peaks).
     origin : sequence of 3 float
-        Position (x, y, z) of the centre of voxel (0, 0, 0).
+        Position (x, y, z) of the centre of voxel (0, 0, 0). One so far from zero that
+        float64 there would lose the grains' sub-voxel positions (steps above 1e-9 of the
+        scan's extent) becomes the packing's ``origin``, and its centres are relative to it.
     mask : None, ndarray of bool or 'cylinder'
         The field of view: the voxels that are evidence of grain or void (None: all). A
         boolean array of the volume's shape, True inside; or 'cylinder', the
@@ -438,7 +442,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     centres, radii = stages.centres, stages.radii
     # a scan gives what it gives: spheres of an over-split grain may overlap deeply, and
     # bridges.overlaps() reports them rather than the constructor refusing the result
-    return Segmentation(packing=Packing(origin + centres * h, radii * h, max_overlap=None),
+    # a far origin is kept apart, so that float64 keeps the grains' sub-voxel positions
+    extent = h * max(array.shape)
+    far = far_from_zero(float(np.abs(origin).max()) + extent, extent)
+    packing = Packing(centres * h + (0.0 if far else origin), radii * h, max_overlap=None,
+                      origin=origin if far else None)
+    return Segmentation(packing=packing,
                         cut=cut_by_faces(centres, radii, array.shape) | stages.masked,
                         fitted=stages.fitted,
                         label_ids=stages.label_ids, labels=stages.labels, voxel_size=h,

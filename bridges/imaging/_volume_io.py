@@ -28,8 +28,10 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
     path : str or path-like
         ``.tif``/``.tiff``: a multi-page TIFF (one page per z slice), memory-mapped when it is
         uncompressed and contiguous, read whole otherwise. A directory: its ``*.tif``/
-        ``*.tiff`` files, one 2-D slice each, stacked in name order. ``.npy``: memory-mapped.
-        Any other file is raw binary and needs ``dtype`` and ``shape``.
+        ``*.tiff`` files, one 2-D slice each, stacked in the order of the numbers in their
+        names (``s2`` before ``s10``, ``s-1`` before ``s0``; dot-files are skipped).
+        ``.npy``: memory-mapped. Any other file is raw binary and needs ``dtype`` and
+        ``shape``.
     dtype : numpy dtype or str, optional
         Raw files: the voxel type, with its byte order (e.g. ``'<u2'``, ``'float32'``).
     shape : tuple of 3 int, optional
@@ -54,12 +56,9 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
     if not path.exists():
         raise FileNotFoundError(f"no such file or directory: {path}")
     if path.is_dir():
-        # natural order: slice_2 before slice_10; dot-files (macOS's ._slice_000.tif
-        # resource forks, editors' backups) are not slices
-        files = sorted((p for p in path.iterdir()
-                        if p.suffix.lower() in _TIFF and not p.name.startswith(".")),
-                       key=lambda p: [int(part) if part.isdigit() else part
-                                      for part in re.split(r"(\d+)", p.name)])
+        # dot-files (macOS's ._slice_000.tif resource forks, editors' backups) are not slices
+        files = _in_numeric_order([p for p in path.iterdir()
+                                   if p.suffix.lower() in _TIFF and not p.name.startswith(".")])
         if not files:
             raise ValueError(f"{path}: directory holds no .tif/.tiff slices")
         volume = tifffile.TiffSequence(files).asarray()
@@ -75,6 +74,26 @@ def read_volume(path: str | os.PathLike, *, dtype=None, shape=None, offset: int 
     if volume.ndim != 3:
         raise ValueError(f"{path}: expected a 3-D volume (z, y, x), got shape {volume.shape}")
     return volume
+
+
+def _in_numeric_order(files: list[Path]) -> list[Path]:
+    """Slice files in the order of the numbers in their names: ``s2`` before ``s10``.
+
+    A ``-`` before a number is its sign when the directory also holds the same name without
+    it (``s-1.tif, s0.tif, s1.tif``: slices below and above a zero); when every name has it
+    (``scan-0001.tif``) it separates, and the numbers are read unsigned.
+    """
+    signed = re.compile(r"(-?\d+)")
+    dashed = {signed.sub("#", f.name) for f in files if re.search(r"-\d", f.name)}
+    plain = {signed.sub("#", f.name) for f in files if not re.search(r"-\d", f.name)}
+    number = signed if dashed & plain else re.compile(r"(\d+)")
+
+    def key(file: Path) -> list:
+        parts = number.split(file.name)
+        # text at even positions, numbers at odd ones: the keys compare part by part
+        return [int(part) if k % 2 else part for k, part in enumerate(parts)]
+
+    return sorted(files, key=key)
 
 
 def _read_npy(path: Path) -> np.memmap:
