@@ -39,27 +39,33 @@ CONTACT_DIGITS = 3
 
 
 def check_resolution(packing: Packing, tol: float) -> None:
-    """Refuse a tolerance that the packing's coordinates, as float64, cannot resolve.
+    """Refuse a tolerance that the packing's coordinates lost to their distance from zero.
 
     The smallest contact gap that decides a contact, ``|tol| * 2 r_min`` (a diameter at
     ``tol = 0``), must span ``10**CONTACT_DIGITS`` steps of float64 at the largest coordinate
-    the packing was given (:attr:`Packing.resolution`).
+    the packing was given (:attr:`Packing.resolution`), unless that step is within a digit
+    of the step near the packing's own size: then no coordinates could do better, and a
+    tolerance that fine means exact touching.
 
     Raises
     ------
     ValueError
-        Naming the magnitude, the step and the digits lost.
+        Naming the step and the digits lost.
     """
     if not len(packing):
         return
     gap = (abs(tol) or 1.0) * 2.0 * float(packing.radii.min())
-    kept = float(np.log10(gap / packing.resolution))
-    if kept < CONTACT_DIGITS:
+    size = float(np.ptp(packing.centres, axis=0).max() + 2.0 * packing.radii.max())
+    # a gap that underflows keeps -inf digits, a step that overflows loses inf: no warnings
+    with np.errstate(all="ignore"):
+        kept = float(np.log10(gap / packing.resolution))
+        lost = float(np.log10(packing.resolution / np.spacing(size)))
+    if kept < CONTACT_DIGITS and lost >= 1.0:
         raise ValueError(
             f"coordinates this far from zero (float64 steps by {packing.resolution:.3g} "
             f"there) resolve a contact gap of {gap:.3g} (tol={tol:g}) to {max(kept, 0):.1f} "
-            f"significant digits, not {CONTACT_DIGITS}: {CONTACT_DIGITS - max(kept, 0):.1f} "
-            f"digits are lost; give the coordinates relative to a point of the packing "
+            f"significant digits, not {CONTACT_DIGITS}: {lost:.1f} digits are lost to their "
+            f"distance from zero; give the coordinates relative to a point of the packing "
             f"(bridges.load does so for a text file), or a larger tol")
 
 

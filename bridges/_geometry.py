@@ -24,7 +24,8 @@ RELATIVE_STEP = 1e-9
 def far_from_zero(magnitude: float, extent: float) -> bool:
     """Whether float64 steps, at ``magnitude``, by more than :data:`RELATIVE_STEP` of
     ``extent``: positions so far from zero are kept relative to an origin."""
-    return bool(np.spacing(abs(magnitude)) > RELATIVE_STEP * extent)
+    with np.errstate(over="ignore"):  # the step at the largest floats is inf: far
+        return bool(np.spacing(abs(magnitude)) > RELATIVE_STEP * extent)
 
 
 def minimum_image(delta: np.ndarray, box: tuple[float, float] | None) -> np.ndarray:

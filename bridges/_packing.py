@@ -146,7 +146,8 @@ class Packing:
         if floor is not None:
             floor = check.real(floor, "floor")
         largest = max(float(np.abs(centres).max(initial=0.0)), abs(floor or 0.0))
-        self._resolution = float(np.spacing(largest))
+        with np.errstate(over="ignore"):  # inf at the largest floats: nothing is resolved
+            self._resolution = float(np.spacing(largest))
 
         if box is not None:
             box_array = _lengths(box, f"box must be (Lx, Ly) or None, got {box!r}")
@@ -438,9 +439,10 @@ def load(path: str | os.PathLike, *, deep_overlaps: str = "refuse", **options):
         ``box``, ``floor``, ``fixed``; never unpickled), or a ``.csv``. A CSV may start with
         ``#`` comment lines; a ``# bridges: box=Lx,Ly floor=z origin=x,y,z`` line sets box,
         floor and origin (each optional). A coordinate column so far from zero that float64
-        would keep fewer than 9 significant digits of the packing's extent is read from its
-        text relative to its smallest value (to a multiple of the box length if periodic),
-        exactly, and that offset becomes the Packing's ``origin``. Its
+        would keep fewer than 9 significant digits of the packing's extent, and would round
+        digits its text writes, is read from that text relative to its smallest value (to a
+        multiple of the box length if periodic), exactly, and that offset becomes the
+        Packing's ``origin``. Its
         first other line is either a header naming ``x, y, z`` and one of ``r``/``radius``
         or ``d``/``diameter`` (several must agree; plus an optional ``fixed``; other columns
         are ignored), or already data, then read as ``x, y, z, r``. Commas or whitespace

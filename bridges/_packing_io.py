@@ -228,6 +228,19 @@ def _parse_meta(line: str) -> dict:
     return meta
 
 
+def _loses_digits(tokens: list[str]) -> bool:
+    """Whether float64 rounds some value by more than half a unit of its last written digit
+    (a file written with 17 significant digits, as :func:`write` does, loses none)."""
+    with decimal.localcontext() as context:
+        context.prec = _DECIMAL_DIGITS
+        for token in tokens:
+            value = decimal.Decimal(token)
+            unit = decimal.Decimal(1).scaleb(value.as_tuple().exponent)
+            if 2 * abs(value - decimal.Decimal(float(value))) > unit:
+                return True
+    return False
+
+
 def _relative(tokens: list[str], period: float | None) -> tuple[float, np.ndarray]:
     """A column's values relative to its smallest, subtracted exactly from their text, and
     that smallest value as the float nearest it (the origin).
@@ -315,6 +328,8 @@ def _read_csv(path: Path) -> dict:
         index = names.index(name)
         tokens = [line.split(delimiter)[index].strip() for line in lines]
         with_floor = axis == 2 and floor_text is not None
+        if not _loses_digits(tokens + [floor_text] * with_floor):
+            continue
         shift, values = _relative(tokens + [floor_text] * with_floor,
                                   box[axis] if box is not None and axis < 2 else None)
         origin[axis] += shift

@@ -902,7 +902,7 @@ def test_coordinates_that_keep_the_digits_of_tol_give_the_same_bridges(shift):
 def test_coordinates_that_lost_the_digits_of_tol_are_refused_naming_them(tmp_path):
     finney = br.datasets.finney()
     far = br.Packing(finney.centres + 1e14, finney.radii)
-    with pytest.raises(ValueError, match=r"steps by 0\.0156 .* 3\.0 digits are lost"):
+    with pytest.raises(ValueError, match=r"steps by 0\.0156 .* 12\.9 digits are lost"):
         br.find_bridges(far, tol=1e-3)
     with pytest.raises(ValueError, match="digits are lost"):
         br.contact_network(br.Packing(finney.centres, finney.radii, floor=-1e14), tol=0.01)
