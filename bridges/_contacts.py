@@ -43,9 +43,10 @@ def check_resolution(packing: Packing, tol: float) -> None:
 
     The smallest contact gap that decides a contact, ``|tol| * 2 r_min`` (a diameter at
     ``tol = 0``), must span ``10**CONTACT_DIGITS`` steps of float64 at the largest coordinate
-    the packing was given (:attr:`Packing.resolution`), unless that step is within a digit
-    of the step near the packing's own size: then no coordinates could do better, and a
-    tolerance that fine means exact touching.
+    the packing was given (:attr:`Packing.resolution`), unless their distance from zero
+    costs fewer than ``CONTACT_DIGITS`` digits against the step near the packing's own size:
+    then the tolerance is finer than any coordinates of such a packing resolve (it means
+    exact touching), and the distance is not what lost it.
 
     Raises
     ------
@@ -55,12 +56,12 @@ def check_resolution(packing: Packing, tol: float) -> None:
     if not len(packing):
         return
     gap = (abs(tol) or 1.0) * 2.0 * float(packing.radii.min())
-    size = float(np.ptp(packing.centres, axis=0).max() + 2.0 * packing.radii.max())
-    # a gap that underflows keeps -inf digits, a step that overflows loses inf: no warnings
+    # a gap that underflows keeps -inf digits, a size or step that overflows loses inf
     with np.errstate(all="ignore"):
+        size = float(np.ptp(packing.centres, axis=0).max() + 2.0 * packing.radii.max())
         kept = float(np.log10(gap / packing.resolution))
         lost = float(np.log10(packing.resolution / np.spacing(size)))
-    if kept < CONTACT_DIGITS and lost >= 1.0:
+    if kept < CONTACT_DIGITS and lost >= CONTACT_DIGITS:
         raise ValueError(
             f"coordinates this far from zero (float64 steps by {packing.resolution:.3g} "
             f"there) resolve a contact gap of {gap:.3g} (tol={tol:g}) to {max(kept, 0):.1f} "

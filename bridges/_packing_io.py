@@ -321,7 +321,8 @@ def _read_csv(path: Path) -> dict:
     origin = np.zeros(3) if origin is None else np.array(origin)
     floor_text = None if floor is None else meta["floor"][0]
     centres = np.column_stack([column["x"], column["y"], column["z"]])
-    extent = float(np.ptp(centres, axis=0).max() + 2 * radii.max()) if len(radii) else 0.0
+    with np.errstate(over="ignore"):  # an extent beyond the largest float is inf: not far
+        extent = float(np.ptp(centres, axis=0).max() + 2 * radii.max()) if len(radii) else 0.0
     for axis, name in enumerate("xyz"):
         if not (len(radii) and far_from_zero(np.abs(centres[:, axis]).max(), extent)):
             continue
