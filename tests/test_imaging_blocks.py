@@ -12,6 +12,7 @@ import concurrent.futures as cf
 
 import numpy as np
 import pytest
+from scans import shaken_scan
 from scipy.spatial import cKDTree
 from segmentation_fixtures import BLOCK_CORE
 
@@ -166,8 +167,9 @@ def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     the edge fit's local offset and contrast absorb the difference."""
     volume, _, _, whole = coarse_scan
     limit = volume.size * _blocks.BYTES_PER_VOXEL // 8
-    levels, radius = _blocks.scan_constants(volume, Options(), None, limit)
-    assert radius == pytest.approx(whole.radius_estimate, rel=0.1)
+    constants = _blocks.scan_constants(volume, Options(), None, limit)
+    levels, radius = constants.levels, constants.radius
+    assert radius == whole.radius_estimate  # the scan is its own central window
     found = run_stages(volume, Options(), radius, levels)
     distance, index = cKDTree((whole.centres - whole.origin) / whole.voxel_size).query(
         found.centres)
@@ -176,21 +178,30 @@ def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     np.testing.assert_allclose(found.radii, whole.radii[index] / whole.voxel_size, atol=5e-3)
 
 
-def test_a_scan_that_fits_takes_the_whole_volumes_grey_levels_and_radius(coarse_scan):
-    """Block-wise, the constants of a scan that fits the limit are the whole-volume
-    segmentation's own: levels on the same binned copy, radius on the scan itself."""
-    from bridges.imaging import _grey, _markers
+def test_the_scan_constants_are_the_whole_volumes_and_the_central_windows(coarse_scan):
+    """Block-wise, the grey levels of a scan that fits the limit are the whole-volume
+    segmentation's own (on the same binned copy); the expected radius and the edge width are
+    those the stages find on the central window, which the whole volume takes as well."""
+    from bridges.imaging import _grey
 
     volume = coarse_scan[0]
     big = np.zeros((64, 66, 70), dtype=np.float32)
     big[:volume.shape[0], :volume.shape[1], :volume.shape[2]] = volume
     assert _grey.level_binning(big.shape) == 2
     options = Options()
-    levels, radius = _blocks.scan_constants(big, options, None, 10**10)
-    _, void, _, _, binary = _grey.normalise(big, options.denoise, options.background)
-    np.testing.assert_array_equal(levels.fields_at(_grey.binned_axes(big.shape, big.shape))[0],
-                                  void)
-    assert radius == _markers.estimate_radius(_markers.distance_map(binary))
+    constants = _blocks.scan_constants(big, options, None, 10**10)
+    _, void, _, _, _ = _grey.normalise(big, options.denoise, options.background)
+    np.testing.assert_array_equal(
+        constants.levels.fields_at(_grey.binned_axes(big.shape, big.shape))[0], void)
+    window = _blocks.central_window(big.shape, constants.radius, 10**10)
+    assert window.stop != big.shape  # the window is not the whole scan
+    inside = window.read(big)
+    found = run_stages(inside, options, levels=constants.levels, corner=window.start,
+                       constants_only=True)
+    assert (constants.radius, constants.blur) == (found.radius, found.blur)
+    assert constants.grain_radius == np.median(found.radii[found.fitted])
+    whole = segment_grains(big, progress=False)
+    assert (whole.radius_estimate, whole.blur) == (constants.radius, constants.blur)
 
 
 def test_the_command_line_takes_memory_and_workers(block_scan, tmp_path, capsys):
@@ -206,3 +217,57 @@ def test_the_command_line_takes_memory_and_workers(block_scan, tmp_path, capsys)
                  "--workers", "1", "-o", str(tmp_path / "again.csv")]) == 2
     assert "cannot hold one grain and its fit window" in capsys.readouterr().err
     assert not (tmp_path / "again.csv").exists()
+
+
+# Grains whose centre lies this many radii inside every face of the scan are its interior:
+# the memory limit must not change them beyond 1e-3 voxel.
+_INTERIOR_RADII = 3
+
+
+def _assert_block_wise_is_whole(whole, block_wise, shape):
+    """Every grain found once both ways, the constants the same numbers, and the spheres of
+    the scan's interior the same to 1e-3 voxel (centres and radii). Returns the interior
+    grains' centres (x, y, z, voxels)."""
+    assert (block_wise.blur, block_wise.radius_estimate) == (whole.blur, whole.radius_estimate)
+    a = (whole.centres - whole.origin) / whole.voxel_size
+    b = (block_wise.centres - block_wise.origin) / block_wise.voxel_size
+    _, index = cKDTree(b).query(a)
+    assert len(block_wise) == len(whole) and len(set(index)) == len(whole)
+    r = whole.radii / whole.voxel_size
+    reach = _INTERIOR_RADII * r[:, None]
+    interior = np.all((a - reach > -0.5) & (a + reach < np.array(shape[::-1]) - 0.5), axis=1)
+    np.testing.assert_allclose(b[index][interior], a[interior], rtol=0, atol=1e-3)
+    np.testing.assert_allclose(block_wise.radii[index][interior] / whole.voxel_size,
+                               r[interior], rtol=0, atol=1e-3)
+    return a[interior]
+
+
+def test_block_wise_is_the_whole_volume_across_block_seams():
+    """The memory limit does not change a grain: cut into two blocks whose overlaps do not
+    reach across the scan (cores of 44 voxels along x), every grain of its interior, those on
+    the seam included, is the whole-volume segmentation's to 1e-3 voxel (issue 26, item 9;
+    1.2e-4 at most here)."""
+    volume, h, origin = shaken_scan(11, box=(8.0, 5.0, 5.0), corner=(0.0, 0.0, 3.0))
+    whole = segment_grains(volume, h, origin=origin, progress=False)
+    core = (volume.shape[0], volume.shape[1], volume.shape[2] // 2)
+    width = _blocks.overlap(np.median(whole.radii) / h, whole.blur)
+    assert core[2] + width < volume.shape[2]  # each block sees but a part of the scan
+    block_wise = segment_grains(volume, h, origin=origin, _block_shape=core,
+                                executor=SerialExecutor(), progress=False)
+    interior = _assert_block_wise_is_whole(whole, block_wise, volume.shape)
+    assert len(interior) >= 20
+    seam = np.abs(interior[:, 0] - (core[2] - 0.5))  # voxels from the face between the cores
+    assert np.sum(seam < np.median(whole.radii) / h) >= 3
+
+
+@pytest.mark.slow
+def test_block_wise_is_the_whole_volume_on_a_scan_of_ten_million_voxels():
+    """As above on 11 Mvox (6500 grains at 13 voxels per diameter), within a memory limit
+    that cuts it into blocks of at most 3.5 Mvox (cores and overlaps)."""
+    volume, h, origin = shaken_scan(13, box=(20.0, 20.0, 13.0), corner=(0.0, 0.0, 0.5),
+                                    tiles=(2, 2))
+    assert volume.size >= 10**7
+    whole = segment_grains(volume, h, origin=origin, progress=False, _keep_labels=False)
+    block_wise = segment_grains(volume, h, origin=origin, memory_limit="700MB",
+                                executor=SerialExecutor(), progress=False, _keep_labels=False)
+    assert len(_assert_block_wise_is_whole(whole, block_wise, volume.shape)) >= 0.3 * len(whole)

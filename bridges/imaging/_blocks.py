@@ -6,10 +6,10 @@ segmented whole, with its neighbours, by that block. Each block keeps the grains
 lies in its core: a grain is found once wherever the block faces cut it.
 
 What must be one value for the whole scan is set before the blocks run, by
-:func:`scan_constants`: the grey levels (fitted to the scan, or to a binned copy of a scan too
-large to hold) and the expected radius; and, unless given, the edge width, fitted on a window
-about the scan's centre by the passes of the whole-volume fit (:func:`window_blur`). It sets
-the overlaps' width, and every block fits its grains with it.
+:func:`scan_constants`, as the whole-volume segmentation sets it: the grey levels (fitted to
+a binned copy of the scan) and, unless given, the expected radius and the edge width, found
+by the stages on a window of about 150 grains about the scan's centre (:func:`central_window`).
+They set the overlaps' width, and every block is segmented with them.
 Blocks are read from the volume (an array or a memory map) one at a time, as they are handed
 to the executor.
 """
@@ -35,6 +35,7 @@ from bridges._executors import executor as local_executor
 from bridges.imaging._edge_fit import _SHELL_MARGIN, _SHELL_SIGMAS, _TAIL_SIGMAS
 from bridges.imaging._grey import (
     MIN_BINNED,
+    GreyLevels,
     binned,
     binned_axes,
     denoise,
@@ -44,8 +45,9 @@ from bridges.imaging._grey import (
 from bridges.imaging._markers import estimate_radius, seen_distance_map
 from bridges.imaging._pipeline import START_BLUR, Options, Stages, run_stages
 
-__all__ = ["BLOCK_BYTES_PER_VOXEL", "BYTES_PER_VOXEL", "block_share", "fits_whole",
-           "memory_bytes", "overlap", "segment_blocks"]
+__all__ = ["BLOCK_BYTES_PER_VOXEL", "BYTES_PER_VOXEL", "ScanConstants", "block_share",
+           "central_window", "fits_whole", "memory_bytes", "overlap", "scan_constants",
+           "segment_blocks"]
 
 # Peak memory of the whole-volume segmentation per voxel (tracemalloc peak of segment_grains,
 # measured by benchmarks/bench_blocks.py, rounded up), and of one block's stages per block
@@ -56,14 +58,20 @@ BLOCK_BYTES_PER_VOXEL = 80
 # Resident memory of a process before it holds a block: the interpreter, numpy, scipy,
 # scikit-image and the compiled kernels (peak RSS less the arrays, benchmarks/bench_blocks.py).
 _PROCESS_BYTES = 400 * 2**20
-# The overlap holds a grain whose centre is in the core and the neighbours touching it: two
-# radii (four make no difference on benchmarks/bench_blocks.py's scans beyond 2e-3 voxel).
-_OVERLAP_RADII = 2
+# The overlap holds a grain whose centre is in the core, the neighbours touching it and half
+# of theirs: 2.5 radii (of the fitted spheres). A block's faces perturb the fits of the grains
+# they cut, which perturb their neighbours', decaying about fourfold a radius: on a 4.7 Mvox
+# scan of 1700 grains cut into 12-20 blocks, the kept grains differ from the whole-volume
+# ones by at most 6.9e-4 voxel with two radii, 3.7e-4 with 2.5 (for 28 % more voxels).
+_OVERLAP_RADII = 2.5
 # Blocks along an axis, at most, that the plan considers.
 _MAX_CUTS = 64
-# Edge, in grain radii, of the window about the scan's centre whose fitted edge width sets the
-# overlaps (about 150 grains), and the margin on it for blocks whose fits find it wider.
-_BLUR_WINDOW_RADII = 10
+# Edge, in grain radii, of the window about the scan's centre whose grains set the expected
+# radius and the edge width (about 150 grains), and at least, in voxels (a scan of 64^3 or
+# less is its own window: all its grains cost little, and they are few); the margin on the
+# edge width for the overlaps.
+_WINDOW_RADII = 10
+_MIN_WINDOW = 64
 _BLUR_MARGIN = 1.25
 # Without a limit: half the machine's memory.
 _DEFAULT_SHARE = 0.5
@@ -113,12 +121,14 @@ def fits_whole(shape, limit: int) -> bool:
 
 
 def overlap(radius: float, blur: float) -> int:
-    """Voxels each block adds on every side of its core: a grain and its fit window.
+    """Voxels each block adds on every side of its core: a grain, its neighbours and its fit
+    window.
 
     A grain whose centre is in the core reaches ``radius`` past it, and the neighbours that
-    touch it twice that; its fit reads a shell of 3 edge widths and 1.5 voxels beyond its
-    surface, into which its neighbours' blurred tails reach (6 edge widths beyond their
-    surfaces): two radii, the shell and the tails, and a voxel for rounding.
+    touch it twice that, theirs half as far again; its fit reads a shell of 3 edge widths
+    and 1.5 voxels beyond its surface, into which its neighbours' blurred tails reach (6 edge
+    widths beyond their surfaces): 2.5 radii, the shell and the tails, and a voxel for
+    rounding.
     """
     return math.ceil(_OVERLAP_RADII * radius + (_SHELL_SIGMAS + _TAIL_SIGMAS) * blur
                      + _SHELL_MARGIN + 1)
@@ -210,16 +220,62 @@ def core_shape(limit: int, width: int, shape) -> tuple:
     return best
 
 
-def scan_constants(volume, options: Options, radius: float | None, limit: int, region=None):
-    """The grey levels and the expected radius (voxels) of the whole scan.
+@dataclass(frozen=True)
+class ScanConstants:
+    """What every part of a scan is segmented with, estimated once from the scan alone.
 
-    The levels are fitted as the whole-volume segmentation fits them (on a copy binned by
-    :func:`bridges.imaging._grey.level_binning`), or on a copy binned more coarsely when that
-    does not fit ``limit``. The radius is measured on the scan itself when it fits ``limit``,
-    as the whole-volume segmentation measures it, else on the binned copy and scaled back.
-    ``region`` is the scan's field of view (:mod:`bridges.imaging._field_of_view`; None: all
-    of it).
+    Attributes
+    ----------
+    levels : GreyLevels or None
+        The void and grain grey-level fields; None: fitted by the stages on the whole scan
+        (the same fields).
+    radius : float or None
+        The expected radius (voxels) that sets the markers' and labels' scales; None: to be
+        estimated by the stages on the array they segment, then the whole central window.
+    blur : float or None
+        The edge width (voxels) of every edge fit; None as ``radius``.
+    grain_radius : float or None
+        The median radius (voxels) of the central window's fitted spheres (``radius`` when
+        given with the edge width): it sizes the blocks' overlaps (:func:`overlap`), which
+        the expected radius, from the distance map's peaks, underestimates by a voxel or so.
     """
+
+    levels: GreyLevels | None
+    radius: float | None
+    blur: float | None
+    grain_radius: float | None = None
+
+
+def central_window(shape, radius: float, limit: int) -> Block:
+    """The window about the centre of a scan of ``shape`` whose grains stand for the scan's:
+    ``_WINDOW_RADII`` radii across and at least ``_MIN_WINDOW`` voxels (a scan that small is
+    its own window), within the scan, and at most what ``limit`` holds whole."""
+    edge = min(max(math.ceil(_WINDOW_RADII * radius), _MIN_WINDOW),
+               math.floor((limit / BYTES_PER_VOXEL) ** (1 / 3)))
+    start = tuple(max(0, (n - edge) // 2) for n in shape)
+    return Block(start, start, start, tuple(min(n, a + edge) for a, n in
+                                            zip(start, shape, strict=True)))
+
+
+def scan_constants(volume, options: Options, radius: float | None, limit: int, region=None,
+                   whole: bool = False) -> ScanConstants:
+    """The grey levels, expected radius and edge width of the whole scan, whatever ``limit``.
+
+    The levels are fitted as the whole-volume segmentation fits them, on the copy binned by
+    :func:`bridges.imaging._grey.level_binning`, or (the one way ``limit`` changes them) on a
+    copy binned more coarsely when that does not fit ``limit``. The expected radius (unless
+    given) and the edge width (unless ``options.blur`` gives it) are those the stages find on
+    the central window (:func:`central_window`, sized by the radius measured on the binned
+    copy). With ``whole`` (for the segmentation of the whole volume, which fits its levels
+    itself) the levels are left None, and so are the radius and edge width when the window
+    is the whole scan: the stages estimate them on it, as the window's would. ``region`` is
+    the scan's field of view (:mod:`bridges.imaging._field_of_view`; None: all of it).
+    """
+    given = ScanConstants(None, radius, options.blur)
+    # (a scan no wider than the window's least edge is its own window whatever the radius)
+    if whole and (max(volume.shape) <= _MIN_WINDOW
+                  or (radius is not None and options.blur is not None)):
+        return given
     memory = max(1, math.ceil((math.prod(volume.shape) * BYTES_PER_VOXEL / limit) ** (1 / 3)))
     if min(volume.shape) < MIN_BINNED * memory:
         raise ValueError(f"memory_limit of {limit} bytes is too small to set the grey levels: "
@@ -228,41 +284,40 @@ def scan_constants(volume, options: Options, radius: float | None, limit: int, r
     factor = max(memory, level_binning(volume.shape))
     levels = scan_levels(volume, options.denoise, options.background, factor, options.engine,
                          _reopened, grains=options.grains, region=region)
-    if radius is None:
-        image = binned(volume, memory, _reopened) if memory > 1 else np.ascontiguousarray(
-            volume, dtype=np.float32)
-        if not np.all(np.isfinite(image)):
-            raise ValueError("volume contains NaN or infinite values")
-        inside = None if region is None else region.binned(memory)
-        image = levels.prepare(image, inside)
-        void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, memory))
-        binary = (denoise(image, options.denoise, options.engine) - void) / contrast > 0.5
-        if inside is not None:
-            binary &= inside
-        if not binary.any():
-            raise ValueError("no grain voxels after binarisation")
-        radius = memory * estimate_radius(seen_distance_map(binary, inside))
-    return levels, radius
-
-
-def window_blur(volume, options: Options, levels, radius: float, limit: int,
-                region=None) -> float:
-    """The edge width (voxels) fitted on a window about the scan's centre, ``_BLUR_WINDOW_RADII``
-    radii across (the whole scan when it is smaller) and within ``limit``: it sets how wide
-    the blocks' overlaps must be, and every block fits its grains with it (the whole volume
-    estimates its own from all its grains, the same where the window is the whole scan).
-    ``region``: the scan's field of view, as in :func:`scan_constants`."""
-    edge = min(math.ceil(_BLUR_WINDOW_RADII * radius),
-               math.floor((limit / BYTES_PER_VOXEL) ** (1 / 3)))
-    start = tuple(max(0, (n - edge) // 2) for n in volume.shape)
-    window = Block(start, start, start, tuple(min(n, a + edge) for a, n in
-                                              zip(start, volume.shape, strict=True)))
+    if radius is not None and options.blur is not None:
+        return replace(given, levels=levels, grain_radius=radius)
+    rough = _copy_radius(volume, options, levels, factor, region) if radius is None else radius
+    window = central_window(volume.shape, rough, limit)
+    if whole and window.stop == tuple(volume.shape):
+        return given
     image = window.read(volume)
     if not np.all(np.isfinite(image)):
         raise ValueError("volume contains NaN or infinite values")
     inside = None if region is None else region.inside(window.start, image.shape)
-    return run_stages(image, options, radius, levels, window.start, blur_only=True,
-                      inside=inside).blur
+    stages = run_stages(image, options, radius, levels, window.start, constants_only=True,
+                        inside=inside)
+    # (a window of void has no radius of its own: the binned copy's stands)
+    expected = rough if stages.radius is None else stages.radius
+    grain = float(np.median(stages.radii[stages.fitted])) if stages.fitted.any() else expected
+    return ScanConstants(None if whole else levels, expected, stages.blur, grain)
+
+
+def _copy_radius(volume, options: Options, levels, factor: int, region) -> float:
+    """The expected radius (voxels) measured on the scan's copy binned by ``factor`` and
+    scaled back: it sizes the central window."""
+    image = binned(volume, factor, _reopened) if factor > 1 else np.ascontiguousarray(
+        volume, dtype=np.float32)
+    if not np.all(np.isfinite(image)):
+        raise ValueError("volume contains NaN or infinite values")
+    inside = None if region is None else region.binned(factor)
+    image = levels.prepare(image, inside)
+    void, contrast = levels.fields_at(binned_axes(volume.shape, image.shape, factor))
+    binary = (denoise(image, options.denoise, options.engine) - void) / contrast > 0.5
+    if inside is not None:
+        binary &= inside
+    if not binary.any():
+        raise ValueError("no grain voxels after binarisation")
+    return factor * estimate_radius(seen_distance_map(binary, inside))
 
 
 @dataclass(frozen=True)
@@ -357,6 +412,18 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
                    region=None) -> Stages:
     """The block-wise segmentation (see :func:`bridges.segment_grains`, Notes).
 
+    Shared scan-wide, estimated once before the blocks by :func:`scan_constants` exactly as
+    the whole-volume segmentation estimates them (the same numbers): the grey-level fields
+    (fitted on the scan's binned copy), the expected radius (the markers' and labels'
+    scale) and the edge width of every fit (unless given), both from the stages on the
+    central window (:func:`central_window`). The median radius of the window's fitted
+    spheres sizes the overlaps. What a block's edge fit still takes from its own grains,
+    the median radius of the radius prior on grains cut by faces and the typical radius of
+    the grains it adds where no sphere explains the image, acts on grains cut by faces:
+    by its own, which it does not keep (their effect on those it keeps decays within the
+    overlap), or by the scan's, which are not interior (the whole volume takes both from
+    all its grains).
+
     ``block_shape`` (z, y, x) forces the cores' shape (tests); otherwise cubes as large as
     ``limit`` allows, shared by the executor's concurrent blocks. ``region`` is the scan's
     field of view (:mod:`bridges.imaging._field_of_view`; None: all of it).
@@ -365,13 +432,11 @@ def segment_blocks(volume, options: Options, radius: float | None, limit: int, e
     # The default pool has a worker per core at most.
     workers = (os.cpu_count() or 1) if executor is None else _concurrency(executor)
     share = block_share(limit, workers, isinstance(executor, SerialExecutor))
-    levels, radius = scan_constants(volume, options, radius, share, region)
-    if options.blur is None:
-        # One edge width for the scan, fitted on its central window: every block fits its
-        # grains with it.
-        options = replace(options, blur=window_blur(volume, options, levels, radius, share,
-                                                    region))
-    width = overlap(radius, _BLUR_MARGIN * max(START_BLUR, options.blur))
+    constants = scan_constants(volume, options, radius, share, region)
+    levels, radius = constants.levels, constants.radius
+    # One edge width for the scan: every block fits its grains with it.
+    options = replace(options, blur=constants.blur)
+    width = overlap(constants.grain_radius, _BLUR_MARGIN * max(START_BLUR, options.blur))
     core = block_shape or core_shape(share, width, shape)
     blocks = with_overlap(plan(shape, core), width, shape)
     with _executor(executor, len(blocks)) as pool:

@@ -48,8 +48,13 @@ _ROUGH_STEP = 1e-2
 # they place the neighbours and set the edge width, and their grains are fitted again.
 _ROUGH_STRIDE = 2
 # A later pass refits a grain only if it or a neighbour has moved (centre or radius) by more
-# than this (voxels) since its last fit: the others' fits would end where they are.
-_SETTLED_MOVE = 1e-3
+# than this (voxels) since its last fine fit: the others' fits would end where they are. The
+# fine passes repeat until one refits no grain (at most a count of them): with 1e-3 and a
+# fixed count of two, one pass more still moved grains by up to 2.4e-3 voxel (a 4.7 Mvox
+# scan of 1700 grains), so that the spheres hung on the path of the fit (on the blocks, the
+# rounding of their coordinates) by as much; with 1e-4, until settled, it moves them by
+# less than 1e-4.
+_SETTLED_MOVE = 1e-4
 # Scale of the fit's robust loss, as a fraction of the grain/void contrast.
 _ROBUST_SCALE = 0.3
 # A converged fit is not trusted if the centre moved more than 3/4 of the radius off its
@@ -149,11 +154,11 @@ class EdgeFit:
         self.fitted_at = np.full(len(self.radii), -1)
         self.moved_at = np.zeros(len(self.radii), dtype=int)
 
-    def sweep(self, fix_sigma: bool, rough: bool = False, skip_settled: bool = False) -> None:
+    def sweep(self, fix_sigma: bool, rough: bool = False, skip_settled: bool = False) -> int:
         """One pass of the fit over every grain, each against its neighbours' current spheres;
         ``rough``: to a centre step of _ROUGH_STEP on every _ROUGH_STRIDE-th shell voxel, else
         to _CONVERGED_STEP on all; ``skip_settled``: not the grains neither they nor their
-        neighbours have moved since their last fit."""
+        neighbours have moved since their last fine fit. Returns how many grains it fitted."""
         # A cap seen through a face pins its radius poorly: optionally pull it towards the
         # median radius of the whole grains.
         self.cut = self._cut()
@@ -162,6 +167,7 @@ class EdgeFit:
             if self.cut_radius == "prior" and inner.sum() >= _MIN_PRIOR_GRAINS else None
         tree = cKDTree(self.centres)
         reach = 2 * self.radii.max() + _TAIL_SIGMAS * self.sigma.max() + _REACH_MARGIN
+        fits = 0
         for i in range(len(self.radii)):
             neighbours = np.array([j for j in tree.query_ball_point(self.centres[i], reach)
                                    if j != i], dtype=int)
@@ -171,9 +177,13 @@ class EdgeFit:
             before = np.append(self.centres[i], self.radii[i])
             self.fitted[i] = self._fit_one(i, neighbours, fix_sigma, rough)
             self.clock += 1
-            self.fitted_at[i] = self.clock
+            fits += 1
+            # A rough fit settles nothing: its loss (half the shell, a coarse step) is not the
+            # fine one's, whose optimum may lie farther than _SETTLED_MOVE from it.
+            self.fitted_at[i] = -1 if rough else self.clock
             if np.abs(np.append(self.centres[i], self.radii[i]) - before).max() > _SETTLED_MOVE:
                 self.moved_at[i] = self.clock
+        return fits
 
     def estimate_blur(self) -> float:
         """The scan's edge width: fitted per grain once the neighbours are roughly in place,
@@ -213,8 +223,11 @@ class EdgeFit:
             added = np.arange(len(self.radii)) >= found
             speck = added & (self.radii < _MIN_ADDED_RADIUS * typical)
             self._keep((self.fitted & ~speck) | (~added & ~self._inside_fitted()))
+        # The fine passes, until one refits no grain: the spheres are where the fit ends, not
+        # where a count of passes left them.
         for _ in range(sweeps - 1):
-            self.sweep(fix_sigma=True, skip_settled=True)
+            if not self.sweep(fix_sigma=True, skip_settled=True):
+                break
         # Two grains cannot hold each other's centre: the smaller of such a pair is a fragment
         # of the larger one (a part of its region that the watershed split off).
         self._keep(~self._inside_fitted(smaller_only=True))

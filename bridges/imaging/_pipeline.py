@@ -41,7 +41,7 @@ class Options:
     min_distance: float | None = None
     refine: str = "fit"
     blur: float | None = None
-    sweeps: int = 3
+    sweeps: int = 10
     cut_radius: str = "prior"
     engine: str = "numba"
     grains: str = "bright"
@@ -63,13 +63,14 @@ class Stages:
 
 def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
                levels: GreyLevels | None = None, corner=(0, 0, 0),
-               blur_only: bool = False, inside: np.ndarray | None = None) -> Stages:
+               constants_only: bool = False, inside: np.ndarray | None = None) -> Stages:
     """Grey levels, markers and labels, first spheres and the edge fit on ``image``.
 
     ``radius`` (voxels) is the expected grain radius, None to estimate it here; ``levels``
     the scan's grey levels, None to fit them on ``image``; ``corner`` the first voxel (z, y, x)
-    of ``image`` in the scan that ``levels`` describe. ``blur_only``: stop once the edge fit
-    has estimated the edge width (``options.blur`` None), the spheres left rough. ``inside``
+    of ``image`` in the scan that ``levels`` describe. ``constants_only``: stop once the expected
+    radius and the edge width are known (the edge fit's estimate when ``options.blur`` is
+    None), the spheres left rough. ``inside``
     is the field of view of ``image`` (None: all of it); the result's ``masked`` flags the
     grains reaching out of it (:func:`bridges.imaging._edge_fit.cut_by_mask`).
     """
@@ -98,10 +99,10 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
     ids, centres, radii = label_spheres(normalised, labels, r_voxels, options.engine)
     fitted = np.zeros(len(ids), dtype=bool)
     sigma = START_BLUR if options.blur is None else float(options.blur)
-    if options.refine == "fit" and len(ids):
+    if options.refine == "fit" and len(ids) and not (constants_only and options.blur is not None):
         fit = EdgeFit(image, void, contrast, labels, ids, centres, radii, sigma,
                       options.cut_radius, kernels, depth=depth)
-        if blur_only and options.blur is None:
+        if constants_only:
             sigma = fit.estimate_blur()
         else:
             sigma = fit.run(normalised, estimate_blur=options.blur is None,

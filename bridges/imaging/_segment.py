@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -235,7 +235,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
                    background: str = "quadratic", markers: str = "h-maxima",
                    marker_depth: float | None = None, min_distance: float | None = None,
                    refine: str = "fit", blur: float | None = None,
-                   sweeps: int = 3, cut_radius: str = "prior",
+                   sweeps: int = 10, cut_radius: str = "prior",
                    engine: str = DEFAULT_ENGINE, memory_limit=None, executor=None,
                    progress: bool = True, _block_shape=None,
                    _keep_labels: bool = True) -> Segmentation:
@@ -270,7 +270,7 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
         refused with a ValueError (resample the scan to cubic voxels first).
     radius : float or None
         Expected grain radius, in length units. None: estimated from the distance map
-        (median height of its peaks).
+        (median height of its peaks) of the window that sets the edge width (see ``blur``).
     origin : sequence of 3 float
         Position (x, y, z) of the centre of voxel (0, 0, 0).
     mask : None, ndarray of bool or 'cylinder'
@@ -308,18 +308,22 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     blur : float or None
         Edge width (Gaussian standard deviation, voxels) of the fit's edge model: the
         point-spread function and the voxel's own averaging together. None: estimated first,
-        by rough passes (on every second voxel of each grain's shell) over the grains that
-        fit it per grain, its median then used (block-wise, on a window of about 150 grains
-        about the scan's centre); the grains are then fitted from their first spheres with
-        it, as when it is given.
+        by rough passes (on every second voxel of each grain's shell) over the grains of a
+        window of about 150 grains about the scan's centre (the whole scan when it is
+        smaller, or no more than 64 voxels across) that fit it per grain, its median then
+        used, whole-volume and block-wise alike; the grains are then fitted from their first
+        spheres with it, as when it is given.
     sweeps : int
-        Passes of the edge fit over all grains with the edge width fixed, after a first rough
-        one (every second voxel of each shell, to a centre step of 1e-2 voxel): the one that
-        precedes step (9), rough too, then ``sweeps - 1`` fine ones (every voxel, to 1e-4),
-        with one more after step (9) when grains were added. In a fine pass a grain neither
-        it nor its neighbours have moved since its last fit is not fitted again. Three are
-        enough for the fit to end where it ends from any start (to 1e-3 voxel on the tests'
-        scans).
+        Passes, at most, of the edge fit over all grains with the edge width fixed, after a
+        first rough one (every second voxel of each shell, to a centre step of 1e-2 voxel):
+        the one that precedes step (9), rough too, then up to ``sweeps - 1`` fine ones (every
+        voxel, to 1e-4), with one more after step (9) when grains were added. In a fine pass
+        a grain is fitted again only if it or a neighbour has moved by more than 1e-4 voxel
+        since its last fine fit, and the passes end with the first that fits none: the
+        spheres are where the fit ends (to about 1e-4 voxel), not where a count of passes
+        left them, so that a scan's grains are the same whichever part of it is segmented
+        (block-wise, see Notes). The default lets the fine passes settle (five or six on a
+        13 voxels-per-diameter scan of 1700 grains).
     cut_radius : {'prior', 'fit'}
         Radius of grains cut by the faces: fitted with a normal prior about the median radius
         of the whole grains, of spread 10 % of it (the default; it steadies the caps' centres
@@ -376,18 +380,21 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     Notes
     -----
     Block-wise, the volume (an array, or a memory map from :func:`read_volume`) is cut into
-    blocks whose cores tile it, each with an overlap of a grain and its fit window on every
-    side (:func:`bridges.imaging._blocks.overlap`); no step holds the whole volume. What must
-    be one value for the whole scan is set once, before the blocks: the grey levels
-    (fitted to the volume itself when it fits the limit, else to a copy binned by the
-    smallest factor that fits, read slab by slab) and the expected radius (from the same
-    image), and the edge width (``blur=None``: estimated on a window of about 150 grains
-    about the scan's centre, the whole scan when it is smaller), which also sets the
-    overlaps' width. Each block is then segmented on its own with that edge width, and each
-    grain is kept by the block whose core holds its centre: grains on block faces, edges and
-    corners are found once, in the order of the blocks. Where a block's overlap reaches
-    across the scan the grains are the whole-volume segmentation's to 1e-3 voxel (tests);
-    elsewhere they differ by what the fit leaves unconverged (see the benchmarks).
+    blocks whose cores tile it, each with an overlap of a grain, its neighbours and its fit
+    window on every side (:func:`bridges.imaging._blocks.overlap`); no step holds the whole
+    volume. Each block is segmented on its own and each grain kept by the block whose core
+    holds its centre: grains on block faces, edges and corners are found once, in the order
+    of the blocks. What is estimated from the scan is estimated once for the whole scan,
+    before the blocks, and the whole-volume segmentation takes the same numbers
+    (:func:`bridges.imaging._blocks.scan_constants`): the grey levels (fitted to the scan's
+    copy binned by 2 when it has more than 2.5e5 voxels, read slab by slab), and the expected
+    radius and the edge width (from the stages run on the central window that ``blur``
+    describes). So is what every grain's fit depends on: the edge fit's passes repeat until
+    they settle (``sweeps``), so that its spheres do not hang on the path it took. The memory
+    limit then changes no grain away from the scan's faces by more than 1e-3 voxel (tests:
+    11 Mvox, 6500 grains; the largest differences, a few 1e-4, at the blocks' seams) unless
+    it cannot hold the binned copy or the window, whose levels are then fitted on a copy
+    binned more coarsely, or whose window is smaller.
 
     Examples
     --------
@@ -423,8 +430,12 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     limit = _blocks.memory_bytes(memory_limit)
     region = field_of_view(mask, array, _blocks._reopened)
     if _block_shape is None and _blocks.fits_whole(array.shape, limit):
-        stages = run_stages(_check_volume(array), options, r_voxels,
-                            inside=None if region is None else region.inside())
+        image = _check_volume(array)
+        # The constants the blocks would take (on a scan that is its own central window,
+        # estimated by the stages on it, the same numbers).
+        constants = _blocks.scan_constants(image, options, r_voxels, limit, region, whole=True)
+        stages = run_stages(image, replace(options, blur=constants.blur), constants.radius,
+                            constants.levels, inside=None if region is None else region.inside())
     else:
         stages = _blocks.segment_blocks(array, options, r_voxels, limit, executor, progress,
                                         _block_shape, _keep_labels, region)
