@@ -46,6 +46,7 @@ from bridges.views import unwrapped
 
 __all__ = [
     "ROLE_COLOURS",
+    "against_z",
     "base_extension_top",
     "bridge_3d",
     "ccdf",
@@ -1048,3 +1049,76 @@ def cost_curves(curves: dict, noise: float):
             ax.set_xlabel("CPU s")
     fig.tight_layout()
     return fig
+
+
+# Marker and colour of each generator of the α(Z) panels (bridges.paper.alpha_vs_z).
+_GENERATOR_STYLES = {"MC shaking": ("o", "#1f77b4"), "MC archive": ("s", "#2ca02c"),
+                     "LAMMPS pour": ("^", "#d62728"), "LAMMPS tapped": ("v", "#9467bd")}
+
+
+@_shared_doc()
+def against_z(rows: Sequence[dict], *, quantity: str = "alpha", ax: Axes | None = None,
+              reference: tuple[float, float, str] | None = None,
+              supported: float = 0.01) -> Axes:
+    """A quantity of the α(Z) table against the mean contact number Z: one marker per
+    generator, one line per series through its tolerances, error bars in both directions.
+
+    Rows where more than ``supported`` of the grains have no stabilising triplet are drawn
+    hollow (the tolerance is below the generator's contact precision).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`bridges.paper.alpha_vs_z.series` (or its CSV): ``generator``,
+        ``knob``, ``tol``, ``z``, ``z_err``, ``unsupported``, ``<quantity>`` and
+        ``<quantity>_err``.
+    quantity : str
+        The column drawn, e.g. ``"alpha"``, ``"tau"``, ``"fraction_in_bridges"``.
+    %(ax)s
+    reference : (value, stderr, label), optional
+        A value to show for the reader as a horizontal band (e.g. a published one).
+    supported : float
+        Largest share of unsupported grains drawn as a filled marker.
+
+    %(returns)s
+    """
+    ax = _axes(ax)
+    series: dict[tuple[str, str], list[dict]] = {}
+    for row in rows:
+        series.setdefault((row["generator"], row["knob"]), []).append(row)
+    labelled = set()
+    for (generator, knob), group in series.items():
+        group = sorted((r for r in group if math.isfinite(r[quantity])), key=lambda r: r["z"])
+        if not group:
+            continue
+        marker, color = _GENERATOR_STYLES.get(generator, ("D", "#7f7f7f"))
+        default = generator != "MC shaking" or knob == "default"
+        style = {"color": color, "alpha": 0.9 if default else 0.35, "lw": 1.0}
+        z = np.array([r["z"] for r in group])
+        y = np.array([r[quantity] for r in group])
+        ax.plot(z, y, "-", **style)
+        held = np.array([r["unsupported"] <= supported for r in group])
+        errors = {"xerr": [r["z_err"] if math.isfinite(r["z_err"]) else 0.0 for r in group],
+                  "yerr": [r[f"{quantity}_err"] if math.isfinite(r[f"{quantity}_err"]) else 0.0
+                           for r in group]}
+        ax.errorbar(z, y, fmt="none", ecolor=color, elinewidth=0.8, alpha=style["alpha"],
+                    **errors)
+        label = None if generator in labelled else generator
+        labelled.add(generator)
+        ax.plot(z[held], y[held], marker, color=color, alpha=style["alpha"], ms=5, ls="none",
+                label=label)
+        ax.plot(z[~held], y[~held], marker, mec=color, mfc="none", alpha=style["alpha"],
+                ms=5, ls="none")
+    if reference is not None:
+        value, stderr, text = reference
+        width = stderr if math.isfinite(stderr) else 0.0
+        ax.axhspan(value - width, value + width, color="0.5", alpha=0.25, lw=0)
+        ax.axhline(value, color="0.3", lw=0.8, ls="--", label=text)
+    ax.plot([], [], "o", mec="k", mfc="none", ls="none",
+            label=f"hollow: > {supported:.0%} of grains unsupported")
+    ax.set_xlabel("Z (mean contacts per mobile grain, floor counted)")
+    ax.set_ylabel(quantity.replace("_", " ") if quantity not in ("alpha", "tau")
+                  else {"alpha": "α (linear bridges, MLE n = 2..10)",
+                        "tau": "τ (all bridges, MLE n ≥ 7)"}[quantity])
+    ax.legend(fontsize=7)
+    return ax

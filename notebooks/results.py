@@ -14,10 +14,11 @@
 # %% [markdown]
 # # The paper's numbers beside the reproduced ones
 #
-# Every number the letter quotes (`paper/reference_values.toml`, read here and nowhere
-# else) is set beside the value the figure notebooks reproduce, with its error bar, how it
-# was obtained (fit method, range, error bar) and the deviation in units of the combined
-# error. Each figure notebook records its headline numbers in `build/results/<notebook>.csv`
+# Every number the letter quotes (`paper/reference_values.toml`, read here and, for the
+# reference band of its α(Z) figure only, by the fidelity report) is set beside the value
+# the figure notebooks reproduce, with its error bar, how it was obtained (fit method,
+# range, error bar) and the deviation in units of the combined error. Each figure notebook
+# records its headline numbers in `build/results/<notebook>.csv`
 # (`bridges.paper.results.record`); Make runs this notebook after every other report. A paper
 # number that no report records is listed as not reproduced; a reproduced number the paper
 # does not quote (a variant such as the true packing of a segmented scan, `system:truth`)

@@ -14,7 +14,7 @@ the manifest ``pours.csv`` (one row per state: the LAMMPS run's steps, final kin
 wall-clock, and the bulk φ read back with the package's reader) and ``README.md``.
 
 A state that did not come to rest within the deck's ``max_steps`` is an error: nothing of its
-pour is written.
+pour is written, the other pours go on, and the script ends with status 1 naming it.
 """
 
 from __future__ import annotations
@@ -206,20 +206,27 @@ def main(argv=None) -> int:
         print(f"LAMMPS ({args.lmp}) is not installed; {len(todo)} pours to make",
               file=sys.stderr)
         return 2
+    failed = []
     for k, (mu, seed, taps) in enumerate(todo, 1):
         print(f"[{k}/{len(todo)}] mu {mu:g} seed {seed}" + (f", {taps} taps" if taps else ""),
               flush=True)
-        made, version = run_job(args.lmp, mu, seed, taps)
+        try:
+            made, version = run_job(args.lmp, mu, seed, taps)
+        except RuntimeError as error:  # reported; the other pours go on
+            print(f"    failed: {error}", flush=True)
+            failed.append(str(error))
+            continue
         for row in made:
             rows[row["file"]] = measured(row)
             print(f"    {row['file']}: {row['steps']} steps, {row['job_wall_s']} s, "
                   f"phi {rows[row['file']]['phi']:.4f}", flush=True)
         write_manifest(list(rows.values()), version)
-    if not rows:
-        return 0
-    write_manifest(list(rows.values()), version)
-    write_readme(list(rows.values()), version)
-    return 0
+    if rows:
+        write_manifest(list(rows.values()), version)
+        write_readme(list(rows.values()), version)
+    for error in failed:
+        print(f"failed: {error}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

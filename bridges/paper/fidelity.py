@@ -60,6 +60,7 @@ __all__ = [
     "Simulation",
     "box_for",
     "knob",
+    "knob_ensemble",
     "markdown_table",
     "measure",
     "read_rows",
@@ -452,6 +453,37 @@ def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, s
                         equilibrate=max(every, round(equilibrate * s.equilibrate_scale)),
                         n=n, settings=settings, seed=seed, executor=executor, cache=cache,
                         progress=progress, polydispersity=s.polydispersity)
+
+
+def knob_ensemble(phi: float, k: Knob | None = None, *, n: int, runs: int, configs: int,
+                  every: int, equilibrate: int, seed: int = 0, executor=None, cache=True,
+                  progress: bool = False) -> ensemble.Ensemble:
+    """The ensemble :func:`study` shakes for the default (``k`` None) or a simulation knob
+    (cached: after a study with the same parameters, it is read, not shaken).
+
+    Parameters
+    ----------
+    phi : float
+        Target packing fraction of the default.
+    k : Knob or None
+        A knob of the ``"simulation"`` group, or None for the default.
+    n, runs, configs, every, equilibrate, seed, executor, cache, progress
+        As in :func:`study`.
+
+    Returns
+    -------
+    bridges.ensemble.Ensemble
+
+    Raises
+    ------
+    ValueError
+        For a measurement knob (it re-analyses the default's ensemble).
+    """
+    if k is not None and (not isinstance(k, Knob) or k.group != "simulation"):
+        raise ValueError(f"k must be a simulation knob or None, got {k!r}")
+    return _ensemble_for(phi, Simulation() if k is None else k.simulation, n=n, runs=runs,
+                         configs=configs, every=every, equilibrate=equilibrate, seed=seed,
+                         executor=executor, cache=cache, progress=progress)
 
 
 def _records(runs, analyses):

@@ -3,7 +3,8 @@
 Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) with
 :func:`record`, one CSV per notebook under ``build/results/``. The ``results`` notebook reads
 them all with :func:`gather` and sets them beside the paper's values
-(``paper/reference_values.toml``, read only there, with :func:`read_reference`):
+(``paper/reference_values.toml``, read only there, with :func:`read_reference`, and by the
+fidelity report for the reference band of its α(Z) figure):
 :func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed
 by the system it is of and the quantity: ``system`` uses the names of the reference file
 (``"simulation.0.62"``, ``"experiment.mono"``, ...), so that a row finds its paper value, and
