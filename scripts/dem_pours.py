@@ -14,7 +14,9 @@ the manifest ``pours.csv`` (one row per state: the LAMMPS run's steps, final kin
 wall-clock, and the bulk φ read back with the package's reader) and ``README.md``.
 
 A state that did not come to rest within the deck's ``max_steps`` is an error: nothing of its
-pour is written, the other pours go on, and the script ends with status 1 naming it.
+pour is written, the other pours go on, and the script ends with status 1 naming it. At rest
+means a translational kinetic energy per grain below the deck's ``ke_max`` (rotation is
+reported, not tested: see the deck).
 """
 
 from __future__ import annotations
@@ -42,9 +44,9 @@ SEEDS = (1, 2, 3)
 TAP_MU = 0.5
 TAPS = 4
 COLUMNS = ("file", "state", "mu", "seed", "tap", "grains", "steps", "ke_per_grain",
-           "settled", "job_wall_s", "phi")
-_STATE_LINE = re.compile(r"^bridges-dem: (\S+) step (\d+) ke_per_grain (\S+) settled (\d)$",
-                         re.MULTILINE)
+           "spin_per_grain", "settled", "job_wall_s", "phi")
+_STATE_LINE = re.compile(r"^bridges-dem: (\S+) step (\d+) ke_per_grain (\S+) "
+                         r"spin_per_grain (\S+) settled (\d)$", re.MULTILINE)
 _VARIABLE = re.compile(r"^variable\s+(\w+)\s+index\s+(\S+)", re.MULTILINE)
 
 
@@ -86,7 +88,7 @@ def run_job(lmp: str, mu: float, seed: int, taps: int) -> tuple[list[dict], str]
         if set(states) != set(targets):
             raise RuntimeError(f"mu {mu:g} seed {seed}: the log names states "
                                f"{sorted(states)}, expected {sorted(targets)}")
-        unsettled = [name for name, m in states.items() if m[4] != "1"]
+        unsettled = [name for name, m in states.items() if m[5] != "1"]
         if unsettled:
             raise RuntimeError(f"mu {mu:g} seed {seed}: {unsettled} not at rest within the "
                                f"deck's max_steps (kinetic energy per grain "
@@ -99,7 +101,8 @@ def run_job(lmp: str, mu: float, seed: int, taps: int) -> tuple[list[dict], str]
             rows.append({"file": target.name, "state": "pour" if name == "pour" else "tap",
                          "mu": mu, "seed": seed, "tap": 0 if name == "pour" else int(name[3:]),
                          "steps": int(states[name][2]),
-                         "ke_per_grain": float(states[name][3]), "settled": 1,
+                         "ke_per_grain": float(states[name][3]),
+                         "spin_per_grain": float(states[name][4]), "settled": 1,
                          "job_wall_s": round(wall, 1)})
         return rows, lammps_version(log)
 
@@ -137,12 +140,14 @@ def write_manifest(rows: list[dict], version: str) -> None:
 def write_readme(rows: list[dict], version: str) -> None:
     deck = DECK.read_text()
     settings = "\n".join(f"| `{name}` | {value} |" for name, value in _VARIABLE.findall(deck))
-    table = ["| file | μ | seed | state | steps | KE per grain (m g d) | wall-clock of the "
-             "LAMMPS run (s) | φ (bulk) |", "|---|---|---|---|---|---|---|---|"]
+    table = ["| file | μ | seed | state | steps | translational KE per grain (m g d) | "
+             "rotational KE per grain (m g d) | wall-clock of the LAMMPS run (s) | φ (bulk) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (float(r["mu"]), int(r["seed"]), int(r["tap"]))):
         state = "pour" if int(r["tap"]) == 0 else f"tap {r['tap']}"
         table.append(f"| `{r['file']}` | {float(r['mu']):g} | {r['seed']} | {state} | "
-                     f"{r['steps']} | {float(r['ke_per_grain']):.2e} | {r['job_wall_s']} | "
+                     f"{r['steps']} | {float(r['ke_per_grain']):.2e} | "
+                     f"{float(r['spin_per_grain']):.2e} | {r['job_wall_s']} | "
                      f"{recipe.format_value(float(r['phi']))} |")
     text = f"""# DEM packings: LAMMPS pours (issue 25)
 
@@ -156,8 +161,12 @@ the wall at z = 0).
 - Deck: `scripts/lammps/pour.in` (its header says every step of the protocol). 1630 unit
   spheres (d = 1, density 1) placed at random in a 10 × 10 × 58 periodic column, their
   overlaps pushed apart by a soft repulsion, then poured under g = 1 onto a flat frictional
-  floor (`fix wall/gran` at z = 0) and relaxed until the kinetic energy (translation and
-  rotation) per grain is below 1e-7 m g d (`fix halt`, checked every 1000 steps).
+  floor (`fix wall/gran` at z = 0) and relaxed until the translational kinetic energy per
+  grain is below 1e-7 m g d (`fix halt`, checked every 1000 steps). Rotation is left out of
+  the test: the Hookean law has no torsional resistance, so a grain may keep spinning in
+  place (a first try with rotation in the test held at 6.4e-6 m g d per grain, nearly all
+  of it spin, for over 10^6 steps while the translational energy per grain was 1e-8); its
+  energy per grain is in the table.
 - Contact law: `pair_style gran/hooke/history` with the chute benchmark's constants, kn 2e5,
   kt 2/7 kn, γn 50, γt γn/2 (tangential damping on), time step 1e-4; the floor the same; the
   friction μ per pour.
