@@ -184,8 +184,8 @@ def _source() -> str:
     return source_digest([measure, find_bridges, contact_network, Packing])
 
 
-def _cache_key(packing_key: str, tolerances: tuple[float, ...]) -> str:
-    return digest({"what": _CACHE_KIND, **versions(), "source": _source(),
+def _cache_key(packing_key: str, tolerances: tuple[float, ...], code: str) -> str:
+    return digest({"what": _CACHE_KIND, **versions(), "source": code,
                    "packing": packing_key, "tolerances": list(tolerances)})
 
 
@@ -232,13 +232,14 @@ def measure_all(items: Sequence, *, tolerances: Sequence[float] = TOLERANCES,
     directory = paths.CACHE if cache is True else (Path(cache) if cache else None)
     store = Store(directory)
     store.prepare(_CACHE_KIND)
+    code = _source() if directory is not None else ""
     out = []
     for item in items:
         if hasattr(item, "key") and hasattr(item, "packing"):
             key, source = item.key, item.packing
         else:
             key, source = item
-        path = store.path(_CACHE_KIND, _cache_key(str(key), tolerances))
+        path = store.path(_CACHE_KIND, _cache_key(str(key), tolerances, code))
         if path is not None and store.has(_CACHE_KIND, path.stem):
             out.append(_load(path, len(tolerances)))
             continue
