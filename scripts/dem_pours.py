@@ -170,16 +170,18 @@ the wall at z = 0).
 - Contact law: `pair_style gran/hooke/history` with the chute benchmark's constants, kn 2e5,
   kt 2/7 kn, γn 50, γt γn/2 (tangential damping on), time step 1e-4; the floor the same; the
   friction μ per pour.
-- Seeds: {", ".join(sorted({str(r["seed"]) for r in rows}, key=int))} per μ (the seed of
-  `create_atoms random`; the rest is deterministic).
+- Seeds: {", ".join(sorted({str(r["seed"]) for r in rows}, key=int))} per μ, the seed of
+  `create_atoms random` (a serial run is deterministic given it).
 - Taps (μ {TAP_MU:g}, the first seed): the floor rises and comes back in one smooth cycle
   z = a (1 − cos 2πt/T), T = 7.4 √(d/g) and peak acceleration 2.82 g (the paper's tap of one
   30 Hz cycle at 2.82 g for 200 µm beads), then the relaxation again; each tapped state is
   a file. Tapped states of one pour follow each other, so they are not independent.
 - φ: the bulk slab {recipe.PHI_MARGIN:g} d from the floor and from the free surface
   (`bridges.recipe.bulk_packing_fraction`).
-- Wall-clock: of the whole LAMMPS run that made the file (a pour with its taps counts once),
-  on a 2-core machine shared with a long simulation, so slower than on a quiet one.
+- Steps: the time steps of the LAMMPS run up to that state (a tapped state counts the pour
+  and the taps before it); wall-clock: of the whole LAMMPS run that made the file (a pour
+  with its taps counts once), on a 2-core machine shared with other long jobs (load 6 to
+  11), so several times slower than on a quiet one.
 - Each dump is the final frame only (`write_dump`, columns `id type x y z radius vx vy vz`,
   10 significant digits), gzipped.
 
