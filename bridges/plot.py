@@ -1059,7 +1059,7 @@ _GENERATOR_STYLES = {"MC shaking": ("o", "#1f77b4"), "MC archive": ("s", "#2ca02
 @_shared_doc()
 def against_z(rows: Sequence[dict], *, quantity: str = "alpha", ax: Axes | None = None,
               reference: tuple[float, float, str] | None = None,
-              supported: float = 0.01) -> Axes:
+              supported: float = 0.05) -> Axes:
     """A quantity of the α(Z) table against the mean contact number Z: one marker per
     generator, one line per series through its tolerances, error bars in both directions.
 

@@ -159,8 +159,8 @@ for row in result.rows:
 # `alpha_vs_z.TOLERANCES`: the MC shaking's default ensemble and its simulation knobs above
 # (the same cached ensembles), the committed paper-scale MC archive (N = 1630, per φ), and
 # the LAMMPS pours of `paper/data/dem/` (N = 1630 poured on a flat frictional floor, per
-# friction μ, pooled over seeds; and the tapped states). Hollow markers: more than 1 % of
-# the grains have no stabilising triplet at that tolerance.
+# friction μ, pooled over seeds; and the tapped states). Hollow markers: more than 5 % of
+# the grains have no stabilising triplet at that tolerance (`alpha_vs_z.SUPPORTED`).
 
 # %%
 from bridges.paper import alpha_vs_z
@@ -198,12 +198,13 @@ display(Markdown(alpha_vs_z.markdown_table(z_rows)))
 
 # %%
 fig, axes = plt.subplots(1, 3, figsize=(17, 5.5))
-plot.against_z(z_rows, quantity="alpha", ax=axes[0],
+plot.against_z(z_rows, quantity="alpha", ax=axes[0], supported=alpha_vs_z.SUPPORTED,
                reference=(paper_alpha.value, paper_alpha.stderr,
                           f"paper, simulation φ 0.58-0.60: {paper_alpha.value:g} ± "
                           f"{paper_alpha.stderr:g}"))
-plot.against_z(z_rows, quantity="tau", ax=axes[1])
-plot.against_z(z_rows, quantity="fraction_in_bridges", ax=axes[2])
+plot.against_z(z_rows, quantity="tau", ax=axes[1], supported=alpha_vs_z.SUPPORTED)
+plot.against_z(z_rows, quantity="fraction_in_bridges", ax=axes[2],
+               supported=alpha_vs_z.SUPPORTED)
 for ax, title in zip(axes, ("α against Z", "τ against Z", "fraction in bridges against Z"),
                      strict=True):
     ax.set_title(title)
@@ -211,4 +212,10 @@ fig.tight_layout()
 br.save_figure(fig, FIGURES / "fidelity_alpha_vs_z.png")
 
 # %%
+for quantity in ("alpha", "tau"):
+    curve = alpha_vs_z.collapse(z_rows, quantity=quantity)
+    print(f"{quantity}: one quadratic in Z through {curve['rows']} supported rows, chi2/dof "
+          f"{curve['chi2_dof']:.1f}, relative residuals {curve['rms_relative']:.1%} rms; "
+          f"mean residual by generator: " + ", ".join(
+              f"{g} {mean:+.3f}" for g, (_, mean, _) in curve["by_generator"].items()))
 print("\n".join(alpha_vs_z.summary_lines(z_rows, reference_alpha=paper_alpha.value)))

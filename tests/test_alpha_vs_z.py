@@ -139,6 +139,23 @@ def test_crossing_interpolates_in_z():
         avz.crossing(rows, 0.5, quantity="nope")
 
 
+def test_collapse_finds_one_curve_and_each_generator_offset():
+    def row(generator, z, alpha, unsupported=0.0):
+        return {"generator": generator, "z": z, "alpha": alpha, "alpha_err": 0.01,
+                "unsupported": unsupported}
+
+    on_curve = [row("a", z, 0.1 * z * z) for z in (4.0, 5.0, 6.0, 7.0)]
+    shifted = [row("b", z, 0.1 * z * z + 0.05) for z in (4.5, 5.5, 6.5)]
+    fit = avz.collapse([*on_curve, row("a", 3.0, 9.0, unsupported=0.5)])  # left out
+    assert fit["rows"] == 4 and fit["chi2_dof"] == pytest.approx(0, abs=1e-12)
+    np.testing.assert_allclose(fit["coefficients"], [0.1, 0, 0], atol=1e-10)
+    both = avz.collapse(on_curve + shifted)
+    assert both["by_generator"]["b"][1] > 0 > both["by_generator"]["a"][1]
+    assert both["chi2_dof"] > 1
+    with pytest.raises(ValueError, match="too few"):
+        avz.collapse(on_curve[:3])
+
+
 def test_csv_round_trip_and_markdown(tmp_path, rng):
     rows = avz.series("synthetic", "k", [_measured(rng) for _ in range(3)], n_boot=30)
     path = avz.write_csv(rows, tmp_path / "a.csv", comment="made by a test")
@@ -154,6 +171,10 @@ def test_csv_round_trip_and_markdown(tmp_path, rng):
     note = avz.write_markdown(back, tmp_path / "a.md", reference_alpha=0.6, comment="c")
     body = note.read_text()
     assert body.startswith("<!-- c -->") and "α = 0.6 at Z =" in body
+    assert "## One curve?" in body and "too few" in body  # 3 rows: no quadratic
+    more = back + avz.series("other", "k", [_measured(rng) for _ in range(3)], n_boot=30)
+    body = avz.write_markdown(more, tmp_path / "b.md").read_text()
+    assert "a quadratic in Z through the 6 supported rows" in body and "other 3 rows" in body
     assert "smallest α with grains supported" in body
 
 

@@ -58,11 +58,13 @@ from bridges._packing import Packing, read_lammps_dump
 __all__ = [
     "COLUMNS",
     "GENERATORS",
+    "SUPPORTED",
     "TOLERANCES",
     "Measured",
     "archive_phis",
     "branch_share",
     "build",
+    "collapse",
     "crossing",
     "dem_packings",
     "markdown_table",
@@ -494,8 +496,63 @@ def _series_of(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
     return groups
 
 
+SUPPORTED = 0.05
+"""Largest share of grains without a stabilising triplet of a row that counts as supported:
+below the shaking's settling precision (tol < 1e-3) 40-70 % of its grains lose their
+support, while the rattlers of a poured DEM bed stay below 4 % at every tolerance."""
+
+
+def collapse(rows: Sequence[dict], *, quantity: str = "alpha", degree: int = 2,
+             supported: float = SUPPORTED) -> dict:
+    """How well one curve in Z holds every supported row of every series: a polynomial of
+    ``degree`` in Z, least squares weighted by the rows' error bars.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+    quantity : str
+        A column of :data:`COLUMNS`.
+    degree : int
+    supported : float
+        Rows with a larger share of unsupported grains are left out.
+
+    Returns
+    -------
+    dict
+        ``coefficients`` (highest power first, :func:`numpy.polyval`), ``rows``,
+        ``chi2_dof``, ``rms_relative`` (root mean square of the relative residuals) and
+        ``by_generator``: generator -> (rows, mean residual, mean residual in error bars).
+
+    Raises
+    ------
+    ValueError
+        With fewer supported rows with a finite value and error bar than ``degree + 2``.
+    """
+    check.choice(quantity, COLUMNS, "quantity")
+    degree = check.count(degree, "degree", 0)
+    held = [r for r in rows if r["unsupported"] <= supported and math.isfinite(r[quantity])
+            and math.isfinite(r[f"{quantity}_err"]) and r[f"{quantity}_err"] > 0]
+    if len(held) < degree + 2:
+        raise ValueError(f"{len(held)} supported rows with an error bar: too few for a "
+                         f"degree-{degree} curve")
+    z = np.array([r["z"] for r in held])
+    y = np.array([r[quantity] for r in held])
+    err = np.array([r[f"{quantity}_err"] for r in held])
+    coefficients = np.polyfit(z, y, degree, w=1.0 / err)
+    residual = y - np.polyval(coefficients, z)
+    by_generator = {}
+    for generator in dict.fromkeys(r["generator"] for r in held):
+        mine = np.array([r["generator"] == generator for r in held])
+        by_generator[generator] = (int(mine.sum()), float(residual[mine].mean()),
+                                   float((residual[mine] / err[mine]).mean()))
+    return {"coefficients": coefficients, "rows": len(held),
+            "chi2_dof": float(np.sum((residual / err) ** 2) / (len(held) - degree - 1)),
+            "rms_relative": float(np.sqrt(np.mean((residual / y) ** 2))),
+            "by_generator": by_generator}
+
+
 def summary_lines(rows: Sequence[dict], *, reference_alpha: float | None = None,
-                  supported: float = 0.01) -> list[str]:
+                  supported: float = SUPPORTED) -> list[str]:
     """Per series, in Markdown: the smallest α among its tolerances where at most
     ``supported`` of the grains lack a stabilising triplet, with its Z, and the Z at which
     α would pass ``reference_alpha`` (:func:`crossing`), if given.
@@ -536,8 +593,22 @@ def write_markdown(rows: Sequence[dict], path: str | os.PathLike, *, comment: st
                    reference_alpha: float | None = None, intro: str = "") -> Path:
     """The α(Z) note (atomic): ``intro``, the table (:func:`markdown_table`) and the
     per-series lines of :func:`summary_lines`; ``comment`` first as an HTML comment."""
+    curves = []
+    for quantity, symbol in (("alpha", "α"), ("tau", "τ")):
+        try:
+            fit = collapse(rows, quantity=quantity)
+        except ValueError as error:
+            curves.append(f"- {symbol}: no common curve ({error})")
+            continue
+        offsets = "; ".join(f"{g} {k} rows, mean residual {mean:+.3f} ({sigmas:+.2f} error bars)"
+                            for g, (k, mean, sigmas) in fit["by_generator"].items())
+        curves.append(f"- {symbol}: a quadratic in Z through the {fit['rows']} supported rows "
+                      f"(unsupported ≤ {SUPPORTED:.0%}) of every generator has χ²/dof = "
+                      f"{fit['chi2_dof']:.1f} and relative residuals of "
+                      f"{fit['rms_relative']:.1%} rms; by generator: {offsets}.")
     parts = [f"<!-- {comment} -->\n" if comment else "", "# α against Z across generators\n",
-             intro + "\n" if intro else "", markdown_table(rows), "\n## Per series\n",
+             intro + "\n" if intro else "", markdown_table(rows), "\n## One curve?\n",
+             "\n".join(curves) + "\n", "## Per series\n",
              "\n".join(summary_lines(rows, reference_alpha=reference_alpha)) + "\n"]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
