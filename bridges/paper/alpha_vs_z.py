@@ -48,12 +48,14 @@ from pathlib import Path
 import numpy as np
 
 from bridges import _validate as check
+from bridges import archive as archives
 from bridges import paths, recipe
 from bridges._cache import Store, digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
 from bridges._packing import Packing, read_lammps_dump
+from bridges.paper import fidelity
 
 __all__ = [
     "COLUMNS",
@@ -461,9 +463,6 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
     list of dict
         The rows, series by series, each series in increasing tolerance.
     """
-    from bridges import archive as archives
-    from bridges.paper import fidelity
-
     tolerances = _tolerances(tolerances)
     common = {"n": n, "runs": runs, "configs": configs, "every": every,
               "equilibrate": equilibrate, "seed": seed, "executor": executor,
