@@ -6,7 +6,8 @@ Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) wi
 ``paper/data/headlines/``, beside the data they come from, so that the table shows them
 without hours of shaking. The ``results`` notebook reads both with :func:`gather` (the paper
 scale's first) and sets them beside the paper's values
-(``paper/reference_values.toml``, read only there, with :func:`read_reference`):
+(``paper/reference_values.toml``, read only there, with :func:`read_reference`, and by the
+fidelity report for the reference band of its α(Z) figure):
 :func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed
 by the system it is of and the quantity: ``system`` uses the names of the reference file
 (``"simulation.0.62"``, ``"experiment.mono"``, ...), so that a row finds its paper value, and
