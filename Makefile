@@ -11,6 +11,11 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 # Parameter scale of the figure notebooks: quick (default, minutes) or paper.
 SCALE ?= quick
+# ARCHIVE=as-is: build the paper scale from its committed archive as it stands (every run it
+# holds, nothing shaken, the scans it lacks left out; bridges.paper.experiment.archive_mode).
+ifdef ARCHIVE
+export BRIDGES_ARCHIVE := $(ARCHIVE)
+endif
 PYTEST_ARGS ?=
 
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
@@ -27,6 +32,7 @@ OTHER_REPORTS := $(filter-out reports/results.html,$(REPORTS))
 
 help:
 	@echo "make figures   set up .venv, run every figure notebook ($(SCALE) scale) -> figures/, reports/"
+	@echo "               SCALE=paper: from the committed data; ARCHIVE=as-is: shake nothing"
 	@echo "make test      set up .venv, run the fast tests"
 	@echo "make test-all  the fast and the slow tests"
 	@echo "make bench     speed and memory figures, side by side with a baseline"

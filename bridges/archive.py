@@ -225,11 +225,14 @@ def _meta(folder: Path) -> dict:
     return meta
 
 
-def _read_condition(folder: Path, meta: dict, runs) -> tuple[ensemble.Condition, list]:
+def _read_condition(folder: Path, meta: dict, runs, missing: str
+                    ) -> tuple[ensemble.Condition, list, int]:
     held = meta["runs"]
     chosen = held if runs is None else [int(r) for r in runs]
     if absent := sorted(set(chosen) - set(held)):
-        raise ValueError(f"{folder} does not hold runs {absent}")
+        if missing == "raise":
+            raise ValueError(f"{folder} does not hold runs {absent}")
+        chosen = [r for r in chosen if r in set(held)]
     settings = ShakeSettings(**{k: tuple(v) if isinstance(v, list) else v
                                 for k, v in meta["settings"].items()})
     condition = ensemble.Condition(meta["label"], meta["value"], meta["amplitude"], settings)
@@ -246,11 +249,11 @@ def _read_condition(folder: Path, meta: dict, runs) -> tuple[ensemble.Condition,
             configurations.append(ensemble.Configuration(
                 condition, run, index, cycle, seed, str(key),
                 _source=functools.partial(_run_packing, path, index)))
-    return condition, configurations
+    return condition, configurations, len(chosen)
 
 
 def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
-         runs: Sequence[int] | None = None) -> ensemble.Ensemble:
+         runs: Sequence[int] | None = None, missing: str = "raise") -> ensemble.Ensemble:
     """The ensemble of conditions of an archive, its packings read when asked for.
 
     Parameters
@@ -261,36 +264,44 @@ def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
         The conditions (exactly one of the two).
     runs : sequence of int, optional
         Only these runs of each condition (default every run the archive holds).
+    missing : {"raise", "skip"}
+        What a run of ``runs`` that a condition does not hold does: raise, or leave it out
+        (an archive still growing, read as it stands).
 
     Returns
     -------
     bridges.ensemble.Ensemble
         With ``cache=None`` and ``computed == 0``; :func:`bridges.ensemble.analyse` takes it
         (its table cache keys are those of the runs' own states). ``runs`` is the smallest
-        count of runs held by a condition.
+        count of runs read from a condition.
 
     Raises
     ------
     FileNotFoundError
         If the archive has no folder for a condition.
     ValueError
-        If a run asked for is not in the archive, a run file is not of this archive, or
-        the conditions differ in n, configurations, spacing, equilibration or seed.
+        If a run asked for is not in the archive (with ``missing="raise"``) or none is
+        (with ``"skip"``), a run file is not of this archive, or the conditions differ in n,
+        configurations, spacing, equilibration or seed.
     """
-    conditions, configurations, metas = [], [], []
+    if missing not in ("raise", "skip"):
+        raise ValueError(f"missing must be 'raise' or 'skip', got {missing!r}")
+    conditions, configurations, metas, counts = [], [], [], []
     for folder in _condition_folders(directory, phi, amplitude):
         meta = _meta(folder)
-        condition, found = _read_condition(folder, meta, runs)
+        condition, found, count = _read_condition(folder, meta, runs, missing)
+        if not count:
+            raise ValueError(f"{folder} holds none of the runs asked for")
         conditions.append(condition)
         configurations.extend(found)
         metas.append(meta)
+        counts.append(count)
     shape = ("n", "configs", "every", "equilibrate", "seed", "polydispersity")
     if any(m[k] != metas[0][k] for m in metas for k in shape):
         raise ValueError(f"the conditions were run with different {', '.join(shape)}: read "
                          f"them one at a time")
     first = metas[0]
-    count = min(len(m["runs"]) if runs is None else len(runs) for m in metas)
-    return ensemble.Ensemble(tuple(conditions), tuple(configurations), first["n"], count,
+    return ensemble.Ensemble(tuple(conditions), tuple(configurations), first["n"], min(counts),
                              first["configs"], first["every"], first["equilibrate"],
                              first["seed"], 0, len(configurations), None,
                              first["polydispersity"])

@@ -171,7 +171,8 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
     ----------
     ax : Axes
     tol : float or sequence of float, optional
-        Several (systems analysed at their own tolerances) are listed once each.
+        Several (systems analysed at their own tolerances) are listed once each; an empty
+        sequence (a panel whose systems are all left out) states none.
     rule : str, optional
     configurations : int, optional
     where : {"lower left", "lower right", "upper left", "upper right"}
@@ -185,7 +186,7 @@ def describe(ax: Axes, *, tol: float | None = None, rule: str | None = None,
     if where not in corners:
         raise ValueError(f"where must be one of {sorted(corners)}, got {where!r}")
     parts = []
-    if tol is not None:
+    if tol is not None and np.size(tol):
         parts.append("tol " + "/".join(f"{value:g}" for value in
                                        sorted(set(np.atleast_1d(tol).tolist()))))
     if rule is not None:

@@ -29,7 +29,8 @@ every = 20
 equilibrate = 40
 runs = 6
 configs = 2
-counts = [2, 4, 8, 12]    # configurations per φ
+counts = [2, 4, 8, 12]    # configurations per φ (those above the ensemble's are left out)
+timed_cycles = None       # cycles of the run timed here (the rest scaled); None: all of them
 n_boot = 200
 tol = 1e-3                # the figures' tolerance (the library has no default)
 tolerances = [3e-4, 1e-3, 3e-3, 1e-2, 2e-2]
@@ -48,7 +49,7 @@ import time
 
 import bridges as br
 from bridges import plot
-from bridges.paper import accuracy
+from bridges.paper import accuracy, experiment
 from bridges.paths import FIGURES
 
 FIGURES.mkdir(parents=True, exist_ok=True)
@@ -57,22 +58,32 @@ curves = {}
 
 # %% [markdown]
 # ## Configurations per φ
-# Bootstrap (over configurations) standard errors of α, τ and ν from the cached ensemble;
-# the CPU time of `k` configurations is `k / configs` times that of one run and its
-# analysis, measured here in this process. The paper's ≈ 200 configurations per φ are
-# extrapolated as k^-1/2 (★).
+# Bootstrap (over configurations) standard errors of α, τ and ν from the ensemble (at the
+# paper scale the committed archive's runs, `experiment.ensemble_at`); the CPU time of `k`
+# configurations is `k / configs` times that of one run and its analysis, measured here in
+# this process: the deposit and `timed_cycles` cycles are timed, the run's other cycles
+# scaled from them. The paper's ≈ 200 configurations per φ are extrapolated as k^-1/2 (★).
 
 # %%
-ensemble = br.ensemble.run(phi=[phi], runs=runs, configs=configs, every=every,
-                           equilibrate=equilibrate, n=n_grains, settings=settings)
+ensemble = experiment.ensemble_at(phi, runs=runs, configs=configs, every=every,
+                                  equilibrate=equilibrate, n=n_grains, settings=settings)
 tables = br.ensemble.analyse(ensemble, tol=tol)
+counts = [k for k in counts if k <= len(tables[phi])]
+print(f"{len(tables[phi])} configurations of {ensemble.runs} runs at phi {phi}; "
+      f"configurations per point: {counts}")
 amplitude, chosen = br.settings_for_phi(phi, settings=settings)
+cycles = equilibrate + (configs - 1) * every  # a run's: its first configuration at equilibrate
+timed = cycles if timed_cycles is None else min(timed_cycles, cycles)
 start = time.process_time()
-one = br.simulate(n=n_grains, amplitude=amplitude, cycles=equilibrate + configs * every,
-                  seed=1, settings=chosen)
+one = br.simulate(n=n_grains, amplitude=amplitude, cycles=0, seed=1, settings=chosen)
+deposit = time.process_time() - start
+one = br.shake(one, amplitude, cycles=timed, seed=1, settings=chosen)
+shaking = time.process_time() - start - deposit
+start = time.process_time()
 for _ in range(configs):
     br.find_bridges(one, tol=tol)
-one_run = time.process_time() - start
+one_run = deposit + shaking * cycles / timed + time.process_time() - start
+print(f"one run: {one_run:.0f} CPU s ({timed} of its {cycles} cycles timed)")
 curves["configurations"] = accuracy.configurations_cost(tables[phi], one_run, configs, counts,
                                                         n_boot=n_boot)
 

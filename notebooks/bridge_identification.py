@@ -18,7 +18,9 @@
 # the lowest centroid, mutual stabilisation, clusters) but not its contact threshold, and
 # the main axis of a bridge is described only in words. `bridges` takes the readings of
 # `algorithms.md` as defaults and exposes the others. This report runs them side by side on
-# shaken packings (collective settling) and on the sequential-deposition control:
+# shaken packings (collective settling; at the paper scale the committed ensemble at
+# `phi`, read by `experiment.ensemble_at`, not shaken) and on the sequential-deposition
+# control:
 #
 # - the contact tolerance `tol` (relative gap), which sets the coordination number Z;
 # - the triplet rule: lowest centroid (LCOM, the paper's) or lowest mean squared separation
@@ -29,9 +31,14 @@
 # %% tags=["parameters"]
 n_grains = 400            # mobile grains per configuration
 box = 6.0                 # lateral periodic box, diameters
+phi = None                # target φ of the shaken packings; None: at `amplitude`
 amplitude = 0.03
-cycles = 30               # shaking cycles after the first deposit
-configurations = 3        # independent seeds
+runs = 3                  # independent runs (seeds) of the collective packings
+configs = 1               # configurations per run, `every` cycles apart
+every = 30                # shaking cycles after the first deposit, then between configurations
+equilibrate = None        # cycles before the first configuration (None: `every`)
+control_runs = 3          # runs of the sequential control, one configuration each
+control_cycles = 30       # after `control_cycles` cycles
 tolerances = [1e-4, 1e-3, 3e-3, 1e-2, 2e-2]
 reference_tol = 1e-3      # tolerance of the rule and axis comparisons
 n_boot = 200              # bootstrap replicates of α over the configurations
@@ -41,22 +48,26 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 
-def shaken(settling: str) -> list[br.Packing]:
-    """Independent shaken packings: an ensemble, cached and resumable (bridges.ensemble)."""
-    runs = br.ensemble.run(amplitude=amplitude, runs=configurations, configs=1, every=cycles,
-                           n=n_grains, settings=br.ShakeSettings(box=(box, box),
-                                                                 settling=settling))
+def shaken(settling: str, **protocol) -> list[br.Packing]:
+    """Independent shaken packings: an ensemble, cached and resumable (bridges.ensemble), or
+    the committed archive's where it holds this one."""
+    runs = experiment.ensemble_at(phi, amplitude=amplitude if phi is None else None,
+                                  n=n_grains, settings=br.ShakeSettings(box=(box, box),
+                                                                        settling=settling),
+                                  **protocol)
     return [configuration.packing() for configuration in runs]
 
 
-collective = shaken("collective")
-sequential = shaken("sequential")
+collective = shaken("collective", runs=runs, configs=configs, every=every,
+                    equilibrate=equilibrate)
+sequential = shaken("sequential", runs=control_runs, configs=1, every=control_cycles)
 for name, packings in (("collective", collective), ("sequential", sequential)):
-    phi = np.mean([p.packing_fraction(margin=2.0) for p in packings])
-    print(f"{name:<11} {len(packings)} configurations, bulk phi = {phi:.4f}")
+    bulk = np.mean([p.packing_fraction(margin=2.0) for p in packings])
+    print(f"{name:<11} {len(packings)} configurations, bulk phi = {bulk:.4f}")
 
 # %% [markdown]
 # ## Contact tolerance and triplet rule

@@ -16,7 +16,9 @@
 #
 # The paper's Fig. 1 shows (a) a typical linear bridge, (b) its backbone, (c) a typical
 # complex bridge, (d) its backbone. Here both come from one shaken packing (hybrid MC
-# shaking, collective settling, at the amplitude the calibration table gives for `phi`).
+# shaking, collective settling, at the amplitude the calibration table gives for `phi`): at
+# the paper scale a configuration of the committed ensemble (`paper/data/simulations`, run
+# `seed`), read rather than shaken (`bridges.paper.experiment.shaken_packing`).
 # "Typical" is a fixed rule, `bridges.views.typical_bridge`: among the bridges of that kind
 # with at least `min_size` members, one of median size (the first such in the set).
 #
@@ -43,15 +45,13 @@ import numpy as np
 
 import bridges as br
 from bridges import interactive, plot, views
-from bridges.paper import results
+from bridges.paper import experiment, results
 from bridges.paths import FIGURES
 
-amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
-packing = br.simulate(n=n_grains, amplitude=amplitude, cycles=cycles, seed=seed,
-                      settings=settings)
-print(f"{len(packing)} grains ({int(packing.fixed.sum())} fixed base), amplitude "
-      f"{amplitude:.4f}, bulk phi {packing.packing_fraction(margin=2.0):.3f} "
-      f"(target {phi}; reached only in the steady state, i.e. at paper scale)")
+packing, source = experiment.shaken_packing(phi, n=n_grains, box=box, cycles=cycles, seed=seed)
+print(f"{len(packing)} grains ({int(packing.fixed.sum())} fixed base), {source}, bulk phi "
+      f"{packing.packing_fraction(margin=2.0):.3f} (target {phi}; reached only in the "
+      f"steady state, i.e. at paper scale)")
 
 # %% [markdown]
 # ## Bridges, and the effect of the triplet rule
@@ -109,8 +109,9 @@ interactive.bridge_viewer(packing, [typical["complex"], typical["linear"], *othe
 
 # %% [markdown]
 # ## Headline numbers
-# Not of the paper's ensemble: one packing of `n_grains` grains after `cycles` cycles (at
-# quick scale not yet in the steady state), so they are recorded as a variant
+# Of one packing of `n_grains` grains after `cycles` cycles (at quick scale not yet in the
+# steady state; at paper scale one configuration of the ensemble), so they are recorded as a
+# variant
 # (`simulation.<phi>:fig1-one-packing`) with no paper value beside them. α is the recipe's
 # (`bridges.recipe`: maximum likelihood over n = 2..10 of the linear bridges, as fig3) with
 # its analytic error (one configuration: no bootstrap).

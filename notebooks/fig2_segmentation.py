@@ -55,15 +55,13 @@ from bridges.imaging import Scene, compare, segmentation_stages
 from bridges.paper import experiment
 from bridges.paths import FIGURES, ROOT
 
-amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
-truth = br.simulate(n=n_grains, amplitude=amplitude, cycles=cycles, seed=seed,
-                    settings=settings)
+truth, source = experiment.shaken_packing(phi, n=n_grains, box=box, cycles=cycles, seed=seed)
 scene = Scene.from_toml(ROOT / scene_file)
 if voxels_per_diameter is not None:
     scene = dataclasses.replace(scene, voxel_size=1.0 / voxels_per_diameter)
 volume = br.render(truth, scene)
 origin, shape = scene.grid(truth.centres, truth.radii)
-print(f"{len(truth)} grains, scan {shape} voxels (z, y, x), "
+print(f"{len(truth)} grains ({source}), scan {shape} voxels (z, y, x), "
       f"{1 / scene.voxel_size:.1f} voxels per diameter; effects: "
       f"{', '.join(effect.kind for effect in scene.effects)}")
 
@@ -105,11 +103,15 @@ plt.show()
 # analysed scans' resolution and noise, the tolerance at which the contacts of the segmented
 # spheres best match the true contacts at the simulations' tolerance (highest F1, the dot).
 # The analysed scans never choose their own tolerance; fig3 shows α and τ a factor of two
-# either side of it.
+# either side of it. A build from the archive as it stands leaves out the bead systems whose
+# scans are not archived yet (`experiment.skipped_beads`).
 
 # %%
+skipped = experiment.skipped_beads(scale)
+for line in skipped.values():
+    print(line)
 figure, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
-for name in experiment.BEADS:
+for name in [name for name in experiment.BEADS if name not in skipped]:
     rule = experiment.contact_tolerance(name, scale, tol=tol_simulations)
     print(rule.describe())
     plot.tolerance_scores(rule.tols, rule.precision, rule.recall, rule.f1, ax=ax,

@@ -48,6 +48,9 @@ print(f"scale {S.name}: simulations of {S.n} grains, {S.runs} runs x {S.configs}
       f"configurations per phi; scans of {S.beads or 'the paper'} beads at "
       f"{S.voxels_per_diameter or 'the scene'} voxels per diameter; shaking from an empty "
       f"cache about {S.expected_minutes():.0f} min on 2 cores")
+skipped = experiment.skipped_beads(S, tolerance=tol_scan is None)
+for line in skipped.values():
+    print(line)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
 scan_tols = [s.tol for s in systems if s.experiment]
 for s in systems:
@@ -126,7 +129,8 @@ for s in systems:
 
 # %%
 variants, chosen = [], {s.key: s.tol for s in systems}
-for name in experiment.BEADS:
+bracketed = [name for name in experiment.BEADS if name not in experiment.skipped_beads(S)]
+for name in bracketed:
     for key, at, result in experiment.tolerance_bracket(name, S, tol=tol, rule=rule,
                                                         n_boot=n_boot):
         print(f"{key:<36} {result}")

@@ -21,8 +21,10 @@
 # b² = (1/N_B) Σ_k [(x_k − X̄)² + (y_k − Ȳ)²] over the N_B base particles. The sketch draws
 # one typical linear bridge of a shaken packing (`bridges.views.typical_bridge`), its base,
 # the base centres dropped onto a horizontal plane, and b as the radius of the circle about
-# the axis. The alternative reading, the same radius of gyration about the bridge's main
-# axis (`extension_axis="main-axis"`), is printed beside it.
+# the axis (at the paper scale the packing is a configuration of the committed ensemble,
+# `bridges.paper.experiment.shaken_packing`, as in fig1). The alternative reading, the same
+# radius of gyration about the bridge's main axis (`extension_axis="main-axis"`), is printed
+# beside it.
 
 # %% tags=["parameters"]
 phi = 0.59                # target bulk packing fraction (sets the shaking amplitude)
@@ -40,14 +42,14 @@ import numpy as np
 
 import bridges as br
 from bridges import plot, views
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 
-amplitude, settings = br.settings_for_phi(phi, settings=br.ShakeSettings(box=(box, box)))
-packing = br.simulate(n=n_grains, amplitude=amplitude, cycles=cycles, seed=seed,
-                      settings=settings)
+packing, source = experiment.shaken_packing(phi, n=n_grains, box=box, cycles=cycles, seed=seed)
 bridges_found = br.find_bridges(packing, tol=tol, rule=rule)
 bridge = views.typical_bridge(bridges_found, "linear", min_size)
-print(f"{bridges_found}\nthe bridge drawn: n = {bridge.size}, {bridge.n_base} base particles")
+print(f"{source}: {bridges_found}\nthe bridge drawn: n = {bridge.size}, {bridge.n_base} base "
+      f"particles")
 
 # %% [markdown]
 # ## b under the two readings

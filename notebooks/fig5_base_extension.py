@@ -49,6 +49,8 @@ from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
+for line in experiment.skipped_beads(S, tolerance=tol_scan is None).values():
+    print(line)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
 scan_tols = [s.tol for s in systems if s.experiment]
 shown = [s for s in systems if s.key in ("experiment.mono", "experiment.mono:truth")
@@ -73,9 +75,12 @@ for s in systems:
 
 # %%
 figure, axes = plt.subplots(2, 3, figsize=(16, 9), constrained_layout=True)
-scan = next(s for s in shown if s.key == "experiment.mono")
+scan = next((s for s in shown if s.key == "experiment.mono"), None)  # None: left out
 simulation = next(s for s in shown if s.key == f"simulation.{S.phis[-1]:.2f}")
 for ax, s, letter in ((axes[0, 0], scan, "a"), (axes[1, 0], simulation, "c")):
+    if s is None:
+        ax.set_title(f"({letter}) p(b|n): no scan")
+        continue
     present = np.unique(stats.column(s.configurations, "size"))
     conditional = stats.conditional(s.configurations, "base_extension",
                                     sizes=[n for n in sizes if n in present], bins=bins)

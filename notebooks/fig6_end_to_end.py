@@ -44,6 +44,8 @@ from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
+for line in experiment.skipped_beads(S, tolerance=tol_scan is None).values():
+    print(line)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
 scan_tols = [s.tol for s in systems if s.experiment]
 print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} configurations"

@@ -50,6 +50,8 @@ from bridges.paper import experiment
 from bridges.paths import FIGURES
 
 S = experiment.scale(scale)
+for line in experiment.skipped_beads(S, tolerance=tol_scan is None).values():
+    print(line)
 systems = experiment.systems(S, tol=tol, tol_scan=tol_scan, rule=rule)
 scan_tols = [s.tol for s in systems if s.experiment]
 print(f"scale {S.name}; " + "; ".join(f"{s.label}: {len(s.configurations)} configurations"
@@ -82,6 +84,9 @@ figure, axes = plt.subplots(2, 2, figsize=(13, 10), constrained_layout=True)
 shown = {True: [s for s in systems if s.key.startswith("experiment.mono")],
          False: [s for s in systems if not s.experiment]}
 for row, experimental in enumerate((True, False)):
+    if not shown[experimental]:  # every scan left out
+        axes[row, 0].set_title("(a) p(Θ|n): no scan")
+        continue
     first = shown[experimental][0] if experimental else shown[experimental][-1]
     present = np.unique(stats.column(first.configurations, "size"))
     conditional = stats.conditional(first.configurations, "theta",

@@ -26,11 +26,14 @@
 targets = [0.58, 0.59, 0.60, 0.62]
 check_cycles = 0          # cycles of a fresh check run per target (0: no run)
 check_grains = 1630
+check_scale = ""          # an archived scale ("paper") whose committed runs check the lookup
 
 # %%
 import matplotlib.pyplot as plt
+import numpy as np
 
 import bridges as br
+from bridges.paper import experiment
 from bridges.paths import FIGURES
 from bridges.shaking import calibration_table
 
@@ -79,6 +82,15 @@ plt.show()
 # not appeared in these runs.
 
 # %%
+if check_scale:
+    runs = experiment.simulation_runs(check_scale, phis=targets)
+    for phi in targets:
+        reached = np.array([br.recipe.bulk_packing_fraction(c.packing()) for c in runs
+                            if c.condition.value == phi])
+        error = reached.std(ddof=1) / np.sqrt(len(reached)) if len(reached) > 1 else np.nan
+        print(f"target {phi:.3f}: bulk phi {br.recipe.format_value(reached.mean(), error, 1)} "
+              f"(mean ± s.e.) over the {len(reached)} archived configurations "
+              f"({check_scale} scale, cycles {sorted({c.cycle for c in runs})})")
 for phi, (amplitude, settings) in chosen.items():
     if check_cycles <= 0:
         break

@@ -63,5 +63,12 @@ def test_missing_conditions_and_runs_are_named(tmp_path):
     archive.grow(tmp_path, phi=[0.58], runs=1, executor=SERIAL, cache=None, **SMALL)
     with pytest.raises(ValueError, match=r"does not hold runs \[4\]"):
         archive.read(tmp_path, phi=0.58, runs=[0, 4])
+    # an archive still growing, read as it stands
+    partial = archive.read(tmp_path, phi=0.58, runs=[0, 4], missing="skip")
+    assert [c.run for c in partial] == [0] * SMALL["configs"] and partial.runs == 1
+    with pytest.raises(ValueError, match="none of the runs"):
+        archive.read(tmp_path, phi=0.58, runs=[3, 4], missing="skip")
+    with pytest.raises(ValueError, match="missing must be"):
+        archive.read(tmp_path, phi=0.58, missing="ignore")
     with pytest.raises(ValueError, match="exactly one"):
         archive.read(tmp_path)

@@ -20,6 +20,12 @@ are weakly correlated, which makes these error bars somewhat optimistic.
 The shaken packings are cached by :mod:`bridges.ensemble`; the segmented scans beside them
 (``<cache>/scans/<key>.npz``, atomic, read with ``allow_pickle=False``) under a digest of the
 state, the scene, the voxel size and the source of the rendering and segmentation code.
+
+At an archived scale (the paper's) the committed archive is the record instead: what it
+lacks is shaken and added to it, unless the environment variable ``BRIDGES_ARCHIVE`` is
+``as-is`` (``make figures SCALE=paper ARCHIVE=as-is``, :func:`archive_mode`): then the
+archive is read as it stands, every run it holds and nothing shaken, and a bead system whose
+scan it does not hold yet is left out (:func:`skipped_beads`).
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,12 +48,13 @@ from bridges._packing import Packing, load
 from bridges._table import BridgeTable
 from bridges.imaging import Scene, pair_scores, render, segment_grains
 from bridges.paper.results import Headline
-from bridges.shaking import ShakeSettings, calibrated_range
+from bridges.shaking import ShakeSettings, calibrated_range, settings_for_phi, simulate
 
-__all__ = ["BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables", "Scale", "Scan",
-           "System", "ToleranceRule", "contact_tolerance", "estimate", "estimate_fit",
-           "experiment_tables", "headline", "scale", "scan_archive", "scanned_packings", "scans",
-           "simulation_archive", "simulations", "systems", "tolerance_bracket",
+__all__ = ["ARCHIVE_MODES", "BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables",
+           "Scale", "Scan", "System", "ToleranceRule", "archive_mode", "contact_tolerance",
+           "ensemble_at", "estimate", "estimate_fit", "experiment_tables", "headline", "scale",
+           "scan_archive", "scanned_packings", "scans", "shaken_packing", "simulation_archive",
+           "simulation_runs", "simulations", "skipped_beads", "systems", "tolerance_bracket",
            "tolerance_scores"]
 
 
@@ -217,9 +225,80 @@ def scan_archive() -> Path:
     return paths.ROOT / "paper" / "data" / "scans"
 
 
+ARCHIVE_MODES = ("grow", "as-is")
+"""How an archived scale treats its archive (:func:`archive_mode`)."""
+
+
+def archive_mode() -> str:
+    """How an archived scale treats its archive, from the environment variable
+    ``BRIDGES_ARCHIVE``: ``"grow"`` (unset or empty, the default) shakes and adds the runs
+    it lacks; ``"as-is"`` reads the runs it holds and shakes nothing, leaving out the bead
+    systems whose scans it does not hold yet (a build from a partial archive).
+
+    Raises
+    ------
+    ValueError
+        For any other value.
+    """
+    mode = os.environ.get("BRIDGES_ARCHIVE", "") or "grow"
+    if mode not in ARCHIVE_MODES:
+        raise ValueError(f"BRIDGES_ARCHIVE must be one of {ARCHIVE_MODES} (or unset), "
+                         f"got {mode!r}")
+    return mode
+
+
+def _from_archive(directory: Path, *, phi, runs: int, provenance: dict | None = None,
+                  executor, cache, progress, **shaking) -> ensemble.Ensemble:
+    """Runs 0..runs-1 of an archive at each φ: the missing ones shaken and added first, or
+    under ``BRIDGES_ARCHIVE=as-is`` only those it holds."""
+    if archive_mode() == "as-is":
+        return archive.read(directory, phi=phi, runs=range(runs), missing="skip")
+    archive.grow(directory, phi=np.atleast_1d(phi).tolist(), runs=runs, executor=executor,
+                 cache=cache, progress=progress, provenance=provenance, **shaking)
+    return archive.read(directory, phi=phi, runs=range(runs))
+
+
+def _shaking(s: Scale) -> dict:
+    return {"configs": s.configs, "every": s.every, "equilibrate": s.equilibrate, "n": s.n,
+            "settings": ShakeSettings(box=(s.box, s.box)), "seed": s.seed}
+
+
+def simulation_runs(scale_, *, phis=None, runs: int | None = None, executor=None, cache=True,
+                    progress: bool = False) -> ensemble.Ensemble:
+    """The shaken configurations of a scale's simulations, before any analysis.
+
+    At an archived scale they are the committed archive's (:func:`simulation_archive`),
+    whose missing runs are shaken and added, or under ``BRIDGES_ARCHIVE=as-is`` the runs it
+    holds (:func:`archive_mode`); otherwise the ensemble's cache.
+
+    Parameters
+    ----------
+    scale_ : str or Scale
+    phis : sequence of float, optional
+        Target packing fractions, by default the scale's.
+    runs : int, optional
+        Runs 0..runs-1 of each φ, by default the scale's.
+    executor, cache, progress
+        As in :func:`bridges.ensemble.run`.
+
+    Returns
+    -------
+    bridges.ensemble.Ensemble
+    """
+    s = scale(scale_)
+    phis = list(s.phis if phis is None else phis)
+    runs = s.runs if runs is None else runs
+    if s.archived:
+        return _from_archive(simulation_archive(), phi=phis, runs=runs, executor=executor,
+                             cache=cache, progress=progress, **_shaking(s))
+    return ensemble.run(phi=phis, runs=runs, executor=executor, cache=cache, progress=progress,
+                        **_shaking(s))
+
+
 def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=None,
                 cache=True, progress: bool = False) -> ensemble.EnsembleTables:
-    """The simulated ensemble of a scale, analysed at ``tol`` and ``rule`` (both cached).
+    """The simulated ensemble of a scale (:func:`simulation_runs`), analysed at ``tol`` and
+    ``rule`` (cached).
 
     Parameters
     ----------
@@ -235,20 +314,85 @@ def simulations(scale_, *, tol: float, rule: str = "lowest-centroid", executor=N
     -------
     bridges.ensemble.EnsembleTables
     """
-    s = scale(scale_)
-    shaking = {"configs": s.configs, "every": s.every, "equilibrate": s.equilibrate,
-               "n": s.n, "settings": ShakeSettings(box=(s.box, s.box)), "seed": s.seed}
-    if s.archived:
-        # the committed runs are the record: only the runs they lack are shaken (and added)
-        directory = simulation_archive()
-        archive.grow(directory, phi=s.phis, runs=s.runs, executor=executor, cache=cache,
-                     progress=progress, **shaking)
-        runs = archive.read(directory, phi=list(s.phis), runs=range(s.runs))
-    else:
-        runs = ensemble.run(phi=list(s.phis), runs=s.runs, executor=executor, cache=cache,
-                            progress=progress, **shaking)
+    runs = simulation_runs(scale_, executor=executor, cache=cache, progress=progress)
     return ensemble.analyse(runs, tol=tol, rule=rule, executor=executor, cache=cache,
                             progress=progress)
+
+
+def _archived_scale(phi: float, **protocol) -> Scale | None:
+    """The archived scale whose simulations run at ``phi`` with these :class:`Scale`
+    fields (``n``, ``box``, ``every``...), if any."""
+    for s in SCALES.values():
+        if (s.archived and any(math.isclose(phi, p) for p in s.phis)
+                and all(getattr(s, k) == v for k, v in protocol.items())):
+            return s
+    return None
+
+
+def ensemble_at(phi: float | None = None, *, amplitude: float | None = None, runs: int,
+                configs: int, every: int, equilibrate: int | None = None, n: int,
+                settings: ShakeSettings | None = None, seed: int = 0, executor=None,
+                cache=True, progress: bool = False) -> ensemble.Ensemble:
+    """:func:`bridges.ensemble.run` at one condition, read from the committed archive when
+    an archived scale's simulations are this ensemble: target ``phi``, default settings in
+    the scale's box, the scale's ``n``, ``configs``, ``every``, ``equilibrate`` and
+    ``seed`` (:func:`simulation_runs`, so that nothing archived is shaken again).
+
+    Parameters
+    ----------
+    phi, amplitude : float
+        The condition (exactly one), as in :func:`bridges.ensemble.run`.
+    runs, configs, every, equilibrate, n, settings, seed, executor, cache, progress
+        As in :func:`bridges.ensemble.run` (``runs`` a count).
+
+    Returns
+    -------
+    bridges.ensemble.Ensemble
+    """
+    shaking = {"runs": runs, "configs": configs, "every": every, "equilibrate": equilibrate,
+               "n": n, "settings": settings, "seed": seed, "executor": executor,
+               "cache": cache, "progress": progress}
+    if phi is not None and amplitude is None:
+        archived = _archived_scale(phi, n=n, configs=configs, every=every,
+                                   equilibrate=equilibrate, seed=seed)
+        if archived is not None and settings == _shaking(archived)["settings"]:
+            return simulation_runs(archived, phis=[phi], runs=runs, executor=executor,
+                                   cache=cache, progress=progress)
+    return ensemble.run(phi=None if phi is None else [phi], amplitude=amplitude, **shaking)
+
+
+def shaken_packing(phi: float, *, n: int, box: float, cycles: int, seed: int
+                   ) -> tuple[Packing, str]:
+    """One packing shaken at target ``phi``: where an archived scale's simulations sample
+    ``n`` grains in this box at ``cycles``, the configuration of its run ``seed`` there
+    (read, or shaken into the archive when it lacks it); otherwise :func:`bridges.simulate`
+    with ``seed`` at the calibrated settings.
+
+    Parameters
+    ----------
+    phi : float
+    n, box, cycles, seed
+        Mobile grains, side of the square box, shaking cycles after the first deposit, and
+        the seed (at an archived scale: the run).
+
+    Returns
+    -------
+    packing : Packing
+    source : str
+        Where it comes from, in words.
+    """
+    s = _archived_scale(phi, n=n, box=float(box))
+    if (s is not None and 0 <= seed < s.runs
+            and cycles in [s.equilibrate + k * s.every for k in range(s.configs)]):
+        chosen = [c for c in simulation_runs(s, phis=[phi], runs=seed + 1)
+                  if c.run == seed and c.cycle == cycles]
+        if not chosen:
+            raise ValueError(f"the {s.name}-scale archive at phi {phi:g} holds no run {seed} "
+                             f"(BRIDGES_ARCHIVE={archive_mode()})")
+        return chosen[0].packing(), f"run {seed} of the {s.name}-scale archive, cycle {cycles}"
+    amplitude, settings = settings_for_phi(phi, settings=ShakeSettings(box=(box, box)))
+    return (simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed, settings=settings),
+            f"shaken here: seed {seed}, {cycles} cycles at amplitude {amplitude:.4f}")
 
 
 # --------------------------------------------------------------------------------- scans
@@ -310,6 +454,36 @@ def _beads(beads) -> Beads:
     return beads
 
 
+def _scan_record(beads: Beads, independent: bool) -> Path:
+    return scan_archive() / (f"{beads.name}-tolerance" if independent else beads.name)
+
+
+def skipped_beads(scale_, *, tolerance: bool = True) -> dict[str, str]:
+    """The bead systems left out of a build from the archive as it stands
+    (``BRIDGES_ARCHIVE=as-is`` at an archived scale): those whose scanned packing, or with
+    ``tolerance`` the independent packing of their contact tolerance
+    (:func:`contact_tolerance`), the archive does not hold yet.
+
+    Returns
+    -------
+    dict
+        Name -> one line saying what is missing (empty in every other case).
+    """
+    s = scale(scale_)
+    if not s.archived or archive_mode() != "as-is":
+        return {}
+    skipped = {}
+    for name, beads in BEADS.items():
+        needed = (False, True) if tolerance else (False,)
+        absent = [_scan_record(beads, independent) for independent in needed
+                  if not list(_scan_record(beads, independent).glob("phi_*/run*.npz"))]
+        if absent:
+            skipped[name] = (f"{beads.system}: left out, the archive holds no scan in "
+                             f"{' and '.join(str(path) for path in absent)} yet "
+                             f"(BRIDGES_ARCHIVE=as-is)")
+    return skipped
+
+
 def scanned_packings(beads, scale_, *, independent: bool = False, executor=None, cache=True,
                      progress: bool = False, provenance: dict | None = None):
     """The shaken packings of a bead system's scans, before any imaging.
@@ -355,10 +529,9 @@ def scanned_packings(beads, scale_, *, independent: bool = False, executor=None,
     runs_wanted = 1 if independent else s.scans
     if s.archived:
         # the committed packing and its segmentation are the record (scan_archive)
-        record = scan_archive() / (f"{beads.name}-tolerance" if independent else beads.name)
-        archive.grow(record, phi=[target], runs=runs_wanted, executor=executor, cache=cache,
-                     progress=progress, provenance=provenance, **shaking)
-        runs = archive.read(record, phi=target, runs=range(runs_wanted))
+        record = _scan_record(beads, independent)
+        runs = _from_archive(record, phi=target, runs=runs_wanted, provenance=provenance,
+                             executor=executor, cache=cache, progress=progress, **shaking)
         directory = record / archive.folder_name("phi", target)
     else:
         runs = ensemble.run(phi=target, runs=runs_wanted, executor=executor, cache=cache,
@@ -723,6 +896,7 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
     Returns
     -------
     list of System
+        Without the bead systems of :func:`skipped_beads`.
     """
     from bridges.plot import colour  # plot imports matplotlib: only when systems are drawn
 
@@ -730,6 +904,7 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
     unknown = set(which) - {"simulation", "experiment"}
     if unknown:
         raise ValueError(f"which must name 'simulation' and/or 'experiment', got {unknown}")
+    skipped = skipped_beads(s, tolerance=tol_scan is None)
     found = []
     if "simulation" in which:
         tables = simulations(s, tol=tol, rule=rule, executor=executor, cache=cache,
@@ -741,6 +916,8 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
                                 chosen, tol, rule, colour(phi=phi), "o", mean, err, phi))
     if "experiment" in which:
         for name, beads in BEADS.items():
+            if name in skipped:
+                continue
             chosen_tol = (tol_scan if tol_scan is not None else
                           contact_tolerance(beads, s, tol=tol, executor=executor, cache=cache,
                                             progress=progress).best)

@@ -26,6 +26,11 @@ shares the default's configurations, so its change is bootstrapped *paired* (the
 resample for both); a simulation knob's configurations are independent of the default's, so
 the error of its change is the two errors in quadrature.
 
+**Committed studies.** :meth:`FidelityStudy.write` keeps a study as files meant to be
+committed (the knob table in CSV and Markdown, the effects, and ``fidelity_study.json``
+with everything :func:`read_study` needs to give the study back), so that a report reads a
+study that took hours instead of running it again (:func:`committed_study`).
+
 Default system size and box: the box is ``10 * sqrt(n / 1630)`` diameters square, so that a
 smaller or larger system keeps the paper's bed height (1630 grains in 10 × 10).
 """
@@ -34,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -59,10 +65,13 @@ __all__ = [
     "Measurement",
     "Simulation",
     "box_for",
+    "committed_study",
+    "kept_study",
     "knob",
     "markdown_table",
     "measure",
     "read_rows",
+    "read_study",
     "study",
 ]
 
@@ -425,6 +434,33 @@ class FidelityStudy:
         names = ["quantity", "knob", "value", "group", "delta", "delta_err", "sigmas"]
         return self._write(path, names, [[e[k] for k in names] for e in effects], comment)
 
+    def write(self, directory: str | os.PathLike, comment: str = "") -> list[Path]:
+        """The study as committed files in ``directory`` (atomic): ``fidelity_table.csv``
+        (:meth:`to_csv`), ``fidelity_effects.csv`` (:meth:`effects_csv`),
+        ``fidelity_table.md`` (:meth:`write_markdown`), each with ``comment``, and
+        ``fidelity_study.json``, which :func:`read_study` reads back.
+
+        Returns
+        -------
+        list of Path
+        """
+        directory = Path(directory)
+        b = self.burn_in
+        record = {"format": _STUDY_FORMAT, "phi": self.phi, "parameters": self.parameters,
+                  "comment": comment, "rows": list(self.rows),
+                  "burn_in": {"cycles": np.asarray(b.cycles).tolist(),
+                              "phi": np.asarray(b.phi).tolist(), "burn_in": b.burn_in,
+                              "steady_phi": b.steady_phi, "steady_phi_err": b.steady_phi_err,
+                              "drift": b.drift, "drift_err": b.drift_err}}
+        directory.mkdir(parents=True, exist_ok=True)
+        with atomic_write(directory / _STUDY_FILE, "w") as handle:
+            json.dump(record, handle, indent=1)  # NaN for a failed fit, read back by json
+            handle.write("\n")
+        return [self.to_csv(directory / "fidelity_table.csv", comment=comment),
+                self.effects_csv(directory / "fidelity_effects.csv", comment=comment),
+                self.write_markdown(directory / "fidelity_table.md", comment=comment),
+                directory / _STUDY_FILE]
+
     def headlines(self, source: str, scale: str) -> list[Headline]:
         """The default's quantities as :class:`bridges.paper.results.Headline` rows of
         ``simulation.<φ>``."""
@@ -436,6 +472,105 @@ class FidelityStudy:
                f"configurations")
         return [Headline(f"simulation.{self.phi:g}", HEADLINE_NAMES.get(q, q), d[q],
                          d[f"{q}_err"], how, source, scale) for q in QUANTITIES]
+
+
+_STUDY_FILE = "fidelity_study.json"
+_STUDY_FORMAT = 1
+
+
+def read_study(directory: str | os.PathLike) -> FidelityStudy:
+    """The study :meth:`FidelityStudy.write` kept in ``directory``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``directory`` holds no ``fidelity_study.json``.
+    ValueError
+        If it is of an unknown format.
+    """
+    path = Path(directory) / _STUDY_FILE
+    record = json.loads(path.read_text(encoding="utf-8"))
+    if record.get("format") != _STUDY_FORMAT:
+        raise ValueError(f"{path}: unknown format {record.get('format')!r}")
+    b = record["burn_in"]
+    burn_in = Stationarity(np.asarray(b["cycles"]), np.asarray(b["phi"], dtype=float),
+                           b["burn_in"], b["steady_phi"], b["steady_phi_err"], b["drift"],
+                           b["drift_err"])
+    return FidelityStudy(float(record["phi"]), tuple(record["rows"]), burn_in,
+                         record["parameters"])
+
+
+def committed_study(directory: str | os.PathLike, phi: float, knobs,
+                    **parameters) -> FidelityStudy | None:
+    """The study kept in ``directory`` if it is the one asked for, else None.
+
+    Parameters
+    ----------
+    directory : path-like
+    phi : float
+    knobs : sequence of Knob
+        Its knobs, in order.
+    **parameters
+        Parameters of :func:`study` it must have been run with (``n``, ``runs``,
+        ``configs``, ``every``, ``equilibrate``, ``seed``, ``n_boot``).
+
+    Returns
+    -------
+    FidelityStudy or None
+        None when ``directory`` holds no study, or one of another φ, other knobs or other
+        parameters.
+    """
+    try:
+        found = read_study(directory)
+    except FileNotFoundError:
+        return None
+    same = (math.isclose(found.phi, phi)
+            and [f"{r['knob']}={r['value']}" for r in found.rows[1:]] == [k.key for k in knobs]
+            and all(found.parameters.get(k) == v for k, v in parameters.items()))
+    return found if same else None
+
+
+def kept_study(directory: str | os.PathLike | None, phi: float, knobs, *, compute: bool = True,
+               comment: str = "", **parameters) -> tuple[FidelityStudy | None, str]:
+    """The study kept in ``directory`` when it is this one (:func:`committed_study`);
+    otherwise, with ``compute``, the study run (:func:`study`) and kept there
+    (:meth:`FidelityStudy.write` with ``comment``), or else None.
+
+    Parameters
+    ----------
+    directory : path-like or None
+        Where the study is kept (None: run it, keep nothing).
+    phi : float
+    knobs : sequence of Knob
+    compute : bool
+        Run the study when ``directory`` does not hold it.
+    comment : str
+        Written with a study run here.
+    **parameters
+        Of :func:`study` (``n``, ``runs``, ``configs``, ``every``, ``equilibrate``,
+        ``n_boot``, ``seed``, ``executor``...).
+
+    Returns
+    -------
+    study : FidelityStudy or None
+    how : str
+        Where it comes from, in one line.
+    """
+    knobs = tuple(knobs)
+    matching = {k: v for k, v in parameters.items()
+                if k in ("n", "runs", "configs", "every", "equilibrate", "seed", "n_boot")}
+    matching.setdefault("seed", 0)
+    if directory is not None:
+        kept = committed_study(directory, phi, knobs, **matching)
+        if kept is not None:
+            return kept, f"the study kept in {directory} (not run again)"
+    if not compute:
+        return None, f"no study of these parameters kept in {directory}: left out"
+    result = study(phi, knobs, **parameters)
+    if directory is None:
+        return result, "run here"
+    result.write(directory, comment=comment)
+    return result, f"run here and kept in {directory}"
 
 
 def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, seed,

@@ -2,7 +2,7 @@ phi: 0.59
 n_grains: 1630
 box: 10.0
 every: 500
-equilibrate: 2000
+equilibrate: 1500
 runs: 100
 configs: 2
 counts: [2, 5, 10, 20, 50, 100, 200]
@@ -18,3 +18,4 @@ burn_in: [10, 50, 100, 500, 1000, 2000]
 fit_bridges: 1000
 fit_repeats: 400
 boot_sizes: [50, 100, 200, 500, 1000, 2000]
+timed_cycles: 100

@@ -9,4 +9,4 @@ n_boot: 300
 simulation_knobs: all
 seconds_per_cycle: 0.15
 workers: 2
-committed_dir: ""
+committed_dir: paper

@@ -2,7 +2,7 @@
 phi: 0.62
 n_grains: 1630
 box: 10.0
-cycles: 500
+cycles: 2000
 seed: 2
 scene_file: params/scenes/experiment_mono.toml
 voxels_per_diameter: null
