@@ -24,6 +24,13 @@ settings.register_profile("dev", deadline=None, max_examples=60,
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 
+@pytest.fixture(autouse=True)
+def archive_grows(monkeypatch):
+    """Every test starts in the default archive mode, whatever the shell exported
+    (``make ... ARCHIVE=as-is`` exports BRIDGES_ARCHIVE); a test sets its own."""
+    monkeypatch.delenv("BRIDGES_ARCHIVE", raising=False)
+
+
 @pytest.fixture
 def finney():
     return br.datasets.finney()

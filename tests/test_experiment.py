@@ -222,3 +222,83 @@ def test_estimates_become_headlines_and_failures_become_words():
     simulated_result = experiment.estimate("alpha", simulated, n_boot=30)
     assert "configurations" in experiment.headline(simulated, simulated_result, "t",
                                                    "quick")[0].method
+
+
+def test_the_archive_mode_comes_from_one_environment_variable(monkeypatch):
+    monkeypatch.delenv("BRIDGES_ARCHIVE", raising=False)
+    assert experiment.archive_mode() == "grow"
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "")
+    assert experiment.archive_mode() == "grow"
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "as-is")
+    assert experiment.archive_mode() == "as-is"
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "asis")
+    with pytest.raises(ValueError, match="BRIDGES_ARCHIVE must be one of"):
+        experiment.archive_mode()
+
+
+class RefuseShaking(br.ensemble.SerialExecutor):
+    """Runs the analysis, refuses to shake."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        if fn.__name__ == "_segment":
+            raise AssertionError("shook a run")
+        return super().submit(fn, *args, **kwargs)
+
+
+@pytest.fixture
+def partial_archive(tmp_path, monkeypatch):
+    """An archived tiny scale whose archive holds one of its two runs and no scan."""
+    monkeypatch.setattr(experiment, "simulation_archive", lambda: tmp_path / "archive")
+    monkeypatch.setattr(experiment, "scan_archive", lambda: tmp_path / "scans")
+    archived = dataclasses.replace(TINY, archived=True)
+    monkeypatch.setitem(experiment.SCALES, "tiny", archived)
+    experiment.simulations(dataclasses.replace(archived, runs=1), tol=1e-3,
+                           executor=br.ensemble.SerialExecutor(), cache=None)
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "as-is")
+    return archived
+
+
+def test_as_is_reads_the_runs_held_and_shakes_nothing(partial_archive, tmp_path):
+    tables = experiment.simulations(partial_archive, tol=1e-3, executor=RefuseShaking(),
+                                    cache=None)
+    assert len(tables[0.58]) == 1 and tables.ensemble.runs == 1
+    assert br.archive.missing_runs(tmp_path / "archive", 2, phi=0.58) == [1]
+    # the scans are not archived: their systems are left out, each said in one line
+    skipped = experiment.skipped_beads(partial_archive)
+    assert sorted(skipped) == ["mono", "poly"] and "as-is" in skipped["mono"]
+    found = experiment.systems(partial_archive, tol=1e-3, executor=RefuseShaking(), cache=None)
+    assert [s.key for s in found] == ["simulation.0.58"]
+    assert experiment.skipped_beads(TINY) == {}  # a scale without archive leaves nothing out
+
+
+def test_the_scans_held_decide_which_bead_systems_stay(partial_archive, monkeypatch):
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "grow")
+    experiment.scanned_packings(TINY_BEADS, partial_archive,
+                                executor=br.ensemble.SerialExecutor(), cache=None)
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "as-is")
+    assert sorted(experiment.skipped_beads(partial_archive, tolerance=False)) == ["poly"]
+    # the mono system still lacks the independent scan of its contact tolerance
+    assert "mono-tolerance" in experiment.skipped_beads(partial_archive)["mono"]
+
+
+def test_ensembles_and_packings_come_from_the_archive_where_it_holds_them(partial_archive):
+    protocol = {"configs": TINY.configs, "every": TINY.every, "equilibrate": TINY.equilibrate,
+                "n": TINY.n, "settings": br.ShakeSettings(box=(TINY.box, TINY.box))}
+    runs = experiment.ensemble_at(0.58, runs=2, executor=Refuse(), cache=None, **protocol)
+    assert len(runs) == 1  # as it stands: the one run held
+    packing, source = experiment.shaken_packing(0.58, n=TINY.n, box=TINY.box,
+                                                cycles=TINY.equilibrate, seed=0)
+    np.testing.assert_array_equal(packing.centres, runs.configurations[0].packing().centres)
+    assert "run 0 of the tiny-scale archive" in source
+    with pytest.raises(ValueError, match="holds no run 1"):
+        experiment.shaken_packing(0.58, n=TINY.n, box=TINY.box, cycles=TINY.equilibrate,
+                                  seed=1)
+    # another protocol is shaken here, as before
+    other, source = experiment.shaken_packing(0.58, n=TINY.n, box=TINY.box, cycles=3, seed=0)
+    assert source.startswith("shaken here") and np.sum(~other.fixed) == TINY.n
+    sequential = experiment.ensemble_at(
+        0.58, runs=1, cache=None, executor=br.ensemble.SerialExecutor(),
+        **{**protocol, "settings": br.ShakeSettings(box=(TINY.box, TINY.box),
+                                                    settling="sequential")})
+    assert len(sequential) == 1 and sequential.configurations[0].condition.settings.settling \
+        == "sequential"

@@ -244,3 +244,37 @@ def test_the_knob_table_and_effects_files(tmp_path):
 def test_layered_settling_is_a_knob():
     (layered,) = [k for k in fidelity.KNOBS if k.key == "settling scheme=layered 2 d"]
     assert dict(layered.simulation.settings) == {"settling": "layered", "settling_layer": 2.0}
+
+
+def test_a_kept_study_is_read_back_and_never_run_again(tmp_path, monkeypatch):
+    made = _constructed_study()
+    study = fidelity.FidelityStudy(made.phi, made.rows, made.burn_in,
+                                   {"n": 300, "runs": 2, "configs": 2, "every": 5,
+                                    "equilibrate": 15, "seed": 0, "n_boot": 20})
+    files = study.write(tmp_path, comment="made by a test")
+    assert sorted(f.name for f in files) == ["fidelity_effects.csv", "fidelity_study.json",
+                                             "fidelity_table.csv", "fidelity_table.md"]
+    back = fidelity.read_study(tmp_path)
+    assert back.markdown() == study.markdown() and back.parameters == study.parameters
+    assert math.isnan(back.rows[3]["alpha"]) and back.rows[3]["failed"] == made.rows[3]["failed"]
+    assert back.burn_in.burn_in == study.burn_in.burn_in
+    np.testing.assert_array_equal(back.burn_in.phi, study.burn_in.phi)
+    knobs = [fidelity.knob("contact tol", "0.01", tol=0.01),
+             fidelity.knob("settling scheme", "layered 2 d",
+                           settings=(("settling", "layered"), ("settling_layer", 2.0))),
+             fidelity.knob("base roughness", "base d=2", settings=(("base_diameter", 2.0),))]
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("ran a study that is kept")
+
+    monkeypatch.setattr(fidelity, "study", refuse)
+    kept, how = fidelity.kept_study(tmp_path, 0.59, knobs, n=300, runs=2, configs=2, every=5,
+                                    equilibrate=15, n_boot=20, executor=None)
+    assert kept is not None and "not run again" in how
+    # another φ, other knobs or other parameters are another study
+    assert fidelity.committed_study(tmp_path, 0.60, knobs) is None
+    assert fidelity.committed_study(tmp_path, 0.59, knobs[:2]) is None
+    assert fidelity.committed_study(tmp_path, 0.59, knobs, runs=3) is None
+    assert fidelity.committed_study(tmp_path / "none", 0.59, knobs) is None
+    left_out, how = fidelity.kept_study(tmp_path, 0.59, knobs, compute=False, n=300, runs=3)
+    assert left_out is None and "left out" in how
