@@ -55,19 +55,19 @@ from bridges.paths import FIGURES
 def shaken(settling: str, **protocol) -> list[br.Packing]:
     """Independent shaken packings: an ensemble, cached and resumable (bridges.ensemble), or
     the committed archive's where it holds this one."""
-    runs = experiment.ensemble_at(phi, amplitude=amplitude if phi is None else None,
-                                  n=n_grains, settings=br.ShakeSettings(box=(box, box),
-                                                                        settling=settling),
-                                  **protocol)
-    return [configuration.packing() for configuration in runs]
+    ensemble = experiment.ensemble_at(phi, amplitude=amplitude if phi is None else None,
+                                      n=n_grains, settings=br.ShakeSettings(
+                                          box=(box, box), settling=settling), **protocol)
+    packings = [configuration.packing() for configuration in ensemble]
+    bulk = np.mean([p.packing_fraction(margin=2.0) for p in packings])
+    print(f"{settling:<11} {len(packings)} configurations of {ensemble.runs} runs (every "
+          f"{ensemble.every} cycles from cycle {ensemble.equilibrate}), bulk phi = {bulk:.4f}")
+    return packings
 
 
 collective = shaken("collective", runs=runs, configs=configs, every=every,
                     equilibrate=equilibrate)
 sequential = shaken("sequential", runs=control_runs, configs=1, every=control_cycles)
-for name, packings in (("collective", collective), ("sequential", sequential)):
-    bulk = np.mean([p.packing_fraction(margin=2.0) for p in packings])
-    print(f"{name:<11} {len(packings)} configurations, bulk phi = {bulk:.4f}")
 
 # %% [markdown]
 # ## Contact tolerance and triplet rule

@@ -46,8 +46,8 @@ from bridges.paths import FIGURES
 S = experiment.scale(scale)
 print(f"scale {S.name}: simulations of {S.n} grains, {S.runs} runs x {S.configs} "
       f"configurations per phi; scans of {S.beads or 'the paper'} beads at "
-      f"{S.voxels_per_diameter or 'the scene'} voxels per diameter; shaking from an empty "
-      f"cache about {S.expected_minutes():.0f} min on 2 cores")
+      f"{S.voxels_per_diameter or 'the scene'} voxels per diameter; shaking all from scratch "
+      f"about {S.expected_minutes():.0f} min on 2 cores")
 skipped = experiment.skipped_beads(S, tolerance=tol_scan is None)
 for line in skipped.values():
     print(line)

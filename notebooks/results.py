@@ -45,7 +45,8 @@ from bridges import paths
 from bridges.paper import results
 
 references = results.read_reference(paths.ROOT / reference_file)
-headlines = results.gather()
+# a scale not built here (no headline CSVs) keeps its rows of the committed table
+headlines = results.gather(kept=paths.ROOT / csv_file)
 rows = results.compare(references, headlines)
 found = [paths.ROOT / f.format(scale=scale) for f in effects_files
          if (paths.ROOT / f.format(scale=scale)).is_file()]

@@ -22,6 +22,25 @@ def test_recorded_headlines_are_gathered_back(tmp_path):
     assert [h.source for h in results.gather(tmp_path)] == ["fig6"]
 
 
+def test_a_scale_not_built_keeps_its_rows_of_the_committed_table(tmp_path, monkeypatch):
+    monkeypatch.setattr(results.paths, "BUILD", tmp_path / "build")
+    monkeypatch.setattr(results.paths, "ROOT", tmp_path)
+    quick = results.Headline("simulation.0.62", "alpha", 0.61, 0.007, "MLE", "fig3", "quick")
+    paper = results.Headline("simulation.0.62", "alpha", 0.55, 0.004, "MLE", "fig3", "paper")
+    results.record("fig3", [quick])
+    results.record("fig3", [paper])
+    table = tmp_path / "results.csv"
+    rows = results.compare([], results.gather())
+    results.write_comparison(rows, tmp_path / "results.md", table)
+    # a build of the paper scale alone (no quick CSV here) keeps the quick row of the table
+    (tmp_path / "build" / "results" / "fig3.csv").unlink()
+    assert results.gather(kept=table) == [paper, quick]
+    assert results.gather() == [paper]
+    # a scale built here takes its own rows, never the table's
+    results.record("fig3", [dataclasses.replace(quick, value=0.7)])
+    assert [h.value for h in results.gather(kept=table)] == [0.55, 0.7]
+
+
 def test_bad_headlines_are_refused(tmp_path):
     with pytest.raises(TypeError, match="value"):
         results.Headline("simulation.0.62", "alpha", "0.6", 0.1, "", "fig3", "quick")

@@ -478,9 +478,10 @@ def skipped_beads(scale_, *, tolerance: bool = True) -> dict[str, str]:
         absent = [_scan_record(beads, independent) for independent in needed
                   if not list(_scan_record(beads, independent).glob("phi_*/run*.npz"))]
         if absent:
-            skipped[name] = (f"{beads.system}: left out, the archive holds no scan in "
-                             f"{' and '.join(str(path) for path in absent)} yet "
-                             f"(BRIDGES_ARCHIVE=as-is)")
+            where = " and ".join(str(path.relative_to(paths.ROOT) if path.is_relative_to(
+                paths.ROOT) else path) for path in absent)
+            skipped[name] = (f"{beads.system}: left out, the archive holds no scan in {where} "
+                             f"yet (BRIDGES_ARCHIVE=as-is)")
     return skipped
 
 

@@ -5,7 +5,8 @@ Every figure notebook records the numbers it reproduces (α, τ, ν, φ, ...) wi
 ``build/results/``, rebuilt by every ``make figures``; the paper scale's committed under
 ``paper/data/headlines/``, beside the data they come from, so that the table shows them
 without hours of shaking. The ``results`` notebook reads both with :func:`gather` (the paper
-scale's first) and sets them beside the paper's values
+scale's first; a scale not built in this checkout keeps its rows of the committed table) and
+sets them beside the paper's values
 (``paper/reference_values.toml``, read only there, with :func:`read_reference`):
 :func:`compare` pairs them and :func:`write_comparison` writes the table. A number is keyed
 by the system it is of and the quantity: ``system`` uses the names of the reference file
@@ -140,7 +141,16 @@ def record(source: str, headlines, directory: str | os.PathLike | None = None, *
     return path
 
 
-def gather(directory: str | os.PathLike | None = None) -> list[Headline]:
+def _kept_rows(path: Path, scale: str) -> list[Headline]:
+    """The rows of ``scale`` in a table of :func:`write_comparison` (its CSV)."""
+    with open(path, encoding="utf-8", newline="") as handle:
+        return [Headline(row["system"], row["quantity"], float(row["value"]),
+                         float(row["stderr"]), row["method"], row["source"], row["scale"])
+                for row in csv.DictReader(handle) if row["scale"] == scale and row["value"]]
+
+
+def gather(directory: str | os.PathLike | None = None, *,
+           kept: str | os.PathLike | None = None) -> list[Headline]:
     """Every headline of every notebook's CSV in ``directory``, sorted by system, quantity,
     scale (:data:`SCALES` order) and source.
 
@@ -148,27 +158,35 @@ def gather(directory: str | os.PathLike | None = None) -> list[Headline]:
     ----------
     directory : path-like, optional
         By default the :func:`results_dir` of every scale.
+    kept : path-like, optional
+        With the default directories: the CSV of the table as it stands
+        (:func:`write_comparison`, ``paper/results.csv``), whose rows of a scale stand in
+        for that scale's when its directory holds no CSV, so that a build of one scale
+        keeps the other's rows as they were.
 
     Raises
     ------
     ValueError
         For a CSV whose columns are not those of :class:`Headline`, or unreadable numbers.
     """
-    directories = ([Path(directory)] if directory is not None else
-                   [results_dir(scale) for scale in SCALES])
-    files = sorted(path for folder in directories for path in folder.glob("*.csv"))
+    directories = ({None: Path(directory)} if directory is not None else
+                   {scale: results_dir(scale) for scale in SCALES})
     headlines = []
-    for path in files:
-        with open(path, encoding="utf-8", newline="") as handle:
-            reader = csv.DictReader(handle)
-            if tuple(reader.fieldnames or ()) != _FIELDS:
-                raise ValueError(f"{path}: columns {reader.fieldnames}, expected {_FIELDS}")
-            for line, row in enumerate(reader, start=2):
-                try:
-                    row["value"], row["stderr"] = float(row["value"]), float(row["stderr"])
-                except ValueError:
-                    raise ValueError(f"{path}:{line}: unreadable number") from None
-                headlines.append(Headline(**row))
+    for scale, folder in directories.items():
+        files = sorted(folder.glob("*.csv"))
+        if not files and scale is not None and kept is not None and Path(kept).is_file():
+            headlines += _kept_rows(Path(kept), scale)
+        for path in files:
+            with open(path, encoding="utf-8", newline="") as handle:
+                reader = csv.DictReader(handle)
+                if tuple(reader.fieldnames or ()) != _FIELDS:
+                    raise ValueError(f"{path}: columns {reader.fieldnames}, expected {_FIELDS}")
+                for line, row in enumerate(reader, start=2):
+                    try:
+                        row["value"], row["stderr"] = float(row["value"]), float(row["stderr"])
+                    except ValueError:
+                        raise ValueError(f"{path}:{line}: unreadable number") from None
+                    headlines.append(Headline(**row))
     order = {scale: k for k, scale in enumerate(SCALES)}
     return sorted(headlines, key=lambda h: (h.system, h.quantity, order.get(h.scale, len(order)),
                                             h.source))
