@@ -302,3 +302,29 @@ def test_ensembles_and_packings_come_from_the_archive_where_it_holds_them(partia
                                                     settling="sequential")})
     assert len(sequential) == 1 and sequential.configurations[0].condition.settings.settling \
         == "sequential"
+
+
+def test_the_paper_parameters_read_the_committed_archive(monkeypatch):
+    """The paper-scale parameter files of the notebooks that shake packings name the
+    archive's protocol, so that a paper build reads them instead of shaking for hours."""
+    import yaml  # a dependency of dask, of the test extra
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("would shake instead of reading the archive")
+
+    monkeypatch.setattr(experiment, "simulate", refuse)
+    monkeypatch.setattr(experiment.ensemble, "run", refuse)
+    monkeypatch.setenv("BRIDGES_ARCHIVE", "as-is")
+    params = br.paths.ROOT / "params" / "paper"
+    for name in ("fig1_bridges", "fig2_segmentation", "fig4_base_extension_sketch"):
+        p = yaml.safe_load((params / f"{name}.yaml").read_text())
+        _, source = experiment.shaken_packing(p["phi"], n=p["n_grains"], box=p["box"],
+                                              cycles=p["cycles"], seed=p["seed"])
+        assert "paper-scale archive" in source, name
+    for name in ("accuracy_cost", "bridge_identification"):
+        p = yaml.safe_load((params / f"{name}.yaml").read_text())
+        runs = experiment.ensemble_at(p["phi"], runs=p["runs"], configs=p["configs"],
+                                      every=p["every"], equilibrate=p["equilibrate"],
+                                      n=p["n_grains"],
+                                      settings=br.ShakeSettings(box=(p["box"], p["box"])))
+        assert runs.cache is None and runs.computed == 0, name
