@@ -83,7 +83,7 @@ start = time.process_time()
 for _ in range(configs):
     br.find_bridges(one, tol=tol)
 one_run = deposit + shaking * cycles / timed + time.process_time() - start
-print(f"one run: {one_run:.0f} CPU s ({timed} of its {cycles} cycles timed)")
+print(f"one run: {one_run:.3g} CPU s ({timed} of its {cycles} cycles timed)")
 curves["configurations"] = accuracy.configurations_cost(tables[phi], one_run, configs, counts,
                                                         n_boot=n_boot)
 
