@@ -435,7 +435,7 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
           equilibrate: int, archive: str | os.PathLike | None = None,
           dem: str | os.PathLike | None = None, tolerances: Sequence[float] = TOLERANCES,
           n_boot: int = 200, seed: int = 0, executor=None,
-          cache: str | os.PathLike | bool | None = True) -> list[dict]:
+          cache: str | os.PathLike | bool | None = True, shake: bool = True) -> list[dict]:
     """Every series of the α(Z) table.
 
     - ``MC shaking``: the fidelity study's default ensemble at target ``phi`` and each
@@ -457,6 +457,9 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
         The committed data (None: that generator is left out).
     tolerances, n_boot, cache
         As in :func:`measure_all` and :func:`series`.
+    shake : bool
+        Whether the ``MC shaking`` series are made at all (False: only the committed data are
+        read, for a build that shakes nothing).
 
     Returns
     -------
@@ -468,7 +471,8 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
               "equilibrate": equilibrate, "seed": seed, "executor": executor,
               "cache": True if cache is True else Path(cache) / "ensemble" if cache else None}
     rows = []
-    for k in [None, *(k for k in knobs if k.group == "simulation")]:
+    shaken = [None, *(k for k in knobs if k.group == "simulation")] if shake else []
+    for k in shaken:
         runs_k = fidelity.knob_ensemble(phi, k, **common)
         rows += series(MC, "default" if k is None else k.key,
                        measure_all(runs_k, tolerances=tolerances, cache=cache),
