@@ -261,8 +261,8 @@ def test_each_scale_has_its_directory_and_the_paper_scale_comes_first(tmp_path, 
     assert [h.scale for h in results.gather()] == ["paper", "quick"]
     with pytest.raises(ValueError, match="one scale"):
         results.record("fig3", [quick, paper])
-    with pytest.raises(ValueError, match="scale must be one of"):
-        results.results_dir("huge")
+    # a side run of another scale (the fidelity study's largest run) goes with the quick ones
+    assert results.results_dir("largest") == results.results_dir("quick")
     # an empty record of the paper scale empties the paper file, not the quick one
     results.record("fig3", [], scale="paper")
     assert [h.scale for h in results.gather()] == ["quick"]

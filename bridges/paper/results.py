@@ -91,12 +91,12 @@ SCALES = ("paper", "quick")
 
 
 def results_dir(scale: str = "quick") -> Path:
-    """Where the headline CSVs of a scale go: ``build/results`` for the quick scale (built
-    by every run), ``paper/data/headlines`` for the paper scale (committed)."""
-    if scale not in SCALES:
-        raise ValueError(f"scale must be one of {SCALES}, got {scale!r}")
-    return paths.BUILD / "results" if scale == "quick" else (
-        paths.ROOT / "paper" / "data" / "headlines")
+    """Where the headline CSVs of a scale go: ``paper/data/headlines`` for the paper scale
+    (committed), ``build/results`` for the quick scale and any other (built by every run)."""
+    if not isinstance(scale, str) or not scale:
+        raise ValueError(f"scale must be a non-empty string, got {scale!r}")
+    return paths.ROOT / "paper" / "data" / "headlines" if scale == "paper" else (
+        paths.BUILD / "results")
 
 
 def record(source: str, headlines, directory: str | os.PathLike | None = None, *,
