@@ -233,7 +233,9 @@ def archive_mode() -> str:
     """How an archived scale treats its archive, from the environment variable
     ``BRIDGES_ARCHIVE``: ``"grow"`` (unset or empty, the default) shakes and adds the runs
     it lacks; ``"as-is"`` reads the runs it holds and shakes nothing, leaving out the bead
-    systems whose scans it does not hold yet (a build from a partial archive).
+    systems whose scans it does not hold yet (a build from a partial archive). In both, a
+    scan the archive holds but has not segmented yet is segmented once and its grains kept
+    beside it (``foundNNN.npz``, :func:`scans`).
 
     Raises
     ------
