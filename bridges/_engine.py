@@ -9,7 +9,10 @@ the switch is documented but not advertised in the examples.
 
 from __future__ import annotations
 
+import hashlib
 import sys
+from collections.abc import Sequence
+from pathlib import Path
 from types import ModuleType
 
 ENGINES = ("numba", "python")
@@ -50,9 +53,7 @@ def announce_compilation(kernels: ModuleType) -> None:
     if _announced or kernels.__name__ in _checked:
         return
     _checked.add(kernels.__name__)
-    dispatchers = [obj for obj in vars(kernels).values()
-                   if hasattr(obj, "py_func") and hasattr(obj, "_cache")]
-    if any(_will_compile(d) for d in dispatchers):
+    if any(_will_compile(d) for d in _dispatchers(kernels)):
         _announced = True
         print("bridges: compiling numba kernels for this machine on first use (tens of "
               "seconds, once; cached for later runs; `bridges warm` compiles them all ahead)",
@@ -63,6 +64,34 @@ def skip_notice() -> None:
     """Announce no compilation in this process: for a caller that reports it itself."""
     global _announced
     _announced = True
+
+
+def _dispatchers(module: ModuleType) -> list:
+    """The ``@njit(cache=True)`` dispatchers among the names of ``module``."""
+    return [obj for obj in vars(module).values()
+            if hasattr(obj, "py_func") and hasattr(obj, "_cache")]
+
+
+def key_caches_to_sources(modules: Sequence[ModuleType]) -> None:
+    """Key the on-disk caches of the kernels of ``modules`` to the sources of them all.
+
+    numba keys a kernel's cache to the file that defines it, yet compiles into it the
+    kernels it calls, whichever module defines them: an edit to one module of kernels that
+    call one another across modules would leave its callers' caches stale, and they would
+    go on running the old code. Every dispatcher of ``modules`` gets one stamp instead, a
+    hash of all their sources, so that an edit to any of them recompiles them all. numba's
+    cache internals are a private API: if they change, the caches keep numba's own keys.
+    """
+    digest = hashlib.sha256()
+    for module in modules:
+        digest.update(Path(module.__file__).read_bytes())
+    stamp = digest.digest()
+    for module in modules:
+        for dispatcher in _dispatchers(module):
+            cache_file = getattr(dispatcher._cache, "_cache_file", None)
+            if cache_file is None or not hasattr(cache_file, "_source_stamp"):
+                return
+            cache_file._source_stamp = stamp
 
 
 def implementation(engine, kernels: ModuleType, reference: ModuleType) -> ModuleType:
