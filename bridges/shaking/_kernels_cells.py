@@ -1,11 +1,11 @@
 """Cells and rows of the shaking kernels: the cell list of a cycle and the MC phase's Verlet
 rows.
 
-A cycle's cell list is a :data:`Cells` bundle: the periodic box, the largest radius (which sets
-the cell size and every search width), the ceiling no grain rises above, the grid's shape and
-cell sides, and the lists themselves: ``members`` (cells, capacity) int32 and ``count``
-(cells,) int32, with ``cell_of`` and ``slot_of`` (N,) int32 where each grain is listed. The
-Verlet rows are a :data:`Verlet` bundle of the same kind.
+A cycle's cell list is a :data:`Cells` bundle: the fields of its :data:`Grid` (the periodic
+box, the largest radius, which sets the cell size and every search width, the ceiling no grain
+rises above, the grid's shape and cell sides) and the lists themselves: ``members`` (cells,
+capacity) int32 and ``count`` (cells,) int32, with ``cell_of`` and ``slot_of`` (N,) int32 where
+each grain is listed. The Verlet rows are a :data:`Verlet` bundle of the same kind.
 """
 
 from __future__ import annotations
@@ -21,8 +21,11 @@ from numba import njit
 # calibrated settings of phi 0.58-0.62, N = 1630).
 MC_SKIN = 0.5
 
-Cells = namedtuple("Cells", ["lx", "ly", "rmax", "ceiling", "nx", "ny", "nz", "hx", "hy",
-                             "hz", "members", "count", "cell_of", "slot_of"])
+# The grid of a cycle's cell list, its scalars (:func:`grid_of`): a hot helper that needs no
+# list takes this alone, since every array of a bundle passed to an inlined helper costs
+# reference counting at each call (the MC phase ran a third slower with Cells in its place).
+Grid = namedtuple("Grid", ["lx", "ly", "rmax", "ceiling", "nx", "ny", "nz", "hx", "hy", "hz"])
+Cells = namedtuple("Cells", [*Grid._fields, "members", "count", "cell_of", "slot_of"])
 # The rows of the MC phase: ``members`` (N, width) int32 and ``count`` (N,) int32 of each
 # grain's row, ``anchor`` (N, 3) where it was built; the skin and the rebuild distance.
 Verlet = namedtuple("Verlet", ["skin", "limit", "members", "count", "anchor"])
@@ -68,11 +71,18 @@ def empty_cells(lx, ly, rmax, ceiling, eps, n, cell_capacity):
 
 
 @njit(cache=True)
-def cell_of_point(x, y, z, cells):
-    ix = min(int(x / cells.hx), cells.nx - 1)
-    iy = min(int(y / cells.hy), cells.ny - 1)
-    iz = min(max(int(z / cells.hz), 0), cells.nz - 1)
-    return (iz * cells.ny + iy) * cells.nx + ix
+def grid_of(cells):
+    """The :data:`Grid` of ``cells``."""
+    return Grid(cells.lx, cells.ly, cells.rmax, cells.ceiling, cells.nx, cells.ny, cells.nz,
+                cells.hx, cells.hy, cells.hz)
+
+
+@njit(cache=True)
+def cell_of_point(x, y, z, grid):
+    ix = min(int(x / grid.hx), grid.nx - 1)
+    iy = min(int(y / grid.hy), grid.ny - 1)
+    iz = min(max(int(z / grid.hz), 0), grid.nz - 1)
+    return (iz * grid.ny + iy) * grid.nx + ix
 
 
 @njit(cache=True, inline="always")
@@ -103,7 +113,7 @@ def cell_remove(i, cells):
 def fill_cells(pos, cells):
     """List every grain in the cell of its centre; False on overflow."""
     for i in range(len(cells.cell_of)):
-        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], cells)
+        c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], grid_of(cells))
         if not cell_insert(i, c, cells):
             return False
     return True
@@ -112,7 +122,7 @@ def fill_cells(pos, cells):
 @njit(cache=True, inline="always")
 def move_to_cell(i, pos, cells):
     """List grain i in the cell of its centre now; False on overflow."""
-    c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], cells)
+    c = cell_of_point(pos[i, 0], pos[i, 1], pos[i, 2], grid_of(cells))
     if c == cells.cell_of[i]:
         return True
     cell_remove(i, cells)
@@ -139,24 +149,24 @@ def unwrap_cell(a, n):
 
 
 @njit(cache=True)
-def cell_ranges(x, y, w, z_lo, z_hi, cells):
+def cell_ranges(x, y, w, z_lo, z_hi, grid):
     """Cell index ranges (x, y before wrapping) overlapping [x - w, x + w] x [y - w, y + w]
     x [z_lo, z_hi]."""
-    ix0, ix1 = periodic_range(x, w, cells.hx, cells.nx)
-    iy0, iy1 = periodic_range(y, w, cells.hy, cells.ny)
+    ix0, ix1 = periodic_range(x, w, grid.hx, grid.nx)
+    iy0, iy1 = periodic_range(y, w, grid.hy, grid.ny)
     # Grains above the grid sit in its top layer of cells.
-    iz0 = min(max(int(np.floor(z_lo / cells.hz)), 0), cells.nz - 1)
-    iz1 = min(max(int(np.floor(z_hi / cells.hz)), 0), cells.nz - 1)
+    iz0 = min(max(int(np.floor(z_lo / grid.hz)), 0), grid.nz - 1)
+    iz1 = min(max(int(np.floor(z_hi / grid.hz)), 0), grid.nz - 1)
     return ix0, ix1, iy0, iy1, iz0, iz1
 
 
 @njit(cache=True, inline="always")
-def gather(x, y, w, z_lo, z_hi, cells, out, skip, absent):
-    """Grains in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi], but
-    grain ``skip`` (the one looking) and those flagged ``absent``, into ``out``; how many."""
-    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z_lo, z_hi, cells)
-    nx, ny = cells.nx, cells.ny
-    members, count = cells.members, cells.count
+def gather(x, y, w, z_lo, z_hi, grid, members, count, out, skip, absent):
+    """Grains in the cells (of ``grid``, lists ``members`` and ``count``) overlapping
+    [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi], but grain ``skip`` (the one looking) and
+    those flagged ``absent``, into ``out``; how many."""
+    ix0, ix1, iy0, iy1, iz0, iz1 = cell_ranges(x, y, w, z_lo, z_hi, grid)
+    nx, ny = grid.nx, grid.ny
     k = 0
     for iz in range(iz0, iz1 + 1):
         for a in range(iy0, iy1 + 1):
@@ -233,7 +243,8 @@ def build_row(i, pos, radii, absent, cells, verlet, buf, gaps):
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     anchor[i, 0], anchor[i, 1], anchor[i, 2] = x, y, z
     w = radii[i] + cells.rmax + skin
-    m_all = gather(x, y, w, z - w, z + w, cells, buf, i, absent)
+    m_all = gather(x, y, w, z - w, z + w, grid_of(cells), cells.members, cells.count, buf, i,
+                   absent)
     k = 0
     for s in range(m_all):
         j = buf[s]
@@ -291,13 +302,12 @@ def rebuild_row(i, pos, radii, mobile, absent, cells, verlet, buf, gaps):
 
 
 @njit(cache=True, inline="always")
-def moved_beyond_row(i, pos, cells, verlet):
-    """Whether grain i has gone farther than the rebuild distance from its row's anchor."""
-    anchor = verlet.anchor
-    dx = periodic(pos[i, 0] - anchor[i, 0], cells.lx)
-    dy = periodic(pos[i, 1] - anchor[i, 1], cells.ly)
+def moved_beyond_row(i, pos, grid, anchor, limit):
+    """Whether grain i has gone farther than ``limit`` from its row's ``anchor``."""
+    dx = periodic(pos[i, 0] - anchor[i, 0], grid.lx)
+    dy = periodic(pos[i, 1] - anchor[i, 1], grid.ly)
     dz = pos[i, 2] - anchor[i, 2]
-    return dx * dx + dy * dy + dz * dz > verlet.limit * verlet.limit
+    return dx * dx + dy * dy + dz * dz > limit * limit
 
 
 @njit(cache=True, inline="always")

@@ -17,6 +17,7 @@ from bridges.shaking._kernels_cells import (
     build_row,
     build_rows,
     gather,
+    grid_of,
     is_free_in_row,
     move_to_cell,
     moved_beyond_row,
@@ -35,16 +36,16 @@ from bridges.shaking._kernels_slabs import (
 
 
 @njit(cache=True, inline="always")
-def trial_move(i, pos, radii, mc, cells, state):
+def trial_move(i, pos, radii, mc, grid, state):
     """Grain i's trial position, drawn from ``state``: ``(inside, x, y, z)``, inside False
     (and x, y not wrapped) when it would leave the space between floor and ceiling."""
     mc_step = mc.mc_step
     tx = pos[i, 0] + mc_step * (2.0 * uniform(state) - 1.0)
     ty = pos[i, 1] + mc_step * (2.0 * uniform(state) - 1.0)
     tz = pos[i, 2] + mc_step * (2.0 * uniform(state) - 1.0 - mc.mc_bias)
-    if tz < radii[i] or tz > cells.ceiling:
+    if tz < radii[i] or tz > grid.ceiling:
         return False, tx, ty, tz
-    return True, wrap(tx, cells.lx), wrap(ty, cells.ly), tz
+    return True, wrap(tx, grid.lx), wrap(ty, grid.ly), tz
 
 
 @njit(cache=True)
@@ -54,7 +55,8 @@ def mc_phase(pos, radii, mobile, absent, n_mobile, mc, cells, buf, state):
     if mc.mc_sweeps == 0:
         return 0
     n = len(radii)
-    verlet = new_verlet(radii, cells.rmax, mc)
+    grid = grid_of(cells)
+    verlet = new_verlet(radii, grid.rmax, mc)
     gaps = np.empty(verlet.members.shape[1])
     if not build_rows(pos, radii, mobile, absent, cells, verlet, buf, gaps):
         return -1
@@ -69,15 +71,15 @@ def mc_phase(pos, radii, mobile, absent, n_mobile, mc, cells, buf, state):
         shuffle(order, m, state)
         for s in range(m):
             i = order[s]
-            inside, tx, ty, tz = trial_move(i, pos, radii, mc, cells, state)
-            if not inside or not is_free_in_row(i, tx, ty, tz, pos, radii, cells.lx, cells.ly,
+            inside, tx, ty, tz = trial_move(i, pos, radii, mc, grid, state)
+            if not inside or not is_free_in_row(i, tx, ty, tz, pos, radii, grid.lx, grid.ly,
                                                 verlet.members[i], verlet.count[i]):
                 continue
             accepted += 1
             pos[i, 0], pos[i, 1], pos[i, 2] = tx, ty, tz
             if not move_to_cell(i, pos, cells):
                 return -1
-            if moved_beyond_row(i, pos, cells, verlet) and not (
+            if moved_beyond_row(i, pos, grid, verlet.anchor, verlet.limit) and not (
                     rebuild_row(i, pos, radii, mobile, absent, cells, verlet, buf, gaps)
                     or build_rows(pos, radii, mobile, absent, cells, verlet, buf, gaps)):
                 return -1
@@ -94,22 +96,24 @@ def mc_slab(d, sweep, slabs, pos, radii, mobile, absent, mc, cells, verlet):
     """
     order, counters, stream = slabs.orders[d], slabs.counters[d], slabs.streams[d]
     buf, gaps = slabs.bufs[d], slabs.gaps[d]
+    grid = grid_of(cells)
     m = list_slab(d, sweep, slabs, mobile, cells)
     shuffle(order, m, stream)
     rows_valid = True
     for s in range(m):
         i = order[s]
         slabs.stamp[i] = sweep
-        inside, tx, ty, tz = trial_move(i, pos, radii, mc, cells, stream)
+        inside, tx, ty, tz = trial_move(i, pos, radii, mc, grid, stream)
         if not inside:
             continue
         if rows_valid:
-            free = is_free_in_row(i, tx, ty, tz, pos, radii, cells.lx, cells.ly,
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, grid.lx, grid.ly,
                                   verlet.members[i], verlet.count[i])
         else:
-            w = radii[i] + cells.rmax
-            m_all = gather(tx, ty, w, tz - w, tz + w, cells, buf, i, absent)
-            free = is_free_in_row(i, tx, ty, tz, pos, radii, cells.lx, cells.ly, buf, m_all)
+            w = radii[i] + grid.rmax
+            m_all = gather(tx, ty, w, tz - w, tz + w, grid, cells.members, cells.count, buf, i,
+                           absent)
+            free = is_free_in_row(i, tx, ty, tz, pos, radii, grid.lx, grid.ly, buf, m_all)
         if not free:
             continue
         counters[SLAB_ACCEPTED] += 1
@@ -119,7 +123,7 @@ def mc_slab(d, sweep, slabs, pos, radii, mobile, absent, mc, cells, verlet):
             return
         if not rows_valid:
             continue
-        if moved_beyond_row(i, pos, cells, verlet) and not rebuild_row(
+        if moved_beyond_row(i, pos, grid, verlet.anchor, verlet.limit) and not rebuild_row(
                 i, pos, radii, mobile, absent, cells, verlet, buf, gaps):
             rows_valid = False
             counters[SLAB_REBUILD] = 1

@@ -16,7 +16,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from bridges.shaking._kernels_cells import gather, move_to_cell, offset, wrap
+from bridges.shaking._kernels_cells import gather, grid_of, move_to_cell, offset, wrap
 from bridges.shaking._kernels_descent import (
     EVENT_TOL,
     MAX_CONTACTS,
@@ -67,7 +67,8 @@ def neighbours(i, pos, radii, absent, eps, travel, window, cells, scratch):
     ri = radii[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     w, z_lo, z_hi = window
-    m_all = gather(x, y, w, z_lo, z_hi, cells, scratch.buf, i, absent)
+    m_all = gather(x, y, w, z_lo, z_hi, grid_of(cells), cells.members, cells.count, scratch.buf, i,
+                   absent)
     m = 0
     k = 0
     for s in range(m_all):
@@ -224,7 +225,8 @@ def lift(i, pos, radii, absent, cells, buf):
     while True:
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
         w = ri + cells.rmax
-        m_all = gather(x, y, w, z - w, z + w, cells, buf, i, absent)
+        m_all = gather(x, y, w, z - w, z + w, grid_of(cells), cells.members, cells.count, buf, i,
+                       absent)
         z_free = z
         for s in range(m_all):
             j = buf[s]
