@@ -14,6 +14,9 @@ in place), radii (N,) float64, mobile (N,) bool, a random state (1,) uint64 (cha
 and a stats (N_STATS,) float64 output; and the parameters in a few bundles: the box ``(lx,
 ly)``, :data:`MCMoves` and :data:`Settling`. :mod:`bridges._reference.shaking` implements the
 same operations in plain NumPy without cell lists; the tests check one against the other.
+
+Kernels that only other kernels call have no CPython wrapper (``no_cpython_wrapper``): nothing
+calls them from Python, and a wrapper that unboxes bundles of arrays costs compile time.
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ STAT_MC_ACCEPTED, STAT_SWEEPS, STAT_VISITS, STAT_MOVES, STAT_STUCK, STAT_LEFT, S
 N_STATS = 7
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def dilate(pos, radii, mobile, box, amplitude, mc, settling, cell_capacity):
     """The start of a cycle: the dilation by (1 + amplitude) and the cell list of the cycle.
 

@@ -31,7 +31,7 @@ Cells = namedtuple("Cells", [*Grid._fields, "members", "count", "cell_of", "slot
 Verlet = namedtuple("Verlet", ["skin", "limit", "members", "count", "anchor"])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def periodic(dx, length):
     """Minimum image of a difference of two coordinates wrapped into [0, length)."""
     if dx > 0.5 * length:
@@ -41,7 +41,7 @@ def periodic(dx, length):
     return dx
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def wrap(x, length):
     if x < 0.0:
         x += length
@@ -51,7 +51,7 @@ def wrap(x, length):
 
 
 # ------------------------------------------------------------------------------- cell grid
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def grid_shape(lx, ly, ztop, cell):
     nx = max(1, int(lx / cell))
     ny = max(1, int(ly / cell))
@@ -59,7 +59,7 @@ def grid_shape(lx, ly, ztop, cell):
     return nx, ny, nz, lx / nx, ly / ny, cell
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def empty_cells(lx, ly, rmax, ceiling, eps, n, cell_capacity):
     """The empty cell list of a cycle for n grains: cubes of side 2 rmax (1 + eps) up to
     ``ceiling + rmax``, each with room for ``cell_capacity`` grains."""
@@ -70,14 +70,14 @@ def empty_cells(lx, ly, rmax, ceiling, eps, n, cell_capacity):
                  np.zeros(nx * ny * nz, np.int32), np.empty(n, np.int32), np.empty(n, np.int32))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def grid_of(cells):
     """The :data:`Grid` of ``cells``."""
     return Grid(cells.lx, cells.ly, cells.rmax, cells.ceiling, cells.nx, cells.ny, cells.nz,
                 cells.hx, cells.hy, cells.hz)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def cell_of_point(x, y, z, grid):
     ix = min(int(x / grid.hx), grid.nx - 1)
     iy = min(int(y / grid.hy), grid.ny - 1)
@@ -109,7 +109,7 @@ def cell_remove(i, cells):
     cells.count[c] = last
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def fill_cells(pos, cells):
     """List every grain in the cell of its centre; False on overflow."""
     for i in range(len(cells.cell_of)):
@@ -129,7 +129,7 @@ def move_to_cell(i, pos, cells):
     return cell_insert(i, c, cells)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def periodic_range(x, w, h, n):
     """Cells (before wrapping) of a periodic axis overlapping [x - w, x + w], none twice."""
     i0, i1 = int(np.floor((x - w) / h)), int(np.floor((x + w) / h))
@@ -138,7 +138,7 @@ def periodic_range(x, w, h, n):
     return i0, i1
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def unwrap_cell(a, n):
     # a lies within one period of [0, n): cheaper than an integer modulo in the inner loop.
     if a < 0:
@@ -148,7 +148,7 @@ def unwrap_cell(a, n):
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def cell_ranges(x, y, w, z_lo, z_hi, grid):
     """Cell index ranges (x, y before wrapping) overlapping [x - w, x + w] x [y - w, y + w]
     x [z_lo, z_hi]."""
@@ -181,13 +181,13 @@ def gather(x, y, w, z_lo, z_hi, grid, members, count, out, skip, absent):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def offset(pos, j, x, y, z, lx, ly):
     """Minimum-image vector from the point (x, y, z) to grain j."""
     return periodic(pos[j, 0] - x, lx), periodic(pos[j, 1] - y, ly), pos[j, 2] - z
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def squared_distance(pos, j, x, y, z, lx, ly):
     """Squared minimum-image distance from grain j to the point (x, y, z)."""
     cx, cy, cz = offset(pos, j, x, y, z, lx, ly)
@@ -195,7 +195,7 @@ def squared_distance(pos, j, x, y, z, lx, ly):
 
 
 # ------------------------------------------------------------------------------ Verlet rows
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def verlet_skin(mc_step, mc_bias, rmax):
     """(skin, rebuild distance) of the MC phase's Verlet rows (see :func:`new_verlet`)."""
     trial_length = mc_step * np.sqrt(2.0 + (1.0 + mc_bias) ** 2)
@@ -203,14 +203,14 @@ def verlet_skin(mc_step, mc_bias, rmax):
     return skin, (skin - trial_length) / 3.0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def row_width(radii, rmax, skin):
     """Room in a Verlet row: a packing bound on the grains within r_i + r_j + skin."""
     rmin = radii.min()
     return int(0.7405 * ((2.0 * rmax + skin + rmin) / rmin) ** 3) + 2
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def new_verlet(radii, rmax, mc):
     """Empty Verlet rows for the MC phase of ``mc`` (none without MC sweeps).
 
@@ -230,7 +230,7 @@ def new_verlet(radii, rmax, mc):
                   np.zeros(n, np.int32), np.empty((n, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def build_row(i, pos, radii, absent, cells, verlet, buf, gaps):
     """Verlet row of grain i: the grains within r_i + r_j + skin; False on overflow.
 
@@ -267,7 +267,7 @@ def build_row(i, pos, radii, absent, cells, verlet, buf, gaps):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def build_rows(pos, radii, mobile, absent, cells, verlet, buf, gaps):
     """:func:`build_row` for every mobile grain (fixed ones get empty rows)."""
     for i in range(len(radii)):
@@ -277,7 +277,7 @@ def build_rows(pos, radii, mobile, absent, cells, verlet, buf, gaps):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def rebuild_row(i, pos, radii, mobile, absent, cells, verlet, buf, gaps):
     """New row of grain i (:func:`build_row`), and i added to the rows of its members that
     lack it; False when a row is full (the caller then rebuilds them all)."""

@@ -132,7 +132,7 @@ def first_hit(rel, reach, m, o, u, smax, z, r):
     return t_min
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def first_crossing(p, q, s, theta_max):
     """Smallest angle t in [0, theta_max] at which p + q cos(t) + s sin(t) falls through 0.
 
@@ -154,7 +154,7 @@ def first_crossing(p, q, s, theta_max):
     return min(theta, theta_max)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def circle_hit(frame, rho, theta_max, rel, reach, m, a, b, z, r):
     """Largest angle t <= theta_max that the grain can roll along its circle, hitting nothing.
 
@@ -185,7 +185,7 @@ def circle_hit(frame, rho, theta_max, rel, reach, m, a, b, z, r):
     return theta
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def groove_frame(a, b, u, slot, normals, rel, frame):
     """Circle of a grain rolling in the groove of contacts a and b (frame: centre, axes).
 
@@ -225,7 +225,7 @@ def groove_frame(a, b, u, slot, normals, rel, frame):
     return rho, lost_a, lost_b, lowest
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def meridian_frame(a, u, slot, normals, rel, frame):
     """Great circle of a grain rolling on contact a, in the vertical plane of its descent u
     (frame: centre, axes); returns its radius and the angle at which the centre reaches the
@@ -244,7 +244,7 @@ def meridian_frame(a, u, slot, normals, rel, frame):
     return rho, first_crossing(0.0, normals[a, 2], frame[2, 2], np.pi)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def event_offset(scratch, m, u, cap, z, r):
     """Move of a grain along its descent (unit u) to its next contact event, at most ``cap``.
 
@@ -282,7 +282,7 @@ def event_offset(scratch, m, u, cap, z, r):
     return t * u[0], t * u[1], t * u[2], t == cap
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def circle_point(frame, rho, theta, cap):
     """Offset of the point at angle theta on the circle of ``frame``, and whether the arc to
     it is ``cap`` long (a move that ended at its longest, before any event)."""

@@ -48,7 +48,7 @@ def trial_move(i, pos, radii, mc, grid, state):
     return True, wrap(tx, grid.lx), wrap(ty, grid.ly), tz
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def mc_phase(pos, radii, mobile, absent, n_mobile, mc, cells, buf, state):
     """The MC phase of a cycle, ``mc_sweeps`` sweeps: the number of accepted moves, or -1
     on cell overflow. ``buf`` is scratch for :func:`gather`."""
@@ -86,7 +86,7 @@ def mc_phase(pos, radii, mobile, absent, n_mobile, mc, cells, buf, state):
     return accepted
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def mc_slab(d, sweep, slabs, pos, radii, mobile, absent, mc, cells, verlet):
     """One MC trial of every mobile grain of slab d not yet tried in this sweep, in random
     order (the slab's stream), tested on the Verlet rows as in :func:`mc_phase`.
@@ -129,7 +129,7 @@ def mc_slab(d, sweep, slabs, pos, radii, mobile, absent, mc, cells, verlet):
             counters[SLAB_REBUILD] = 1
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def build_slab_rows(d, slabs, pos, radii, mobile, absent, cells, verlet):
     """Verlet rows of the mobile grains of slab d, built anew (SLAB_OVERFLOW when full)."""
     m = list_slab(d, -2, slabs, mobile, cells)

@@ -33,7 +33,7 @@ def uniform(state):
     return float(np.int64(next_u64(state) >> _S11)) * TO_UNIT
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def shuffle(items, m, state):
     """Fisher-Yates shuffle of items[:m] in place."""
     for k in range(m - 1, 0, -1):

@@ -43,7 +43,7 @@ Scratch = namedtuple("Scratch", ["buf", "rel", "reach", "contact", "slot", "norm
                                  "active", "frame"])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def new_scratch(buf):
     """A visit's scratch around ``buf``, room for as many candidates as it holds."""
     return Scratch(buf, np.empty((len(buf), 3)), np.empty(len(buf)),
@@ -95,7 +95,7 @@ def neighbours(i, pos, radii, absent, eps, travel, window, cells, scratch):
     return m, k
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def event_move(i, m, k, u, pos, radii, absent, settling, cells, scratch):
     """Offset of grain i to its next contact event (:func:`event_offset`), its contact count
     and whether it is held after all; (0, 0, 0) when that move is degenerate. ``m``, ``k``,
@@ -187,7 +187,7 @@ def visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
     return make_move(i, (ox, oy, oz), k, pos, radii, mobile, dirty, cells, scratch.contact)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def visit_events(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
     """:func:`visit` with an exact move to the next contact event (``settle_moves="events"``);
     a degenerate event move (:data:`EVENT_TOL`) is replaced by the step of :func:`visit`.
@@ -218,7 +218,7 @@ def visit_grain(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
 
 
 # ------------------------------------------------------------------------ grains arriving
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def lift(i, pos, radii, absent, cells, buf):
     """Raise grain i vertically until it overlaps no present grain; False on cell overflow."""
     ri = radii[i]
@@ -243,7 +243,7 @@ def lift(i, pos, radii, absent, cells, buf):
             return False
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def waiting_line(pos, mobile, absent, n_mobile, layered):
     """Layered settling: every mobile grain waits (is ``absent``), lowest first, at the
     height it had; ``(waiting, heights)``, both empty for the other schedules."""
@@ -262,7 +262,7 @@ def waiting_line(pos, mobile, absent, n_mobile, layered):
     return waiting, wait_heights
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def arrive(next_wait, waiting, wait_heights, layer, pos, radii, absent, cells, buf):
     """Layered settling: the next layer of waiting grains arrives, each lifted clear of the
     grains present; the new position in ``waiting``, or -1 on cell overflow."""
@@ -277,7 +277,7 @@ def arrive(next_wait, waiting, wait_heights, layer, pos, radii, absent, cells, b
     return next_wait
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def lowest_first(order, m, pos, absent):
     """Sequential settling: the grains order[:m], lowest first, all made absent until their
     turn."""
@@ -292,7 +292,7 @@ def lowest_first(order, m, pos, absent):
 
 
 # ---------------------------------------------------------------------------- the phase
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def settle(pos, radii, mobile, absent, n_mobile, settling, cells, scratch, state):
     """The settling phase of a cycle, until no present grain is left to move (or
     ``max_sweeps`` sweeps): ``(ok, sweeps, visits, moves, stuck, left)``, ok False on cell
@@ -358,7 +358,7 @@ def settle(pos, radii, mobile, absent, n_mobile, settling, cells, scratch, state
     return True, sweeps, visits, moves, stuck.sum(), dirty.sum()
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def slab_scratch(d, slabs):
     """The visit scratch of slab d: its rows of the slabs' arrays."""
     return Scratch(slabs.bufs[d], slabs.rels[d], slabs.reaches[d], slabs.contacts[d],
@@ -366,7 +366,7 @@ def slab_scratch(d, slabs):
                    slabs.frames[d])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def settle_slab(d, sweep, slabs, pos, radii, mobile, absent, dirty, stuck, settling, cells):
     """One settling visit of every unstable grain of slab d not yet visited in this sweep,
     in random order (the slab's stream)."""

@@ -57,7 +57,7 @@ def slab_layout(lx, rmax, mc, settling):
     return nx, 2 * footprint
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def new_slabs(n_slabs, n, cells, buf_len, row_width, state):
     """The slabs of a cycle of n grains on ``cells``, their streams drawn from ``state``.
 
@@ -85,7 +85,7 @@ def new_slabs(n_slabs, n, cells, buf_len, row_width, state):
                  np.empty((n_slabs, SLAB_PAD), np.int64), np.empty((n_slabs, SLAB_PAD, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)
 def list_slab(d, sweep, slabs, wanted, cells):
     """Grains of slab d (by their cells now) that are ``wanted`` and not yet visited in this
     sweep, in index order, into the slab's order; returns how many."""
