@@ -12,6 +12,8 @@ Conventions shared with the reference:
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -27,6 +29,11 @@ AXIS_PCA = 2
 
 EXTENSION_VERTICAL = 0
 EXTENSION_MAIN_AXIS = 1
+
+# Coordinates unwrapped across the periodic boundary, bridge by bridge: ``position`` (N, 3)
+# of the grains that bridge k placed (``stamp`` k), from the ``centres`` (N, 3) in a box
+# ``lx`` by ``ly`` (``lx <= 0``: not periodic).
+Unwrapping = namedtuple("Unwrapping", ["centres", "lx", "ly", "position", "stamp"])
 
 
 # The kernels spell out their 3-vector arithmetic component by component: numba compiles a
@@ -50,36 +57,38 @@ def _displacement(centres, grain, anchor, lx, ly):
 
 
 @njit(cache=True, error_model="numpy")
-def _beside(grain, anchor, position, centres, lx, ly):
+def _beside(grain, anchor, unwrapping):
     """The image of ``grain`` nearest the placed ``anchor``, a new (3,) array."""
-    step = _displacement(centres, grain, anchor, lx, ly)
+    u = unwrapping
+    step = _displacement(u.centres, grain, anchor, u.lx, u.ly)
     for c in range(3):
-        step[c] += position[anchor, c]
+        step[c] += u.position[anchor, c]
     return step
 
 
 @njit(cache=True, error_model="numpy")
-def _place(grain, anchor, k, stamp, position, centres, lx, ly):
+def _place(grain, anchor, k, unwrapping):
     """Unwrap ``grain`` next to the placed ``anchor`` unless bridge ``k`` placed it already;
     True when it was placed now."""
-    if stamp[grain] == k:
+    if unwrapping.stamp[grain] == k:
         return False
-    stamp[grain] = k
-    placed = _beside(grain, anchor, position, centres, lx, ly)
+    unwrapping.stamp[grain] = k
+    placed = _beside(grain, anchor, unwrapping)
     for c in range(3):
-        position[grain, c] = placed[c]
+        unwrapping.position[grain, c] = placed[c]
     return True
 
 
 @njit(cache=True, error_model="numpy")
-def _wraps(grain, anchor, position, centres, lx, ly):
+def _wraps(grain, anchor, unwrapping):
     """Whether the placed ``grain`` sits at another periodic image than the minimum image
     from the placed ``anchor`` says: the bridge then closes on itself around the box."""
-    if lx <= 0.0:
+    u = unwrapping
+    if u.lx <= 0.0:
         return False
-    step = _displacement(centres, grain, anchor, lx, ly)
-    return (abs(position[anchor, 0] + step[0] - position[grain, 0]) > 0.5 * lx
-            or abs(position[anchor, 1] + step[1] - position[grain, 1]) > 0.5 * ly)
+    step = _displacement(u.centres, grain, anchor, u.lx, u.ly)
+    return (abs(u.position[anchor, 0] + step[0] - u.position[grain, 0]) > 0.5 * u.lx
+            or abs(u.position[anchor, 1] + step[1] - u.position[grain, 1]) > 0.5 * u.ly)
 
 
 @njit(cache=True, error_model="numpy")
@@ -244,13 +253,12 @@ def _upward_normal(p0, p1, p2, area_weighted):
 
 
 @njit(cache=True, error_model="numpy")
-def _local_normal(anchor, a, b, c, position, centres, lx, ly, area_weighted):
+def _local_normal(anchor, a, b, c, unwrapping, area_weighted):
     """Upward normal of the triangle a, b, c, its vertices taken at their minimum images
     relative to ``anchor``: the same whichever member first placed a grain, so that a
     triangle never takes a vertex from another periodic image (numbering-independent)."""
-    return _upward_normal(_beside(a, anchor, position, centres, lx, ly),
-                          _beside(b, anchor, position, centres, lx, ly),
-                          _beside(c, anchor, position, centres, lx, ly), area_weighted)
+    return _upward_normal(_beside(a, anchor, unwrapping), _beside(b, anchor, unwrapping),
+                          _beside(c, anchor, unwrapping), area_weighted)
 
 
 @njit(cache=True, error_model="numpy")
@@ -273,6 +281,201 @@ def _extent(position, members, base, axis):
     return high - low
 
 
+# ------------------------------------------------------------- the phases of a bridge's descriptors
+@njit(cache=True, error_model="numpy")
+def _unwrap_members(k, members, adj_indptr, adj, unwrapping, queue):
+    """Unwrap the ``members`` of bridge k by breadth-first search over mutual edges, from the
+    first; whether an edge closes the bridge on itself around the box. ``queue`` is scratch
+    as long as ``members``."""
+    root = members[0]
+    for c in range(3):
+        unwrapping.position[root, c] = unwrapping.centres[root, c]
+    unwrapping.stamp[root] = k
+    queue[0] = root
+    head = 0
+    tail = 1
+    wraps = False
+    while head < tail:
+        current = queue[head]
+        head += 1
+        for e in range(adj_indptr[current], adj_indptr[current + 1]):
+            other = adj[e]
+            if _place(other, current, k, unwrapping):
+                queue[tail] = other
+                tail += 1
+            elif _wraps(other, current, unwrapping):
+                wraps = True
+    return wraps
+
+
+@njit(cache=True, error_model="numpy")
+def _path_order(members, adj_indptr, adj, ordered):
+    """The members of a linear bridge along its path, from the end with the smaller index,
+    into ``ordered``."""
+    first = -1
+    for member in members:
+        if adj_indptr[member + 1] - adj_indptr[member] <= 1:
+            first = member
+            break
+    previous = -1
+    current = first
+    for q in range(len(members)):
+        ordered[q] = current
+        following = -1
+        for e in range(adj_indptr[current], adj_indptr[current + 1]):
+            if adj[e] != previous:
+                following = adj[e]
+                break
+        previous = current
+        current = following
+
+
+@njit(cache=True, error_model="numpy")
+def _base_chain(k, ordered, linear, triplets, label, unwrapping):
+    """The base chain of bridge k (members ``ordered``), its base particles unwrapped from
+    the member that first rests on them: ``(chain, wraps)``, wraps True when one is reached
+    at two images.
+
+    The chain lists every member's base supports in member order, a support repeated by the
+    next member once, so that reversing the path reverses the chain exactly.
+    """
+    size = len(ordered)
+    chain = np.empty(3 * size, dtype=np.int64)
+    n_chain = 0
+    wraps = False
+    for q in range(size):
+        member = ordered[q]
+        chosen = np.empty(3, dtype=np.int64)
+        n_chosen = 0
+        for t in range(3):
+            support = triplets[member, t]
+            if support >= 0 and label[support] != k:
+                if (not _place(support, member, k, unwrapping)
+                        and _wraps(support, member, unwrapping)):
+                    wraps = True
+                chosen[n_chosen] = support
+                n_chosen += 1
+        if n_chosen == 2 and linear:
+            # The support nearer the neighbouring member sits on that side: second for
+            # the first member, first for every later one.
+            neighbour = ordered[1] if q == 0 else ordered[q - 1]
+            # images relative to the member: the same whoever placed the grains first
+            if _nearer_first(_beside(chosen[0], member, unwrapping),
+                             _beside(chosen[1], member, unwrapping),
+                             _beside(neighbour, member, unwrapping)) == (q == 0):
+                chosen[0], chosen[1] = chosen[1], chosen[0]
+        for t in range(n_chosen):
+            if n_chain == 0 or chain[n_chain - 1] != chosen[t]:
+                chain[n_chain] = chosen[t]
+                n_chain += 1
+    return chain[:n_chain], wraps
+
+
+@njit(cache=True, error_model="numpy")
+def _distinct(k, chain, listed, out):
+    """The grains of ``chain`` without repeats, in chain order, into ``out``: how many.
+    ``listed`` marks with k the grains bridge k listed."""
+    n = 0
+    for t in range(len(chain)):
+        if listed[chain[t]] != k:
+            listed[chain[t]] = k
+            out[n] = chain[t]
+            n += 1
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _add_link(normal, main_axis, link_angles, n_links):
+    """Add a triangle's ``normal`` to ``main_axis`` and its tilt to ``link_angles``, unless
+    the triangle is flat (zero normal); the links counted now."""
+    if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
+        for c in range(3):
+            main_axis[c] += normal[c]
+        link_angles[n_links] = _angle_to_vertical(normal)
+        n_links += 1
+    return n_links
+
+
+@njit(cache=True, error_model="numpy")
+def _chain_axis(chain, unwrapping, area_weighted, link_angles):
+    """Main axis of a linear bridge: the sum of the upward normals of the triangles of three
+    consecutive grains of its base ``chain``; ``(main_axis, n_links)``, the tilt of each
+    normal summed in ``link_angles``."""
+    main_axis = np.zeros(3)
+    n_links = 0
+    for t in range(len(chain) - 2):
+        normal = _local_normal(chain[t], chain[t], chain[t + 1], chain[t + 2], unwrapping,
+                               area_weighted)
+        n_links = _add_link(normal, main_axis, link_angles, n_links)
+    return main_axis, n_links
+
+
+@njit(cache=True, error_model="numpy")
+def _member_axis(ordered, triplets, unwrapping, area_weighted, link_angles):
+    """Main axis from one triangle per member, of its three supports (members or base):
+    ``(main_axis, n_links)`` as :func:`_chain_axis`."""
+    main_axis = np.zeros(3)
+    n_links = 0
+    for member in ordered:
+        normal = _local_normal(member, triplets[member, 0], triplets[member, 1],
+                               triplets[member, 2], unwrapping, area_weighted)
+        n_links = _add_link(normal, main_axis, link_angles, n_links)
+    return main_axis, n_links
+
+
+@njit(cache=True, error_model="numpy")
+def _pca_axis(base, position):
+    """Main axis as the base particles' direction of least spread, turned up (zeros for
+    fewer than three)."""
+    main_axis = np.zeros(3)
+    n_base = len(base)
+    if n_base >= 3:
+        points = np.empty((n_base, 3))
+        for c in range(3):
+            mean = 0.0
+            for t in range(n_base):
+                points[t, c] = position[base[t], c]
+                mean += points[t, c]
+            mean /= n_base
+            for t in range(n_base):
+                points[t, c] -= mean
+        _, vectors = np.linalg.eigh(points.T @ points)
+        sign = -1.0 if vectors[2, 0] < 0.0 else 1.0
+        for c in range(3):
+            main_axis[c] = sign * vectors[c, 0]
+    return main_axis
+
+
+@njit(cache=True, error_model="numpy")
+def _base_extension(base, position, main_axis, extension):
+    """Radius of gyration of the (non-empty) ``base`` about an axis through its centroid:
+    vertical, or along ``main_axis`` (NaN when that is zero)."""
+    n_base = len(base)
+    centroid = np.zeros(3)
+    for t in range(n_base):
+        for c in range(3):
+            centroid[c] += position[base[t], c]
+    for c in range(3):
+        centroid[c] /= n_base
+    direction = np.zeros(3)
+    direction[2] = 1.0
+    if extension == EXTENSION_MAIN_AXIS:
+        length = _length(main_axis)
+        if length == 0.0:
+            direction[2] = np.nan
+        else:
+            for c in range(3):
+                direction[c] = main_axis[c] / length
+    total = 0.0
+    d = np.empty(3)
+    for t in range(n_base):
+        for c in range(3):
+            d[c] = position[base[t], c] - centroid[c]
+        along = d[0] * direction[0] + d[1] * direction[1] + d[2] * direction[2]
+        total += d[0] ** 2 + d[1] ** 2 + d[2] ** 2 - along * along
+    return np.sqrt(max(total / n_base, 0.0))
+
+
 @njit(cache=True, error_model="numpy")
 def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_members,
                        adj_indptr, adj, linear, axis, area_weighted, extension):
@@ -288,11 +491,17 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     per-triangle tilt angles of the normals that make up the main axis; whether the bridge
     spans the box (unwrapped members and base wider than half the box in x or y, or a member
     or base particle reached at two different images).
+
+    Bridge by bridge, in phases: the members unwrapped (:func:`_unwrap_members`) and put in
+    order (:func:`_path_order`), the base chain (:func:`_base_chain`) and the base, the
+    chain without repeats (:func:`_distinct`); the main axis and its links
+    (:func:`_chain_axis`, :func:`_member_axis` or :func:`_pca_axis`), the base extension
+    (:func:`_base_extension`).
     """
     n_bridges = bridge_indptr.shape[0] - 1
     n = centres.shape[0]
-    position = np.empty((n, 3))
-    stamp = np.full(n, -1, dtype=np.int64)
+    unwrapping = Unwrapping(centres, lx, ly, np.empty((n, 3)), np.full(n, -1, dtype=np.int64))
+    position = unwrapping.position
     listed = np.full(n, -1, dtype=np.int64)
     ordered = np.empty_like(bridge_members)
     base_indptr = np.zeros(n_bridges + 1, dtype=np.int64)
@@ -307,161 +516,37 @@ def bridge_descriptors(centres, lx, ly, triplets, label, bridge_indptr, bridge_m
     n_base_total = 0
     n_links_total = 0
     for k in range(n_bridges):
-        start = bridge_indptr[k]
-        size = bridge_indptr[k + 1] - start
-        # unwrap the members by breadth-first search over mutual edges
-        root = bridge_members[start]
-        for c in range(3):
-            position[root, c] = centres[root, c]
-        stamp[root] = k
-        queue[0] = root
-        head = 0
-        tail = 1
-        while head < tail:
-            current = queue[head]
-            head += 1
-            for e in range(adj_indptr[current], adj_indptr[current + 1]):
-                other = adj[e]
-                if _place(other, current, k, stamp, position, centres, lx, ly):
-                    queue[tail] = other
-                    tail += 1
-                elif _wraps(other, current, position, centres, lx, ly):
-                    spans_box[k] = True
-        # member order: along the path for linear bridges
+        start, end = bridge_indptr[k], bridge_indptr[k + 1]
+        members = ordered[start:end]
+        wraps = _unwrap_members(k, bridge_members[start:end], adj_indptr, adj, unwrapping,
+                                queue)
         if linear[k]:
-            first = -1
-            for q in range(start, start + size):
-                member = bridge_members[q]
-                if adj_indptr[member + 1] - adj_indptr[member] <= 1:
-                    first = member
-                    break
-            previous = -1
-            current = first
-            for q in range(size):
-                ordered[start + q] = current
-                following = -1
-                for e in range(adj_indptr[current], adj_indptr[current + 1]):
-                    if adj[e] != previous:
-                        following = adj[e]
-                        break
-                previous = current
-                current = following
-            end_to_end[k] = _distance(position[ordered[start]],
-                                      position[ordered[start + size - 1]])
+            _path_order(bridge_members[start:end], adj_indptr, adj, members)
+            end_to_end[k] = _distance(position[members[0]], position[members[end - start - 1]])
         else:
-            for q in range(size):
-                ordered[start + q] = bridge_members[start + q]
-        # Base particles, unwrapped from the member that first rests on them. The chain lists
-        # every member's base supports in member order, a support repeated by the next
-        # member once, so that reversing the path reverses the chain exactly; the base is
-        # the chain without repeats.
-        base_start = n_base_total
-        chain = np.empty(3 * size, dtype=np.int64)
-        n_chain = 0
-        for q in range(size):
-            member = ordered[start + q]
-            chosen = np.empty(3, dtype=np.int64)
-            n_chosen = 0
-            for t in range(3):
-                support = triplets[member, t]
-                if support >= 0 and label[support] != k:
-                    if (not _place(support, member, k, stamp, position, centres, lx, ly)
-                            and _wraps(support, member, position, centres, lx, ly)):
-                        spans_box[k] = True
-                    chosen[n_chosen] = support
-                    n_chosen += 1
-            if n_chosen == 2 and linear[k]:
-                # The support nearer the neighbouring member sits on that side: second for
-                # the first member, first for every later one.
-                neighbour = ordered[start + 1] if q == 0 else ordered[start + q - 1]
-                # images relative to the member: the same whoever placed the grains first
-                if _nearer_first(_beside(chosen[0], member, position, centres, lx, ly),
-                                 _beside(chosen[1], member, position, centres, lx, ly),
-                                 _beside(neighbour, member, position, centres, lx, ly)
-                                 ) == (q == 0):
-                    chosen[0], chosen[1] = chosen[1], chosen[0]
-            for t in range(n_chosen):
-                if n_chain == 0 or chain[n_chain - 1] != chosen[t]:
-                    chain[n_chain] = chosen[t]
-                    n_chain += 1
-        for t in range(n_chain):
-            if listed[chain[t]] != k:
-                listed[chain[t]] = k
-                base[n_base_total] = chain[t]
-                n_base_total += 1
+            for q in range(end - start):
+                members[q] = bridge_members[start + q]
+        chain, base_wraps = _base_chain(k, members, linear[k], triplets, label, unwrapping)
+        n_base = _distinct(k, chain, listed, base[n_base_total:])
+        bridge_base = base[n_base_total:n_base_total + n_base]
+        n_base_total += n_base
         base_indptr[k + 1] = n_base_total
-        n_base = n_base_total - base_start
-        if lx > 0.0 and not spans_box[k]:
-            spans_box[k] = (_extent(position, ordered[start:start + size],
-                                    base[base_start:n_base_total], 0) > 0.5 * lx
-                            or _extent(position, ordered[start:start + size],
-                                       base[base_start:n_base_total], 1) > 0.5 * ly)
-        # main axis as a sum of upward triangle normals
-        main_axis = np.zeros(3)
-        link_start = n_links_total
+        spans_box[k] = wraps or base_wraps or (
+            lx > 0.0 and (_extent(position, members, bridge_base, 0) > 0.5 * lx
+                          or _extent(position, members, bridge_base, 1) > 0.5 * ly))
+        links = link_angles[n_links_total:]
         if axis == AXIS_CHAIN and linear[k]:
-            for t in range(n_chain - 2):
-                normal = _local_normal(chain[t], chain[t], chain[t + 1], chain[t + 2],
-                                       position, centres, lx, ly, area_weighted)
-                if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
-                    for c in range(3):
-                        main_axis[c] += normal[c]
-                    link_angles[n_links_total] = _angle_to_vertical(normal)
-                    n_links_total += 1
+            main_axis, n_links = _chain_axis(chain, unwrapping, area_weighted, links)
         elif axis == AXIS_PCA:
-            if n_base >= 3:
-                points = np.empty((n_base, 3))
-                for c in range(3):
-                    mean = 0.0
-                    for t in range(n_base):
-                        points[t, c] = position[base[base_start + t], c]
-                        mean += points[t, c]
-                    mean /= n_base
-                    for t in range(n_base):
-                        points[t, c] -= mean
-                _, vectors = np.linalg.eigh(points.T @ points)
-                sign = -1.0 if vectors[2, 0] < 0.0 else 1.0
-                for c in range(3):
-                    main_axis[c] = sign * vectors[c, 0]
+            main_axis, n_links = _pca_axis(bridge_base, position), 0
         else:
-            # one triangle per member, of its three supports (members or base)
-            for q in range(size):
-                member = ordered[start + q]
-                normal = _local_normal(member, triplets[member, 0], triplets[member, 1],
-                                       triplets[member, 2], position, centres, lx, ly,
-                                       area_weighted)
-                if normal[2] != 0.0 or normal[0] != 0.0 or normal[1] != 0.0:
-                    for c in range(3):
-                        main_axis[c] += normal[c]
-                    link_angles[n_links_total] = _angle_to_vertical(normal)
-                    n_links_total += 1
+            main_axis, n_links = _member_axis(members, triplets, unwrapping, area_weighted,
+                                              links)
+        n_links_total += n_links
         link_indptr[k + 1] = n_links_total
-        if n_links_total > link_start or axis == AXIS_PCA:
+        if n_links > 0 or axis == AXIS_PCA:
             theta[k] = _angle_to_vertical(main_axis)
-        # base extension: radius of gyration about an axis through the base centroid
         if n_base > 0:
-            centroid = np.zeros(3)
-            for t in range(n_base):
-                for c in range(3):
-                    centroid[c] += position[base[base_start + t], c]
-            for c in range(3):
-                centroid[c] /= n_base
-            direction = np.zeros(3)
-            direction[2] = 1.0
-            if extension == EXTENSION_MAIN_AXIS:
-                length = _length(main_axis)
-                if length == 0.0:
-                    direction[2] = np.nan
-                else:
-                    for c in range(3):
-                        direction[c] = main_axis[c] / length
-            total = 0.0
-            d = np.empty(3)
-            for t in range(n_base):
-                for c in range(3):
-                    d[c] = position[base[base_start + t], c] - centroid[c]
-                along = d[0] * direction[0] + d[1] * direction[1] + d[2] * direction[2]
-                total += d[0] ** 2 + d[1] ** 2 + d[2] ** 2 - along * along
-            base_extension[k] = np.sqrt(max(total / n_base, 0.0))
+            base_extension[k] = _base_extension(bridge_base, position, main_axis, extension)
     return (ordered, base_indptr, base[:n_base_total].copy(), base_extension, theta,
             end_to_end, link_indptr, link_angles[:n_links_total].copy(), spans_box)
