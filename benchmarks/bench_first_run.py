@@ -24,9 +24,9 @@ import time
 from pathlib import Path
 
 if __package__ in (None, ""):
-    from common import header
+    from common import header, source_tree
 else:
-    from .common import header
+    from .common import header, source_tree
 
 ROOT = Path(__file__).resolve().parent.parent
 FINNEY = ROOT / "bridges" / "data" / "finney176.csv"
@@ -40,23 +40,6 @@ COMMANDS = {
 FIRST_COMMAND = "analyse finney176.csv --tol 0.01"
 NOTICE = "compiling numba kernels"
 WIDTH = 70
-
-
-def baseline_tree() -> Path | None:
-    """A directory holding the package of commit BASELINE, or None without git or the commit."""
-    tree = CACHE / BASELINE
-    if (tree / "bridges" / "__init__.py").is_file():
-        return tree
-    try:
-        archive = subprocess.run(["git", "archive", BASELINE, "bridges"], cwd=ROOT,
-                                 capture_output=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    partial = CACHE / f"{BASELINE}.partial"
-    partial.mkdir(parents=True, exist_ok=True)
-    subprocess.run(["tar", "-x", "-C", str(partial)], input=archive, check=True)
-    partial.rename(tree)
-    return tree
 
 
 def _run(tree: Path, arguments: list[str], cache: str) -> tuple[float, bool]:
@@ -96,7 +79,7 @@ def main() -> None:
     args = parser.parse_args()
     print(header(f"first run: cold (empty numba cache) and warm wall time of a command, "
                  f"package of {BASELINE} ('old') and today's, best of {args.repeats}"))
-    old = baseline_tree()
+    old = source_tree(BASELINE, ROOT, CACHE)
     if old is None:
         print(f"(no git checkout with commit {BASELINE}: today's package only)")
     rows = [(f"old   {name}", old, arguments, False) for name, arguments in COMMANDS.items()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
 import sys
 import time
 from datetime import UTC, datetime
@@ -58,3 +59,25 @@ def best_time(function, repeats: int) -> float:
         function()
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def source_tree(revision: str, root: Path, cache: Path) -> Path | None:
+    """A directory holding the package ``bridges`` of git ``revision`` of the checkout at
+    ``root``, exported once into ``cache/<commit>`` (put it first on PYTHONPATH to run it);
+    None without git or the revision."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--verify", f"{revision}^{{commit}}"],
+                                cwd=root, capture_output=True, text=True,
+                                check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    tree = cache / commit
+    if (tree / "bridges" / "__init__.py").is_file():
+        return tree
+    archive = subprocess.run(["git", "archive", commit, "bridges"], cwd=root,
+                             capture_output=True, check=True).stdout
+    partial = cache / f"{commit}.partial"
+    partial.mkdir(parents=True, exist_ok=True)
+    subprocess.run(["tar", "-x", "-C", str(partial)], input=archive, check=True)
+    partial.rename(tree)
+    return tree
