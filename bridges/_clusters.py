@@ -360,7 +360,7 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     eps_det, eps_lam : float
         Tolerances of the cone test (see :func:`bridges.supports`).
     engine : {"numba", "python"}
-        The compiled kernels (default) or their plain-Python references (:mod:`bridges._engine`).
+        The compiled kernels (default) or the same kernels uncompiled (:mod:`bridges._engine`).
 
     Returns
     -------

@@ -59,7 +59,6 @@ import numpy as np
 
 from bridges import _bridge_kernels as kernels
 from bridges._engine import DEFAULT_ENGINE, implementation
-from bridges._reference import bridges as reference
 
 __all__ = ["AXES", "EXTENSION_AXES", "WEIGHTINGS", "DescriptorOptions"]
 
@@ -108,7 +107,7 @@ def compute(centres, box, triplets, label, bridge_indptr, bridge_members, adj_in
     lx, ly = box if box is not None else (0.0, 0.0)
     names = ("ordered_members", "base_indptr", "base", "base_extension", "theta",
              "end_to_end", "link_indptr", "link_angles", "spans_box")
-    results = implementation(engine, kernels, reference).bridge_descriptors(
+    results = implementation(engine, kernels).bridge_descriptors(
         np.ascontiguousarray(centres, dtype=np.float64), float(lx), float(ly),
         np.ascontiguousarray(triplets, dtype=np.int64),
         np.ascontiguousarray(label, dtype=np.int64),

@@ -1,19 +1,35 @@
-"""The engine switch: numba kernels or their plain-Python references.
+"""The engine switch: numba kernels, compiled or run as the plain Python they are written in.
 
 Every function backed by a numba kernel takes a keyword-only ``engine`` argument, in the manner
 of trackpy's ``engine=``: ``"numba"`` (the default) runs the compiled kernel, ``"python"`` the
-plain-Python reference of :mod:`bridges._reference` with the same arguments and results. The
-reference is slow and meant for checking (tests, benchmarks, debugging a kernel), which is why
-the switch is documented but not advertised in the examples.
+same kernel's own source uncompiled (:func:`uncompiled`), and with it every kernel that it
+calls, whichever module defines them. Its results are those of the compiled kernel up to the
+last bits of a few library functions (numba and numpy each have their own ``arccos`` or
+``eigh``). It is slow, and meant for debugging a kernel (a breakpoint, a print, a traceback
+with line numbers, no compilation) and for checking that what numba compiles does what the
+source says, which is why the switch is documented but not advertised in the examples.
+
+It is not the oracle of the tests. :mod:`bridges._reference` holds implementations of the same
+rules written apart from the kernels (brute-force neighbours, ``numpy.linalg``, scipy and
+scikit-image), which only the tests and benchmarks import: a kernel checked against its
+reference is checked against code that shares none of its mistakes, and nothing a user runs
+depends on the oracles (``tests/test_architecture.py`` forbids it). Were ``engine="python"``
+to run the references, as it once did, the oracles would be part of the library, bound to
+keep every argument and result of the kernels for the users' sake rather than to state the
+rules plainly; the tests bind a kernel's name to its reference for one test instead
+(``tests/engines.py``).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import ModuleType
+from types import FunctionType, ModuleType
+
+import numpy as np
 
 ENGINES = ("numba", "python")
 DEFAULT_ENGINE = "numba"
@@ -22,6 +38,8 @@ DEFAULT_ENGINE = "numba"
 # a fresh install spends tens of seconds compiling, which deserves one line, once.
 _checked: set[str] = set()
 _announced = False
+# The uncompiled twin of each kernel module asked for (uncompiled), by module name.
+_uncompiled: dict[str, ModuleType] = {}
 
 
 def check_engine(engine) -> str:
@@ -66,10 +84,14 @@ def skip_notice() -> None:
     _announced = True
 
 
+def _is_dispatcher(obj) -> bool:
+    """Whether ``obj`` is a numba dispatcher (an ``@njit`` kernel)."""
+    return hasattr(obj, "py_func") and hasattr(obj, "_cache")
+
+
 def _dispatchers(module: ModuleType) -> list:
     """The ``@njit(cache=True)`` dispatchers among the names of ``module``."""
-    return [obj for obj in vars(module).values()
-            if hasattr(obj, "py_func") and hasattr(obj, "_cache")]
+    return [obj for obj in vars(module).values() if _is_dispatcher(obj)]
 
 
 def key_caches_to_sources(modules: Sequence[ModuleType]) -> None:
@@ -94,12 +116,66 @@ def key_caches_to_sources(modules: Sequence[ModuleType]) -> None:
             cache_file._source_stamp = stamp
 
 
-def implementation(engine, kernels: ModuleType, reference: ModuleType) -> ModuleType:
-    """The module that runs ``engine``: ``kernels`` for numba, ``reference`` for python.
+def _quiet(function: Callable) -> Callable:
+    """``function`` run under ``numpy.errstate(all="ignore")``: compiled arithmetic neither
+    warns nor raises where numpy's scalars would (the random stream's uint64 wrap-around, the
+    inf of a division by zero under ``error_model="numpy"``)."""
+
+    @functools.wraps(function)
+    def run(*args, **kwargs):
+        with np.errstate(all="ignore"):
+            return function(*args, **kwargs)
+
+    return run
+
+
+def uncompiled(kernels: ModuleType) -> ModuleType:
+    """The kernel module ``kernels`` as plain Python: every kernel it defines or imports, and
+    every kernel those call, as the uncompiled function it was written as.
+
+    Each dispatcher's ``py_func`` is bound anew to a copy of its module's namespace in which
+    every dispatcher is its uncompiled twin, so the whole call tree runs uncompiled whichever
+    module defines its parts; the other names (constants, bundles) are the module's own.
+    Built once per module.
+    """
+    if kernels.__name__ in _uncompiled:
+        return _uncompiled[kernels.__name__]
+    namespaces: dict[str, dict] = {}
+    twins: dict[int, FunctionType] = {}
+    pending = _dispatchers(kernels)
+    while pending:
+        dispatcher = pending.pop()
+        if id(dispatcher) in twins:
+            continue
+        function = dispatcher.py_func
+        home = function.__globals__
+        if home["__name__"] not in namespaces:
+            namespaces[home["__name__"]] = dict(home)
+            pending.extend(obj for obj in home.values() if _is_dispatcher(obj))
+        twin = FunctionType(function.__code__, namespaces[home["__name__"]], function.__name__,
+                            function.__defaults__, function.__closure__)
+        twin.__kwdefaults__ = function.__kwdefaults__
+        twin.__doc__ = function.__doc__
+        twins[id(dispatcher)] = twin
+    for namespace in namespaces.values():
+        for name, obj in namespace.items():
+            if _is_dispatcher(obj):
+                namespace[name] = twins[id(obj)]
+    module = ModuleType(f"{kernels.__name__} (uncompiled)", kernels.__doc__)
+    for name, obj in vars(kernels).items():
+        if not name.startswith("__"):
+            setattr(module, name, _quiet(twins[id(obj)]) if _is_dispatcher(obj) else obj)
+    _uncompiled[kernels.__name__] = module
+    return module
+
+
+def implementation(engine, kernels: ModuleType) -> ModuleType:
+    """The module that runs ``engine``: ``kernels`` for numba, :func:`uncompiled` kernels
+    for python.
 
     Choosing the kernels announces their compilation when it is about to happen
     (:func:`announce_compilation`)."""
     if check_engine(engine) == "numba":
         announce_compilation(kernels)
         return kernels
-    return reference
+    return uncompiled(kernels)

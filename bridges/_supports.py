@@ -38,7 +38,6 @@ from bridges import _validate as check
 from bridges._contacts import ContactNetwork, contact_network
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._packing import Packing, check_packing
-from bridges._reference import bridges as reference
 
 __all__ = ["FLOOR", "NO_SUPPORT", "RULES", "Supports", "support_details", "supports"]
 
@@ -130,7 +129,7 @@ def support_details(packing: Packing, contacts=None, *, tol: float,
     check.choice(rule, RULES, "rule")
     eps_det = check.non_negative(eps_det, "eps_det")
     eps_lam = check.non_negative(eps_lam, "eps_lam")
-    run = implementation(engine, kernels, reference)
+    run = implementation(engine, kernels)
     network = _network(packing, contacts, tol)
     n = len(packing)
     grounded = packing.fixed | network.touches_floor
@@ -169,7 +168,7 @@ def supports(packing: Packing, contacts=None, *, tol: float, rule: str = "lowest
         A triplet stabilises when every cone multiplier is ``>= -eps_lam``: a centre exactly
         above an edge of the triangle (multiplier 0) is held, and round-off cannot flip it.
     engine : {"numba", "python"}
-        The compiled kernel (default) or its plain-Python reference (:mod:`bridges._engine`).
+        The compiled kernel (default) or the same kernel uncompiled (:mod:`bridges._engine`).
 
     Returns
     -------

@@ -12,8 +12,9 @@ from hypothesis import HealthCheck, settings
 
 import bridges as br
 
-# Session fixtures of rendered and segmented scans, shared by the tests that need them.
-pytest_plugins = ["segmentation_fixtures"]
+# Session fixtures of rendered and segmented scans, and the engines (compiled, uncompiled, the
+# references in the kernels' place), shared by the tests that need them.
+pytest_plugins = ["segmentation_fixtures", "engines"]
 
 # CI runs derandomized so that a submission's result does not depend on the draw; local runs
 # keep exploring new examples.
@@ -43,3 +44,4 @@ def warm_kernels():
     from bridges.warm import compile_kernels
 
     compile_kernels(log=None)
+

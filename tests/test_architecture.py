@@ -28,9 +28,17 @@ def _module_name(path: Path) -> str:
 MODULES = {_module_name(path): path for path in sorted(PACKAGE.rglob("*.py"))}
 
 
+def _ancestors(name: str) -> list[str]:
+    """The packages that hold module ``name``, outermost first."""
+    parts = name.split(".")
+    return [".".join(parts[:k]) for k in range(1, len(parts))]
+
+
 def _imports(name: str) -> set[str]:
     """Modules of the package that ``name`` imports anywhere in its source (also inside
-    functions): ``from a import b`` counts as ``a.b`` when that is a module, else as ``a``."""
+    functions): ``from a import b`` counts as ``a.b`` when that is a module, else as ``a``;
+    and the packages that hold them, whose ``__init__`` an import runs first, but for those
+    that hold ``name`` too (initialised before ``name`` itself)."""
     path = MODULES[name]
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found = set()
@@ -45,7 +53,9 @@ def _imports(name: str) -> set[str]:
             for alias in node.names:
                 target = f"{base}.{alias.name}"
                 found.add(target if target in MODULES else base)
-    return {target for target in found if target in MODULES and target != name}
+    found = {target for target in found if target in MODULES}
+    found |= {package for target in found for package in _ancestors(target)}
+    return found - {name, *_ancestors(name)}
 
 
 GRAPH = {name: _imports(name) for name in MODULES}
@@ -75,6 +85,9 @@ def test_the_import_graph_sees_the_edges_it_should():
     assert "bridges._contacts" in GRAPH["bridges._supports"]
     assert "bridges.shaking._simulate" in GRAPH["bridges.shaking"]
     assert "bridges._contacts" not in GRAPH["bridges._packing"]
+    # an import of a module runs its package's __init__ first: an edge to the package too
+    assert "bridges.imaging" in GRAPH["bridges._reference.imaging"]
+    assert "bridges.imaging" not in GRAPH["bridges.imaging._segment"]
 
 
 @pytest.mark.slow
@@ -112,6 +125,17 @@ def test_no_public_name_is_both_a_module_and_a_function():
             child = f"{namespace}.{attribute}"
             if child in MODULES:
                 assert inspect.ismodule(getattr(module, attribute)), child
+
+
+ORACLES = "bridges._reference"
+
+
+@pytest.mark.parametrize("name", sorted(n for n in MODULES if not n.startswith(ORACLES)))
+def test_no_library_module_imports_an_oracle(name):
+    """The references of bridges._reference are the tests' oracles, written apart from the
+    kernels they check: only the tests and benchmarks import them (engine="python" runs the
+    kernels uncompiled, bridges._engine)."""
+    assert not [t for t in GRAPH[name] if t == ORACLES or t.startswith(f"{ORACLES}.")], name
 
 
 def test_kernel_modules_have_their_reference_beside_the_others():

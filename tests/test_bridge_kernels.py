@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from engines import bind_references
 
 import bridges as br
 from bridges import _bridge_kernels as kernels
@@ -46,10 +47,12 @@ def test_stabilising_triplets_match_reference(packing, tol, rule):
     DescriptorOptions(axis="pca", extension_axis="main-axis"),
     DescriptorOptions(extension_axis="main-axis"),
 ])
-def test_bridge_descriptors_match_reference(packing, tol, options):
+def test_bridge_descriptors_match_reference(monkeypatch, packing, tol, options):
     details = br.support_details(packing, tol=tol)
     fast = bridges_from_supports(packing, details, options)
-    slow = bridges_from_supports(packing, details, options, engine="python")
+    with monkeypatch.context() as patch:
+        bind_references(patch, kernels, reference, ["bridge_descriptors"])
+        slow = bridges_from_supports(packing, details, options)
     assert len(fast) > 3 and fast.n_linear > 0
     np.testing.assert_array_equal(fast.spans_box, slow.spans_box)
     for a, b in zip(fast, slow, strict=True):
@@ -62,9 +65,13 @@ def test_bridge_descriptors_match_reference(packing, tol, options):
 
 
 @pytest.mark.parametrize("packing, tol", PACKINGS[:1])
-def test_the_python_engine_finds_the_same_bridges(packing, tol):
+@pytest.mark.parametrize("engine", ["python", "reference"])
+def test_the_other_engines_find_the_same_bridges(request, packing, tol, engine):
+    """engine="python" (the kernels uncompiled) and the references in the kernels' place."""
     fast = br.find_bridges(packing, tol=tol)
-    slow = br.find_bridges(packing, tol=tol, engine="python")
+    if engine == "reference":
+        request.getfixturevalue("bridge_references")
+    slow = br.find_bridges(packing, tol=tol, engine="python" if engine == "python" else "numba")
     np.testing.assert_array_equal(fast.supports.triplets, slow.supports.triplets)
     fast_table, slow_table = fast.table(), slow.table()
     for name in ("size", "kind", "n_base"):

@@ -110,9 +110,8 @@ def _zigzag(members, box_members, drop=()):
                       fixed=fixed)
 
 
-@pytest.mark.parametrize("engine", ["numba", "python"])
-def test_percolating_bridge_is_flagged(engine):
-    bs = br.find_bridges(_zigzag(10, 10), tol=1e-6, engine=engine)
+def test_percolating_bridge_is_flagged(bridge_engine):
+    bs = br.find_bridges(_zigzag(10, 10), tol=1e-6, engine=bridge_engine)
     table = bs.table()
     # a closed loop around the box: every grain in one complex bridge
     assert table["size"].tolist() == [10] and table["kind"].tolist() == ["complex"]
@@ -120,11 +119,10 @@ def test_percolating_bridge_is_flagged(engine):
     assert bs.summary()["bridges spanning the box"] == 1
 
 
-@pytest.mark.parametrize("engine", ["numba", "python"])
-def test_bridge_wider_than_half_the_box_is_flagged(engine):
+def test_bridge_wider_than_half_the_box_is_flagged(bridge_engine):
     # Without grain 0 the chain is open: grains 1 and 9 lose a neighbour and their support,
     # leaving a linear bridge of 7 grains, 4.8 d long in a 8 d box.
-    table = br.find_bridges(_zigzag(10, 10, drop=(0,)), tol=1e-6, engine=engine).table()
+    table = br.find_bridges(_zigzag(10, 10, drop=(0,)), tol=1e-6, engine=bridge_engine).table()
     assert table["size"].tolist() == [7] and table["kind"].tolist() == ["linear"]
     assert table["spans_box"].tolist() == [True]
     np.testing.assert_allclose(table["end_to_end"], 6 * 0.8, rtol=1e-12)

@@ -212,12 +212,11 @@ def test_two_thousand_identical_rows_are_refused_at_once(tmp_path):
         assert len(br.load(path, deep_overlaps="drop")) == 1
 
 
-def test_a_nan_normal_never_passes_the_cone_test():
+def test_a_nan_normal_never_passes_the_cone_test(bridge_engine):
     # four grains at one point in mid-air: every contact normal is 0/0
     point = br.Packing(np.full((4, 3), 3.0), 0.5, floor=0.0, max_overlap=None)
-    for engine in ("numba", "python"):
-        bs = br.find_bridges(point, tol=1e-3, engine=engine)
-        assert len(bs) == 0 and bs.n_unsupported == 4
+    bs = br.find_bridges(point, tol=1e-3, engine=bridge_engine)
+    assert len(bs) == 0 and bs.n_unsupported == 4
 
 
 # ------------------------------------------------------ 3. every failure is one line, 2

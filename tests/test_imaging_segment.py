@@ -410,7 +410,9 @@ def test_fit_sphere_kernel_matches_its_reference(rng, fix_sigma, with_prior):
 
 
 def test_fit_sphere_of_degenerate_points_fails_cleanly():
-    """All points in one place: a singular system; both loops say so and return the start."""
+    """All points in one place: a singular system; the loops (compiled, uncompiled and the
+    reference) say so and return the start."""
+    from bridges._engine import uncompiled
     from bridges._reference import imaging as imaging_reference
     from bridges.imaging import _fit_kernels
 
@@ -419,7 +421,8 @@ def test_fit_sphere_of_degenerate_points_fails_cleanly():
     free = np.ones(13, dtype=bool)
     arguments = (points, np.ones(60), np.zeros(60), np.zeros((60, 3)), np.ones(60), params,
                  free, 0.3, 0.0, 0.0, 2.0, 1e-4)
-    for fit in (_fit_kernels.fit_sphere, imaging_reference.fit_sphere):
+    for fit in (_fit_kernels.fit_sphere, uncompiled(_fit_kernels).fit_sphere,
+                imaging_reference.fit_sphere):
         result, solved = fit(*arguments)
         assert not solved
         np.testing.assert_array_equal(result, params)
@@ -627,11 +630,38 @@ def test_watershed_kernel_edge_cases():
     assert np.all(labels[:, :2] == 7) and not labels[:, 2:].any()
 
 
-def test_the_kernel_and_the_reference_give_the_same_segmentation(pair_scan):
+def test_the_kernels_and_the_references_give_the_same_segmentation(pair_scan,
+                                                                    imaging_references):
     volume, with_kernel = pair_scan
-    with_reference = segment_grains(volume, engine="python")
+    with_reference = segment_grains(volume)
     np.testing.assert_allclose(with_reference.centres, with_kernel.centres, atol=1e-9)
     np.testing.assert_allclose(with_reference.radii, with_kernel.radii, atol=1e-9)
+
+
+def test_the_python_engine_gives_the_same_labels_and_first_spheres(pair_scan):
+    """The kernels uncompiled (engine="python") and compiled: the same distance map, labels
+    and first spheres, to the bit (the edge fit: the slow test below)."""
+    from bridges.imaging._markers import distance_map, label_spheres, watershed_labels
+
+    volume, _ = pair_scan
+    binary = volume > 0.5
+    results = {}
+    for engine in ("numba", "python"):
+        distance = distance_map(binary, engine)
+        labels, radius = watershed_labels(binary, "h-maxima", None, None, None, engine,
+                                          distance=distance)
+        results[engine] = (distance, labels, *label_spheres(volume, labels, radius, engine))
+    for compiled, uncompiled in zip(results["numba"], results["python"], strict=True):
+        np.testing.assert_array_equal(compiled, uncompiled)
+
+
+@pytest.mark.slow
+def test_the_python_engine_gives_the_same_segmentation(pair_scan):
+    """The kernels uncompiled (40 s here, most of it the edge fit's normal equations)."""
+    volume, with_kernel = pair_scan
+    uncompiled = segment_grains(volume, engine="python")
+    np.testing.assert_allclose(uncompiled.centres, with_kernel.centres, atol=1e-9)
+    np.testing.assert_allclose(uncompiled.radii, with_kernel.radii, atol=1e-9)
 
 
 @pytest.mark.parametrize("engine, error", [("cuda", ValueError), ("Numba", ValueError),

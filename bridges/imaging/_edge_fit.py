@@ -116,9 +116,8 @@ class EdgeFit:
     cut_radius : {'prior', 'fit'}
         Whether cut grains' radii have a prior about the median radius.
     kernels : module
-        :mod:`bridges.imaging._fit_kernels` or its reference :mod:`bridges._reference.imaging`
-        (the engine): ``shell_points``, ``neighbour_occupancy``, ``fit_sphere`` and
-        ``add_blurred_ball``.
+        :mod:`bridges.imaging._fit_kernels`, compiled or not (the engine): ``shell_points``,
+        ``neighbour_occupancy``, ``fit_sphere`` and ``add_blurred_ball``.
     depth : ndarray of float32, shape (nz, ny, nx), or None
         With a field of view, each voxel's distance to the nearest voxel outside it (0
         outside): voxels outside are left out of every fit, and grains reaching out of it

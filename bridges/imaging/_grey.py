@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridges._engine import DEFAULT_ENGINE, implementation
-from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 from bridges.imaging._field_of_view import MaskArray
 from bridges.imaging._markers import distance_to_void
@@ -47,7 +46,7 @@ def denoise(volume: np.ndarray, method: str, engine: str = DEFAULT_ENGINE) -> np
     """The image binarisation sees (the edge fit uses the unfiltered grey levels).
 
     ``engine`` runs the reconstructions of ``method='reconstruction'`` with the numba kernel
-    of :mod:`bridges.imaging._morphology_kernels` or scikit-image's (the same image).
+    of :mod:`bridges.imaging._morphology_kernels`, compiled or not (the same image).
     """
     from scipy import ndimage
     from skimage import morphology
@@ -64,7 +63,7 @@ def denoise(volume: np.ndarray, method: str, engine: str = DEFAULT_ENGINE) -> np
         # reconstruction): removes specks smaller than the ball while keeping the grain
         # outlines, as in the paper's (MATLAB) recipe.
         # Reconstruction by erosion is that by dilation of the negated images.
-        reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
+        reconstruct = implementation(engine, _morphology_kernels).reconstruct_dilation
         image = np.ascontiguousarray(volume, dtype=np.float32)
         eroded = ndimage.grey_erosion(image, footprint=ball)
         opened = reconstruct(eroded, image, _morphology_kernels.SCAN_PAIRS_OPENING)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from bridges._engine import DEFAULT_ENGINE, implementation
-from bridges._reference import imaging as _reference
 from bridges.imaging import _morphology_kernels
 
 __all__ = ["MARKERS", "distance_map", "distance_to_void", "estimate_radius", "h_maxima",
@@ -29,13 +28,16 @@ _PEAK_HEIGHT = 0.3
 
 def distance_to_void(binary: np.ndarray, engine: str = DEFAULT_ENGINE) -> np.ndarray:
     """Euclidean distance (voxels, float64) of each voxel to the nearest False voxel of
-    ``binary``: the values of ``scipy.ndimage.distance_transform_edt`` (the reference), from
-    the engine's kernel (:func:`bridges.imaging._morphology_kernels.distance_to_void`)."""
+    ``binary``: the values of ``scipy.ndimage.distance_transform_edt``, from the engine's
+    kernel (:func:`bridges.imaging._morphology_kernels.distance_to_void`)."""
     binary = np.ascontiguousarray(binary, dtype=bool)
-    # Without a False voxel the distance is undefined; the kernel needs one, scipy answers
-    # with values of its own.
-    source = engine if not binary.all() else "python"
-    return implementation(source, _morphology_kernels, _reference).distance_to_void(binary)
+    if binary.all():
+        # Without a False voxel the distance is undefined; the kernel needs one, scipy
+        # answers with values of its own.
+        from scipy import ndimage
+
+        return ndimage.distance_transform_edt(binary)
+    return implementation(engine, _morphology_kernels).distance_to_void(binary)
 
 
 def distance_map(binary: np.ndarray, engine: str = DEFAULT_ENGINE) -> np.ndarray:
@@ -78,7 +80,7 @@ def h_maxima(image: np.ndarray, depth: float, engine: str = DEFAULT_ENGINE) -> n
     # As scikit-image does, the seed lies below image - depth by twice the float resolution
     # of each value, so that rounding cannot leave a seed voxel above it.
     seed = image - np.float32(depth) - 2 * np.finfo(np.float32).resolution * np.abs(image)
-    reconstruct = implementation(engine, _morphology_kernels, _reference).reconstruct_dilation
+    reconstruct = implementation(engine, _morphology_kernels).reconstruct_dilation
     return (image - reconstruct(seed, image, _morphology_kernels.SCAN_PAIRS_MAXIMA)
             >= np.float32(depth))
 
@@ -124,7 +126,7 @@ def watershed_labels(binary: np.ndarray, method: str, radius: float | None,
     depth = max(1.0, _MARKER_DEPTH * r_voxels) if marker_depth is None else float(marker_depth)
     spacing = _MARKER_SPACING * r_voxels if min_distance is None else float(min_distance)
     seeds = place_markers(distance, binary, method, r_voxels, depth, spacing, engine)
-    flood = implementation(engine, _morphology_kernels, _reference).watershed
+    flood = implementation(engine, _morphology_kernels).watershed
     return flood(-distance, seeds.astype(np.int32), binary), r_voxels
 
 
@@ -137,7 +139,7 @@ def label_spheres(normalised: np.ndarray, labels: np.ndarray, radius: float,
     level (``normalised`` clipped to [0, 1]), summed in one pass (the engine's
     ``label_moments``). Returns ``(label_ids, centres, radii)``.
     """
-    sums = implementation(engine, _morphology_kernels, _reference).label_moments(
+    sums = implementation(engine, _morphology_kernels).label_moments(
         np.ascontiguousarray(normalised, dtype=np.float32), labels)
     ids = np.flatnonzero(sums[:, 0] >= _MIN_VOLUME_FRACTION * 4 / 3 * np.pi * radius**3)
     ids = ids[ids > 0]

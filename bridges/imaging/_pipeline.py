@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridges._engine import implementation
-from bridges._reference import imaging as _reference
 from bridges.imaging import _fit_kernels
 from bridges.imaging._edge_fit import EdgeFit, cut_by_mask
 from bridges.imaging._grey import GreyLevels, normalise
@@ -73,7 +72,7 @@ def run_stages(image: np.ndarray, options: Options, radius: float | None = None,
     is the field of view of ``image`` (None: all of it); the result's ``masked`` flags the
     grains reaching out of it (:func:`bridges.imaging._edge_fit.cut_by_mask`).
     """
-    kernels = implementation(options.engine, _fit_kernels, _reference)
+    kernels = implementation(options.engine, _fit_kernels)
     if inside is not None and inside.all():
         inside = None  # a block wholly in the field of view is segmented as without one
     image, void, contrast, normalised, binary = normalise(

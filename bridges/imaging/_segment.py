@@ -327,10 +327,9 @@ def segment_grains(volume, voxel_size: float = 1.0, radius: float | None = None,
     engine : {'numba', 'python'}
         Implementation of the edge fit (:mod:`bridges.imaging._fit_kernels`), the distance
         map, reconstructions and watershed (:mod:`bridges.imaging._morphology_kernels`): the
-        compiled kernels (the default) or their plain-NumPy references
-        (:mod:`bridges._reference.imaging`, scipy's and scikit-image's where they exist),
-        several times slower, for checking the kernels. Both give the same spheres to
-        rounding.
+        compiled kernels (the default) or the same kernels run uncompiled, as plain Python
+        (:mod:`bridges._engine`): much slower, for debugging them. Both give the same
+        spheres to rounding.
     memory_limit : int, str or None
         Memory the segmentation may use, in bytes or as text ("8GB", "512MiB", "8G"; K, M, G,
         T are powers of 1000, KiB, MiB, GiB, TiB of 1024). None: half the machine's memory.

@@ -85,7 +85,6 @@ from bridges import _validate as check
 from bridges._contacts import overlaps
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._packing import Packing, check_packing, load
-from bridges._reference import shaking as reference
 from bridges.shaking import _kernels
 from bridges.shaking._kernels_slabs import slab_layout
 
@@ -234,7 +233,7 @@ class _Run:
     def __init__(self, packing: Packing, settings: ShakeSettings,
                  engine: str = DEFAULT_ENGINE):
         self.settings = settings
-        self.run = implementation(engine, _kernels, reference)
+        self.run = implementation(engine, _kernels)
         self.box = packing.box
         self.pos = np.ascontiguousarray(packing.centres, dtype=np.float64).copy()
         self.radii = np.ascontiguousarray(packing.radii, dtype=np.float64)
@@ -375,7 +374,7 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None,
     lx, ly = settings.box
     d_base = settings.base_diameter
     attempts = int(settings.base_attempts * lx * ly)
-    run = implementation(engine, _kernels, reference)
+    run = implementation(engine, _kernels)
     base = run.random_base(lx, ly, d_base, attempts, _kernel_state(entropy, _KEY_BASE))
 
     d_max = 2.0 * float(radii.max())
@@ -456,8 +455,8 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     progress : bool, optional
         Show a tqdm progress bar. Default off.
     engine : {"numba", "python"}
-        The compiled kernels (default) or their plain-Python reference, for a few dozen
-        grains at most (:mod:`bridges._engine`).
+        The compiled kernels (default) or the same kernels uncompiled, as plain Python, for
+        a few dozen grains at most (:mod:`bridges._engine`).
 
     Returns
     -------
