@@ -13,9 +13,12 @@ Times are the best of several runs after JIT warm-up; the reference runs once.
 from __future__ import annotations
 
 import time
+from unittest import mock
 
 import bridges as br
+from bridges import _bridge_kernels
 from bridges._clusters import bridges_from_supports
+from bridges._reference import bridges as reference
 
 if __package__ in (None, ""):
     from common import best_time, header
@@ -27,7 +30,12 @@ CASES = (("paper simulation", (9, 9, 5)), ("paper experiment", (21, 21, 10)))
 
 
 def plain_python_chain(packing):
-    return br.find_bridges(packing, tol=TOL, engine="python")
+    """``find_bridges`` with the reference's functions in the kernels' place."""
+    with mock.patch.object(_bridge_kernels, "stabilising_triplets",
+                           reference.stabilising_triplets), \
+            mock.patch.object(_bridge_kernels, "bridge_descriptors",
+                              reference.bridge_descriptors):
+        return br.find_bridges(packing, tol=TOL)
 
 
 def main():
