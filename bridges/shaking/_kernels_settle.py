@@ -38,7 +38,10 @@ VISIT_STABLE, VISIT_MOVED, VISIT_STUCK = 0, 1, 2
 
 # A settling visit's scratch: ``buf`` for :func:`gather`; rel/reach of the candidates and
 # contact/slot/normals of the contacts (:func:`neighbours`); the cone test's residual g (3,)
-# and supports ``active`` (2,); the ``frame`` (3, 3) of an event move's circle.
+# and supports ``active`` (2,); the ``frame`` (3, 3) of an event move's circle. A visit opens
+# it (and the cells) at once into plain arrays for the inlined helpers it calls: a bundle
+# passed to an inlined helper costs the reference counting of every array it holds at each
+# call, which the compiler cannot drop as it does for plain arrays (a tenth of the settling).
 Scratch = namedtuple("Scratch", ["buf", "rel", "reach", "contact", "slot", "normals", "g",
                                  "active", "frame"])
 
@@ -54,26 +57,26 @@ def new_scratch(buf):
 
 # --------------------------------------------------------------------------- one grain move
 @njit(cache=True, inline="always")
-def neighbours(i, pos, radii, absent, eps, travel, window, cells, scratch):
+def neighbours(i, pos, radii, absent, eps, travel, window, grid, members, count, buf, rel,
+               reach, contact, slot, normals):
     """Grains that grain i could hit within ``travel``, and its contacts.
 
-    Looks in the cells overlapping [x - w, x + w] x [y - w, y + w] x [z_lo, z_hi] about its
-    centre (x, y, z), ``window = (w, z_lo, z_hi)``, which the caller makes wide enough;
-    grains flagged ``absent`` are ignored. Fills rel/reach of ``scratch`` (m candidates:
-    vector to them, sum of radii) and contact/slot/normals (k contacts: index, row in rel,
-    unit normal from them to i); returns (m, k).
+    Looks in the cells (of ``grid``, lists ``members`` and ``count``) overlapping [x - w, x +
+    w] x [y - w, y + w] x [z_lo, z_hi] about its centre (x, y, z), ``window = (w, z_lo,
+    z_hi)``, which the caller makes wide enough; grains flagged ``absent`` are ignored.
+    Fills rel/reach (m candidates: vector to them, sum of radii) and contact/slot/normals (k
+    contacts: index, row in rel, unit normal from them to i) of a visit's :data:`Scratch`;
+    returns (m, k).
     """
-    rel, reach, normals = scratch.rel, scratch.reach, scratch.normals
     ri = radii[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     w, z_lo, z_hi = window
-    m_all = gather(x, y, w, z_lo, z_hi, grid_of(cells), cells.members, cells.count, scratch.buf, i,
-                   absent)
+    m_all = gather(x, y, w, z_lo, z_hi, grid, members, count, buf, i, absent)
     m = 0
     k = 0
     for s in range(m_all):
-        j = scratch.buf[s]
-        cx, cy, cz = offset(pos, j, x, y, z, cells.lx, cells.ly)
+        j = buf[s]
+        cx, cy, cz = offset(pos, j, x, y, z, grid.lx, grid.ly)
         rsum = ri + radii[j]
         d2 = cx * cx + cy * cy + cz * cz
         near = rsum * (1.0 + eps)
@@ -84,8 +87,8 @@ def neighbours(i, pos, radii, absent, eps, travel, window, cells, scratch):
             normals[k, 0] = -cx / d
             normals[k, 1] = -cy / d
             normals[k, 2] = -cz / d
-            scratch.contact[k] = j
-            scratch.slot[k] = m
+            contact[k] = j
+            slot[k] = m
             k += 1
         rel[m, 0] = cx
         rel[m, 1] = cy
@@ -108,8 +111,9 @@ def event_move(i, m, k, u, pos, radii, absent, settling, cells, scratch):
     ox, oy, oz, capped = event_offset(scratch, m, u, cap, z, ri)
     if capped and cap < fall_step:
         w = ri + rmax + 2.0 * eps * rmax + fall_step
-        m, k = neighbours(i, pos, radii, absent, eps, fall_step, (w, z - w, z + w), cells,
-                          scratch)
+        m, k = neighbours(i, pos, radii, absent, eps, fall_step, (w, z - w, z + w),
+                          grid_of(cells), cells.members, cells.count, scratch.buf, scratch.rel,
+                          scratch.reach, scratch.contact, scratch.slot, scratch.normals)
         # The same contacts as before, maybe met in another order: the same verdict but
         # for a marginal grain.
         g = scratch.g
@@ -124,26 +128,27 @@ def event_move(i, m, k, u, pos, radii, absent, settling, cells, scratch):
 
 
 @njit(cache=True, inline="always")
-def visit_start(i, pos, radii, absent, settling, cells, scratch):
-    """Grain i's neighbours and contacts, and its cone test, as both visits start:
-    ``(m, k, residual)``, m candidates and k contacts gathered into ``scratch``, and the norm
-    of the residual g: 0 when the floor or the contacts hold the grain, which is held too
-    when it is <= RESIDUAL_TOL."""
-    roll_step, eps, rmax = settling.roll_step, settling.eps, cells.rmax
+def visit_start(i, pos, radii, absent, settling, grid, members, count, buf, rel, reach,
+                contact, slot, normals, g, active):
+    """Grain i's neighbours and contacts (:func:`neighbours`), and its cone test, as both
+    visits start: ``(m, k, residual)``, m candidates and k contacts gathered, and the norm of
+    the residual g: 0 when the floor or the contacts hold the grain, which is held too when
+    it is <= RESIDUAL_TOL."""
+    roll_step, eps, rmax = settling.roll_step, settling.eps, grid.rmax
     ri, z = radii[i], pos[i, 2]
     if z - ri <= eps * 2.0 * ri:
         return 0, 0, 0.0
     # A rolling grain moves at most 2 roll_step (step and drop): look that far first.
     touch = ri + rmax + 2.0 * eps * rmax
     w = touch + 2.0 * roll_step
-    m, k = neighbours(i, pos, radii, absent, eps, 2.0 * roll_step, (w, z - w, z + w), cells,
-                      scratch)
+    m, k = neighbours(i, pos, radii, absent, eps, 2.0 * roll_step, (w, z - w, z + w), grid,
+                      members, count, buf, rel, reach, contact, slot, normals)
     if k == 0:
         # Free fall, straight down: only grains below can be in the way.
         m, k = neighbours(i, pos, radii, absent, eps, settling.fall_step,
-                          (touch, z - touch - settling.fall_step, z), cells, scratch)
-    g = scratch.g
-    if cone_residual(scratch.normals, k, g, scratch.active):
+                          (touch, z - touch - settling.fall_step, z), grid, members, count, buf,
+                          rel, reach, contact, slot, normals)
+    if cone_residual(normals, k, g, active):
         return m, k, 0.0
     return m, k, np.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
 
@@ -170,10 +175,11 @@ def make_move(i, move, k, pos, radii, mobile, dirty, cells, contact):
 @njit(cache=True, inline="always")
 def visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
     """Test grain i for stability; if unstable, one drop-and-roll step (see simulate.py)."""
-    m, k, norm = visit_start(i, pos, radii, absent, settling, cells, scratch)
+    buf, rel, reach, contact, slot, normals, g, active, _ = scratch
+    m, k, norm = visit_start(i, pos, radii, absent, settling, grid_of(cells), cells.members,
+                             cells.count, buf, rel, reach, contact, slot, normals, g, active)
     if norm <= RESIDUAL_TOL:
         return VISIT_STABLE
-    g, rel, reach = scratch.g, scratch.rel, scratch.reach
     ri, z = radii[i], pos[i, 2]
     ux, uy, uz = -g[0] / norm, -g[1] / norm, -g[2] / norm
     step = settling.fall_step if k == 0 else settling.roll_step
@@ -184,7 +190,7 @@ def visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
         drop = first_hit(rel, reach, m, (ox, oy, oz), (0.0, 0.0, -1.0), settling.roll_step,
                          z + oz, ri)
         oz -= drop
-    return make_move(i, (ox, oy, oz), k, pos, radii, mobile, dirty, cells, scratch.contact)
+    return make_move(i, (ox, oy, oz), k, pos, radii, mobile, dirty, cells, contact)
 
 
 @njit(cache=True, no_cpython_wrapper=True)
@@ -196,25 +202,18 @@ def visit_events(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
     slowed every visit of "steps" settling by 15-25 % (numba). What the two share is in
     inlined helpers (:func:`visit_start`, :func:`make_move`), which cost nothing.
     """
-    m, k, norm = visit_start(i, pos, radii, absent, settling, cells, scratch)
+    buf, rel, reach, contact, slot, normals, g, active, _ = scratch
+    m, k, norm = visit_start(i, pos, radii, absent, settling, grid_of(cells), cells.members,
+                             cells.count, buf, rel, reach, contact, slot, normals, g, active)
     if norm <= RESIDUAL_TOL:
         return VISIT_STABLE
-    g = scratch.g
     ox, oy, oz, k, held = event_move(i, m, k, (-g[0] / norm, -g[1] / norm, -g[2] / norm), pos,
                                      radii, absent, settling, cells, scratch)
     if held:
         return VISIT_STABLE
     if ox * ox + oy * oy + oz * oz < EVENT_TOL * EVENT_TOL:
         return visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
-    return make_move(i, (ox, oy, oz), k, pos, radii, mobile, dirty, cells, scratch.contact)
-
-
-@njit(cache=True, inline="always")
-def visit_grain(i, pos, radii, mobile, absent, dirty, settling, cells, scratch):
-    """One visit of grain i by the settling moves of ``settling``: its outcome."""
-    if settling.events:
-        return visit_events(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
-    return visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
+    return make_move(i, (ox, oy, oz), k, pos, radii, mobile, dirty, cells, contact)
 
 
 # ------------------------------------------------------------------------ grains arriving
@@ -346,8 +345,14 @@ def settle(pos, radii, mobile, absent, n_mobile, settling, cells, scratch, state
             while True:
                 dirty[i] = False
                 visits += 1
-                outcome = visit_grain(i, pos, radii, mobile, absent, dirty, settling, cells,
-                                      scratch)
+                # Not a helper choosing between the two: one more inlined level would count
+                # the references to every array of the bundles once more per visit.
+                if settling.events:
+                    outcome = visit_events(i, pos, radii, mobile, absent, dirty, settling, cells,
+                                           scratch)
+                else:
+                    outcome = visit(i, pos, radii, mobile, absent, dirty, settling, cells,
+                                    scratch)
                 stuck[i] = outcome == VISIT_STUCK
                 if outcome != VISIT_MOVED:
                     break
@@ -380,7 +385,12 @@ def settle_slab(d, sweep, slabs, pos, radii, mobile, absent, dirty, stuck, settl
         slabs.stamp[i] = sweep
         dirty[i] = False
         counters[SLAB_VISITS] += 1
-        outcome = visit_grain(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
+        # visit or visit_events chosen here, as in settle
+        if settling.events:
+            outcome = visit_events(i, pos, radii, mobile, absent, dirty, settling, cells,
+                                   scratch)
+        else:
+            outcome = visit(i, pos, radii, mobile, absent, dirty, settling, cells, scratch)
         stuck[i] = outcome == VISIT_STUCK
         if outcome == VISIT_MOVED:
             counters[SLAB_MOVES] += 1
