@@ -62,7 +62,7 @@ def test_compilation_is_announced_once_and_not_when_cached(tmp_path):
         import tiny_kernels
         from bridges._engine import implementation
         for _ in range(2):
-            implementation("numba", tiny_kernels, None).double(1)
+            implementation("numba", tiny_kernels).double(1)
     """
     cache = str(tmp_path / "cache")
     first = _python(code, NUMBA_CACHE_DIR=cache).stderr
