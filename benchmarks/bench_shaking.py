@@ -50,7 +50,7 @@ from bridges._io import atomic_write
 from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, shake
 from bridges.shaking import _kernels as kernels
-from bridges.shaking._simulate import _kernel_state, _mc_moves, _Run, _settling, _slabs
+from bridges.shaking._simulate import _kernel_state, _Run, _slabs
 
 if __package__ in (None, ""):
     from common import header
@@ -95,43 +95,29 @@ def baseline_kernels():
 
 class _Baseline:
     """The baseline's kernel module behind today's engine: ``shake_cycle`` takes today's
-    arguments and passes on those the baseline has, by name: today's bundles (the box, the
-    kernels' namedtuples) by their fields, as the baseline's positional arguments. A
-    parameter added since must be at the value that gives the baseline's behaviour
-    (NEUTRAL), or the comparison would be unfair."""
+    arguments and passes on those the baseline has. A parameter added since must be at the
+    value that gives the baseline's behaviour (NEUTRAL), or the comparison would be unfair."""
 
     # layered settling (0: collective or sequential, as before)
     NEUTRAL: ClassVar[dict] = {"layer": 0.0}
-    # today's bundles that are plain tuples, by the names of their fields
-    FIELDS: ClassVar[dict] = {"box": ("lx", "ly")}
 
     def __init__(self, module):
         self.module = module
         self.names = list(inspect.signature(kernels.shake_cycle.py_func).parameters)
-        self.kept = list(inspect.signature(module.shake_cycle.py_func).parameters)
-
-    def _by_name(self, args) -> dict:
-        """Today's arguments by name, bundles opened into their fields."""
-        values = {}
-        for name, value in zip(self.names, args, strict=True):
-            fields = getattr(value, "_fields", None) or self.FIELDS.get(name)
-            values.update(zip(fields, value, strict=True) if fields else [(name, value)])
-        return values
+        kept = inspect.signature(module.shake_cycle.py_func).parameters
+        self.keep = [name in kept for name in self.names]
+        unknown = set(self.names) - set(kept) - set(self.NEUTRAL)
+        if unknown or set(kept) - set(self.names):
+            raise RuntimeError(f"the baseline's shake_cycle cannot run beside today's: "
+                               f"parameters {sorted(unknown or set(kept) - set(self.names))}")
 
     def shake_cycle(self, *args):
-        values = self._by_name(args)
-        missing = set(self.kept) - set(values)
-        if missing:
-            raise RuntimeError(f"the baseline's shake_cycle cannot run beside today's: "
-                               f"parameters {sorted(missing)}")
-        for name in set(values) - set(self.kept):
-            if name not in self.NEUTRAL:
-                raise RuntimeError(f"the baseline's shake_cycle cannot run beside today's: "
-                                   f"parameter {name!r}")
-            if values[name] != self.NEUTRAL[name]:
+        for name, value, keep in zip(self.names, args, self.keep, strict=True):
+            if not keep and value != self.NEUTRAL[name]:
                 raise ValueError(f"the baseline has no {name!r}: it runs only at "
-                                 f"{name}={self.NEUTRAL[name]!r}, got {values[name]!r}")
-        self.module.shake_cycle(*(values[name] for name in self.kept))
+                                 f"{name}={self.NEUTRAL[name]!r}, got {value!r}")
+        kept = (value for value, keep in zip(args, self.keep, strict=True) if keep)
+        self.module.shake_cycle(*kept)
 
 
 def side_by_side(engines: dict, n: int, warm: int, timed: int, amplitude: float = AMPLITUDE,
@@ -260,11 +246,13 @@ def reference_against_kernel(n: int = 40) -> tuple[float, float]:
     settings = ShakeSettings(box=(4.0, 4.0))
     bed = shake(deposit(n, 1, settings), AMPLITUDE, 3, seed=2, settings=settings)
     radii, mobile = np.ascontiguousarray(bed.radii), ~bed.fixed
+    s = settings
+    args = (4.0, 4.0, AMPLITUDE, s.mc_sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step,
+            s.contact_eps, False, 0.0, False, s.max_settle_sweeps)
     pos = np.ascontiguousarray(bed.centres).copy()
     begin = time.perf_counter()
-    reference.shake_cycle(pos, radii, mobile, (4.0, 4.0), AMPLITUDE,
-                          _mc_moves(settings, settings.mc_sweeps), _settling(settings), 0,
-                          np.array([5], dtype=np.uint64), np.zeros(kernels.N_STATS))
+    reference.shake_cycle(pos, radii, mobile, *args, 0, np.array([5], dtype=np.uint64),
+                          np.zeros(kernels.N_STATS))
     python_seconds = time.perf_counter() - begin
     engine = _Run(bed, settings)
     repeats = 200

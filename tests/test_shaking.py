@@ -11,12 +11,9 @@ from scipy.optimize import nnls
 from shaking_reference import mutual_pair_members, unstable_grains
 
 import bridges as br
-from bridges._engine import key_caches_to_sources
 from bridges._reference import shaking as reference
 from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
 from bridges.shaking import _kernels as kernels
-from bridges.shaking import _kernels_descent as descent
-from bridges.shaking import _kernels_random as random_stream
 from bridges.shaking._simulate import _Run
 
 SMALL = ShakeSettings(box=(4.0, 4.0))
@@ -38,29 +35,9 @@ def test_random_stream_matches_reference():
     state = np.array([2**64 - 5], dtype=np.uint64)
     python = reference.SplitMix64(2**64 - 5)
     for _ in range(100):
-        assert int(random_stream.next_u64(state)) == python.next_u64()
-    assert random_stream.uniform(state) == python.uniform()
+        assert int(kernels.next_u64(state)) == python.next_u64()
+    assert kernels.uniform(state) == python.uniform()
 
-
-
-def test_the_kernel_caches_are_keyed_to_every_kernel_module(tmp_path):
-    # numba keys a kernel's cache to its own file but compiles its callees into it: an edit
-    # to any kernel module must make every cached kernel stale, callers in other modules too.
-    modules = [kernels, descent, random_stream]
-    stamps = {dispatcher._cache._cache_file._source_stamp for module in modules
-              for dispatcher in vars(module).values() if hasattr(dispatcher, "_cache")}
-    assert len(stamps) == 1
-    # the stamp changes with any one of the sources
-    copy = tmp_path / "random_stream.py"
-    copy.write_text(Path(random_stream.__file__).read_text() + "# edited\n")
-    edited = type(random_stream)("edited")
-    edited.__file__ = str(copy)
-    key_caches_to_sources([kernels, edited])
-    try:
-        assert kernels.shake_cycle._cache._cache_file._source_stamp not in stamps
-    finally:
-        key_caches_to_sources(kernels.KERNEL_MODULES)
-    assert kernels.shake_cycle._cache._cache_file._source_stamp in stamps
 
 def test_random_base_matches_reference():
     xy = kernels.random_base(4.0, 3.0, 1.0, 2000, np.array([9], dtype=np.uint64))
@@ -77,7 +54,7 @@ def test_cone_residual_matches_nnls(k, seed):
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     g = np.empty(3)
     active = np.empty(2, dtype=np.int64)
-    held = descent.cone_residual(np.ascontiguousarray(normals), k, g, active)
+    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g, active)
     expected, _, supports = reference.cone_residual(normals)
     np.testing.assert_allclose(g, expected, atol=1e-9)
     if held:
@@ -125,8 +102,7 @@ def test_long_mc_phase_matches_reference(small_bed, mc):
 
 
 def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False, layer=0.0):
-    args = ((4.0, 4.0), amplitude, kernels.MCMoves(*mc),
-            kernels.Settling(0.3, 0.05, 1e-3, sequential, layer, events, 1000),
+    args = (4.0, 4.0, amplitude, *mc, 0.3, 0.05, 1e-3, sequential, layer, events, 1000,
             _Run(bed, SMALL).capacity)
     _check_against_reference("shake_cycle", bed, args, events)
 
@@ -168,8 +144,7 @@ def strip_bed():
 def test_domain_cycle_matches_reference(strip_bed, amplitude, mc, events):
     run = _Run(strip_bed, replace(STRIP, mc_sweeps=mc[0], mc_step=mc[1], mc_bias=mc[2]))
     assert run.slabs == 2
-    args = ((12.5, 3.0), amplitude, kernels.MCMoves(*mc),
-            kernels.Settling(0.3, 0.05, 1e-3, False, 0.0, events, 1000), run.slabs, run.capacity)
+    args = (12.5, 3.0, amplitude, *mc, 0.3, 0.05, 1e-3, events, 1000, run.slabs, run.capacity)
     _check_against_reference("shake_cycle_domains", strip_bed, args, events)
 
 

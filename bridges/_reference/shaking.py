@@ -1,11 +1,9 @@
 """Pure NumPy reference of :mod:`bridges.shaking._kernels`, for the tests (small N only).
 
-Same arguments (the kernels' bundles of parameters, ``MCMoves`` and ``Settling``, read by
-their fields), same cycle, same random stream (SplitMix64 in Python integers), but written
-independently of the kernels' machinery: every neighbour search is brute force over all
-grains, and the cone projection of a grain's contact normals is scipy's non-negative least
-squares instead of the kernels' enumeration of contact subsets. Too slow for anything but a
-few dozen grains.
+Same cycle, same random stream (SplitMix64 in Python integers), but written independently of
+the kernels' machinery: every neighbour search is brute force over all grains, and the cone
+projection of a grain's contact normals is scipy's non-negative least squares instead of the
+kernels' enumeration of contact subsets. Too slow for anything but a few dozen grains.
 """
 
 from __future__ import annotations
@@ -14,14 +12,11 @@ import numpy as np
 from scipy.optimize import nnls
 
 from bridges.shaking import _kernels as k
-from bridges.shaking._kernels_descent import APPROACH_TOL, EVENT_TOL, RESIDUAL_TOL
-from bridges.shaking._kernels_random import GOLDEN, MIX1, MIX2, TO_UNIT
-from bridges.shaking._kernels_settle import VISIT_MOVED, VISIT_STABLE, VISIT_STUCK
 
 _MASK = (1 << 64) - 1
 # nnls residuals of stable grains are rounding noise; an unstable grain's is far larger
 # except in marginal configurations, which the two implementations may then decide apart.
-_RESIDUAL_TOL = RESIDUAL_TOL
+_RESIDUAL_TOL = k.RESIDUAL_TOL
 
 
 class SplitMix64:
@@ -31,14 +26,14 @@ class SplitMix64:
         self.state = int(state) & _MASK
 
     def next_u64(self) -> int:
-        self.state = (self.state + int(GOLDEN)) & _MASK
+        self.state = (self.state + int(k._GOLDEN)) & _MASK
         z = self.state
-        z = ((z ^ (z >> 30)) * int(MIX1)) & _MASK
-        z = ((z ^ (z >> 27)) * int(MIX2)) & _MASK
+        z = ((z ^ (z >> 30)) * int(k._MIX1)) & _MASK
+        z = ((z ^ (z >> 27)) * int(k._MIX2)) & _MASK
         return z ^ (z >> 31)
 
     def uniform(self) -> float:
-        return float(self.next_u64() >> 11) * TO_UNIT
+        return float(self.next_u64() >> 11) * k._TO_UNIT
 
     def shuffle(self, items: list) -> None:
         for top in range(len(items) - 1, 0, -1):
@@ -77,7 +72,7 @@ def _first_hit(rel, reach, offset, u, smax, z, r) -> float:
     b = c[:, 0] * u[0] + c[:, 1] * u[1] + c[:, 2] * u[2]
     q = _square_norm(c) - reach * reach
     disc = b * b - q
-    hit = (b > APPROACH_TOL) & (disc >= 0.0)
+    hit = (b > k.APPROACH_TOL) & (disc >= 0.0)
     if hit.any():
         t = np.maximum(b[hit] - np.sqrt(disc[hit]), 0.0)
         t_min = min(t_min, float(t.min()))
@@ -118,10 +113,10 @@ def _roll_along_circle(centre, rho, e1, e2, theta_max, rel, reach, supports, z, 
     q = 2.0 * rho * (d @ e1)
     s = 2.0 * rho * (d @ e2)
     hits = _crossing(p, q, s, theta)
-    approaching = -s > 2.0 * rho * reach[others] * APPROACH_TOL
+    approaching = -s > 2.0 * rho * reach[others] * k.APPROACH_TOL
     if np.any(approaching & (p + q <= 0.0)):
         return 0.0
-    ahead = approaching | (hits * rho >= EVENT_TOL)
+    ahead = approaching | (hits * rho >= k.EVENT_TOL)
     return float(min(theta, hits[ahead].min())) if ahead.any() else theta
 
 
@@ -149,14 +144,14 @@ def _groove(ca, cb, na, nb, u):
 
 
 def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.ndarray:
-    """Reference of ``_kernels_descent.event_offset``; ``supports`` index ``normals`` and the rows
+    """Reference of ``_kernels.event_offset``; ``supports`` index ``normals`` and the rows
     ``touching`` of ``rel``."""
     supports = list(supports)
     if len(supports) == 2:
         a, b = supports
         centre, rho, e1, e2, limits = _groove(rel[touching[a]], rel[touching[b]], normals[a],
                                               normals[b], u)
-        lost = limits[:2] * rho < EVENT_TOL
+        lost = limits[:2] * rho < k.EVENT_TOL
         if lost.any():
             supports = [b] if lost[0] else [a]
         else:
@@ -170,16 +165,15 @@ def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.n
         e2 = u - (u @ e1) * e1
         e2 /= np.linalg.norm(e2)
         limit = float(_crossing(0.0, e1[2], e2[2], np.pi))
-        if limit * rho >= EVENT_TOL:
+        if limit * rho >= k.EVENT_TOL:
             theta = _roll_along_circle(centre, rho, e1, e2, min(cap / rho, limit), rel, reach,
                                        touching[supports], z, r)
             return centre + rho * (np.cos(theta) * e1 + np.sin(theta) * e2)
     return _first_hit(rel, reach, np.zeros(3), u, cap, z, r) * u
 
 
-def lift(i, pos, radii, absent, box) -> None:
-    """Reference of ``_kernels_settle.lift``."""
-    lx, ly = box
+def lift(i, pos, radii, absent, lx, ly) -> None:
+    """Reference of ``_kernels.lift``."""
     others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
     reach = radii[i] + radii[others]
     while True:
@@ -193,14 +187,13 @@ def lift(i, pos, radii, absent, box) -> None:
         pos[i, 2] = max(pos[i, 2], float(clear.max()))
 
 
-def visit(i, pos, radii, mobile, absent, box, settling, dirty) -> int:
-    """Reference of ``_kernels_settle.visit`` (``visit_events`` with ``settling.events``)."""
-    lx, ly = box
-    fall_step, roll_step, eps = settling.fall_step, settling.roll_step, settling.eps
+def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, events,
+          dirty) -> int:
+    """Reference of ``_kernels.visit``."""
     ri = radii[i]
     x = pos[i].copy()
     if x[2] - ri <= eps * 2.0 * ri:
-        return VISIT_STABLE
+        return k.VISIT_STABLE
     others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
     rel = _offsets(pos[others], x, lx, ly)
     reach = ri + radii[others]
@@ -209,13 +202,13 @@ def visit(i, pos, radii, mobile, absent, box, settling, dirty) -> int:
     normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
     g, stable, supports = cone_residual(normals)
     if stable:
-        return VISIT_STABLE
+        return k.VISIT_STABLE
     u = -g / np.sqrt(g @ g)
     offset = np.zeros(3)
-    if settling.events:
+    if events:
         offset = _event_offset(rel, reach, np.flatnonzero(touching), normals, supports, u,
                                fall_step, x[2], ri)
-    if offset @ offset < EVENT_TOL ** 2:
+    if offset @ offset < k.EVENT_TOL ** 2:
         step = roll_step if touching.any() else fall_step
         offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
         if touching.any():
@@ -225,17 +218,20 @@ def visit(i, pos, radii, mobile, absent, box, settling, dirty) -> int:
     moved = np.array([_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly),
                       max(x[2] + offset[2], ri)])
     if np.array_equal(moved, x):
-        return VISIT_STUCK
+        return k.VISIT_STUCK
     pos[i] = moved
     dirty[others[touching & mobile[others]]] = True
-    return VISIT_MOVED
+    return k.VISIT_MOVED
 
 
-def shake_cycle(pos, radii, mobile, box, amplitude, mc, settling, cell_capacity, state, stats):
+def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
+                cell_capacity, state, stats):
     """Reference of ``_kernels.shake_cycle``, same arguments: changes ``pos`` and the generator
     ``state`` in place and fills ``stats``. ``cell_capacity`` is unused (no cell lists)."""
     rng = SplitMix64(int(state[0]))
-    counts = _cycle(pos, radii, mobile, box, amplitude, mc, settling, rng)
+    counts = _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                    fall_step, roll_step, eps, sequential, layer, events, max_sweeps, rng)
     state[0] = rng.state
     stats[:] = 0.0
     for key, column in (("mc_accepted", k.STAT_MC_ACCEPTED), ("sweeps", k.STAT_SWEEPS),
@@ -244,21 +240,19 @@ def shake_cycle(pos, radii, mobile, box, amplitude, mc, settling, cell_capacity,
         stats[column] = counts[key]
 
 
-def _dilate(pos, radii, mobile, box, amplitude, mc) -> float:
+def _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step) -> float:
     """The dilation of a cycle on ``pos`` in place; the ceiling of its MC phase."""
     pos[mobile, 2] *= 1.0 + amplitude
-    ceiling = pos[:, 2].max() + mc.mc_sweeps * mc.mc_step + 2.0 * radii.max()
+    ceiling = pos[:, 2].max() + mc_sweeps * mc_step + 2.0 * radii.max()
     # a mobile grain that the dilation pushed into a fixed grain is lifted clear
     fixed_top = (pos[~mobile, 2] + radii[~mobile]).max() if not mobile.all() else -np.inf
     for i in np.flatnonzero(mobile & (pos[:, 2] - radii < fixed_top)):
-        lift(i, pos, radii, np.zeros(len(radii), dtype=bool), box)
+        lift(i, pos, radii, np.zeros(len(radii), dtype=bool), lx, ly)
     return ceiling
 
 
-def _mc_trial(i, pos, radii, box, mc, ceiling, rng: SplitMix64) -> bool:
+def _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias, ceiling, rng: SplitMix64) -> bool:
     """One MC trial move of grain i; whether it was accepted (and made)."""
-    lx, ly = box
-    mc_step, mc_bias = mc.mc_step, mc.mc_bias
     trial = [pos[i, 0] + mc_step * (2.0 * rng.uniform() - 1.0),
              pos[i, 1] + mc_step * (2.0 * rng.uniform() - 1.0),
              pos[i, 2] + mc_step * (2.0 * rng.uniform() - 1.0 - mc_bias)]
@@ -274,17 +268,18 @@ def _mc_trial(i, pos, radii, box, mc, ceiling, rng: SplitMix64) -> bool:
     return False
 
 
-def _cycle(pos, radii, mobile, box, amplitude, mc, settling, rng: SplitMix64) -> dict:
+def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+           fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
+           rng: SplitMix64) -> dict:
     """One cycle on ``pos`` in place; the counts of the kernel's stats."""
     n = len(radii)
-    sequential, layer, max_sweeps = settling.sequential, settling.layer, settling.max_sweeps
-    ceiling = _dilate(pos, radii, mobile, box, amplitude, mc)
+    ceiling = _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step)
     accepted = 0
-    for _ in range(mc.mc_sweeps):
+    for _ in range(mc_sweeps):
         order = list(np.flatnonzero(mobile))
         rng.shuffle(order)
         for i in order:
-            accepted += _mc_trial(i, pos, radii, box, mc, ceiling, rng)
+            accepted += _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias, ceiling, rng)
     dirty = mobile.copy()
     absent = np.zeros(n, dtype=bool)
     stuck = np.zeros(n, dtype=bool)
@@ -305,7 +300,7 @@ def _cycle(pos, radii, mobile, box, amplitude, mc, settling, rng: SplitMix64) ->
             next_wait += len(arrived)
             absent[arrived] = False
             for i in arrived:
-                lift(i, pos, radii, absent, box)
+                lift(i, pos, radii, absent, lx, ly)
             continue
         if not queue or sweeps >= max_sweeps:
             break
@@ -318,13 +313,14 @@ def _cycle(pos, radii, mobile, box, amplitude, mc, settling, rng: SplitMix64) ->
         for i in queue:
             if sequential:
                 absent[i] = False
-                lift(i, pos, radii, absent, box)
+                lift(i, pos, radii, absent, lx, ly)
             while True:
                 dirty[i] = False
                 visits += 1
-                outcome = visit(i, pos, radii, mobile, absent, box, settling, dirty)
-                stuck[i] = outcome == VISIT_STUCK
-                if outcome != VISIT_MOVED:
+                outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
+                                eps, events, dirty)
+                stuck[i] = outcome == k.VISIT_STUCK
+                if outcome != k.VISIT_MOVED:
                     break
                 moves += 1
                 dirty[i] = True
@@ -334,17 +330,16 @@ def _cycle(pos, radii, mobile, box, amplitude, mc, settling, rng: SplitMix64) ->
             "stuck": int(stuck.sum()), "left": int(dirty.sum())}
 
 
-def shake_cycle_domains(pos, radii, mobile, box, amplitude, mc, settling, n_slabs,
-                        cell_capacity, state, stats):
+def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
+                        fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
+                        state, stats):
     """Reference of ``_kernels.shake_cycle_domains``, same arguments (``cell_capacity`` is
     unused): the slabs of a colour phase run one after the other, which gives what they give
     in parallel since they touch disjoint grains."""
     rng = SplitMix64(int(state[0]))
     n = len(radii)
     stats[:] = 0.0
-    lx = box[0]
-    eps = settling.eps
-    ceiling = _dilate(pos, radii, mobile, box, amplitude, mc)
+    ceiling = _dilate(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step)
     streams = [SplitMix64(rng.next_u64()) for _ in range(n_slabs)]
     state[0] = rng.state
     # the kernels' cell columns across x
@@ -366,20 +361,22 @@ def shake_cycle_domains(pos, radii, mobile, box, amplitude, mc, settling, n_slab
                     visited[i] = True
                     yield d, i
 
-    for _ in range(mc.mc_sweeps):
+    for _ in range(mc_sweeps):
         for d, i in sweep(mobile):
-            stats[k.STAT_MC_ACCEPTED] += _mc_trial(i, pos, radii, box, mc, ceiling, streams[d])
+            stats[k.STAT_MC_ACCEPTED] += _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias,
+                                                   ceiling, streams[d])
     dirty = mobile.copy()
     absent = np.zeros(n, dtype=bool)
     stuck = np.zeros(n, dtype=bool)
-    while stats[k.STAT_SWEEPS] < settling.max_sweeps:
+    while stats[k.STAT_SWEEPS] < max_sweeps:
         visits = stats[k.STAT_VISITS]
         for _, i in sweep(dirty):
             dirty[i] = False
             stats[k.STAT_VISITS] += 1
-            outcome = visit(i, pos, radii, mobile, absent, box, settling, dirty)
-            stuck[i] = outcome == VISIT_STUCK
-            if outcome == VISIT_MOVED:
+            outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps,
+                            events, dirty)
+            stuck[i] = outcome == k.VISIT_STUCK
+            if outcome == k.VISIT_MOVED:
                 stats[k.STAT_MOVES] += 1
                 dirty[i] = True
         if stats[k.STAT_VISITS] == visits:

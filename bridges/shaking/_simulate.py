@@ -86,7 +86,6 @@ from bridges._contacts import overlaps
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._packing import Packing, check_packing, load
 from bridges.shaking import _kernels
-from bridges.shaking._kernels_slabs import slab_layout
 
 __all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
            "simulate"]
@@ -246,19 +245,23 @@ class _Run:
         # bound on how many fit, with room to spare.
         self.capacity = int(0.7405 * (cell + 2 * rmin) ** 3 / (math.pi / 6 * (2 * rmin) ** 3)) + 2
         self.slabs = _slabs(settings, self.box[0], rmax)
-        self.settling = _settling(settings)
 
     def cycle(self, amplitude: float, state: np.ndarray, mc_sweeps: int | None = None) -> None:
         s = self.settings
-        mc = _mc_moves(s, s.mc_sweeps if mc_sweeps is None else mc_sweeps)
-        box = (float(self.box[0]), float(self.box[1]))
+        sweeps = s.mc_sweeps if mc_sweeps is None else mc_sweeps
         if self.slabs:
-            self.run.shake_cycle_domains(self.pos, self.radii, self.mobile, box, float(amplitude),
-                                         mc, self.settling, self.slabs, self.capacity, state,
-                                         self.stats)
+            self.run.shake_cycle_domains(
+                self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
+                sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
+                s.settle_moves == "events", s.max_settle_sweeps, self.slabs, self.capacity,
+                state, self.stats)
         else:
-            self.run.shake_cycle(self.pos, self.radii, self.mobile, box, float(amplitude), mc,
-                                 self.settling, self.capacity, state, self.stats)
+            self.run.shake_cycle(
+                self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
+                sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
+                s.settling == "sequential", s.settling_layer if s.settling == "layered" else 0.0,
+                s.settle_moves == "events", s.max_settle_sweeps, self.capacity, state,
+                self.stats)
         if self.stats[_kernels.STAT_OVERFLOW]:
             raise RuntimeError("internal error: cell list capacity exceeded")
         if self.stats[_kernels.STAT_STUCK]:
@@ -274,27 +277,14 @@ class _Run:
         return Packing(self.pos, self.radii, box=self.box, floor=0.0, fixed=self.fixed)
 
 
-def _mc_moves(settings: ShakeSettings, sweeps: int) -> _kernels.MCMoves:
-    """The kernels' bundle of the MC phase, ``sweeps`` sweeps at the steps of ``settings``."""
-    return _kernels.MCMoves(int(sweeps), float(settings.mc_step), float(settings.mc_bias))
-
-
-def _settling(settings: ShakeSettings) -> _kernels.Settling:
-    """The kernels' bundle of the settling of ``settings``."""
-    s = settings
-    return _kernels.Settling(float(s.fall_step), float(s.roll_step), float(s.contact_eps),
-                             s.settling == "sequential",
-                             float(s.settling_layer) if s.settling == "layered" else 0.0,
-                             s.settle_moves == "events", int(s.max_settle_sweeps))
-
-
 def _slabs(settings: ShakeSettings, lx: float, rmax: float) -> int:
     """Slabs of the domain-decomposed cycle (0: the serial one) for a box ``lx`` wide and
     grains of largest radius ``rmax``; ValueError when the box cannot hold them."""
     if settings.domains == 0:
         return 0
     s = settings
-    columns, fewest = slab_layout(float(lx), rmax, _mc_moves(s, s.mc_sweeps), _settling(s))
+    columns, fewest = _kernels.slab_layout(lx, rmax, s.contact_eps, s.mc_step, s.mc_bias,
+                                           s.fall_step, s.roll_step)
     most = columns // fewest // 2 * 2
     slabs = most if s.domains == "auto" else s.domains
     if slabs < 2 or slabs > most:
