@@ -549,12 +549,9 @@ def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True
 
     Parameters
     ----------
-    beads : str or Beads
-        ``"mono"``, ``"poly"`` or a :class:`Beads`.
-    scale_ : str or Scale
-    independent : bool
-        The scan of the independent packing that measures the contact tolerance
-        (:func:`scanned_packings`).
+    beads, scale_, independent
+        As in :func:`scanned_packings` (``independent``: the scan that measures the contact
+        tolerance).
     executor, cache, progress
         As in :func:`bridges.ensemble.run` (the shaking runs on the executor; rendering and
         segmentation in this process).
@@ -1027,10 +1024,8 @@ def tolerance_bracket(beads, scale_, *, tol: float, rule: str = "lowest-centroid
 
     Parameters
     ----------
-    beads : str or Beads
-    scale_ : str or Scale
-    tol : float
-        The simulations' contact tolerance.
+    beads, scale_, tol
+        As in :func:`contact_tolerance`.
     rule : str
     n_boot : int
         Bootstrap replicates (over lateral blocks).
