@@ -48,8 +48,8 @@ __all__ = ["grow", "missing_runs", "read", "write"]
 _FORMAT = 1
 _RUN_FILE = re.compile(r"run(\d{3,})\.npz")
 # the fields of condition.json that every run of a folder must share
-_SHARED = ("format", "label", "value", "amplitude", "settings", "n", "configs", "every",
-           "equilibrate", "seed", "polydispersity")
+_ENSEMBLE_FIELDS = ("n", "configs", "every", "equilibrate", "seed", "polydispersity")
+_SHARED = ("format", "label", "value", "amplitude", "settings", *_ENSEMBLE_FIELDS)
 
 
 def folder_name(label: str, value: float) -> str:
@@ -57,12 +57,29 @@ def folder_name(label: str, value: float) -> str:
     return f"{label}_{value:g}"
 
 
-def _condition_record(runs: ensemble.Ensemble, condition: ensemble.Condition) -> dict:
+def _record(condition: ensemble.Condition, **shaking) -> dict:
+    """The facts two runs of one folder must share: the condition and the ensemble's
+    ``n``, ``configs``, ``every``, ``equilibrate``, ``seed`` and ``polydispersity``."""
     return {"format": _FORMAT, "label": condition.label, "value": condition.value,
             "amplitude": condition.amplitude, "settings": asdict(condition.settings),
-            "n": runs.n, "configs": runs.configs, "every": runs.every,
-            "equilibrate": runs.equilibrate, "seed": runs.seed,
-            "polydispersity": runs.polydispersity}
+            **{k: shaking[k] for k in _ENSEMBLE_FIELDS}}
+
+
+def _condition_record(runs: ensemble.Ensemble, condition: ensemble.Condition) -> dict:
+    return _record(condition, **{k: getattr(runs, k) for k in _ENSEMBLE_FIELDS})
+
+
+def _refuse_other_parameters(folder: Path, record: dict) -> None:
+    meta_path = folder / "condition.json"
+    if not meta_path.is_file():
+        return
+    stored = json.loads(meta_path.read_text())
+    if not _same(stored, record):
+        differ = [k for k in _SHARED if json.dumps(stored.get(k), sort_keys=True)
+                  != json.dumps(record[k], sort_keys=True)]
+        raise ValueError(f"{folder} holds runs of other parameters than these ({', '.join(differ)}"
+                         f" differ: compare its condition.json); write to another directory, "
+                         f"or move the folder away to regenerate it")
 
 
 def _same(stored: dict, record: dict) -> bool:
@@ -105,12 +122,8 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
     for condition in runs.conditions:
         folder = root / folder_name(condition.label, condition.value)
         record = _condition_record(runs, condition)
+        _refuse_other_parameters(folder, record)
         meta_path = folder / "condition.json"
-        if meta_path.is_file():
-            stored = json.loads(meta_path.read_text())
-            if not _same(stored, record):
-                raise ValueError(f"{folder} holds runs of other parameters than these "
-                                 f"(compare its condition.json); write to another directory")
         folder.mkdir(parents=True, exist_ok=True)
         by_run: dict[int, list[ensemble.Configuration]] = {}
         for configuration in runs:
@@ -348,6 +361,11 @@ def grow(directory: str | os.PathLike, *, phi: Sequence[float], runs: int, confi
     """
     phis = [float(v) for v in np.atleast_1d(np.asarray(phi, dtype=float))]
     batch = ensemble._count(batch, "batch", 1)
+    # refused before any shaking: a changed calibration would otherwise cost a whole batch
+    for condition in ensemble._conditions(phis, None, settings or ShakeSettings()):
+        record = _record(condition, n=n, configs=configs, every=every, equilibrate=equilibrate,
+                         seed=seed, polydispersity=polydispersity)
+        _refuse_other_parameters(Path(directory) / folder_name("phi", condition.value), record)
     todo = {value: missing_runs(directory, runs, phi=value) for value in phis}
     done = 0
     with resolve(executor) as pool:

@@ -72,3 +72,19 @@ def test_missing_conditions_and_runs_are_named(tmp_path):
         archive.read(tmp_path, phi=0.58, missing="ignore")
     with pytest.raises(ValueError, match="exactly one"):
         archive.read(tmp_path)
+
+
+def test_growing_with_other_parameters_is_refused_before_shaking(tmp_path):
+    archive.grow(tmp_path, phi=[0.58], runs=1, executor=SERIAL, cache=None, **SMALL)
+    meta_path = tmp_path / "phi_0.58" / "condition.json"
+    meta = json.loads(meta_path.read_text())
+    meta["amplitude"] *= 1.5  # as if the calibration had changed since
+    meta_path.write_text(json.dumps(meta))
+
+    class Refusing(br.ensemble.SerialExecutor):
+        def submit(self, *args, **kwargs):
+            raise AssertionError("shaken before the parameters were compared")
+
+    with pytest.raises(ValueError, match=r"other parameters .*amplitude differ"):
+        archive.grow(tmp_path, phi=[0.58], runs=2, executor=Refusing(), cache=None, **SMALL)
+    assert archive.missing_runs(tmp_path, 2, phi=0.58) == [1]
