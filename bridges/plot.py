@@ -60,9 +60,11 @@ __all__ = [
     "log_pdf",
     "segmentation_steps",
     "size_distribution",
+    "size_distribution_panels",
     "slice_circles",
     "theta2",
     "tolerance_scores",
+    "tolerance_sweep",
     "tornado",
     "volume_slice",
 ]
@@ -74,6 +76,9 @@ _SYSTEM_COLOURS = {"mono": "#9467bd", "poly": "#8c564b"}
 ROLE_COLOURS = {"member": "#d62728", "base": "#1f77b4", "backbone": "#222222",
                 "support": "#7f7f7f"}
 """Colours of a bridge's members, base particles, backbone bonds and support links."""
+
+# Line style of each triplet rule (bridges.supports) where rules are drawn side by side.
+_RULE_STYLES = {"lowest-centroid": "o-", "lowest-separation": "s--"}
 
 # A lower error bar is never drawn below this fraction of its value on a log axis.
 _LOG_FLOOR = 0.1
@@ -548,6 +553,97 @@ def linear_share(share: LinearShare, *, ax: Axes | None = None, label: str | Non
     if label is not None:
         ax.legend(fontsize=8)
     return ax
+
+
+def size_distribution_panels(systems: Sequence, estimates: dict, *, tol: float, scan_tols,
+                             rule: str):
+    """Fig. 3: P_lin(n) with α and P(n) with τ of the scans (top) and of the simulations
+    (bottom), each row ending with the share of linear bridges.
+
+    Parameters
+    ----------
+    systems : sequence
+        The systems, as :func:`bridges.paper.experiment.systems` returns them: each with
+        ``key``, ``label``, ``colour``, ``marker``, ``configurations`` and ``experiment``
+        (True for a scan or its truth).
+    estimates : dict
+        By system key, its ``"alpha"`` and ``"tau"`` estimates (:class:`bridges.recipe.Estimate`,
+        their fit drawn with their error bar).
+    tol : float
+        Contact tolerance of the simulations.
+    scan_tols : sequence of float
+        Those of the scans.
+    rule : str
+        Triplet rule.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    figure, axes = plt.subplots(2, 3, figsize=(16, 9.5), constrained_layout=True)
+    panels = {(True, "linear"): axes[0, 0], (True, "all"): axes[0, 1],
+              (False, "linear"): axes[1, 0], (False, "all"): axes[1, 1]}
+    for s in systems:
+        for kind, fit_name in (("linear", "alpha"), ("all", "tau")):
+            result = estimates[s.key][fit_name]
+            size_distribution(stats.size_distribution(s.configurations, kind), result.fit,
+                              ax=panels[(s.experiment, kind)], log_x=kind == "all",
+                              label=s.label, color=s.colour, marker=s.marker,
+                              error=result.stderr)
+        linear_share(stats.linear_share(s.configurations),
+                     ax=axes[0 if s.experiment else 1, 2], label=s.label, color=s.colour,
+                     marker=s.marker)
+    titles = {(0, 0): "(a) scans: linear bridges", (0, 1): "(b) scans: all bridges",
+              (1, 0): "(c) simulations: linear bridges", (1, 1): "(d) simulations: all bridges",
+              (0, 2): "scans: share of linear bridges", (1, 2): "simulations: share of linear"}
+    for (row, col), title in titles.items():
+        axes[row, col].set_title(title)
+        experimental = row == 0
+        n_conf = sum(len(s.configurations) for s in systems if s.experiment == experimental)
+        describe(axes[row, col], tol=scan_tols if experimental else tol, rule=rule,
+                 configurations=n_conf, where="upper right" if col == 2 else "lower left")
+    return figure
+
+
+def tolerance_sweep(rows: Sequence, *, control: float, control_tol: float,
+                    linear_rule: str = "lowest-centroid"):
+    """The fraction of mobile grains in bridges against the contact tolerance for each
+    triplet rule, beside P_lin(n) at each tolerance for one rule.
+
+    Parameters
+    ----------
+    rows : sequence
+        One per tolerance and rule, as :func:`bridges.paper.identification.tolerance_rule_sweep`
+        returns them: each with ``tol``, ``rule``, ``in_bridges`` and ``linear_sizes``.
+    control : float
+        The fraction in bridges of a control (sequential deposition), drawn as a line.
+    control_tol : float
+        Its contact tolerance.
+    linear_rule : str
+        The rule whose linear bridges the right panel draws.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for rule in dict.fromkeys(row.rule for row in rows):
+        selected = [row for row in rows if row.rule == rule]
+        left.semilogx([row.tol for row in selected], [row.in_bridges for row in selected],
+                      _RULE_STYLES[rule], label=rule)
+    left.axhline(control, color="0.5", ls=":", label=f"sequential control (tol {control_tol:g})")
+    left.set_xlabel("contact tolerance tol (relative gap)")
+    left.set_ylabel("fraction of mobile grains in bridges")
+    left.set_ylim(0, 1)
+    left.legend()
+    left.set_title("collective settling")
+    for row in rows:
+        if row.rule == linear_rule and len(row.linear_sizes):
+            size_distribution(stats.size_distribution(
+                [{"size": row.linear_sizes, "kind": np.full(len(row.linear_sizes), "linear")}]),
+                ax=right, label=f"tol {row.tol:g}")
+    right.set_title(f"linear bridges, {linear_rule.replace('-', ' ')}")
+    return figure
 
 
 @_shared_doc()

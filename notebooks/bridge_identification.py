@@ -48,26 +48,17 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import bridges as br
-from bridges.paper import experiment
+from bridges import plot
+from bridges.paper import identification
 from bridges.paths import FIGURES
 
-
-def shaken(settling: str, **protocol) -> list[br.Packing]:
-    """Independent shaken packings: an ensemble, cached and resumable (bridges.ensemble), or
-    the committed archive's where it holds this one."""
-    ensemble = experiment.ensemble_at(phi, amplitude=amplitude if phi is None else None,
-                                      n=n_grains, settings=br.ShakeSettings(
-                                          box=(box, box), settling=settling), **protocol)
-    packings = [configuration.packing() for configuration in ensemble]
-    bulk = np.mean([p.packing_fraction(margin=2.0) for p in packings])
-    print(f"{settling:<11} {len(packings)} configurations of {ensemble.runs} runs (every "
-          f"{ensemble.every} cycles from cycle {ensemble.equilibrate}), bulk phi = {bulk:.4f}")
-    return packings
-
-
-collective = shaken("collective", runs=runs, configs=configs, every=every,
-                    equilibrate=equilibrate)
-sequential = shaken("sequential", runs=control_runs, configs=1, every=control_cycles)
+shaking = {"phi": phi, "amplitude": amplitude, "n": n_grains, "box": box}
+collective, summary = identification.shaken("collective", runs=runs, configs=configs,
+                                            every=every, equilibrate=equilibrate, **shaking)
+print(summary)
+sequential, summary = identification.shaken("sequential", runs=control_runs, configs=1,
+                                            every=control_cycles, **shaking)
+print(summary)
 
 # %% [markdown]
 # ## Contact tolerance and triplet rule
@@ -78,57 +69,18 @@ sequential = shaken("sequential", runs=control_runs, configs=1, every=control_cy
 # real contacts and leaves grains unsupported.
 
 # %%
-rows = []
-for tol in tolerances:
-    for rule in ("lowest-centroid", "lowest-separation"):
-        sets = [br.find_bridges(p, tol=tol, rule=rule) for p in collective]
-        mobile_z = np.mean([br.contact_network(p, tol=tol).coordination()[~p.fixed].mean()
-                            for p in collective])
-        linear = np.concatenate([bs.sizes[bs.linear] for bs in sets])
-        alpha_text = br.recipe.estimate("alpha", [bs.table() for bs in sets],
-                                        n_boot=n_boot).text()
-        rows.append((tol, rule, mobile_z, np.mean([bs.fraction_in_bridges for bs in sets]),
-                     np.mean([bs.n_unsupported for bs in sets]), len(linear), alpha_text))
-print(f"{'tol':>7} {'rule':<18} {'Z':>5} {'in bridges':>10} {'unsupp.':>8} "
-      f"{'linear':>7}  alpha (MLE n = 2..10, bootstrap over packings)")
-for tol, rule, z, fraction, unsupported, n_linear, alpha_text in rows:
-    print(f"{tol:>7g} {rule:<18} {z:>5.2f} {fraction:>10.3f} {unsupported:>8.1f} "
-          f"{n_linear:>7}  {alpha_text}")
+rows = identification.tolerance_rule_sweep(collective, tolerances, n_boot=n_boot)
+print(identification.sweep_table(rows))
 
 # %%
 control = [br.find_bridges(p, tol=reference_tol) for p in sequential]
+control_fraction = np.mean([bs.fraction_in_bridges for bs in control])
 print(f"sequential deposition control at tol {reference_tol}: fraction of mobile grains in "
-      f"bridges {np.mean([bs.fraction_in_bridges for bs in control]):.4f}, "
+      f"bridges {control_fraction:.4f}, "
       f"{sum(len(bs) for bs in control)} bridges in {len(control)} configurations")
 
 # %%
-figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-for rule, marker in (("lowest-centroid", "o-"), ("lowest-separation", "s--")):
-    selected = [row for row in rows if row[1] == rule]
-    left.semilogx([row[0] for row in selected], [row[3] for row in selected], marker,
-                  label=rule)
-left.axhline(np.mean([bs.fraction_in_bridges for bs in control]), color="0.5", ls=":",
-             label=f"sequential control (tol {reference_tol:g})")
-left.set_xlabel("contact tolerance tol (relative gap)")
-left.set_ylabel("fraction of mobile grains in bridges")
-left.set_ylim(0, 1)
-left.legend()
-left.set_title("collective settling")
-for tol in tolerances:
-    sizes = np.concatenate([bs.sizes[bs.linear] for bs in
-                            (br.find_bridges(p, tol=tol) for p in collective)])
-    if len(sizes):
-        distribution = br.stats.size_distribution([{"size": sizes,
-                                                    "kind": np.full(len(sizes), "linear")}])
-        # a log axis cannot show an error bar reaching zero: clip the lower bar
-        lower = np.minimum(distribution.p_err, 0.9 * distribution.p)
-        right.errorbar(distribution.n, distribution.p, (lower, distribution.p_err), marker="o",
-                       capsize=2, label=f"tol {tol:g}")
-right.set_yscale("log")
-right.set_xlabel("bridge size n")
-right.set_ylabel(r"$P_{lin}(n)$")
-right.set_title("linear bridges, lowest centroid")
-right.legend()
+figure = plot.tolerance_sweep(rows, control=control_fraction, control_tol=reference_tol)
 br.save_figure(figure, FIGURES / "bridge_identification_tol.png", dpi=150)
 plt.show()
 
@@ -139,11 +91,7 @@ plt.show()
 
 # %%
 figure, axis = plt.subplots(figsize=(6, 4), constrained_layout=True)
-for name in ("chain", "member-triangles", "pca"):
-    theta = np.concatenate([
-        bs.table()["theta"][bs.linear]
-        for bs in (br.find_bridges(p, tol=reference_tol, axis=name) for p in collective)])
-    theta = np.degrees(theta[np.isfinite(theta)])
+for name, theta in identification.theta_by_axis(collective, tol=reference_tol).items():
     print(f"{name:<17} {len(theta)} linear bridges, mean theta {theta.mean():.1f} deg, "
           f"median {np.median(theta):.1f} deg")
     axis.hist(theta, bins=18, range=(0, 90), histtype="step", density=True, label=name)

@@ -34,12 +34,10 @@ rule = "lowest-centroid"  # the paper's triplet rule
 n_boot = 200              # bootstrap replicates
 
 # %%
-import math
-
 import matplotlib.pyplot as plt
 
 import bridges as br
-from bridges import fits, plot, stats
+from bridges import plot, stats
 from bridges.paper import experiment
 from bridges.paths import FIGURES
 
@@ -64,47 +62,15 @@ for s in systems:
 # (`experiment.order`, `br.shaking.bond_order`), ± standard error over configurations.
 
 # %%
-results = {}
+results = {s.key: experiment.size_fits(s, n_boot) for s in systems}
 for s in systems:
-    results[s.key] = {"alpha": experiment.estimate("alpha", s, n_boot),
-                      "tau": experiment.estimate("tau", s, n_boot)}
-    shares = stats.linear_share(s.configurations)
-    at10 = shares.n == 10
-    results[s.key]["share10"] = ((float(shares.share[at10][0]), float(shares.share_err[at10][0]))
-                                 if at10.any() else (float("nan"), float("nan")))
-    print(f"{s.label:<24} {results[s.key]['alpha']}\n{'':<24} {results[s.key]['tau']}\n"
-          f"{'':<24} linear share at n = 10: {results[s.key]['share10'][0]:.2f}")
-    if not s.experiment:
-        results[s.key]["order"] = experiment.order(s)
-        print(f"{'':<24} " + ", ".join(f"{name} {br.recipe.format_value(*value)}" for name, value
-                                        in results[s.key]["order"].items()))
+    print(experiment.size_fits_text(s, results[s.key]))
 
 # %% [markdown]
 # ## The figure
 
 # %%
-figure, axes = plt.subplots(2, 3, figsize=(16, 9.5), constrained_layout=True)
-panels = {(True, "linear"): axes[0, 0], (True, "all"): axes[0, 1],
-          (False, "linear"): axes[1, 0], (False, "all"): axes[1, 1]}
-for s in systems:
-    for kind, fit_name in (("linear", "alpha"), ("all", "tau")):
-        ax = panels[(s.experiment, kind)]
-        result = results[s.key][fit_name]
-        plot.size_distribution(stats.size_distribution(s.configurations, kind), result.fit,
-                               ax=ax, log_x=kind == "all", label=s.label, color=s.colour,
-                               marker=s.marker, error=result.stderr)
-    plot.linear_share(stats.linear_share(s.configurations),
-                      ax=axes[0 if s.experiment else 1, 2], label=s.label, color=s.colour,
-                      marker=s.marker)
-titles = {(0, 0): "(a) scans: linear bridges", (0, 1): "(b) scans: all bridges",
-          (1, 0): "(c) simulations: linear bridges", (1, 1): "(d) simulations: all bridges",
-          (0, 2): "scans: share of linear bridges", (1, 2): "simulations: share of linear"}
-for (row, col), title in titles.items():
-    axes[row, col].set_title(title)
-    experimental = row == 0
-    n_conf = sum(len(s.configurations) for s in systems if s.experiment == experimental)
-    plot.describe(axes[row, col], tol=scan_tols if experimental else tol, rule=rule,
-                  configurations=n_conf, where="upper right" if col == 2 else "lower left")
+figure = plot.size_distribution_panels(systems, results, tol=tol, scan_tols=scan_tols, rule=rule)
 br.save_figure(figure, FIGURES / "fig3_size_distributions.png", dpi=110)
 plt.show()
 
@@ -119,14 +85,8 @@ others = {s.key: s for s in experiment.systems(S, tol=tol, tol_scan=tol_scan, ru
 print(f"{'system':<24} {'α default':>16} {'α all bridges':>16} {'α lsq':>16} "
       f"{'α ' + other_rule:>20}")
 for s in systems:
-    variants = [results[s.key]["alpha"],
-                experiment.estimate_fit(fits.alpha, s, n_boot, quantity="alpha",
-                                        method="MLE n = 2..10 (all)", kind="all"),
-                experiment.estimate_fit(lambda t: fits.alpha(t, method="lsq"), s, n_boot,
-                                        quantity="alpha", method="LSQ n = 2..10 (linear)"),
-                experiment.estimate("alpha", others[s.key], n_boot)]
-    cells = [v.text() for v in variants]
-    print(f"{s.label:<24} " + " ".join(f"{c:>16}" for c in cells))
+    cells = [results[s.key]["alpha"], *experiment.alpha_variants(s, others[s.key], n_boot)]
+    print(f"{s.label:<24} " + " ".join(f"{c.text():>16}" for c in cells))
 
 # %% [markdown]
 # ## What hangs on the scans' contact tolerance
@@ -145,19 +105,9 @@ for name in [name for name in experiment.BEADS if name not in experiment.skipped
                                              tol=at)
 
 # %%
-Headline, source, headlines = br.paper.results.Headline, "fig3_size_distributions", bracketed
-for s in systems:
-    for quantity in ("alpha", "tau"):
-        headlines += experiment.headline(s, results[s.key][quantity], source, S.name)
-    headlines.append(Headline(s.key, "phi", s.phi, s.phi_err, "bulk slab, margin 3 d", source,
-                              S.name))
-    for name, value in results[s.key].get("order", {}).items():
-        headlines.append(Headline(s.key, name, *value, "bond_order of the bulk, cutoff 1.4 "
-                                  "(r_i + r_j), mean over configurations", source, S.name))
-    if not math.isnan(results[s.key]["share10"][0]):  # NaN: no bridge of n = 10
-        headlines.append(Headline(s.key, "linear_share_n10", *results[s.key]["share10"],
-                                  f"binomial error, tol {s.tol:g}, {s.rule}", source, S.name))
-print(br.paper.results.record("fig3_size_distributions", headlines))
+source = "fig3_size_distributions"
+headlines = bracketed + experiment.size_headlines(systems, results, source, S.name)
+print(br.paper.results.record(source, headlines))
 
 # %% [markdown]
 # ## Were 500 cycles between configurations needed?

@@ -17,7 +17,8 @@ PUBLIC_NAMESPACES = ("bridges", "bridges.fits", "bridges.stats", "bridges.imagin
                      "bridges.shaking", "bridges.datasets", "bridges.paths", "bridges.plot",
                      "bridges.views", "bridges.ensemble", "bridges.paper.results",
                      "bridges.reports", "bridges.interactive", "bridges.paper.fidelity",
-                     "bridges.paper.experiment", "bridges.paper.alpha_vs_z")
+                     "bridges.paper.experiment", "bridges.paper.alpha_vs_z",
+                     "bridges.paper.identification")
 
 
 def _module_name(path: Path) -> str:

@@ -343,3 +343,61 @@ def test_the_paper_parameters_read_the_committed_archive(monkeypatch):
                                       n=p["n_grains"],
                                       settings=br.ShakeSettings(box=(p["box"], p["box"])))
         assert runs.cache is None and runs.computed == 0, name
+
+
+def _same_estimate(a, b):
+    return (a.value, a.stderr, str(a)) == (b.value, b.stderr, str(b))
+
+
+def _sized_configurations(top, seed=4):
+    """Six tables of linear and complex bridges whose sizes reach ``top`` at most."""
+    rng = np.random.default_rng(seed)
+    return [{"size": np.minimum(1 + rng.geometric(0.4, 300), top),
+             "kind": rng.choice(["linear", "complex"], 300, p=[0.7, 0.3])} for _ in range(6)]
+
+
+def test_size_fits_are_figure_3s_numbers_of_a_system(monkeypatch):
+    configurations = _sized_configurations(40)
+    scan = _system(configurations)
+    found = experiment.size_fits(scan, n_boot=20)
+    assert _same_estimate(found["alpha"], experiment.estimate("alpha", scan, 20))
+    assert _same_estimate(found["tau"], experiment.estimate("tau", scan, 20))
+    shares = br.stats.linear_share(configurations)
+    at10 = shares.n == 10
+    assert found["share10"] == (shares.share[at10][0], shares.share_err[at10][0])
+    assert "order" not in found  # a scan's blocks hold no packings
+    monkeypatch.setattr(experiment, "order", lambda system: {"q_local": (0.36, 0.001)})
+    simulated = _system(configurations, key="simulation.0.58")
+    assert experiment.size_fits(simulated, n_boot=20)["order"] == {"q_local": (0.36, 0.001)}
+    simulated_fits = experiment.size_fits(simulated, 20)
+    lines = experiment.size_fits_text(simulated, simulated_fits)
+    assert lines.splitlines()[0] == f"{'test':<24} {simulated_fits['alpha']}"
+    assert lines.splitlines()[2].endswith(f"linear share at n = 10: {found['share10'][0]:.2f}")
+    assert lines.splitlines()[3].split() == ["q_local", "0.3600", "±", "0.0010"]
+    without = experiment.size_fits(_system(_sized_configurations(9)), n_boot=20)
+    assert all(math.isnan(value) for value in without["share10"])
+
+
+def test_size_headlines_hold_each_systems_numbers_and_skip_what_is_missing(monkeypatch):
+    monkeypatch.setattr(experiment, "order", lambda system: {"q_local": (0.36, 0.001)})
+    scan, simulated = (_system(_sized_configurations(9)),
+                       _system(_sized_configurations(40), key="simulation.0.58"))
+    found = {s.key: experiment.size_fits(s, n_boot=20) for s in (scan, simulated)}
+    rows = experiment.size_headlines([scan, simulated], found, "fig3", "quick")
+    assert {(row.system, row.quantity) for row in rows} == {
+        (scan.key, "alpha"), (scan.key, "tau"), (scan.key, "phi"),
+        (simulated.key, "alpha"), (simulated.key, "tau"), (simulated.key, "phi"),
+        (simulated.key, "q_local"), (simulated.key, "linear_share_n10")}
+    assert all(row.source == "fig3" and row.scale == "quick" for row in rows)
+    (phi,) = [row for row in rows if row.system == scan.key and row.quantity == "phi"]
+    assert (phi.value, phi.stderr) == (scan.phi, scan.phi_err)
+
+
+def test_alpha_variants_change_one_reading_each():
+    configurations = _sized_configurations(40)
+    system, other = _system(configurations), _system(_sized_configurations(40, seed=5))
+    every, lsq, other_rule = experiment.alpha_variants(system, other, n_boot=20)
+    assert every.value == br.fits.alpha(configurations, kind="all").value
+    assert lsq.value == br.fits.alpha(configurations, method="lsq").value
+    assert _same_estimate(other_rule, experiment.estimate("alpha", other, 20))
+    assert "(all)" in every.method and lsq.method.startswith("LSQ")

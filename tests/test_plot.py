@@ -1,6 +1,7 @@
 """bridges.plot: each panel draws what it is given, and refuses what it cannot draw."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import matplotlib
 
@@ -353,3 +354,42 @@ def test_describe_titles_the_legend_so_the_two_never_overlap(sizes):
     assert not ax.texts  # nothing written in a corner where the legend could fall
     bare = plot.describe(plt.figure().gca(), tol=0.02)
     assert bare.texts[0].get_text() == "tol 0.02"
+
+
+def test_size_distribution_panels_put_scans_above_simulations(sizes):
+    def system(key, experiment, seed):
+        rng = np.random.default_rng(seed)
+        tables = [_table(sizes[rng.permutation(len(sizes))[:500]]) for _ in range(3)]
+        return SimpleNamespace(key=key, label=key, colour="k", marker="o",
+                               configurations=tables, experiment=experiment)
+
+    systems = [system("simulation.0.58", False, 1), system("experiment.mono", True, 2)]
+    estimates = {s.key: {q: br.recipe.estimate(q, s.configurations, n_boot=10)
+                         for q in ("alpha", "tau")} for s in systems}
+    figure = plot.size_distribution_panels(systems, estimates, tol=1e-3, scan_tols=[0.01],
+                                           rule="lowest-centroid")
+    axes = np.array(figure.axes).reshape(2, 3)
+    assert axes[0, 0].get_title() == "(a) scans: linear bridges"
+    assert axes[1, 1].get_title() == "(d) simulations: all bridges"
+    # each panel holds its row's one system, its fit in the legend, its tolerance as title
+    assert _legend(axes[0, 0])[1] == "experiment.mono"
+    assert _legend(axes[1, 0])[0].startswith("α = ")
+    assert axes[0, 0].get_legend().get_title().get_text().startswith("tol 0.01, ")
+    assert axes[1, 1].get_legend().get_title().get_text() == (
+        "tol 0.001, lowest-centroid, 3 configurations")
+    assert axes[1, 1].get_xscale() == "log" and axes[1, 0].get_xscale() == "linear"
+
+
+def test_tolerance_sweep_draws_each_rule_and_the_linear_bridges_of_one():
+    rows = [SimpleNamespace(tol=tol, rule=rule, in_bridges=fraction,
+                            linear_sizes=np.array([2, 2, 3, 4]) if tol < 0.01 else np.array([]))
+            for tol in (1e-3, 1e-2) for rule, fraction in (("lowest-centroid", 0.8),
+                                                          ("lowest-separation", 0.9))]
+    figure = plot.tolerance_sweep(rows, control=0.1, control_tol=1e-3)
+    left, right = figure.axes
+    centroid, separation, control = left.lines
+    np.testing.assert_array_equal(centroid.get_xdata(), [1e-3, 1e-2])
+    np.testing.assert_array_equal(separation.get_ydata(), [0.9, 0.9])
+    assert control.get_ydata()[0] == 0.1 and left.get_xscale() == "log"
+    assert _legend(right) == ["tol 0.001"]  # a tolerance without linear bridges draws none
+    assert right.get_title() == "linear bridges, lowest centroid"

@@ -8,6 +8,8 @@ is the harness that exists for the paper alone, and nothing in the library impor
 - :mod:`bridges.paper.experiment`: the paper's systems at each parameter scale (its four
   simulated φ, its two bead systems as synthetic scans), computed once for every figure;
 - :mod:`bridges.paper.fidelity`: how much each reconstructed choice moves the numbers;
+- :mod:`bridges.paper.identification`: the contact tolerance, triplet rule and main axis
+  of bridge identification side by side on shaken packings;
 - :mod:`bridges.paper.alpha_vs_z`: α and τ against the contact number across generators
   (the MC shaking, its committed archive, LAMMPS pours);
 - :mod:`bridges.paper.accuracy`: what accuracy costs in time;
@@ -19,7 +21,8 @@ Submodules are imported on first use.
 
 import importlib
 
-_SUBMODULES = ("accuracy", "alpha_vs_z", "experiment", "fidelity", "results")
+_SUBMODULES = ("accuracy", "alpha_vs_z", "experiment", "fidelity", "identification",
+               "results")
 _INDEX = ("main_figure", "write_index")
 
 __all__ = [*_SUBMODULES, *_INDEX]

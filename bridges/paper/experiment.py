@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bridges import archive, ensemble, paths, recipe
+from bridges import archive, ensemble, fits, paths, recipe, stats
 from bridges._cache import digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._compare import match_grains
@@ -51,10 +51,11 @@ from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, bond_order, calibrated_range, settings_for_phi, simulate
 
 __all__ = ["ARCHIVE_MODES", "BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables",
-           "Scale", "Scan", "System", "ToleranceRule", "archive_mode", "contact_tolerance",
-           "ensemble_at", "estimate", "estimate_fit", "experiment_tables", "headline", "order",
-           "scale", "scan_archive", "scanned_packings", "scans", "shaken_packing",
-           "simulation_archive", "simulation_runs", "simulations", "skipped_beads", "systems",
+           "Scale", "Scan", "System", "ToleranceRule", "alpha_variants", "archive_mode",
+           "contact_tolerance", "ensemble_at", "estimate", "estimate_fit", "experiment_tables",
+           "headline", "order", "scale", "scan_archive", "scanned_packings", "scans",
+           "shaken_packing", "simulation_archive", "simulation_runs", "simulations",
+           "size_fits", "size_fits_text", "size_headlines", "skipped_beads", "systems",
            "tolerance_bracket", "tolerance_scores"]
 
 
@@ -1013,6 +1014,103 @@ def headline(system, result: recipe.Estimate, source: str, scale_name: str, *,
         full += f"; {result.note}"
     return [Headline(key, result.quantity, result.value, result.stderr, full, source,
                      scale_name)]
+
+
+def size_fits(system: System, n_boot: int) -> dict:
+    """The numbers Fig. 3 reports of one system: α and τ (:func:`estimate`), the share of
+    linear bridges at n = 10 and, for a simulation, its bond order (:func:`order`).
+
+    Parameters
+    ----------
+    system : System
+    n_boot : int
+        Bootstrap replicates.
+
+    Returns
+    -------
+    dict
+        ``"alpha"``, ``"tau"``: :class:`bridges.recipe.Estimate`; ``"share10"``: (share,
+        binomial error), both NaN without a bridge of n = 10; ``"order"``, for a simulation
+        only: as :func:`order` returns it.
+    """
+    found = {"alpha": estimate("alpha", system, n_boot), "tau": estimate("tau", system, n_boot)}
+    shares = stats.linear_share(system.configurations)
+    at10 = shares.n == 10
+    found["share10"] = ((float(shares.share[at10][0]), float(shares.share_err[at10][0]))
+                        if at10.any() else (math.nan, math.nan))
+    if not system.experiment:
+        found["order"] = order(system)
+    return found
+
+
+def size_fits_text(system: System, found: dict) -> str:
+    """:func:`size_fits` of a system as lines under its label."""
+    indent = f"{'':<24} "
+    lines = [f"{system.label:<24} {found['alpha']}", f"{indent}{found['tau']}",
+             f"{indent}linear share at n = 10: {found['share10'][0]:.2f}"]
+    if "order" in found:
+        lines.append(indent + ", ".join(f"{name} {recipe.format_value(*value)}"
+                                        for name, value in found["order"].items()))
+    return "\n".join(lines)
+
+
+def alpha_variants(system: System, other_rule: System, n_boot: int) -> list[recipe.Estimate]:
+    """α of a system read three other ways, one reading changed each: every bridge in P_lin
+    instead of the linear ones, least squares on ln P instead of the MLE, and the other
+    triplet rule.
+
+    Parameters
+    ----------
+    system : System
+    other_rule : System
+        The same system analysed with the other triplet rule.
+    n_boot : int
+        Bootstrap replicates.
+
+    Returns
+    -------
+    list of bridges.recipe.Estimate
+        In that order.
+    """
+    return [estimate_fit(fits.alpha, system, n_boot, quantity="alpha",
+                         method="MLE n = 2..10 (all)", kind="all"),
+            estimate_fit(functools.partial(fits.alpha, method="lsq"), system, n_boot,
+                         quantity="alpha", method="LSQ n = 2..10 (linear)"),
+            estimate("alpha", other_rule, n_boot)]
+
+
+def size_headlines(systems: list[System], found: dict, source: str,
+                   scale_name: str) -> list[Headline]:
+    """The headline numbers of Fig. 3: each system's α and τ (:func:`headline`), its bulk φ,
+    a simulation's bond order and the share of linear bridges at n = 10 where it has any.
+
+    Parameters
+    ----------
+    systems : list of System
+    found : dict
+        :func:`size_fits` of each system, by its key.
+    source, scale_name : str
+        As in :func:`headline`.
+
+    Returns
+    -------
+    list of bridges.paper.results.Headline
+    """
+    rows = []
+    for s in systems:
+        fitted = found[s.key]
+        for quantity in ("alpha", "tau"):
+            rows += headline(s, fitted[quantity], source, scale_name)
+        rows.append(Headline(s.key, "phi", s.phi, s.phi_err, "bulk slab, margin 3 d", source,
+                             scale_name))
+        for name, value in fitted.get("order", {}).items():
+            rows.append(Headline(s.key, name, *value, "bond_order of the bulk, cutoff 1.4 "
+                                 "(r_i + r_j), mean over configurations", source, scale_name))
+        if not math.isnan(fitted["share10"][0]):  # NaN: no bridge of n = 10
+            rows.append(Headline(s.key, "linear_share_n10", *fitted["share10"],
+                                 f"binomial error, tol {s.tol:g}, {s.rule}", source,
+                                 scale_name))
+    return rows
 
 
 def tolerance_bracket(beads, scale_, *, tol: float, rule: str = "lowest-centroid",
