@@ -47,6 +47,7 @@ from bridges.views import unwrapped
 __all__ = [
     "ROLE_COLOURS",
     "against_z",
+    "against_z_panels",
     "base_extension_top",
     "bridge_3d",
     "ccdf",
@@ -66,6 +67,7 @@ __all__ = [
     "tolerance_scores",
     "tolerance_sweep",
     "tornado",
+    "tornado_panels",
     "volume_slice",
 ]
 
@@ -267,6 +269,42 @@ def tornado(effects: Sequence[dict], *, label: str, default: float, ax: Axes | N
     ax.set_xlabel(f"Δ{label} from the default ({default:.3g})")
     ax.set_title("blue: measurement, orange: simulation", fontsize=8)
     return ax
+
+
+def tornado_panels(effects: Sequence[dict], quantities: Sequence[str], *, labels: dict,
+                   defaults: dict, top: int | None = 12, columns: int = 3):
+    """A tornado plot (:func:`tornado`) per quantity, side by side in rows of ``columns``.
+
+    Parameters
+    ----------
+    effects : sequence of dict
+        The effects of every quantity, each row with its ``quantity`` beside the keys
+        :func:`tornado` reads, largest first within a quantity
+        (:meth:`bridges.paper.fidelity.FidelityStudy.effects`).
+    quantities : sequence of str
+        The quantities drawn, in this order.
+    labels : dict
+        Quantity -> its symbol, for the axis.
+    defaults : dict
+        Quantity -> the default's value of it.
+    top : int, optional
+        Only the first ``top`` effects of each quantity.
+    columns : int
+        Panels per row.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    rows = math.ceil(len(quantities) / columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(16, 5 * rows), squeeze=False)
+    for ax, quantity in zip(axes.flat, quantities, strict=False):
+        tornado([e for e in effects if e["quantity"] == quantity], label=labels[quantity],
+                default=defaults[quantity], ax=ax, top=top)
+    for ax in axes.flat[len(quantities):]:  # a last row not filled
+        ax.remove()
+    figure.tight_layout()
+    return figure
 
 
 @_shared_doc()
@@ -1263,3 +1301,30 @@ def against_z(rows: Sequence[dict], *, quantity: str = "alpha", ax: Axes | None 
                         "tau": "τ (all bridges, MLE n ≥ 7)"}[quantity])
     ax.legend(fontsize=7)
     return ax
+
+
+def against_z_panels(rows: Sequence[dict], *, reference: tuple[float, float, str] | None = None,
+                     supported: float = 0.05):
+    """α, τ and the fraction in bridges against Z side by side (:func:`against_z`).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        As in :func:`against_z`.
+    reference : (value, stderr, label), optional
+        A value of α to show for the reader, on the α panel.
+    supported : float
+        As in :func:`against_z`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    figure, axes = plt.subplots(1, 3, figsize=(17, 5.5))
+    panels = (("alpha", "α against Z", reference), ("tau", "τ against Z", None),
+              ("fraction_in_bridges", "fraction in bridges against Z", None))
+    for ax, (quantity, title, shown) in zip(axes, panels, strict=True):
+        against_z(rows, quantity=quantity, ax=ax, supported=supported, reference=shown)
+        ax.set_title(title)
+    figure.tight_layout()
+    return figure

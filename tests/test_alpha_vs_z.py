@@ -187,6 +187,43 @@ def test_against_z_draws_every_series(rng):
     assert len(ax.get_legend().get_texts()) == 4
     ax = plot.against_z(rows, quantity="fraction_in_bridges")
     assert ax.get_ylabel() == "fraction in bridges"
+    figure = plot.against_z_panels(rows, reference=(0.49, 0.02, "a reference"))
+    alpha, tau, fraction = figure.axes
+    assert [ax.get_title() for ax in figure.axes] == [
+        "α against Z", "τ against Z", "fraction in bridges against Z"]
+    # the reference is drawn on the α panel only
+    assert "a reference" in _texts(alpha) and "a reference" not in _texts(tau)
+    assert fraction.get_ylabel() == "fraction in bridges"
+
+
+def _texts(ax):
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_collapse_lines_and_the_committed_note(tmp_path, rng):
+    # enough bridges of n >= 7 at every tolerance for τ
+    rows = [row for generator, knob in (("MC shaking", "default"), ("LAMMPS pour", "mu=0.5"))
+            for row in avz.series(generator, knob, [_measured(rng, per=3000) for _ in range(3)],
+                                  n_boot=30)]
+    alpha, tau = avz.collapse_lines(rows)
+    fit = avz.collapse(rows)
+    assert alpha.startswith(f"alpha: one quadratic in Z through {fit['rows']} supported rows, "
+                            f"chi2/dof {fit['chi2_dof']:.1f}")
+    assert alpha.endswith(", ".join(f"{g} {mean:+.3f}"
+                                    for g, (_, mean, _) in fit["by_generator"].items()))
+    assert tau.startswith("tau: ")
+    with pytest.raises(ValueError, match="too few"):
+        avz.collapse_lines(rows[:3])
+    made = avz.provenance("quick", phi=0.59, n_boot=30, n=500, runs=3, configs=3, every=20,
+                          equilibrate=60)
+    assert "MC shaking phi 0.59, N=500, 3 runs x 3 configurations, every 20, burn-in 60;" in made
+    reference = br.paper.results.Reference("simulation.0.59", "alpha", 0.6, 0.02, "Fig. 3", "")
+    csv_file, note = avz.write_note(rows, tmp_path, reference=reference, comment=made)
+    assert csv_file == tmp_path / "alpha_vs_z.csv" and note == tmp_path / "alpha_vs_z.md"
+    assert avz.read_csv(csv_file)[0]["generator"] == "MC shaking"
+    body = note.read_text()
+    assert body.startswith(f"<!-- {made} -->")
+    assert "The paper's α = 0.6 ± 0.02 (Fig. 3)" in body and "α = 0.6 at Z =" in body
 
 
 # ----------------------------------------------------------------------------- DEM dumps

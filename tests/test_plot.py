@@ -347,6 +347,20 @@ def test_tornado_draws_the_largest_effects_on_top_with_their_error_bars():
     assert "Δα from the default (0.64)" in ax.get_xlabel()
 
 
+def test_tornado_panels_draw_each_quantity_in_order_and_leave_no_empty_panel():
+    effects = [{"quantity": q, "group": "measurement", "knob": "tol", "value": "0.02",
+                "delta": delta, "delta_err": 0.01}
+               for q, delta in (("alpha", 0.3), ("tau", -0.2), ("nu", 0.1), ("z", 1.0))]
+    figure = plot.tornado_panels(effects, ["tau", "alpha", "z", "nu"],
+                                 labels={"alpha": "α", "tau": "τ", "z": "Z", "nu": "ν"},
+                                 defaults={"alpha": 0.6, "tau": 2.0, "z": 4.5, "nu": 0.7})
+    assert len(figure.axes) == 4  # two rows of three, the last two slots removed
+    assert [ax.get_xlabel() for ax in figure.axes] == [
+        "Δτ from the default (2)", "Δα from the default (0.6)", "ΔZ from the default (4.5)",
+        "Δν from the default (0.7)"]
+    assert figure.axes[0].patches[0].get_width() == pytest.approx(-0.2)
+
+
 def test_describe_titles_the_legend_so_the_two_never_overlap(sizes):
     ax = plot.size_distribution(stats.size_distribution(_table(sizes)))
     plot.describe(ax, tol=1e-3, rule="lowest-centroid", configurations=3)

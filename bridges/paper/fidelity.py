@@ -31,6 +31,12 @@ committed (the knob table in CSV and Markdown, the effects, and ``fidelity_study
 with everything :func:`read_study` needs to give the study back), so that a report reads a
 study that took hours instead of running it again (:func:`committed_study`).
 
+**The report.** The fidelity report asks for its knobs by key (:func:`chosen_knobs`), says
+how long they take (:func:`expected_time`) and what made a committed study
+(:func:`provenance`), and prints a study with :func:`default_text`, :func:`burn_in_lines`,
+:func:`largest_effects` and :func:`beside_sources`; its tornado plots are
+:func:`bridges.plot.tornado_panels`.
+
 Default system size and box: the box is ``10 * sqrt(n / 1630)`` diameters square, so that a
 smaller or larger system keeps the paper's bed height (1630 grains in 10 × 10).
 """
@@ -53,7 +59,13 @@ from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
 from bridges.paper.results import Headline
-from bridges.shaking import ShakeSettings, Stationarity, settings_for_phi
+from bridges.shaking import (
+    ShakeSettings,
+    Stationarity,
+    burn_in_for_phi,
+    calibration_table,
+    settings_for_phi,
+)
 
 __all__ = [
     "HEADLINE_NAMES",
@@ -64,13 +76,21 @@ __all__ = [
     "Knob",
     "Measurement",
     "Simulation",
+    "beside_sources",
     "box_for",
+    "burn_in_lines",
+    "chosen_knobs",
     "committed_study",
+    "default_text",
+    "expected_time",
     "kept_study",
     "knob",
     "knob_ensemble",
+    "largest_effects",
     "markdown_table",
     "measure",
+    "protocol_text",
+    "provenance",
     "read_rows",
     "read_study",
     "study",
@@ -716,3 +736,179 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
     parameters = {"n": n, "runs": runs, "configs": configs, "every": every,
                   "equilibrate": equilibrate, "seed": seed, "n_boot": n_boot}
     return FidelityStudy(float(phi), tuple(rows), ensemble.burn_in(base), parameters)
+
+
+# ---------------------------------------------------------------------------- the report
+def chosen_knobs(simulation_knobs) -> tuple[Knob, ...]:
+    """The knobs of a report: every measurement knob of :data:`KNOBS` (they re-analyse the
+    default's configurations, at no simulation cost) and the simulation knobs asked for.
+
+    Parameters
+    ----------
+    simulation_knobs : "all" or sequence of str
+        :attr:`Knob.key` of each simulation knob to shake, or ``"all"``.
+
+    Returns
+    -------
+    tuple of Knob
+        In the order of :data:`KNOBS`.
+
+    Raises
+    ------
+    ValueError
+        For a key that names no simulation knob.
+    """
+    if simulation_knobs == "all":
+        return KNOBS
+    unknown = set(simulation_knobs) - {k.key for k in KNOBS if k.group == "simulation"}
+    if unknown:
+        raise ValueError(f"no simulation knob {sorted(unknown)}")
+    return tuple(k for k in KNOBS if k.group == "measurement" or k.key in simulation_knobs)
+
+
+def expected_time(knobs, seconds_per_cycle: float, workers: int, *, n: int, runs: int,
+                  configs: int, every: int, equilibrate: int) -> str:
+    """How long :func:`study` takes from an empty cache, in one line: the cycles of the
+    default's and every simulation knob's ensemble, each scaled by its system size, spread
+    over the workers.
+
+    Parameters
+    ----------
+    knobs : sequence of Knob
+    seconds_per_cycle : float
+        Of one core for one shaking cycle of ``n`` grains.
+    workers : int
+        Cores the ensembles are shaken on.
+    n, runs, configs, every, equilibrate
+        Of the default ensemble, as in :func:`study`.
+
+    Returns
+    -------
+    str
+    """
+    cycles = 0
+    for k in [None] + [k for k in knobs if k.group == "simulation"]:
+        s = k.simulation if k else Simulation()
+        size = (s.n or n) / n
+        cycles += runs * (equilibrate * s.equilibrate_scale + (configs - 1) * every) * size
+    return (f"{len(knobs)} knobs ({sum(k.group == 'simulation' for k in knobs)} simulation); "
+            f"expected about {cycles * seconds_per_cycle / workers / 60:.0f} min from an empty "
+            f"cache ({cycles:.0f} grain-scaled cycles)")
+
+
+def protocol_text(phi: float, *, n: int, runs: int, configs: int, every: int,
+                  equilibrate: int) -> str:
+    """The default ensemble in words, for the comment of a committed file: target φ, grains,
+    runs by configurations, the cycles between them and the burn-in."""
+    return (f"phi {phi}, N={n}, {runs} runs x {configs} configurations, every {every}, "
+            f"burn-in {equilibrate}")
+
+
+def provenance(scale: str, simulation_knobs, *, phi: float, n_boot: int, **protocol) -> str:
+    """What made a study, for the comment of its committed files (:func:`kept_study`).
+
+    Parameters
+    ----------
+    scale : str
+        The parameter scale of the report.
+    simulation_knobs : "all" or sequence of str
+        As asked of :func:`chosen_knobs`.
+    phi : float
+    n_boot : int
+    **protocol
+        ``n``, ``runs``, ``configs``, ``every``, ``equilibrate`` (:func:`protocol_text`).
+
+    Returns
+    -------
+    str
+    """
+    return (f"generated by notebooks/fidelity.py (bridges.paper.fidelity.study) at scale {scale}: "
+            f"{protocol_text(phi, **protocol)}, {n_boot} bootstrap resamples; knobs: "
+            f"{simulation_knobs}")
+
+
+def default_text(result: FidelityStudy) -> str:
+    """The φ the default ensemble reached against its target, and its configurations."""
+    d = result.default
+    return (f"default at target φ {result.phi}: measured φ {d['phi']:.4f} ± "
+            f"{d['phi_err']:.4f}, {d['configurations']} configurations")
+
+
+def burn_in_lines(result: FidelityStudy | None) -> list[str]:
+    """Whether the default's φ is stationary before its first kept configuration (the
+    stationarity test of :attr:`FidelityStudy.burn_in`, beside the calibration's burn-in
+    for its φ), then the burn-in of each monodisperse calibration row from a fresh deposit
+    (:func:`bridges.shaking.calibration_table`).
+
+    Parameters
+    ----------
+    result : FidelityStudy or None
+        None: the calibration rows alone (a study left out).
+
+    Returns
+    -------
+    list of str
+    """
+    lines = []
+    if result is not None:
+        b, kept_from = result.burn_in, result.parameters["equilibrate"]
+        lines.append(f"burn-in by the stationarity test: {b.burn_in} cycles (kept from "
+                     f"{kept_from}); steady φ {b.steady_phi:.4f} ± {b.steady_phi_err:.4f}; "
+                     f"reached before the first kept configuration: "
+                     f"{b.reached_before(kept_from)}; the calibration's burn-in at N = 1630: "
+                     f"{burn_in_for_phi(result.phi)} cycles")
+    table = calibration_table()
+    columns = ["amplitude", "mc_sweeps", "phi", "burn_in", "burn_in_phi"]
+    for row in zip(*[table[c] for c in columns], table["diameter_sd"], strict=True):
+        if row[-1] == 0:
+            lines.append("calibration row A={:g}, {:g} sweeps: phi {:.4f}; from a fresh deposit "
+                         "stationary after {:g} cycles at phi {:.4f}".format(*row[:-1]))
+    return lines
+
+
+def largest_effects(result: FidelityStudy, quantities=TABLE_QUANTITIES, *,
+                    top: int = 3) -> list[str]:
+    """Per quantity, the ``top`` knobs that move it most (:meth:`FidelityStudy.effects`),
+    each change with its error bar: one line per quantity.
+
+    Parameters
+    ----------
+    result : FidelityStudy
+    quantities : sequence of str
+        Keys of :data:`QUANTITIES`.
+    top : int
+
+    Returns
+    -------
+    list of str
+    """
+    effects = result.effects()
+    lines = []
+    for q in quantities:
+        first = [e for e in effects if e["quantity"] == q][:top]
+        lines.append(f"{QUANTITIES[q]:<24}" + "; ".join(
+            f"{e['knob']} {e['value']}: {e['delta']:+.3f} ± {e['delta_err']:.3f}"
+            for e in first))
+    return lines
+
+
+def beside_sources(result: FidelityStudy) -> list[str]:
+    """The default's numbers in the terms of the paper's sources (fraction in bridges at its
+    Z, p = e^-α, ν), then Z, fraction and p at each tolerance of the ``contact tol`` knobs.
+
+    Parameters
+    ----------
+    result : FidelityStudy
+
+    Returns
+    -------
+    list of str
+    """
+    d = result.default
+    lines = [f"ours: fraction in bridges {d['fraction']:.3f} ± {d['fraction_err']:.3f} at Z = "
+             f"{d['z']:.2f} (tol 1e-3); p = e^-α = {np.exp(-d['alpha']):.3f}; ν = "
+             f"{d['nu']:.3f} ± {d['nu_err']:.3f}"]
+    lines += [f"  tol {row['value']:>6}: Z = {row['z']:.2f}, fraction {row['fraction']:.3f}, "
+              f"p = e^-α = {np.exp(-row['alpha']):.3f}"
+              for row in result.rows if row["knob"] == "contact tol"]
+    return lines
