@@ -1,8 +1,9 @@
 """Calibrate the shaking amplitude against the steady-state packing fraction.
 
-    python scripts/calibrate.py [--n 1630] [--cycles 600] [--burn 300] [--every 20]
-        [--seed 1] [--rows default] [--diameter-sd 0] [--box 10 10]
+    python scripts/calibrate.py --fresh --workers 2 --n 1630 --cycles 2000 --burn 1000
+        --every 25 --seed 1 --rows default --diameter-sd 0 --box 10 10
         [-o bridges/data/shaking_calibration.csv]
+    python scripts/calibrate.py [--cycles 600] [--burn 300] [--every 20] ... (chained rows)
     python scripts/calibrate.py --burn-in 300 [--every 5] [--n 1630] [--seed 1]
         [--diameter-sd 0] [--missing]
 
@@ -10,28 +11,32 @@ For each row (amplitude and MC phase settings) the run shakes for ``--cycles`` c
 discards the first ``--burn`` and samples every ``--every`` cycles: bulk packing fraction
 (margin 3 d), Steinhardt q6 (global, local, solid-like fraction) and, on the last three
 samples, the fraction of mobile grains in bridges (``bridges.find_bridges`` at the settling's
-contact tolerance; the stored table was made with the independent test reference in
-tests/shaking_reference.py, which agrees with it grain for grain). Rows run in the
-order given, each from the previous row's final state (the first from a fresh deposit; with
-``--fresh`` each from a fresh deposit of its own), so
-high amplitudes anneal the start of the low ones; the burn-in must cover the transient,
-which the columns phi_early/phi_late (first and second half of the samples) check.
+contact tolerance).
+
+With ``--fresh`` every row is shaken from a fresh deposit of its own, as every ensemble run
+starts, so its phi is the steady state an ensemble run reaches; the rows share no state and
+run side by side (``--workers``). phi is also measured from the deposit on, and the columns
+``burn_in`` (the first cycle from which the series passes
+:func:`bridges.shaking.stationarity`, NaN when it never does), ``burn_in_run`` (the cycles of
+the run) and ``burn_in_phi`` (the steady phi from the burn-in on) come from the same run.
+The monodisperse rows are made this way: chained rows overstate what a fresh run reaches by
+up to 0.013, because a row started from a denser state of a lower amplitude does not
+loosen within the run.
+
+Without ``--fresh`` the rows run in the order given, each from the previous row's final
+state (the first from a fresh deposit), so high amplitudes anneal the start of the low ones;
+the burn-in must cover the transient, which the columns phi_early/phi_late (first and second
+half of the samples) check, and the burn-in columns are left unmeasured (``burn_in_run``
+0): ``--burn-in CYCLES`` measures them afterwards, from one more run of CYCLES cycles from a
+fresh deposit per row of ``--diameter-sd`` (``burn_in_phi`` then falls below the row's phi
+when a fresh deposit settles into a looser state within the run than the chained
+calibration reached).
 
 Each size distribution of the grains (``--diameter-sd``, the relative standard deviation
 of the diameters, see bridges.ShakeSettings) has rows of its own: a run replaces the rows
 and the header lines of its distribution and keeps those of the others, so the
 monodisperse rows and the "experiment" bead distributions live in one table, each with the
 scale it was made at.
-
-``--burn-in CYCLES`` leaves the calibration as it is and adds the columns ``burn_in``,
-``burn_in_run`` and ``burn_in_phi`` to the stored table: each row of ``--diameter-sd`` is
-run once more, for CYCLES cycles from a *fresh* deposit (as every ensemble run starts), phi
-measured every ``--every`` cycles, and ``burn_in`` is the first cycle from which the series
-passes :func:`bridges.shaking.stationarity` (NaN when it never does within ``burn_in_run``
-cycles: the row needs longer), and ``burn_in_phi`` the steady phi of that run (below the
-row's phi when a fresh deposit settles into a looser state within the run than the chained
-calibration reached). A calibration run rewrites its rows without these columns:
-run ``--burn-in`` again after it.
 
 The amplitude is calibrated against phi only: never against bridge statistics.
 The table is written atomically with its scale and settings in '#' header lines.
@@ -41,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -52,17 +58,15 @@ from bridges.shaking import ShakeSettings, bond_order, deposit, shake_iter, stat
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# (amplitude, mc_sweeps, mc_step, mc_bias): the default MC phase saturates near phi = 0.595
-# below A = 0.01; a second branch with a stronger MC phase (400 sweeps of small moves) lets
-# the dilated bed rearrange further and reaches the paper's phi = 0.60-0.62 (algorithms.md
-# §1.3 allows stronger MC compaction at low amplitude). Found by short trial runs, judged
-# on phi only.
+# (amplitude, mc_sweeps, mc_step, mc_bias). The strong MC phase (400 sweeps of small moves,
+# algorithms.md §1.3 allows stronger MC compaction at low amplitude) comes first: from fresh
+# deposits it spans the paper's phi = 0.58-0.62 by the amplitude alone, as the paper varies
+# its shaking amplitude alone. The weak MC phase (20 sweeps) saturates below phi = 0.59 and
+# is kept as the second branch. Found by trial runs, judged on phi only.
 ROWS = {
     "default": [
-        (0.3, 20, 0.1, 0.3),
-        (0.1, 20, 0.1, 0.3),
-        (0.03, 20, 0.1, 0.3),
-        (0.01, 20, 0.1, 0.3),
+        (0.3, 400, 0.02, 0.5),
+        (0.2, 400, 0.02, 0.5),
         (0.15, 400, 0.02, 0.5),
         (0.1, 400, 0.02, 0.5),
         (0.06, 400, 0.02, 0.5),
@@ -70,6 +74,11 @@ ROWS = {
         (0.03, 400, 0.02, 0.5),
         (0.02, 400, 0.02, 0.5),
         (0.012, 400, 0.02, 0.5),
+        (0.008, 400, 0.02, 0.5),
+        (0.3, 20, 0.1, 0.3),
+        (0.1, 20, 0.1, 0.3),
+        (0.03, 20, 0.1, 0.3),
+        (0.01, 20, 0.1, 0.3),
     ],
     # the "experiment" beads (200 +- 15 um at phi 0.623, 300 +- 50 um at phi 0.597): the
     # strong MC branch only, over amplitudes wide enough to bracket both
@@ -91,7 +100,7 @@ ROWS = {
 }
 COLUMNS = ["amplitude", "mc_sweeps", "mc_step", "mc_bias", "diameter_sd", "phi", "phi_sem",
            "phi_early", "phi_late", "q6_global", "q6_local", "solid_fraction",
-           "mutual_fraction", "samples"]
+           "mutual_fraction", "samples", "burn_in", "burn_in_run", "burn_in_phi"]
 TITLE = "# bridges shaking calibration: amplitude -> steady-state bulk packing fraction"
 DEFINITIONS = ("# phi: bulk slab 3 d above the floor to 3 d below the surface; mutual_fraction: "
                "mobile grains in bridges (mutually stabilising; contact tol = contact_eps, "
@@ -218,6 +227,54 @@ def add_burn_in(args) -> int:
     return 0
 
 
+def run_row(args, base: ShakeSettings, row: int, values: tuple, packing) -> tuple[list, object]:
+    """(table record, final state) of one row, shaken from ``packing`` or, when None, from
+    a fresh deposit of its own.
+
+    A fresh row measures phi from the deposit on, so that its burn-in
+    (:func:`bridges.shaking.stationarity` on the whole series) comes from the same run as
+    its steady phi; a chained row starts from another row's state and leaves the burn-in
+    columns unmeasured (``burn_in_run`` 0)."""
+    amplitude, sweeps, step, bias = values
+    settings = replace(base, mc_sweeps=sweeps, mc_step=step, mc_bias=bias)
+    seed = args.seed * 1000 + row
+    fresh = packing is None
+    if fresh:
+        packing = deposit(args.n, seed if row else args.seed, base)
+    series_cycles, series_phi = [0], [packing.packing_fraction(margin=3)]
+    phis, orders, mutual = [], [], []
+    for cycle, state in shake_iter(packing, amplitude, args.cycles, seed, settings,
+                                   every=args.every):
+        packing = state
+        phi = state.packing_fraction(margin=3)
+        series_cycles.append(cycle)
+        series_phi.append(phi)
+        if cycle <= args.burn:
+            continue
+        phis.append(phi)
+        orders.append(bond_order(state))
+        if cycle > args.cycles - 3 * args.every:
+            members = br.find_bridges(state, tol=settings.contact_eps).label >= 0
+            mutual.append(float(members[~state.fixed].mean()))
+            print(f"  row {row}, cycle {cycle}: phi {phi:.4f}, in mutual pairs "
+                  f"{mutual[-1]:.4f}", flush=True)
+    phis = np.array(phis)
+    half = len(phis) // 2
+    if fresh:
+        burn = stationarity(np.array(series_cycles), np.array(series_phi))
+        burn_in = (np.nan if burn.burn_in is None else burn.burn_in, args.cycles,
+                   burn.steady_phi)
+    else:
+        burn_in = (np.nan, 0, np.nan)
+    record = [amplitude, sweeps, step, bias, args.diameter_sd, phis.mean(),
+              phis.std(ddof=1) / np.sqrt(len(phis)) if len(phis) > 1 else np.nan,
+              phis[:half].mean() if half else np.nan, phis[half:].mean(),
+              np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),
+              np.mean([o.solid_fraction for o in orders]), np.mean(mutual), len(phis),
+              *burn_in]
+    return record, packing
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1630)
@@ -231,6 +288,8 @@ def main(argv=None) -> int:
     parser.add_argument("--box", type=float, nargs=2, default=(10.0, 10.0))
     parser.add_argument("--fresh", action="store_true",
                         help="start every row from a fresh deposit instead of the last state")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="with --fresh: rows shaken side by side")
     parser.add_argument("-o", "--output", type=Path,
                         default=ROOT / "bridges" / "data" / "shaking_calibration.csv")
     parser.add_argument("--burn-in", type=int, default=0, metavar="CYCLES",
@@ -244,40 +303,29 @@ def main(argv=None) -> int:
         parser.error("need 0 <= --burn < --cycles")
 
     base = ShakeSettings(box=tuple(args.box), diameter_sd=args.diameter_sd)
-    packing = deposit(args.n, args.seed, base)
-    print(f"deposit: {args.n} grains", flush=True)
-    table = []
-    for row, (amplitude, sweeps, step, bias) in enumerate(ROWS[args.rows]):
-        settings = replace(base, mc_sweeps=sweeps, mc_step=step, mc_bias=bias)
-        phis, orders, mutual = [], [], []
-        seed = args.seed * 1000 + row
-        if args.fresh and row:
-            packing = deposit(args.n, seed, base)
-        for cycle, state in shake_iter(packing, amplitude, args.cycles, seed, settings,
-                                       every=args.every):
-            packing = state
-            if cycle <= args.burn:
-                continue
-            phis.append(state.packing_fraction(margin=3))
-            orders.append(bond_order(state))
-            if cycle > args.cycles - 3 * args.every:
-                mobile = ~state.fixed
-                members = br.find_bridges(state, tol=settings.contact_eps).label >= 0
-                mutual.append(float(members[mobile].mean()))
-                print(f"  cycle {cycle}: phi {phis[-1]:.4f}, in mutual pairs {mutual[-1]:.4f}",
-                      flush=True)
-        phis = np.array(phis)
-        half = len(phis) // 2
-        record = [amplitude, sweeps, step, bias, args.diameter_sd, phis.mean(),
-                  phis.std(ddof=1) / np.sqrt(len(phis)) if len(phis) > 1 else np.nan,
-                  phis[:half].mean() if half else np.nan, phis[half:].mean(),
-                  np.mean([o.q_global for o in orders]), np.mean([o.q_local for o in orders]),
-                  np.mean([o.solid_fraction for o in orders]), np.mean(mutual), len(phis)]
-        table.append(record)
-        write_table(args, base, table, len(ROWS[args.rows]))
+    rows = ROWS[args.rows]
+    table = [None] * len(rows)
+
+    def finished(row, record):
+        table[row] = record
+        write_table(args, base, [r for r in table if r is not None], len(rows))
         print("  ".join(f"{name}={value:.4g}" for name, value in zip(COLUMNS, record,
                                                                           strict=True)),
               flush=True)
+
+    if args.fresh:
+        # fresh rows share no state, so they run side by side
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            futures = {pool.submit(run_row, args, base, row, values, None): row
+                       for row, values in enumerate(rows)}
+            for future in as_completed(futures):
+                finished(futures[future], future.result()[0])
+    else:
+        packing = deposit(args.n, args.seed, base)
+        print(f"deposit: {args.n} grains", flush=True)
+        for row, values in enumerate(rows):
+            record, packing = run_row(args, base, row, values, packing)
+            finished(row, record)
 
     print(f"wrote {args.output}")
     return 0

@@ -338,3 +338,13 @@ def test_the_report_lines_of_a_study():
     assert ours == ("ours: fraction in bridges 0.500 ± 0.010 at Z = 0.50 (tol 1e-3); "
                     f"p = e^-α = {math.exp(-0.5):.3f}; ν = 0.500 ± 0.010")
     assert tol == f"  tol   0.01: Z = 0.60, fraction 0.600, p = e^-α = {math.exp(-0.6):.3f}"
+
+
+def test_a_branch_that_cannot_reach_phi_is_a_row_not_a_crash(tmp_path):
+    # the weak MC phase saturates far below 0.62 from fresh deposits
+    knobs = [fidelity.knob("protocol", "weak MC phase", branch=1)]
+    result = fidelity.study(0.62, knobs, n=300, runs=1, configs=1, every=2, equilibrate=2,
+                            n_boot=5, executor=br.ensemble.SerialExecutor(), cache=tmp_path)
+    unreachable = result.rows[1]
+    assert unreachable["failed"].startswith("not reachable: phi = 0.62 is outside branch 1")
+    assert unreachable["configurations"] == 0 and math.isnan(unreachable["alpha"])

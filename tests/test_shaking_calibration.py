@@ -42,16 +42,21 @@ def test_stored_table_was_made_by_the_script_and_phi_falls_with_amplitude():
     table = calibration_table()
     header = "\n".join(table["header"])
     assert "python scripts/calibrate.py" in header and "scale: n=" in header
+    assert "diameter_sd=0: scale: n=1630" in header and "each row from a fresh deposit" in header
     keys = np.column_stack([table["diameter_sd"], table["mc_sweeps"], table["mc_step"],
                             table["mc_bias"]])
     for key in np.unique(keys, axis=0):  # each distribution and MC setting is one branch
         branch = np.all(keys == key, axis=1)
-        phis = table["phi"][branch][np.argsort(table["amplitude"][branch])]
+        phis = table["phi"][branch][np.argsort(-table["amplitude"][branch])]
         assert len(phis) >= 2
-        assert np.all(np.diff(phis) < 0), "steady-state phi must fall as the amplitude grows"
+        # from the highest amplitude down to the densest row φ rises; a fresh deposit
+        # shaken more weakly still packs no denser (the branch saturated)
+        densest = int(np.argmax(phis))
+        assert densest >= 1 and np.all(np.diff(phis[:densest + 1]) > 0)
     assert np.all((table["phi"] > 0.5) & (table["phi"] < 0.7))
-    for phi in (0.58, 0.59, 0.60, 0.62):  # the paper's packing fractions are reachable
-        settings_for_phi(phi)
+    # the paper's packing fractions are reachable by the amplitude alone: one MC setting
+    chosen = {settings_for_phi(phi)[1] for phi in (0.58, 0.59, 0.60, 0.62)}
+    assert len(chosen) == 1
 
 
 def test_bond_order_of_fcc_and_of_a_shaken_bed():

@@ -598,7 +598,11 @@ def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, s
                   executor, cache, progress):
     n = s.n or n
     base = ShakeSettings(box=tuple(s.box_scale * side for side in box_for(n)))
-    amplitude, settings = settings_for_phi(phi, base, branch=s.branch)
+    try:
+        amplitude, settings = settings_for_phi(phi, base, branch=s.branch)
+    except ValueError as error:
+        # a knob's branch that no fresh deposit takes to phi: a finding, reported in its row
+        raise RuntimeError(f"not reachable: {error}") from error
     changes = {}
     for name, value in s.settings:
         # "x2": a multiple of the calibrated value (the MC phase differs between branches)
@@ -723,7 +727,7 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
             continue
         try:
             runs_k = _ensemble_for(phi, k.simulation, **common)
-        except RuntimeError as error:  # a failed simulation task: reported, not fatal
+        except RuntimeError as error:  # failed or unreachable: reported, not fatal
             rows.append({"group": k.group, "knob": k.name, "value": k.value,
                          "configurations": 0, "failed": str(error),
                          **{f"{p}{q}{e}": math.nan for q in QUANTITIES

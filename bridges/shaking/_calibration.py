@@ -107,7 +107,15 @@ def settings_for_phi(phi: float, settings: ShakeSettings | None = None,
     Only the rows of the size distribution of ``settings`` (its ``diameter_sd``) are used.
     Among them, rows sharing the same MC settings form one branch; the first branch (in
     table order) whose packing fractions bracket ``phi`` is used, and ``log(amplitude)`` is
-    interpolated linearly in phi between its two bracketing rows.
+    interpolated linearly in phi between its two bracketing rows. A branch reaches up to
+    the densest φ its amplitudes give: rows of lower amplitude that pack no denser (the
+    branch saturated) are left out.
+
+    The monodisperse rows are steady states of fresh deposits (each row shaken from a
+    deposit of its own, as every ensemble run starts), so ``phi`` is the packing fraction an
+    ensemble run reaches. Their first branch, the strong MC phase, spans the paper's φ =
+    0.58-0.62 by the amplitude alone, as the paper varies its shaking amplitude alone; the
+    weak MC phase is the second branch (``branch=1``).
 
     Parameters
     ----------
@@ -155,8 +163,7 @@ def _bracket(phi, settings, path, branch) -> tuple[float, ShakeSettings, dict]:
             raise ValueError(f"branch must be in 0..{len(starts) - 1}, got {branch}")
         starts = [starts[branch]]
     for start in starts:
-        rows = np.flatnonzero(np.all(keys == keys[start], axis=1))
-        rows = rows[np.argsort(table["phi"][rows])]
+        rows = _monotone(table, np.flatnonzero(np.all(keys == keys[start], axis=1)))
         phis = table["phi"][rows]
         amplitudes = table["amplitude"][rows]
         if len(phis) >= 2 and phis[0] <= phi <= phis[-1]:
@@ -172,6 +179,20 @@ def _bracket(phi, settings, path, branch) -> tuple[float, ShakeSettings, dict]:
     raise ValueError(f"phi = {phi} is outside the calibrated range "
                      f"[{table['phi'].min():.4f}, {table['phi'].max():.4f}] of diameter_sd "
                      f"{settings.diameter_sd:g}")
+
+
+def _monotone(table: dict, rows: np.ndarray) -> np.ndarray:
+    """The rows of one branch along which φ rises as the amplitude falls, in rising φ.
+
+    From a fresh deposit a branch saturates: below some amplitude a weaker shaking no longer
+    packs denser within the run, and φ(amplitude) turns over. Only the rows that pack denser
+    than every row of higher amplitude are kept, so that log(amplitude) is a function of φ
+    and the interpolation never mixes the two sides of the turn.
+    """
+    rows = rows[np.argsort(-table["amplitude"][rows], kind="stable")]
+    phis = table["phi"][rows]
+    denser = phis > np.maximum.accumulate(np.concatenate(([-np.inf], phis[:-1])))
+    return rows[denser]
 
 
 def burn_in_for_phi(phi: float, settings: ShakeSettings | None = None,
@@ -200,8 +221,8 @@ def burn_in_for_phi(phi: float, settings: ShakeSettings | None = None,
 
     Examples
     --------
-    >>> burn_in_for_phi(0.56)
-    55
+    >>> burn_in_for_phi(0.59)
+    900
     """
     _, _, rows = _bracket(phi, settings, path, branch)
     values = rows.get("burn_in", np.array([np.nan]))
