@@ -1,24 +1,21 @@
 alpha fit: fitted
-complex: 17
-linear: 32
+complex: 14
+linear: 44
 nu fit: fitted
 sizes:
-  2: 8
+  2: 20
   3: 10
-  4: 8
-  5: 4
-  6: 1
-  7: 2
-  8: 4
-  9: 1
-  10: 3
+  4: 11
+  5: 1
+  6: 2
+  7: 4
+  9: 2
+  10: 2
   11: 1
-  13: 1
-  16: 1
+  14: 1
   17: 1
   22: 1
-  24: 1
-  27: 1
-  40: 1
-spanning the box: 30
+  35: 1
+  64: 1
+spanning the box: 22
 tau fit: fitted
