@@ -245,8 +245,8 @@ def _assert_block_wise_is_whole(whole, block_wise, shape):
 def test_block_wise_is_the_whole_volume_across_block_seams():
     """The memory limit does not change a grain: cut into two blocks whose overlaps do not
     reach across the scan (cores of 44 voxels along x), every grain of its interior, those on
-    the seam included, is the whole-volume segmentation's to 1e-3 voxel (issue 26, item 9;
-    1.2e-4 at most here)."""
+    the seam included, is the whole-volume segmentation's to 1e-3 voxel
+    (1.2e-4 at most here)."""
     volume, h, origin = shaken_scan(11, box=(8.0, 5.0, 5.0), corner=(0.0, 0.0, 3.0))
     whole = segment_grains(volume, h, origin=origin, progress=False)
     core = (volume.shape[0], volume.shape[1], volume.shape[2] // 2)

@@ -1,4 +1,4 @@
-"""α against the mean contact number Z, across generators of packings (issue 25).
+"""α against the mean contact number Z, across generators of packings.
 
 The contact tolerance sets Z, and Z moves α more than any simulation choice does (the
 fidelity study), so the question is whether α is a function of Z alone, whatever made the
