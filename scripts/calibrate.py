@@ -61,8 +61,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # (amplitude, mc_sweeps, mc_step, mc_bias). The strong MC phase (400 sweeps of small moves,
 # algorithms.md §1.3 allows stronger MC compaction at low amplitude) comes first: from fresh
 # deposits it spans the paper's phi = 0.58-0.62 by the amplitude alone, as the paper varies
-# its shaking amplitude alone. The weak MC phase (20 sweeps) saturates below phi = 0.59 and
-# is kept as the second branch. Found by trial runs, judged on phi only.
+# its shaking amplitude alone. The weak MC phase (20 sweeps) saturates near phi = 0.591 (A =
+# 0.01 packs less densely than 0.03 within the run) and is kept as the second branch, the
+# two-branch mix of scripts/protocols.py. Found by trial runs, judged on phi only.
 ROWS = {
     "default": [
         (0.3, 400, 0.02, 0.5),

@@ -12,8 +12,9 @@ of the reproduction: change one choice at a time from the default reconstruction
 
 **Knobs.** A :class:`Knob` changes one :class:`Measurement` choice (contact tolerance,
 triplet rule, linear/complex criterion, fit method and range) or one :class:`Simulation`
-choice (settling steps and contact epsilon, settling scheme, MC phase, MC branch at the same
-φ, burn-in, system size, box aspect, base roughness, polydispersity). :data:`KNOBS` lists
+choice (settling steps and contact epsilon, settling scheme, MC phase, the protocol: the
+calibration's other MC branch at the same φ, burn-in, system size, box aspect, base
+roughness, polydispersity). :data:`KNOBS` lists
 every one the study varies; ``knob.key`` names each one.
 
 **Configurations.** The default and each simulation knob are ensembles of
@@ -234,7 +235,7 @@ KNOBS = (
     knob("MC sweeps", "0", settings=(("mc_sweeps", 0),)),
     knob("MC step", "x2", settings=(("mc_step", "x2"),)),
     knob("MC bias", "0", settings=(("mc_bias", 0.0),)),
-    knob("MC branch", "other", branch=1),
+    knob("protocol", "weak MC phase", branch=1),
     knob("burn-in", "x2", equilibrate_scale=2.0),
     knob("system size", "N=1630", n=1630),
     knob("system size", "N=5000", n=5000),

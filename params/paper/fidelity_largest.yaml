@@ -10,7 +10,7 @@ configs: 4
 every: 20
 equilibrate: 200
 n_boot: 200
-simulation_knobs: ["settling steps=roll 0.01", "settling steps=fall 0.05", "settling eps=1e-4", "settling scheme=sequential", "settling scheme=layered 2 d", "MC sweeps=0", "MC step=x2", "MC bias=0", "MC branch=other", "burn-in=x2", "system size=N=1630", "system size=N=5000", "box aspect=side x0.75", "base roughness=base d=0.5", "base roughness=base d=2", "polydispersity=7.5%", "polydispersity=17%"]
+simulation_knobs: ["settling steps=roll 0.01", "settling steps=fall 0.05", "settling eps=1e-4", "settling scheme=sequential", "settling scheme=layered 2 d", "MC sweeps=0", "MC step=x2", "MC bias=0", "protocol=weak MC phase", "burn-in=x2", "system size=N=1630", "system size=N=5000", "box aspect=side x0.75", "base roughness=base d=0.5", "base roughness=base d=2", "polydispersity=7.5%", "polydispersity=17%"]
 seconds_per_cycle: 0.1
 workers: 1
 committed_dir: paper
