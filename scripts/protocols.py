@@ -67,8 +67,13 @@ def weak_phase(phis, *, runs: int, scale, executor) -> list[dict]:
 
 
 def one_protocol(phis, *, executor) -> list[dict]:
-    """Summary rows of the paper-scale archive's runs (the strong MC phase) at each φ."""
-    read = archive.read(experiment.simulation_archive(), phi=list(phis), missing="skip")
+    """Summary rows of the paper-scale archive's runs (the strong MC phase) at each φ it
+    holds so far."""
+    directory = experiment.simulation_archive()
+    phis = [phi for phi in phis if (directory / archive.folder_name("phi", phi)).is_dir()]
+    if not phis:
+        return []
+    read = archive.read(directory, phi=phis, missing="skip")
     tables = br.ensemble.analyse(read, tol=TOL, executor=executor)
     return _rows(tables, "one protocol (strong MC phase)")
 
@@ -94,8 +99,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     scale = experiment.scale("paper")
     with br.ensemble.executor(workers=args.workers) as pool:
-        rows = one_protocol(scale.phis, executor=pool)
-        rows += weak_phase(scale.phis, runs=args.runs, scale=scale, executor=pool)
+        rows = weak_phase(scale.phis, runs=args.runs, scale=scale, executor=pool)
+        rows += one_protocol(scale.phis, executor=pool)
     out = Path(paths.ROOT) / "paper"
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
