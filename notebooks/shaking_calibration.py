@@ -39,8 +39,11 @@ from bridges.shaking import calibration_table
 
 table = calibration_table()
 print("\n".join(table["header"]))
+# the monodisperse rows: the bead distributions of the experiment have rows of their own
+mono = table["diameter_sd"] == 0
 branches = sorted({(int(s), float(d), float(b)) for s, d, b in
-                   zip(table["mc_sweeps"], table["mc_step"], table["mc_bias"], strict=True)})
+                   zip(table["mc_sweeps"][mono], table["mc_step"][mono], table["mc_bias"][mono],
+                       strict=True)})
 
 # %%
 print(f"{'target phi':>10} {'amplitude':>10} {'MC sweeps':>10} {'MC step':>8} {'bias':>5}")
@@ -54,7 +57,7 @@ for phi in targets:
 # %%
 figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
 for sweeps, step, bias in branches:
-    rows = ((table["mc_sweeps"] == sweeps) & (table["mc_step"] == step)
+    rows = (mono & (table["mc_sweeps"] == sweeps) & (table["mc_step"] == step)
             & (table["mc_bias"] == bias))
     label = f"MC {sweeps} x {step:g}, bias {bias:g}"
     left.errorbar(table["amplitude"][rows], table["phi"][rows], table["phi_sem"][rows],

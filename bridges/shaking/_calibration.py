@@ -216,7 +216,7 @@ def burn_in_for_phi(phi: float, settings: ShakeSettings | None = None,
         None when a bracketing row has no measured burn-in (``burn_in_run`` 0 or no such
         column), was not stationary within its run, or its run settled more than
         :data:`PHI_REACHED_TOL` below the row's φ (column ``burn_in_phi``: a fresh deposit
-        that does not reach the chained calibration's state within the run): the burn-in
+        that does not reach the row's own state within the run): the burn-in
         is then unknown, or longer than ``burn_in_run``.
 
     Examples

@@ -48,7 +48,7 @@ as wide as twice the distance (in columns) a grain can reach in one visit: its l
 ``max(mc_step, fall_step, 2 roll_step)``, plus how far it reads and writes: its settling
 neighbours, ``2 r_max (1 + contact_eps) + max(fall_step, 2 roll_step)``, or a new Verlet row of
 the MC phase, ``2 r_max`` + its skin, which it joins to its members' rows (6 columns, about 6
-d, at the default steps and at the compaction branch's). Every MC sweep and every settling
+d, at the default steps and at the strong MC phase's). Every MC sweep and every settling
 sweep is two colour phases, even slabs then odd ones; in a phase each slab takes the grains
 that are in its cells at the start of the phase, in index order, shuffles them with a random
 stream of its own (one per slab, drawn from the cycle's stream at its start) and visits each
