@@ -5,6 +5,11 @@ from pathlib import Path
 # make, and not into bridges/__pycache__ of whatever checkout a bare `pytest` runs in.
 os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(__file__).resolve().parent.parent
                                              / ".numba_cache"))
+# Before the OpenMP runtime starts: its threads sleep between parallel regions instead of
+# spinning. Spinning, they take the core the working thread needs on a loaded machine, and the
+# domain-decomposed shaking cycle (a parallel region per phase) ran a hundred times slower
+# after any other kernel had started the threads. Results do not depend on it.
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 import numpy as np
 import pytest

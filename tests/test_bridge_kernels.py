@@ -27,7 +27,11 @@ def _kernel_inputs(packing, tol):
             np.ascontiguousarray(network.neighbours), grounded)
 
 
-@pytest.mark.parametrize("packing, tol", PACKINGS)
+# the pure-Python oracle takes a second a case: the periodic and the walled packing in the
+# fast tier, the two other periodic ones in the slow tier
+@pytest.mark.parametrize("packing, tol", [
+    case if k in (0, len(PACKINGS) - 1) else pytest.param(*case, marks=pytest.mark.slow)
+    for k, case in enumerate(PACKINGS)])
 @pytest.mark.parametrize("rule", sorted(RULES))
 def test_stabilising_triplets_match_reference(packing, tol, rule):
     inputs = _kernel_inputs(packing, tol)

@@ -1,6 +1,8 @@
 """`bridges report`: the paper's figures and fits on a user's packings."""
 
+import contextlib
 import html
+import io
 import json
 import re
 
@@ -27,12 +29,23 @@ def shaken(tmp_path_factory):
     return files
 
 
-def test_report_on_finney_is_complete_with_analytic_errors(tmp_path, capsys):
-    packing = tmp_path / "finney.csv"
+@pytest.fixture(scope="module")
+def finney_report(tmp_path_factory):
+    """`bridges report finney.csv --tol 0.01`, run once for the tests that read it: (exit
+    status, the page, what it printed)."""
+    directory = tmp_path_factory.mktemp("finney")
+    packing = directory / "finney.csv"
     br.datasets.finney().save(packing)
-    output = tmp_path / "finney.html"
-    assert cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)]) == 0
-    page = output.read_text()
+    output = directory / "finney.html"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)])
+    return status, output.read_text(), printed.getvalue()
+
+
+def test_report_on_finney_is_complete_with_analytic_errors(finney_report):
+    status, page, out = finney_report
+    assert status == 0
     for title in ("P_lin(n)", "P(n) of all bridges", "R_n", "p(b|n)", "p(Θ|n)", "Eq. 1"):
         assert title in page
     assert "analytic standard errors (one file" in page
@@ -40,7 +53,7 @@ def test_report_on_finney_is_complete_with_analytic_errors(tmp_path, capsys):
     assert page.count(EMBEDDED_PNG) >= 4 and "http" not in page.replace("http-equiv", "")
     # Finney's 176 grains hold no bridge of 7 or more: τ is explained, not failed
     assert re.search(r"τ: cannot be fitted here \(.+\)", page)
-    assert "α = " in (out := capsys.readouterr().out) and "n = 2..10" in out
+    assert "α = " in out and "n = 2..10" in out
 
 
 def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
@@ -53,6 +66,10 @@ def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
     assert re.search(r"α = [0-9.]+ ± [0-9.]+ \(MLE n = 2\.\.10 \(linear\); bootstrap over "
                      r"2 files\)", page)
     assert page.count(EMBEDDED_PNG) >= 5
+
+
+@pytest.mark.slow  # the report of the test above again, through the library (~4 s)
+def test_the_library_report_on_shaken_packings_names_its_fits(shaken, tmp_path):
     from bridges.reports import packing_report
 
     report = packing_report(shaken, tmp_path / "again.html", tol=1e-3, n_boot=50)
@@ -103,6 +120,7 @@ def _views(page: str) -> list[dict]:
             re.findall(r"<script type=\"application/json\">(.*?)</script>", page, re.S)]
 
 
+@pytest.mark.slow  # a report with its 3-d views of the shaken packings
 def test_report_shows_the_largest_and_typical_bridges_in_3d(shaken, tmp_path):
     output = tmp_path / "shaken.html"
     assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "20",
@@ -125,13 +143,11 @@ def test_report_shows_the_largest_and_typical_bridges_in_3d(shaken, tmp_path):
     assert len(set(ids)) == len(ids) == min(len(found[holder]), 60)
 
 
-def test_report_lengths_are_mean_diameters_and_the_3d_view_the_files_unit(shaken, tmp_path):
+def test_report_lengths_are_mean_diameters_and_the_3d_view_the_files_unit(finney_report):
     # Finney's coordinates are in units of the ball bearings' radius: diameter 2
-    packing = tmp_path / "finney.csv"
-    br.datasets.finney().save(packing)
-    output = tmp_path / "finney.html"
-    assert cli.main(["report", str(packing), "--tol", "0.01", "-o", str(output)]) == 0
-    page = html.unescape(output.read_text())
+    status, page, _ = finney_report
+    assert status == 0
+    page = html.unescape(page)
     assert "are in mean grain diameters d" in page and "<td>2</td>" in page
     assert re.search(r"b = [0-9.]+ the file's length unit\"", page)  # the 3D view
     assert "The bridges in 3D" in page and len(_views(page)) == 1

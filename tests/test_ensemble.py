@@ -91,6 +91,7 @@ def test_second_call_hits_the_cache_for_every_task(reference, tmp_path):
     assert_identical(reference[1], tables)
 
 
+@pytest.mark.slow  # five ensembles shaken anew
 def test_a_changed_parameter_never_serves_a_stale_state(tmp_path):
     ensemble_and_tables(SERIAL, tmp_path)
     for change in ({"seed": 4}, {"n": 121}, {"amplitude": [0.05, 0.11]},
@@ -172,6 +173,7 @@ CLI = ["ensemble", "--amplitude", "0.05", "0.1", "--runs", "2", "--configs", "3"
        "--boot", "50", "--quiet", "--workers", "1"]
 
 
+@pytest.mark.slow  # kills a real process mid-run and resumes it: two interpreters, ~5 s
 def test_cli_killed_then_resumed_gives_the_same_tables(tmp_path):
     reference = tmp_path / "reference"
     assert main([*CLI, "--cache", str(tmp_path / "cache0"), "-o", str(reference)]) == 0

@@ -62,6 +62,7 @@ def tiny_tables(tmp_path_factory):
     return first, cache
 
 
+@pytest.mark.slow  # shakes, renders and segments the tiny experiment
 def test_scans_are_segmented_cached_and_analysed_beside_the_truth(tiny_tables):
     tables, cache = tiny_tables
     assert len(tables.scans) == 1 and len(tables.found) == len(tables.truth) == 4
@@ -87,6 +88,7 @@ class Refuse(br.ensemble.SerialExecutor):
         raise AssertionError("computed although everything is cached")
 
 
+@pytest.mark.slow  # renders and segments the tiny scan again, into the archive
 def test_archived_scans_keep_the_packing_and_its_segmentation_as_data(
         tiny_tables, tmp_path, monkeypatch):
     tables, _ = tiny_tables
@@ -137,6 +139,7 @@ def test_tolerance_scores_against_a_known_network():
     assert f1.tolist() == [0.0, 1.0]  # gaps 0.0045 and 0.008 of 0.996: one within 5e-3
 
 
+@pytest.mark.slow  # shakes, renders and segments an independent scan
 def test_the_contact_tolerance_is_measured_on_an_independent_scan(tiny_tables):
     tables, cache = tiny_tables
     found = experiment.contact_tolerance(TINY_BEADS, TINY, tol=1e-3, cache=cache,

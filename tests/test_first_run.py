@@ -48,6 +48,7 @@ def test_cli_choices_are_the_library_names():
     assert cli.AXIS_NAMES == tuple(sorted(AXES))
 
 
+@pytest.mark.slow  # compiles a kernel into a fresh cache in two child interpreters
 def test_compilation_is_announced_once_and_not_when_cached(tmp_path):
     (tmp_path / "tiny_kernels.py").write_text(textwrap.dedent("""
         from numba import njit

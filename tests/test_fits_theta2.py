@@ -170,6 +170,7 @@ def test_fit_theta2_recovers_exact_parameters(a, sigma0, sigma_eq):
     assert str(fit).startswith("a = ") and "s=1..9, 9 points" in str(fit)
 
 
+@pytest.mark.slow  # many seeds
 def test_fit_theta2_stderr_matches_the_spread_over_seeds():
     """At 0.3 % noise the fit is in its linear regime (at ~1 % it turns bimodal in a, see
     the Notes of fit_theta2, and the linearised stderr no longer describes the scatter)."""

@@ -1,8 +1,9 @@
 """Nothing lost, nothing silently wrong: outputs, coincident grains, hostile files and values.
 
 One test per class of failure, parametrised over its examples. The command-line tests run the
-real command in a subprocess and check its status, that it printed one line and no
-traceback, and that no file was left behind or damaged.
+command (in this process in the fast tier, as a real process in the slow tier) and check its
+status, that it printed one line and no traceback, and that no file was left behind or
+damaged.
 """
 
 import os
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import bridges as br
 from bridges._io import atomic_write
@@ -26,9 +28,16 @@ from bridges.paths import DATA
 FINNEY = str(DATA / "finney176.csv")
 
 
-def run(*args, cwd=None, stdin=None):
+def run_process(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "bridges.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300, stdin=stdin)
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(params=["in-process", pytest.param("subprocess", marks=pytest.mark.slow)])
+def run(request):
+    """The command, run by ``bridges.cli.main`` in this process (the fast tier) and as a real
+    process (the slow tier: its exit status, its own interpreter's warnings)."""
+    return run_cli if request.param == "in-process" else run_process
 
 
 def assert_one_line_failure(result, status=2, mentions=""):
@@ -51,7 +60,7 @@ def packing_file(tmp_path):
     return path
 
 
-def test_an_output_that_is_an_input_is_refused_and_the_input_kept(packing_file):
+def test_an_output_that_is_an_input_is_refused_and_the_input_kept(run, packing_file):
     before = packing_file.read_bytes()
     result = run("analyse", packing_file, "--tol", "0.02", "-o", packing_file)
     assert_one_line_failure(result, mentions="is the input")
@@ -74,7 +83,7 @@ def _read_only(d):
     (_read_only, "read-only"),
     (lambda d: d / "missing" / "out.csv", "directory does not exist"),
 ])
-def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, make_target,
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(run, tmp_path, make_target,
                                                                     mentions):
     target = make_target(tmp_path)
     before = listing(tmp_path)
@@ -86,7 +95,7 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, ma
         assert stat.S_IMODE(target.stat().st_mode) == 0o444
 
 
-def test_a_symlink_is_written_through_and_stays_a_link(tmp_path):
+def test_a_symlink_is_written_through_and_stays_a_link(run, tmp_path):
     real = tmp_path / "real.csv"
     real.write_text("old")
     link = tmp_path / "link.csv"
@@ -95,7 +104,7 @@ def test_a_symlink_is_written_through_and_stays_a_link(tmp_path):
     assert link.is_symlink() and real.read_text().startswith("size,")
 
 
-def test_fifos_and_standard_output_are_streamed(tmp_path):
+def test_fifos_and_standard_output_are_streamed(run, tmp_path):
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     reader = subprocess.Popen(["cat", str(fifo)], stdout=subprocess.PIPE, text=True)
@@ -106,7 +115,7 @@ def test_fifos_and_standard_output_are_streamed(tmp_path):
     assert to_stdout.returncode == 0 and "size,kind," in to_stdout.stdout
 
 
-def test_a_permission_bit_survives_an_overwrite(tmp_path):
+def test_a_permission_bit_survives_an_overwrite(run, tmp_path):
     target = tmp_path / "t.csv"
     target.write_text("old")
     os.chmod(target, 0o640)
@@ -154,7 +163,7 @@ def test_a_scan_and_its_sidecar_appear_together(tmp_path, monkeypatch):
     assert listing(tmp_path) == ["scan.tif", sidecar.name]
 
 
-def test_a_failing_command_writes_nothing(tmp_path):
+def test_a_failing_command_writes_nothing(run, tmp_path):
     volume = tmp_path / "scan.npy"
     br.imaging.write_volume(volume, np.random.default_rng(0).random((8, 8, 8)))
     before = listing(tmp_path)
@@ -188,7 +197,7 @@ def test_coincident_and_deeply_overlapping_grains_are_refused_naming_the_pair(ce
         br.Packing(centres, radii, box=box)
 
 
-def test_a_duplicated_row_of_a_file_is_refused_or_dropped_on_request(tmp_path):
+def test_a_duplicated_row_of_a_file_is_refused_or_dropped_on_request(run, tmp_path):
     rows = Path(FINNEY).read_text().splitlines()
     header, data = rows[0], rows[1:]
     path = tmp_path / "dup.csv"
@@ -256,7 +265,7 @@ def _unreadable(tmp_path):
     (lambda d: ["info", FINNEY, "--margin", "nan"], "margin"),
     (lambda d: ["analyse", FINNEY, "--tol", "1e300"], "tol"),
 ])
-def test_every_failure_is_one_line_and_status_2(tmp_path, make_args, mentions):
+def test_every_failure_is_one_line_and_status_2(run, tmp_path, make_args, mentions):
     args = make_args(tmp_path)
     before = listing(tmp_path)
     assert_one_line_failure(run(*args), mentions=mentions)
@@ -264,10 +273,11 @@ def test_every_failure_is_one_line_and_status_2(tmp_path, make_args, mentions):
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
-def test_an_unreadable_input_is_one_line(tmp_path):
+def test_an_unreadable_input_is_one_line(run, tmp_path):
     assert_one_line_failure(run("info", _unreadable(tmp_path)), mentions="secret.csv")
 
 
+@pytest.mark.slow  # a real process, interrupted once under way
 def test_ctrl_c_is_status_130_without_a_traceback(tmp_path):
     state = tmp_path / "s.npz"
     child = subprocess.Popen(
@@ -469,7 +479,7 @@ def _report(d, output):
      lambda d, o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1",
                    "--every", "1", "--cache", d / "cache", "-o", d / "out"]),
 ])
-def test_no_command_writes_over_a_file_it_reads(tmp_path, make_read, output_name, link,
+def test_no_command_writes_over_a_file_it_reads(run, tmp_path, make_read, output_name, link,
                                                 command):
     read = make_read(tmp_path)
     before = read.read_bytes()
@@ -492,7 +502,7 @@ def test_no_command_writes_over_a_file_it_reads(tmp_path, make_read, output_name
     lambda o: ["ensemble", "--amplitude", "0.05", "--runs", "1", "--configs", "1", "--every",
                "1", "--n", "20", "--workers", "1", "--cache", o / "cache", "-o", o / "e"],
 ])
-def test_a_second_run_on_an_output_in_use_is_refused(tmp_path, command):
+def test_a_second_run_on_an_output_in_use_is_refused(run, tmp_path, command):
     from bridges._io import output_lock
 
     args = command(tmp_path)
@@ -534,7 +544,7 @@ def test_an_output_lock_is_released_and_a_stale_one_taken_over(tmp_path):
     (["report", FINNEY, "--tol", "0.02", "--boot", "1000000000000", "-o", "r.html"],
      "n_boot = 1000000000000 is above its bound"),
 ])
-def test_counts_that_cannot_be_met_are_refused_before_any_work(tmp_path, args, mentions):
+def test_counts_that_cannot_be_met_are_refused_before_any_work(run, tmp_path, args, mentions):
     assert_one_line_failure(run(*args, cwd=tmp_path), mentions=mentions)
     assert listing(tmp_path) == []
 
@@ -595,7 +605,7 @@ RADII = np.array([0.5, 0.5])
                              ("radii.npy", _npy_bytes(2 * RADII))]),
      "'radii.npy' appears more than once"),
 ])
-def test_an_archive_is_checked_before_it_is_inflated(tmp_path, make, mentions):
+def test_an_archive_is_checked_before_it_is_inflated(run, tmp_path, make, mentions):
     path = make(tmp_path)
     with pytest.raises(ValueError, match=mentions):
         br.load(path)
@@ -604,7 +614,7 @@ def test_an_archive_is_checked_before_it_is_inflated(tmp_path, make, mentions):
 
 # ------------------------------------------------------------------- 11. smaller holes
 def test_standard_output_named_as_a_device_is_streamed_into_a_pipe():
-    result = run("analyse", FINNEY, "--tol", "0.02", "-o", "/dev/stdout")
+    result = run_process("analyse", FINNEY, "--tol", "0.02", "-o", "/dev/stdout")
     assert result.returncode == 0, result.stderr
     assert "size,kind," in result.stdout
 
@@ -652,7 +662,7 @@ def test_complex_and_boolean_arrays_are_refused_not_cast(tmp_path, centres, radi
         br.Packing(centres, radii)
 
 
-def test_raw_file_options_on_a_tiff_are_refused(tmp_path):
+def test_raw_file_options_on_a_tiff_are_refused(run, tmp_path):
     scan = _scan(tmp_path)
     assert_one_line_failure(run("segment", scan, "--dtype", "<u2", "-o", tmp_path / "c.csv"),
                             mentions="--dtype describe a raw file")
@@ -671,7 +681,7 @@ def test_slices_stack_in_the_numeric_order_of_their_names(tmp_path, names, order
     assert [names[k] for k in stacked] == order
 
 
-def test_a_packing_of_no_grains_gives_empty_results_never_nan(tmp_path):
+def test_a_packing_of_no_grains_gives_empty_results_never_nan(run, tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_text("x,y,z,r\n")
     packing = br.load(empty)
@@ -753,14 +763,12 @@ def test_lengths_whose_squares_cannot_be_formed_are_refused(kwargs, message):
         br.segment(volume, **kwargs)
 
 
-def test_the_command_line_refuses_an_absurd_voxel_size_in_one_line(tmp_path):
+def test_the_command_line_refuses_an_absurd_voxel_size_in_one_line(run, tmp_path):
     scan = tmp_path / "scan.npy"
     volume = np.zeros((12, 12, 12), np.float32)
     volume[3:9, 3:9, 3:9] = 1.0
     np.save(scan, volume)
-    done = subprocess.run([sys.executable, "-m", "bridges.cli", "segment", str(scan),
-                           "--voxel-size", "1e300", "-o", str(tmp_path / "c.csv")],
-                          capture_output=True, text=True)
+    done = run("segment", scan, "--voxel-size", "1e300", "-o", tmp_path / "c.csv")
     assert done.returncode == 2 and "makes the scan" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "c.csv").exists()
@@ -898,7 +906,7 @@ def test_coordinates_that_keep_the_digits_of_tol_give_the_same_bridges(shift):
         br.find_bridges(finney, tol=0.01))
 
 
-def test_coordinates_that_lost_the_digits_of_tol_are_refused_naming_them(tmp_path):
+def test_coordinates_that_lost_the_digits_of_tol_are_refused_naming_them(run, tmp_path):
     finney = br.datasets.finney()
     far = br.Packing(finney.centres + 1e14, finney.radii)
     with pytest.raises(ValueError, match=r"steps by 0\.0156 .* 12\.9 digits are lost"):
@@ -915,7 +923,7 @@ def test_coordinates_that_lost_the_digits_of_tol_are_refused_naming_them(tmp_pat
                             mentions="digits are lost")
 
 
-def test_a_scan_origin_far_from_zero_is_kept_apart_from_the_grains(tmp_path):
+def test_a_scan_origin_far_from_zero_is_kept_apart_from_the_grains(run, tmp_path):
     _, volume, origin = _pair_scan()
     near = br.segment(volume, origin=origin)
     for far in ([1e300, 0.0, 0.0], [1e14, -1e20, 5.0]):

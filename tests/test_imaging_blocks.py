@@ -65,6 +65,7 @@ def test_block_wise_labels_name_each_grain_by_its_index(block_scan, block_wise):
     assert len(block_wise.label_adjacency()) == len(whole.label_adjacency())
 
 
+@pytest.mark.slow  # two worker interpreters; the command line's --workers 2: fast tier
 def test_a_process_pool_on_a_memory_mapped_npy_gives_the_same_grains(block_scan, block_wise,
                                                                       tmp_path):
     volume, _ = block_scan
@@ -162,6 +163,7 @@ def test_an_experiment_size_scan_is_planned_within_the_limit():
     assert cores == np.prod(shape)
 
 
+@pytest.mark.slow  # the stages on the whole 56^3 scan again, ~4 s
 def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     """A scan too large for the limit takes its levels from a copy binned by 2 (here forced):
     the edge fit's local offset and contrast absorb the difference."""
@@ -178,6 +180,7 @@ def test_grey_levels_of_a_binned_copy_give_the_scans_spheres(coarse_scan):
     np.testing.assert_allclose(found.radii, whole.radii[index] / whole.voxel_size, atol=5e-3)
 
 
+@pytest.mark.slow  # a whole segmentation of a 64 x 66 x 70 scan
 def test_the_scan_constants_are_the_whole_volumes_and_the_central_windows(coarse_scan):
     """Block-wise, the grey levels of a scan that fits the limit are the whole-volume
     segmentation's own (on the same binned copy); the expected radius and the edge width are
@@ -242,7 +245,8 @@ def _assert_block_wise_is_whole(whole, block_wise, shape):
     return a[interior]
 
 
-def test_block_wise_is_the_whole_volume_across_block_seams():
+@pytest.mark.slow  # a shaken scan segmented whole and in two blocks, ~15 s; the block seams
+def test_block_wise_is_the_whole_volume_across_block_seams():  # of block_scan: fast tier
     """The memory limit does not change a grain: cut into two blocks whose overlaps do not
     reach across the scan (cores of 44 voxels along x), every grain of its interior, those on
     the seam included, is the whole-volume segmentation's to 1e-3 voxel (issue 26, item 9;

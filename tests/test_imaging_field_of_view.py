@@ -50,6 +50,14 @@ def cylinder_scan(request, coarse_scan):
     return cropped, h, origin, full
 
 
+@pytest.fixture(scope="module")
+def masked(cylinder_scan):
+    """The cylinder scan segmented with ``mask="cylinder"``, whole-volume (several tests read
+    it)."""
+    volume, h, origin, _ = cylinder_scan
+    return segment_grains(volume, h, origin=origin, mask="cylinder")
+
+
 def test_the_cylinder_is_found_from_the_scan(cylinder_scan):
     volume, *_ = cylinder_scan
     found = find_cylinder(volume)
@@ -70,9 +78,8 @@ def test_a_scan_without_a_cylinder_is_refused(volume):
 
 
 def test_a_masked_scan_finds_no_grain_outside_and_the_inner_ones_as_the_full_scan(
-        cylinder_scan):
+        cylinder_scan, masked):
     volume, h, origin, full = cylinder_scan
-    masked = segment_grains(volume, h, origin=origin, mask="cylinder")
     rho = _axis_distance(masked.centres, origin, h, volume.shape)
     radii = masked.radii / h
     assert np.all(rho - radii < FIELD_RADIUS)  # every grain has a part in the field of view
@@ -94,9 +101,10 @@ def test_a_masked_scan_finds_no_grain_outside_and_the_inner_ones_as_the_full_sca
     assert np.sqrt(np.mean(masked_error**2)) < 1.2 * np.sqrt(np.mean(full_error**2)) + 0.005
 
 
-def test_block_wise_masked_segmentation_is_the_whole_volumes(cylinder_scan):
+@pytest.mark.slow  # eight blocks of the 56^3 scan, ~20 s; block-wise and mask: fast apart
+def test_block_wise_masked_segmentation_is_the_whole_volumes(cylinder_scan, masked):
     volume, h, origin, _ = cylinder_scan
-    whole = segment_grains(volume, h, origin=origin, mask="cylinder")
+    whole = masked
     blocks = segment_grains(volume, h, origin=origin, mask="cylinder", _block_shape=(28,) * 3,
                             executor=br.ensemble.SerialExecutor(), progress=False)
     assert len(blocks) == len(whole)
@@ -107,15 +115,17 @@ def test_block_wise_masked_segmentation_is_the_whole_volumes(cylinder_scan):
     np.testing.assert_array_equal(blocks.cut, whole.cut[index])
 
 
-def test_a_boolean_mask_is_the_cylinders(cylinder_scan):
+@pytest.mark.slow  # a second masked segmentation, by the array
+def test_a_boolean_mask_is_the_cylinders(cylinder_scan, masked):
     volume, h, origin, _ = cylinder_scan
     region = find_cylinder(volume)
     by_array = segment_grains(volume, h, origin=origin, mask=region.inside())
-    by_name = segment_grains(volume, h, origin=origin, mask="cylinder")
+    by_name = masked
     np.testing.assert_array_equal(by_array.centres, by_name.centres)
     np.testing.assert_array_equal(by_array.cut, by_name.cut)
 
 
+@pytest.mark.slow  # a whole segmentation of the 56^3 scan to find it unchanged
 def test_a_mask_that_holds_every_voxel_changes_nothing(coarse_scan):
     volume, h, origin, full = coarse_scan
     found = segment_grains(volume, h, origin=origin, mask=np.ones(volume.shape, dtype=bool))
@@ -147,6 +157,7 @@ def test_a_cylinders_binned_field_of_view_holds_whole_cells_only():
 
 
 # ------------------------------------------------------------------------ contrast
+@pytest.mark.slow  # a whole segmentation; dark grains through the command line: fast tier
 def test_dark_grains_are_segmented_as_bright_ones(coarse_scan):
     volume, h, origin, bright = coarse_scan
     dark = volume.max() + volume.min() - volume
@@ -160,6 +171,7 @@ def test_dark_grains_are_segmented_as_bright_ones(coarse_scan):
     assert found_score.contacts == bright_score.contacts
 
 
+@pytest.mark.slow  # a whole segmentation of the inverted 56^3 scan for its warning
 def test_dark_grains_segmented_as_bright_warn_naming_grains_dark(coarse_scan):
     volume, h, origin, _ = coarse_scan
     with pytest.warns(UserWarning, match="grains='dark'"):
@@ -172,6 +184,7 @@ def test_unknown_grains_are_refused():
 
 
 # ------------------------------------------------------------------------ voxel size
+@pytest.mark.slow  # a whole segmentation of the 56^3 scan to find it unchanged
 def test_three_equal_voxel_edges_are_one(coarse_scan):
     volume, h, origin, full = coarse_scan
     found = br.segment(volume, (h, h, h), origin=origin)
@@ -192,14 +205,15 @@ def test_anisotropic_or_bad_voxel_sizes_are_refused(voxel_size, message):
 
 
 # ------------------------------------------------------------------------ command line
-def test_the_command_line_takes_a_cylinder_and_dark_grains(cylinder_scan, tmp_path, capsys):
+def test_the_command_line_takes_a_cylinder_and_dark_grains(cylinder_scan, masked, tmp_path,
+                                                           capsys):
     volume, h, origin, _ = cylinder_scan
     np.save(tmp_path / "scan.npy", volume.max() + volume.min() - volume)
     arguments = ["segment", str(tmp_path / "scan.npy"), "--voxel-size", str(h), "--origin",
                  *map(str, origin), "--mask", "cylinder", "--grains", "dark", "--quiet"]
     assert main([*arguments, "-o", str(tmp_path / "found.csv")]) == 0
     assert "cut by the volume's faces or the mask" in capsys.readouterr().out
-    expected = segment_grains(volume, h, origin=origin, mask="cylinder")
+    expected = masked
     found = br.load(tmp_path / "found.csv")
     assert len(found) == len(expected)
     assert cKDTree(expected.centres).query(found.centres)[0].max() < 1e-3 * h

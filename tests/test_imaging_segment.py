@@ -174,6 +174,7 @@ def test_physical_units_follow_voxel_size_and_origin(pair_scan):
     np.testing.assert_allclose(result.radii, in_voxels.radii * h, atol=1e-6)
 
 
+@pytest.mark.slow  # renders and segments a scan of its own
 def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
     effects = (PartialVolume("supersampled", 4), Blur(1.0), PoissonNoise(150.0, seed=3),
                Cupping(0.15), Drift(0.1))
@@ -183,6 +184,7 @@ def test_harder_scene_with_poisson_noise_and_cupping_still_finds_every_grain():
     assert score.centre_rms < 0.1 and score.contacts[2] > 0.9
 
 
+@pytest.mark.slow  # segments a polydisperse scan of its own
 def test_polydisperse_packing_cut_by_every_face(polydisperse):
     truth = polydisperse
     assert br.overlaps(truth).max_depth == 0
@@ -682,6 +684,7 @@ def test_coarse_scan_regression(coarse_scan, data_regression, num_regression):
                           "blur": [result.blur]}, default_tolerance=dict(atol=1e-6, rtol=1e-6))
 
 
+@pytest.mark.slow  # renders and segments fifteen scans
 @given(offset=st.tuples(*[st.floats(-0.5, 0.5)] * 3), radius=st.floats(4.0, 8.0),
        sigma=st.floats(0.6, 1.6))
 @settings(max_examples=15)

@@ -15,12 +15,12 @@ from __future__ import annotations
 import gzip
 import shutil
 import subprocess
-import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import bridges as br
 from bridges import cli
@@ -171,9 +171,7 @@ def test_a_gzipped_two_frame_scaled_dump_gives_the_bridges_of_its_grains(frame):
 def test_bridges_analyse_on_the_dump_writes_the_same_bridges(tmp_path, frame):
     output = tmp_path / "bridges.csv"
     extra = [] if frame is None else ["--frame", frame]
-    result = subprocess.run([sys.executable, "-m", "bridges.cli", "analyse", str(TWO_FRAMES),
-                             "--tol", str(TOL), "-o", str(output), *extra],
-                            capture_output=True, text=True, check=False, cwd=ROOT)
+    result = run_cli("analyse", TWO_FRAMES, "--tol", TOL, "-o", output, *extra, cwd=ROOT)
     assert result.returncode == 0, result.stderr
     step = 2000 if frame is None else 1000
     assert f"frame {1 if frame is None else 0} (timestep {step}) of a LAMMPS dump" in (
@@ -502,6 +500,7 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert "radii by atom type (1:0.5,2:0.75)" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # two reports of the dump, one bootstrapped over its frames
 def test_cli_report_takes_every_frame_as_a_configuration(tmp_path, capsys):
     output = tmp_path / "report.html"
     assert cli.main(["report", str(TWO_FRAMES), "--tol", str(TOL), "--frame", "all", "--boot",

@@ -138,8 +138,10 @@ def strip_bed():
 @pytest.mark.parametrize("amplitude, mc, events", [
     (0.0, (5, 0.1, 0.3), False), (0.1, (5, 0.1, 0.3), False), (0.0, (5, 0.1, 0.3), True),
     (0.1, (5, 0.1, 0.3), True),
-    # long MC phases: Verlet rows rebuilt grain by grain and joined, in both slabs
-    (0.05, (60, 0.03, 0.5), False), (0.05, (30, 0.3, 0.0), False),
+    # long MC phases: Verlet rows rebuilt grain by grain and joined, in both slabs (the
+    # reference's brute force takes seconds: slow tier)
+    pytest.param(0.05, (60, 0.03, 0.5), False, marks=pytest.mark.slow),
+    pytest.param(0.05, (30, 0.3, 0.0), False, marks=pytest.mark.slow),
 ])
 def test_domain_cycle_matches_reference(strip_bed, amplitude, mc, events):
     run = _Run(strip_bed, replace(STRIP, mc_sweeps=mc[0], mc_step=mc[1], mc_bias=mc[2]))

@@ -35,6 +35,7 @@ def test_a_different_chain_from_the_serial_one(strip_bed):
     assert not np.array_equal(serial.centres, domains.centres)
 
 
+@pytest.mark.slow  # three cycles of 400 grains, twice
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
 def test_same_result_whatever_the_number_of_threads(wide_bed):
     assert _Run(wide_bed, WIDE).slabs == 4
@@ -49,7 +50,8 @@ def test_same_result_whatever_the_number_of_threads(wide_bed):
     np.testing.assert_array_equal(results[0], results[1])
 
 
-@pytest.mark.parametrize("moves", ["steps", "events"])
+# the default moves in the fast tier, the exact contact events in the slow one
+@pytest.mark.parametrize("moves", ["steps", pytest.param("events", marks=pytest.mark.slow)])
 def test_every_cycle_ends_stable_without_overlaps(wide_bed, moves):
     settings = replace(WIDE, settle_moves=moves)
     for _, state in shake_iter(wide_bed, 0.1, 3, seed=5, settings=settings):
