@@ -23,8 +23,10 @@ rules plainly; the tests bind a kernel's name to its reference for one test inst
 from __future__ import annotations
 
 import functools
+import hashlib
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from types import FunctionType, ModuleType
 
 import numpy as np
@@ -90,6 +92,33 @@ def _is_dispatcher(obj) -> bool:
 def _dispatchers(module: ModuleType) -> list:
     """The ``@njit(cache=True)`` dispatchers among the names of ``module``."""
     return [obj for obj in vars(module).values() if _is_dispatcher(obj)]
+
+
+def key_caches_to_sources(modules: Sequence[ModuleType]) -> None:
+    """Key the on-disk caches of the kernels of ``modules`` to the sources of them all.
+
+    numba keys a kernel's cache to the file that defines it, yet compiles into it the
+    kernels it calls, whichever module defines them: an edit to one module of kernels that
+    call one another across modules would leave its callers' caches stale, and they would
+    go on running the old code. Every dispatcher of ``modules`` gets one stamp instead, a
+    hash of all their sources, so that an edit to any of them recompiles them all. numba's
+    cache internals are a private API: if they change, the caches keep numba's own keys.
+
+    Parameters
+    ----------
+    modules : sequence of module
+        Modules of ``@njit(cache=True)`` kernels that call one another.
+    """
+    digest = hashlib.sha256()
+    for module in modules:
+        digest.update(Path(module.__file__).read_bytes())
+    stamp = digest.digest()
+    for module in modules:
+        for dispatcher in _dispatchers(module):
+            cache_file = getattr(dispatcher._cache, "_cache_file", None)
+            if cache_file is None or not hasattr(cache_file, "_source_stamp"):
+                return
+            cache_file._source_stamp = stamp
 
 
 def _quiet(function: Callable) -> Callable:

@@ -12,7 +12,16 @@ from shaking_reference import mutual_pair_members, unstable_grains
 
 import bridges as br
 from bridges._reference import shaking as reference
-from bridges.shaking import ShakeSettings, deposit, load_state, save_state, shake, shake_iter
+from bridges.shaking import (
+    ShakeSettings,
+    _kernels_descent,
+    _kernels_random,
+    deposit,
+    load_state,
+    save_state,
+    shake,
+    shake_iter,
+)
 from bridges.shaking import _kernels as kernels
 from bridges.shaking._simulate import _Run
 
@@ -35,8 +44,8 @@ def test_random_stream_matches_reference():
     state = np.array([2**64 - 5], dtype=np.uint64)
     python = reference.SplitMix64(2**64 - 5)
     for _ in range(100):
-        assert int(kernels.next_u64(state)) == python.next_u64()
-    assert kernels.uniform(state) == python.uniform()
+        assert int(_kernels_random.next_u64(state)) == python.next_u64()
+    assert _kernels_random.uniform(state) == python.uniform()
 
 
 def test_random_base_matches_reference():
@@ -54,7 +63,7 @@ def test_cone_residual_matches_nnls(k, seed):
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     g = np.empty(3)
     active = np.empty(2, dtype=np.int64)
-    held = kernels.cone_residual(np.ascontiguousarray(normals), k, g, active)
+    held = _kernels_descent.cone_residual(np.ascontiguousarray(normals), k, g, active)
     expected, _, supports = reference.cone_residual(normals)
     np.testing.assert_allclose(g, expected, atol=1e-9)
     if held:

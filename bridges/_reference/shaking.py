@@ -12,11 +12,14 @@ import numpy as np
 from scipy.optimize import nnls
 
 from bridges.shaking import _kernels as k
+from bridges.shaking import _kernels_descent as descent
+from bridges.shaking import _kernels_settle as settle
+from bridges.shaking._kernels_random import GOLDEN, MIX1, MIX2, TO_UNIT
 
 _MASK = (1 << 64) - 1
 # nnls residuals of stable grains are rounding noise; an unstable grain's is far larger
 # except in marginal configurations, which the two implementations may then decide apart.
-_RESIDUAL_TOL = k.RESIDUAL_TOL
+_RESIDUAL_TOL = descent.RESIDUAL_TOL
 
 
 class SplitMix64:
@@ -26,14 +29,14 @@ class SplitMix64:
         self.state = int(state) & _MASK
 
     def next_u64(self) -> int:
-        self.state = (self.state + int(k._GOLDEN)) & _MASK
+        self.state = (self.state + int(GOLDEN)) & _MASK
         z = self.state
-        z = ((z ^ (z >> 30)) * int(k._MIX1)) & _MASK
-        z = ((z ^ (z >> 27)) * int(k._MIX2)) & _MASK
+        z = ((z ^ (z >> 30)) * int(MIX1)) & _MASK
+        z = ((z ^ (z >> 27)) * int(MIX2)) & _MASK
         return z ^ (z >> 31)
 
     def uniform(self) -> float:
-        return float(self.next_u64() >> 11) * k._TO_UNIT
+        return float(self.next_u64() >> 11) * TO_UNIT
 
     def shuffle(self, items: list) -> None:
         for top in range(len(items) - 1, 0, -1):
@@ -72,7 +75,7 @@ def _first_hit(rel, reach, offset, u, smax, z, r) -> float:
     b = c[:, 0] * u[0] + c[:, 1] * u[1] + c[:, 2] * u[2]
     q = _square_norm(c) - reach * reach
     disc = b * b - q
-    hit = (b > k.APPROACH_TOL) & (disc >= 0.0)
+    hit = (b > descent.APPROACH_TOL) & (disc >= 0.0)
     if hit.any():
         t = np.maximum(b[hit] - np.sqrt(disc[hit]), 0.0)
         t_min = min(t_min, float(t.min()))
@@ -113,10 +116,10 @@ def _roll_along_circle(centre, rho, e1, e2, theta_max, rel, reach, supports, z, 
     q = 2.0 * rho * (d @ e1)
     s = 2.0 * rho * (d @ e2)
     hits = _crossing(p, q, s, theta)
-    approaching = -s > 2.0 * rho * reach[others] * k.APPROACH_TOL
+    approaching = -s > 2.0 * rho * reach[others] * descent.APPROACH_TOL
     if np.any(approaching & (p + q <= 0.0)):
         return 0.0
-    ahead = approaching | (hits * rho >= k.EVENT_TOL)
+    ahead = approaching | (hits * rho >= descent.EVENT_TOL)
     return float(min(theta, hits[ahead].min())) if ahead.any() else theta
 
 
@@ -144,14 +147,14 @@ def _groove(ca, cb, na, nb, u):
 
 
 def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.ndarray:
-    """Reference of ``_kernels.event_offset``; ``supports`` index ``normals`` and the rows
+    """Reference of ``_kernels_descent.event_offset``; ``supports`` index ``normals`` and the rows
     ``touching`` of ``rel``."""
     supports = list(supports)
     if len(supports) == 2:
         a, b = supports
         centre, rho, e1, e2, limits = _groove(rel[touching[a]], rel[touching[b]], normals[a],
                                               normals[b], u)
-        lost = limits[:2] * rho < k.EVENT_TOL
+        lost = limits[:2] * rho < descent.EVENT_TOL
         if lost.any():
             supports = [b] if lost[0] else [a]
         else:
@@ -165,7 +168,7 @@ def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.n
         e2 = u - (u @ e1) * e1
         e2 /= np.linalg.norm(e2)
         limit = float(_crossing(0.0, e1[2], e2[2], np.pi))
-        if limit * rho >= k.EVENT_TOL:
+        if limit * rho >= descent.EVENT_TOL:
             theta = _roll_along_circle(centre, rho, e1, e2, min(cap / rho, limit), rel, reach,
                                        touching[supports], z, r)
             return centre + rho * (np.cos(theta) * e1 + np.sin(theta) * e2)
@@ -173,7 +176,7 @@ def _event_offset(rel, reach, touching, normals, supports, u, cap, z, r) -> np.n
 
 
 def lift(i, pos, radii, absent, lx, ly) -> None:
-    """Reference of ``_kernels.lift``."""
+    """Reference of ``_kernels_cells.lift``."""
     others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
     reach = radii[i] + radii[others]
     while True:
@@ -189,11 +192,11 @@ def lift(i, pos, radii, absent, lx, ly) -> None:
 
 def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, events,
           dirty) -> int:
-    """Reference of ``_kernels.visit``."""
+    """Reference of ``_kernels_settle.visit``."""
     ri = radii[i]
     x = pos[i].copy()
     if x[2] - ri <= eps * 2.0 * ri:
-        return k.VISIT_STABLE
+        return settle.VISIT_STABLE
     others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
     rel = _offsets(pos[others], x, lx, ly)
     reach = ri + radii[others]
@@ -202,13 +205,13 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, even
     normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
     g, stable, supports = cone_residual(normals)
     if stable:
-        return k.VISIT_STABLE
+        return settle.VISIT_STABLE
     u = -g / np.sqrt(g @ g)
     offset = np.zeros(3)
     if events:
         offset = _event_offset(rel, reach, np.flatnonzero(touching), normals, supports, u,
                                fall_step, x[2], ri)
-    if offset @ offset < k.EVENT_TOL ** 2:
+    if offset @ offset < descent.EVENT_TOL ** 2:
         step = roll_step if touching.any() else fall_step
         offset = _first_hit(rel, reach, np.zeros(3), u, step, x[2], ri) * u
         if touching.any():
@@ -218,10 +221,10 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, even
     moved = np.array([_wrap(x[0] + offset[0], lx), _wrap(x[1] + offset[1], ly),
                       max(x[2] + offset[2], ri)])
     if np.array_equal(moved, x):
-        return k.VISIT_STUCK
+        return settle.VISIT_STUCK
     pos[i] = moved
     dirty[others[touching & mobile[others]]] = True
-    return k.VISIT_MOVED
+    return settle.VISIT_MOVED
 
 
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
@@ -319,8 +322,8 @@ def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                 visits += 1
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
                                 eps, events, dirty)
-                stuck[i] = outcome == k.VISIT_STUCK
-                if outcome != k.VISIT_MOVED:
+                stuck[i] = outcome == settle.VISIT_STUCK
+                if outcome != settle.VISIT_MOVED:
                     break
                 moves += 1
                 dirty[i] = True
@@ -375,8 +378,8 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
             stats[k.STAT_VISITS] += 1
             outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps,
                             events, dirty)
-            stuck[i] = outcome == k.VISIT_STUCK
-            if outcome == k.VISIT_MOVED:
+            stuck[i] = outcome == settle.VISIT_STUCK
+            if outcome == settle.VISIT_MOVED:
                 stats[k.STAT_MOVES] += 1
                 dirty[i] = True
         if stats[k.STAT_VISITS] == visits:

@@ -85,7 +85,7 @@ from bridges import _validate as check
 from bridges._contacts import overlaps
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._packing import Packing, check_packing, load
-from bridges.shaking import _kernels
+from bridges.shaking import _kernels, _kernels_slabs
 
 __all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
            "simulate"]
@@ -283,8 +283,8 @@ def _slabs(settings: ShakeSettings, lx: float, rmax: float) -> int:
     if settings.domains == 0:
         return 0
     s = settings
-    columns, fewest = _kernels.slab_layout(lx, rmax, s.contact_eps, s.mc_step, s.mc_bias,
-                                           s.fall_step, s.roll_step)
+    columns, fewest = _kernels_slabs.slab_layout(lx, rmax, s.contact_eps, s.mc_step,
+                                                 s.mc_bias, s.fall_step, s.roll_step)
     most = columns // fewest // 2 * 2
     slabs = most if s.domains == "auto" else s.domains
     if slabs < 2 or slabs > most:
