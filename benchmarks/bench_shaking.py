@@ -98,8 +98,8 @@ class _Baseline:
     arguments and passes on those the baseline has. A parameter added since must be at the
     value that gives the baseline's behaviour (NEUTRAL), or the comparison would be unfair."""
 
-    # layered settling (0: collective or sequential, as before)
-    NEUTRAL: ClassVar[dict] = {"layer": 0.0}
+    # layered settling (0: collective or sequential, as before); no supports recorded
+    NEUTRAL: ClassVar[dict] = {"layer": 0.0, "supports": np.empty((0, 3), np.int64)}
 
     def __init__(self, module):
         self.module = module
@@ -113,7 +113,7 @@ class _Baseline:
 
     def shake_cycle(self, *args):
         for name, value, keep in zip(self.names, args, self.keep, strict=True):
-            if not keep and value != self.NEUTRAL[name]:
+            if not keep and not np.array_equal(value, self.NEUTRAL[name]):
                 raise ValueError(f"the baseline has no {name!r}: it runs only at "
                                  f"{name}={self.NEUTRAL[name]!r}, got {value!r}")
         kept = (value for value, keep in zip(args, self.keep, strict=True) if keep)
@@ -251,8 +251,8 @@ def reference_against_kernel(n: int = 40) -> tuple[float, float]:
             s.contact_eps, False, 0.0, False, s.max_settle_sweeps)
     pos = np.ascontiguousarray(bed.centres).copy()
     begin = time.perf_counter()
-    reference.shake_cycle(pos, radii, mobile, *args, 0, np.array([5], dtype=np.uint64),
-                          np.zeros(kernels.N_STATS))
+    reference.shake_cycle(pos, radii, mobile, *args, 0, np.empty((0, 3), np.int64),
+                          np.array([5], dtype=np.uint64), np.zeros(kernels.N_STATS))
     python_seconds = time.perf_counter() - begin
     engine = _Run(bed, settings)
     repeats = 200

@@ -16,6 +16,11 @@ says whether the two packages left bit-identical positions after every repeat.
 
     python benchmarks/bench_shaking_revision.py                       # against main
     python benchmarks/bench_shaking_revision.py --baseline ../main --repeats 15
+    python benchmarks/bench_shaking_revision.py --baseline . --record-supports
+
+With ``--record-supports`` this checkout records the supports of the settling
+(``record_supports=True``) and the baseline does not: beside itself (``--baseline .``), what
+the record costs.
 """
 
 from __future__ import annotations
@@ -46,11 +51,11 @@ WARM_CYCLES, DEPOSIT_SEED, SHAKE_SEED, TIMED_SEED = 10, 1, 2, 3
 
 
 # ------------------------------------------------------------------------------ the worker
-def worker(n: int, phis: list[float], cycles: int) -> None:
+def worker(n: int, phis: list[float], cycles: int, record: bool = False) -> None:
     """Serve timing requests on stdin (one phi's index a line) with one JSON line each on
-    stdout: CPU ms per cycle of ``cycles`` cycles from that phi's start, and a digest of the
-    positions they leave. The first line says where the package was imported from and the
-    digests of the start states."""
+    stdout: CPU ms per cycle of ``cycles`` cycles from that phi's start (recording the
+    supports with ``record``), and a digest of the positions they leave. The first line says
+    where the package was imported from and the digests of the start states."""
     import bridges as br
     from bridges.shaking import deposit, shake
     from bridges.shaking._simulate import _kernel_state, _Run
@@ -67,7 +72,8 @@ def worker(n: int, phis: list[float], cycles: int) -> None:
                       "start": [_digest(start.centres) for start, _, _ in starts]}), flush=True)
     for line in sys.stdin:
         start, amplitude, settings = starts[int(line)]
-        run = _Run(start, settings)
+        # only a package that has the record is asked for it
+        run = _Run(start, settings, record_supports=True) if record else _Run(start, settings)
         begin = time.process_time()
         for cycle in range(cycles):
             run.cycle(amplitude, _kernel_state(TIMED_SEED, 0, cycle))
@@ -83,11 +89,12 @@ def _digest(pos: np.ndarray) -> str:
 class Worker:
     """A worker process running the package in ``tree``."""
 
-    def __init__(self, tree: Path, n: int, phis: list[float], cycles: int):
+    def __init__(self, tree: Path, n: int, phis: list[float], cycles: int,
+                 record: bool = False):
         environment = {**os.environ, "PYTHONPATH": str(tree), "BRIDGES_ROOT": str(tree)}
         self.process = subprocess.Popen(
             [sys.executable, __file__, "--worker", "--n", str(n), "--cycles", str(cycles),
-             "--phi", *map(str, phis)],
+             "--phi", *map(str, phis), *(["--record-supports"] if record else [])],
             cwd=tree, env=environment, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
             text=True)
         ready = self._read()
@@ -120,10 +127,13 @@ def baseline_tree(baseline: str) -> Path:
     return tree
 
 
-def side_by_side(trees: dict, n: int, phis: list[float], cycles: int, repeats: int) -> dict:
+def side_by_side(trees: dict, n: int, phis: list[float], cycles: int, repeats: int,
+                 record: bool = False) -> dict:
     """Per phi and label of ``trees``: the ms per cycle of every counted repeat; and per phi
-    whether every repeat (and the start) was bit-identical between the two."""
-    workers = {label: Worker(tree, n, phis, cycles) for label, tree in trees.items()}
+    whether every repeat (and the start) was bit-identical between the two. With
+    ``record`` the second tree records the supports."""
+    workers = {label: Worker(tree, n, phis, cycles, record and k == 1)
+               for k, (label, tree) in enumerate(trees.items())}
     try:
         for label, work in workers.items():
             print(f"{label}: package {work.package}")
@@ -154,16 +164,20 @@ def main() -> None:
                         help="packing fractions whose calibrated settings are timed")
     parser.add_argument("--cycles", type=int, default=5, help="cycles per repeat")
     parser.add_argument("--repeats", type=int, default=11, help="counted repeats per package")
+    parser.add_argument("--record-supports", action="store_true",
+                        help="this checkout records the supports of the settling")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        worker(args.n, args.phi, args.cycles)
+        worker(args.n, args.phi, args.cycles, args.record_supports)
         return
     trees = {"baseline": baseline_tree(args.baseline), "this checkout": ROOT}
+    recording = " recording the supports" if args.record_supports else ""
     print(header(f"shaking: CPU ms per cycle, {args.baseline} ('baseline') beside this "
-                 f"checkout, one core each, interleaved"))
+                 f"checkout{recording}, one core each, interleaved"))
     print(f"load average at start: {os.getloadavg()[0]:.2f} (1 min)")
-    result = side_by_side(trees, args.n, args.phi, args.cycles, args.repeats)
+    result = side_by_side(trees, args.n, args.phi, args.cycles, args.repeats,
+                          args.record_supports)
     print(f"N = {args.n}, {args.repeats} repeats of {args.cycles} cycles per package (after one "
           f"warm-up), from {WARM_CYCLES} cycles after a deposit, at the settings "
           f"br.settings_for_phi gives")

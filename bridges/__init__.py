@@ -15,7 +15,8 @@ from bridges._version import __version__
 _HOMES = {
     **dict.fromkeys(("archive", "datasets", "ensemble", "fits", "imaging", "paper", "paths",
                      "recipe", "shaking", "stats")),
-    **dict.fromkeys(("Bridge", "BridgeSet", "find_bridges", "mutual_pairs"), "_clusters"),
+    **dict.fromkeys(("Bridge", "BridgeSet", "bridges_from_triplets", "find_bridges",
+                     "mutual_pairs"), "_clusters"),
     **dict.fromkeys(("bridge_agreement", "match_grains"), "_compare"),
     **dict.fromkeys(("ContactNetwork", "Overlaps", "contact_network", "contacts", "overlaps",
                      "pair_distances", "touches_floor"), "_contacts"),
@@ -65,6 +66,7 @@ __all__ = [
     "amplitude_for_phi",
     "archive",
     "bridge_agreement",
+    "bridges_from_triplets",
     "contact_network",
     "contacts",
     "datasets",

@@ -35,16 +35,19 @@ from bridges import _descriptors
 from bridges import _validate as check
 from bridges._descriptors import DescriptorOptions
 from bridges._engine import DEFAULT_ENGINE
-from bridges._packing import Packing
+from bridges._packing import Packing, check_packing
 from bridges._supports import (
     DEFAULT_EPS_DET,
     DEFAULT_EPS_LAM,
+    FLOOR,
+    NO_SUPPORT,
     Supports,
     support_details,
 )
 from bridges._table import BridgeTable
 
-__all__ = ["LINEAR_RULES", "Bridge", "BridgeSet", "find_bridges", "mutual_pairs"]
+__all__ = ["LINEAR_RULES", "Bridge", "BridgeSet", "bridges_from_triplets", "find_bridges",
+           "mutual_pairs"]
 
 LINEAR_RULES = ("path", "base", "loops")
 
@@ -387,4 +390,67 @@ def find_bridges(packing: Packing, *, tol: float, rule: str = "lowest-centroid",
     details = support_details(packing, contacts, tol=tol, rule=rule, eps_det=eps_det,
                               eps_lam=eps_lam, engine=engine)
     return bridges_from_supports(packing, details, options, tol=float(tol), engine=engine,
+                                 linear_rule=linear_rule)
+
+
+def bridges_from_triplets(packing: Packing, triplets, *, axis: str = "chain",
+                          weighting: str = "unit", extension_axis: str = "vertical",
+                          linear_rule: str = "path", engine: str = DEFAULT_ENGINE) -> BridgeSet:
+    """The bridges of a packing whose grains' supports are given rather than chosen.
+
+    :func:`find_bridges` chooses each grain's triplet among those its contacts offer; this
+    takes the triplets as they are (for instance the supports the shaking's settling found,
+    :attr:`bridges.shaking.SettledPacking.supports`) and does the rest the same way:
+    mutual stabilisation, clusters, descriptors.
+
+    Parameters
+    ----------
+    packing : Packing
+    triplets : array_like of int, shape (N, 3)
+        Per grain three distinct support ids other than its own, or a row of ``FLOOR``
+        (grounded: on the floor or fixed) or of ``NO_SUPPORT`` (no support known).
+    axis, weighting, extension_axis, linear_rule, engine
+        As in :func:`find_bridges`.
+
+    Returns
+    -------
+    BridgeSet
+        Its ``supports`` carry the triplets (sorted per row) with ``rule`` ``"given"``, no
+        multipliers (NaN) and ``n_stabilising`` 1 per supported grain.
+
+    Examples
+    --------
+    The two grains of :func:`find_bridges`' example, with the supports found there:
+
+    >>> import numpy as np, bridges as br
+    >>> h = np.sqrt(0.5)
+    >>> centres = [[0, 0, h], [1, 0, h], [-0.5, -0.5, 0], [-0.5, 0.5, 0],
+    ...            [1.5, -0.5, 0], [1.5, 0.5, 0]]
+    >>> p = br.Packing(centres, 0.5, fixed=[False, False, True, True, True, True])
+    >>> floor = [br.FLOOR] * 3
+    >>> bs = br.bridges_from_triplets(p, [[1, 2, 3], [0, 4, 5]] + [floor] * 4)
+    >>> [(b.size, b.kind) for b in bs]
+    [(2, 'linear')]
+    """
+    packing = check_packing(packing)
+    triplets = np.sort(np.asarray(triplets), axis=-1)
+    n = len(packing)
+    if triplets.shape != (n, 3) or triplets.dtype.kind not in "iu":
+        raise ValueError(f"triplets must be an ({n}, 3) integer array, got {triplets.dtype} "
+                         f"{triplets.shape}")
+    triplets = triplets.astype(np.int64)
+    marked = np.isin(triplets, (FLOOR, NO_SUPPORT))
+    whole = marked.all(axis=1) & (triplets[:, :1] == triplets).all(axis=1)
+    grains = ~marked.any(axis=1)
+    own = (triplets == np.arange(n)[:, None]).any(axis=1)
+    repeated = (triplets[:, 1:] == triplets[:, :-1]).any(axis=1)
+    bad = ~(whole | grains) | (grains & ((triplets >= n).any(axis=1) | (triplets < 0).any(axis=1)
+                                         | own | repeated))
+    if bad.any():
+        raise ValueError(f"triplets row {int(np.flatnonzero(bad)[0])} is neither three distinct "
+                         f"supports of other grains nor a FLOOR or NO_SUPPORT row")
+    options = DescriptorOptions(axis=axis, weighting=weighting, extension_axis=extension_axis)
+    details = Supports(triplets, np.full(n, np.nan), grains.astype(np.int64),
+                       triplets[:, 0] == FLOOR, "given")
+    return bridges_from_supports(packing, details, options, engine=engine,
                                  linear_rule=linear_rule)

@@ -387,3 +387,27 @@ def test_generic_packing_invariant_under_relabelling_translation_and_quarter_tur
     turned = br.Packing(np.column_stack([-y, x, z]), packing.radii, box=packing.box,
                         floor=packing.floor)
     _assert_same(reference, _signature(br.find_bridges(turned, tol=0.02)))
+
+
+# ---------------------------------------------------------------- bridges of given triplets
+def test_given_triplets_reproduce_the_found_bridges():
+    packing = br.datasets.finney()
+    found = br.find_bridges(packing, tol=0.01)
+    given = br.bridges_from_triplets(packing, found.supports.triplets[:, ::-1])
+    np.testing.assert_array_equal(given.label, found.label)
+    np.testing.assert_array_equal(given.mutual_edges, found.mutual_edges)
+    np.testing.assert_array_equal(given.linear, found.linear)
+    assert given.supports.rule == "given"
+
+
+@pytest.mark.parametrize("row", [[0, 1, 2], [1, 1, 2], [1, 2, 10**7], [1, 2, -5],
+                                 [br.FLOOR, br.FLOOR, 1], [br.FLOOR, br.NO_SUPPORT,
+                                                           br.NO_SUPPORT]])
+def test_given_triplets_are_checked(row):
+    packing = br.datasets.finney()
+    triplets = np.full((len(packing), 3), br.NO_SUPPORT)
+    triplets[0] = row
+    with pytest.raises(ValueError, match="row 0"):
+        br.bridges_from_triplets(packing, triplets)
+    with pytest.raises(ValueError, match="integer array"):
+        br.bridges_from_triplets(packing, triplets[:-1])

@@ -116,18 +116,29 @@ def _check_cycle_against_reference(bed, sequential, amplitude, mc, events=False,
     _check_against_reference("shake_cycle", bed, args, events)
 
 
+# A row of supports no record writes (neither a grain nor FLOOR nor NO_SUPPORT).
+UNRECORDED = -7
+
+
 def _check_against_reference(cycle, bed, args, events):
-    """The kernel ``cycle`` and its reference, same arguments after (pos, radii, mobile)."""
+    """The kernel ``cycle`` and its reference, same arguments after (pos, radii, mobile),
+    recording the supports of the settling."""
     pos = np.ascontiguousarray(bed.centres).copy()
     expected = pos.copy()
     radii = np.ascontiguousarray(bed.radii)
     mobile = ~bed.fixed
     stats, expected_stats = np.zeros(kernels.N_STATS), np.zeros(kernels.N_STATS)
     state, expected_state = np.array([77], dtype=np.uint64), np.array([77], dtype=np.uint64)
-    getattr(kernels, cycle)(pos, radii, mobile, *args, state, stats)
+    supports = np.full((len(radii), 3), UNRECORDED, dtype=np.int64)
+    expected_supports = supports.copy()
+    getattr(kernels, cycle)(pos, radii, mobile, *args, supports, state, stats)
     assert stats[kernels.STAT_OVERFLOW] == 0
-    getattr(reference, cycle)(expected, radii, mobile, *args, expected_state, expected_stats)
+    getattr(reference, cycle)(expected, radii, mobile, *args, expected_supports,
+                              expected_state, expected_stats)
     np.testing.assert_array_equal(stats, expected_stats)
+    np.testing.assert_array_equal(supports, expected_supports)
+    # every mobile grain was found stable at least once, no fixed grain was visited
+    assert np.all(supports[mobile] != UNRECORDED) and np.all(supports[~mobile] == UNRECORDED)
     assert stats[kernels.STAT_STUCK] == stats[kernels.STAT_LEFT] == 0
     assert stats[kernels.STAT_MOVES] > (5 if events else 20)  # one event move does many steps
     assert state[0] == expected_state[0]  # both drew the same numbers of the stream
@@ -398,11 +409,13 @@ def test_states_that_once_failed_settle(name, moves):
 
 def test_the_python_engine_runs_the_same_simulation():
     settings = ShakeSettings(box=(4.0, 4.0), mc_sweeps=3)
-    fast = br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings)
+    fast = br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings,
+                       record_supports=True)
     slow = br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings,
-                       engine="python")
+                       engine="python", record_supports=True)
     np.testing.assert_allclose(slow.centres, fast.centres, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(slow.fixed, fast.fixed)
+    np.testing.assert_array_equal(slow.supports, fast.supports)
     with pytest.raises(ValueError, match="engine"):
         br.simulate(n=12, amplitude=0.05, cycles=1, seed=3, settings=settings, engine="gpu")
 
@@ -436,3 +449,40 @@ def test_diameter_sd_draws_a_truncated_gaussian_of_mean_one():
 def test_diameter_sd_is_checked(bad):
     with pytest.raises(ValueError, match="diameter_sd"):
         br.ShakeSettings(diameter_sd=bad)
+
+
+# ------------------------------------------------------------------------ recorded supports
+@pytest.mark.parametrize("settings", [MEDIUM, replace(MEDIUM, settle_moves="events")])
+def test_recording_supports_changes_nothing_else(medium_bed, settings):
+    plain = shake(medium_bed, 0.05, 2, seed=3, settings=settings)
+    recorded = shake(medium_bed, 0.05, 2, seed=3, settings=settings, record_supports=True)
+    assert type(plain) is br.Packing and isinstance(recorded, br.shaking.SettledPacking)
+    assert recorded == plain
+    rows = recorded.supports
+    assert np.all(rows[recorded.fixed] == br.FLOOR)
+    grains = rows[:, 0] >= 0
+    assert grains.mean() > 0.9
+    # a recorded triplet is three distinct grains touching the grain (within contact_eps)
+    touching = br.contacts(recorded, tol=2 * settings.contact_eps)
+    pairs = {tuple(p) for p in np.sort(touching, axis=1).tolist()}
+    for i in np.flatnonzero(grains)[:50]:
+        assert len(set(rows[i])) == 3
+        assert all(tuple(sorted((i, int(j)))) in pairs for j in rows[i])
+
+
+def test_recorded_supports_make_bridges(medium_bed):
+    recorded = shake(medium_bed, 0.05, 2, seed=3, settings=MEDIUM, record_supports=True)
+    bs = br.bridges_from_triplets(recorded, recorded.supports)
+    assert bs.supports.rule == "given" and len(bs) > 0
+    assert 0.0 < bs.fraction_in_bridges < 1.0
+
+
+def test_record_constants_are_the_bridge_finders():
+    from bridges.shaking import _kernels_settle
+
+    assert (_kernels_settle.FLOOR, _kernels_settle.NO_SUPPORT) == (br.FLOOR, br.NO_SUPPORT)
+
+
+def test_record_supports_must_be_a_bool(small_bed):
+    with pytest.raises(TypeError, match="record_supports"):
+        shake(small_bed, 0.05, 1, seed=1, settings=SMALL, record_supports=1)

@@ -8,6 +8,8 @@ kernels' enumeration of contact subsets. Too slow for anything but a few dozen g
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from scipy.optimize import nnls
 
@@ -190,6 +192,41 @@ def lift(i, pos, radii, absent, lx, ly) -> None:
         pos[i, 2] = max(pos[i, 2], float(clear.max()))
 
 
+def _contacts(i, pos, radii, absent, lx, ly, eps):
+    """Grain i's view of the present grains: ``(others, rel, reach, touching, normals)``,
+    their indices, offsets and sums of radii, which of them it touches (gap below ``eps``
+    of the sum of radii) and the unit normals from those to it."""
+    others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
+    rel = _offsets(pos[others], pos[i], lx, ly)
+    reach = radii[i] + radii[others]
+    dist2 = _square_norm(rel)
+    touching = dist2 < (reach * (1.0 + eps)) ** 2
+    normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
+    return others, rel, reach, touching, normals
+
+
+def resting_supports(i, pos, radii, absent, lx, ly, eps) -> tuple[int, int, int]:
+    """Reference of ``_kernels_settle.record_rest``: the supports of a grain found stable,
+    every triplet of its contacts solved with ``numpy.linalg.solve``."""
+    if pos[i, 2] - radii[i] <= eps * 2.0 * radii[i]:
+        return (settle.FLOOR,) * 3
+    others, _, _, touching, normals = _contacts(i, pos, radii, absent, lx, ly, eps)
+    ids = others[touching]
+    holding = []
+    for trio in itertools.combinations(range(len(ids)), 3):
+        matrix = normals[list(trio)].T
+        if not abs(np.linalg.det(matrix)) >= descent.DET_TOL:
+            continue
+        lowest = float(np.linalg.solve(matrix, [0.0, 0.0, 1.0]).min())
+        if lowest >= -descent.LAMBDA_TOL:
+            holding.append((lowest, tuple(sorted(int(ids[t]) for t in trio))))
+    if not holding:
+        return (settle.NO_SUPPORT,) * 3
+    best = max(lowest for lowest, _ in holding)
+    return min(trio for lowest, trio in holding
+               if lowest >= max(best - settle.REST_TIE, -descent.LAMBDA_TOL))
+
+
 def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, events,
           dirty) -> int:
     """Reference of ``_kernels_settle.visit``."""
@@ -197,12 +234,7 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, even
     x = pos[i].copy()
     if x[2] - ri <= eps * 2.0 * ri:
         return settle.VISIT_STABLE
-    others = np.flatnonzero((np.arange(len(radii)) != i) & ~absent)
-    rel = _offsets(pos[others], x, lx, ly)
-    reach = ri + radii[others]
-    dist2 = _square_norm(rel)
-    touching = dist2 < (reach * (1.0 + eps)) ** 2
-    normals = -rel[touching] / np.sqrt(dist2[touching])[:, None]
+    others, rel, reach, touching, normals = _contacts(i, pos, radii, absent, lx, ly, eps)
     g, stable, supports = cone_residual(normals)
     if stable:
         return settle.VISIT_STABLE
@@ -229,12 +261,13 @@ def visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps, even
 
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                 fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
-                cell_capacity, state, stats):
+                cell_capacity, supports, state, stats):
     """Reference of ``_kernels.shake_cycle``, same arguments: changes ``pos`` and the generator
     ``state`` in place and fills ``stats``. ``cell_capacity`` is unused (no cell lists)."""
     rng = SplitMix64(int(state[0]))
     counts = _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-                    fall_step, roll_step, eps, sequential, layer, events, max_sweeps, rng)
+                    fall_step, roll_step, eps, sequential, layer, events, max_sweeps, supports,
+                    rng)
     state[0] = rng.state
     stats[:] = 0.0
     for key, column in (("mc_accepted", k.STAT_MC_ACCEPTED), ("sweeps", k.STAT_SWEEPS),
@@ -272,7 +305,7 @@ def _mc_trial(i, pos, radii, lx, ly, mc_step, mc_bias, ceiling, rng: SplitMix64)
 
 
 def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
-           fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
+           fall_step, roll_step, eps, sequential, layer, events, max_sweeps, supports,
            rng: SplitMix64) -> dict:
     """One cycle on ``pos`` in place; the counts of the kernel's stats."""
     n = len(radii)
@@ -322,6 +355,8 @@ def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                 visits += 1
                 outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step,
                                 eps, events, dirty)
+                if len(supports) and outcome == settle.VISIT_STABLE:
+                    supports[i] = resting_supports(i, pos, radii, absent, lx, ly, eps)
                 stuck[i] = outcome == settle.VISIT_STUCK
                 if outcome != settle.VISIT_MOVED:
                     break
@@ -335,7 +370,7 @@ def _cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
 
 def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                         fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
-                        state, stats):
+                        supports, state, stats):
     """Reference of ``_kernels.shake_cycle_domains``, same arguments (``cell_capacity`` is
     unused): the slabs of a colour phase run one after the other, which gives what they give
     in parallel since they touch disjoint grains."""
@@ -378,6 +413,8 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
             stats[k.STAT_VISITS] += 1
             outcome = visit(i, pos, radii, mobile, absent, lx, ly, fall_step, roll_step, eps,
                             events, dirty)
+            if len(supports) and outcome == settle.VISIT_STABLE:
+                supports[i] = resting_supports(i, pos, radii, absent, lx, ly, eps)
             stuck[i] = outcome == settle.VISIT_STUCK
             if outcome == settle.VISIT_MOVED:
                 stats[k.STAT_MOVES] += 1

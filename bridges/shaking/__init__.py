@@ -1,6 +1,7 @@
 """The hybrid Monte Carlo shaking simulation (algorithms.md §1).
 
-:func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it; the
+:func:`simulate`, :func:`deposit`, :func:`shake` and :func:`shake_iter` run it (a
+:class:`SettledPacking` keeps the supports the settling found, when asked for); the
 calibration table (:func:`calibration_table`, :func:`settings_for_phi`,
 :func:`amplitude_for_phi`, :func:`calibrated_range`) maps a target packing fraction to its
 settings, and :func:`burn_in_for_phi` to the cycles its φ needs to become stationary;
@@ -29,6 +30,7 @@ from bridges.shaking._calibration import (
 from bridges.shaking._order import BondOrder, bond_order
 from bridges.shaking._simulate import (
     SETTLING_MODES,
+    SettledPacking,
     ShakeSettings,
     deposit,
     load_state,
@@ -44,6 +46,7 @@ __all__ = [
     "Autocorrelation",
     "BondOrder",
     "DecorrelationRow",
+    "SettledPacking",
     "ShakeSettings",
     "Stationarity",
     "amplitude_for_phi",

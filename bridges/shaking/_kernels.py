@@ -147,12 +147,14 @@ def settled(stats, accepted, sweeps, visits, moves, stuck, left):
 @njit(cache=True)
 def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                 fall_step, roll_step, eps, sequential, layer, events, max_sweeps,
-                cell_capacity, state, stats):
+                cell_capacity, supports, state, stats):
     """One cycle: dilation by (1 + amplitude), mc_sweeps MC sweeps
     (:func:`~bridges.shaking._kernels_mc.mc_phase`), then the settling
     (:func:`~bridges.shaking._kernels_settle.settle`: collision-limited steps, or with
     ``events`` exact moves to the next contact event; collective, ``sequential``, or with
-    ``layer > 0`` and not sequential, layered).
+    ``layer > 0`` and not sequential, layered). ``supports`` (N, 3) int64 gets the supports
+    of the grains found stable (:func:`~bridges.shaking._kernels_settle.record_rest`); an
+    empty one (0, 3) records nothing.
     """
     ok, rmax, ceiling, n_mobile, grid, cells, buf, absent = begin(
         pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step, roll_step, eps,
@@ -169,7 +171,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
     stats[STAT_MC_ACCEPTED] = accepted
     ok, sweeps, visits, moves, stuck, left = settle(
         pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, sequential, layer,
-        events, max_sweeps, grid, cells, new_scratch(buf), order, state)
+        events, max_sweeps, grid, cells, new_scratch(buf), order, supports, state)
     if not ok:
         stats[STAT_OVERFLOW] = 1.0
         return
@@ -179,7 +181,7 @@ def shake_cycle(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bi
 @njit(cache=True)
 def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, mc_bias,
                         fall_step, roll_step, eps, events, max_sweeps, n_slabs, cell_capacity,
-                        state, stats):
+                        supports, state, stats):
     """One cycle of the domain-decomposed chain on ``n_slabs`` (even) slabs of cell columns
     across x, at least :func:`~bridges.shaking._kernels_slabs.slab_layout`'s fewest columns
     wide.
@@ -193,7 +195,7 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
     tested on the Verlet rows of the serial MC phase, or one settling visit. A grain visited
     in the first phase of a sweep is not visited again in the second. Slabs of a colour touch
     disjoint grains and cells, so they run in parallel (numba prange) and the result does
-    not depend on the number of threads.
+    not depend on the number of threads. ``supports`` as in :func:`shake_cycle`.
     """
     ok, rmax, ceiling, _, grid, cells, buf, absent = begin(
         pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_step, fall_step, roll_step, eps,
@@ -208,7 +210,7 @@ def shake_cycle_domains(pos, radii, mobile, lx, ly, amplitude, mc_sweeps, mc_ste
         return
     sweeps, stuck, left = settle_slabs(mc_sweeps, pos, radii, mobile, absent, lx, ly, rmax,
                                        fall_step, roll_step, eps, events, max_sweeps, grid,
-                                       cells, slabs, scratch)
+                                       cells, slabs, scratch, supports)
     counters = slabs[4]
     accepted = visits = moves = 0
     for d in range(n_slabs):

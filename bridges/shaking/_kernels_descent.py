@@ -34,6 +34,32 @@ EVENT_TOL = 1e-9
 
 
 @njit(cache=True, inline="always")
+def smallest_multiplier(normals, a, b, c):
+    """The smallest multiplier of z = la n_a + lb n_b + lc n_c when the triplet holds z (all
+    three at least -LAMBDA_TOL); when it does not, some value below -LAMBDA_TOL (-inf for
+    coplanar normals, ``abs(det) < DET_TOL``, or normals that are not numbers).
+
+    Each multiplier is computed only when the ones before it hold: most triplets of a grain
+    fail at the first, and the divisions are the cost of the cone test.
+    """
+    # (n_b x n_c) and friends give Cramer's rule for N lambda = z.
+    bcx = normals[b, 1] * normals[c, 2] - normals[b, 2] * normals[c, 1]
+    bcy = normals[b, 2] * normals[c, 0] - normals[b, 0] * normals[c, 2]
+    bcz = normals[b, 0] * normals[c, 1] - normals[b, 1] * normals[c, 0]
+    det = normals[a, 0] * bcx + normals[a, 1] * bcy + normals[a, 2] * bcz
+    if not abs(det) >= DET_TOL:
+        return -np.inf
+    la = bcz / det
+    if la < -LAMBDA_TOL:
+        return la
+    lb = (normals[c, 0] * normals[a, 1] - normals[c, 1] * normals[a, 0]) / det
+    if lb < -LAMBDA_TOL:
+        return lb
+    lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
+    return min(la, lb, lc)
+
+
+@njit(cache=True, inline="always")
 def cone_residual(normals, k, g, active):
     """g = z - (projection of z onto the cone of normals[:k]); True when a triplet holds z.
 
@@ -46,18 +72,8 @@ def cone_residual(normals, k, g, active):
     active[1] = -1
     for a in range(k):
         for b in range(a + 1, k):
-            # (n_b x n_c) and friends give Cramer's rule for N lambda = z.
             for c in range(b + 1, k):
-                bcx = normals[b, 1] * normals[c, 2] - normals[b, 2] * normals[c, 1]
-                bcy = normals[b, 2] * normals[c, 0] - normals[b, 0] * normals[c, 2]
-                bcz = normals[b, 0] * normals[c, 1] - normals[b, 1] * normals[c, 0]
-                det = normals[a, 0] * bcx + normals[a, 1] * bcy + normals[a, 2] * bcz
-                if abs(det) < DET_TOL:
-                    continue
-                la = bcz / det
-                lb = (normals[c, 0] * normals[a, 1] - normals[c, 1] * normals[a, 0]) / det
-                lc = (normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]) / det
-                if la >= -LAMBDA_TOL and lb >= -LAMBDA_TOL and lc >= -LAMBDA_TOL:
+                if smallest_multiplier(normals, a, b, c) >= -LAMBDA_TOL:
                     g[0] = 0.0
                     g[1] = 0.0
                     g[2] = 0.0

@@ -21,11 +21,13 @@ from numba import njit, prange
 from bridges.shaking._kernels_cells import gather, lift, move_to_cell, offset, wrap
 from bridges.shaking._kernels_descent import (
     EVENT_TOL,
+    LAMBDA_TOL,
     MAX_CONTACTS,
     RESIDUAL_TOL,
     cone_residual,
     event_offset,
     first_hit,
+    smallest_multiplier,
 )
 from bridges.shaking._kernels_random import shuffle
 from bridges.shaking._kernels_slabs import (
@@ -37,6 +39,13 @@ from bridges.shaking._kernels_slabs import (
 )
 
 VISIT_STABLE, VISIT_MOVED, VISIT_STUCK = 0, 1, 2
+# Rows of recorded supports (:func:`record_rest`), marked as bridges.supports marks its
+# triplets: a grain on the floor (or fixed), a grain that no triplet of contacts holds.
+FLOOR, NO_SUPPORT = -2, -1
+# Holding triplets whose smallest multipliers lie this close to the largest are equally
+# good: the smallest grain ids decide, so that the record does not depend on the order in
+# which the cells list the contacts.
+REST_TIE = 1e-12
 
 
 @njit(cache=True)
@@ -217,6 +226,45 @@ def visit_events(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_st
 
 
 @njit(cache=True)
+def record_rest(i, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps, nx, ny, nz, hx,
+                hy, hz, members, count, buf, rel, reach, contact, slot, normals, g, active,
+                supports):
+    """The supports of grain i, which a visit has just found stable, into ``supports[i]``.
+
+    A FLOOR row on the floor; else, among the triplets of its contacts whose cone holds the
+    vertical, the one whose smallest multiplier is largest (within :data:`REST_TIE`, the
+    smallest grain ids), as sorted grain ids; a NO_SUPPORT row when no triplet holds it (a
+    grain held up to rounding by one or two contacts). The contacts are those the visit
+    found, gathered again: a record costs about one visit more.
+    """
+    k = visit_start(i, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps, nx, ny, nz,
+                    hx, hy, hz, members, count, buf, rel, reach, contact, slot, normals, g,
+                    active)[5]
+    if k == 0:  # a stable grain without contacts lies on the floor
+        supports[i, 0], supports[i, 1], supports[i, 2] = FLOOR, FLOOR, FLOOR
+        return
+    best = -np.inf
+    for a in range(k):
+        for b in range(a + 1, k):
+            for c in range(b + 1, k):
+                best = max(best, smallest_multiplier(normals, a, b, c))
+    chosen = (NO_SUPPORT, NO_SUPPORT, NO_SUPPORT)
+    if best >= -LAMBDA_TOL:
+        good_enough = max(best - REST_TIE, -LAMBDA_TOL)
+        for a in range(k):
+            for b in range(a + 1, k):
+                for c in range(b + 1, k):
+                    if smallest_multiplier(normals, a, b, c) < good_enough:
+                        continue
+                    p, q, r = contact[a], contact[b], contact[c]
+                    low, high = min(p, q, r), max(p, q, r)
+                    ids = (low, p + q + r - low - high, high)
+                    if chosen[0] == NO_SUPPORT or ids < chosen:
+                        chosen = ids
+    supports[i, 0], supports[i, 1], supports[i, 2] = chosen
+
+
+@njit(cache=True)
 def arrive(next_wait, waiting, wait_heights, layer, absent, pos, radii, lx, ly, rmax, nx, ny,
            nz, hx, hy, hz, members, count, cell_of, slot_of, buf):
     """Layered settling: the next layer of waiting grains arrives, each lifted clear of the
@@ -236,11 +284,13 @@ def arrive(next_wait, waiting, wait_heights, layer, absent, pos, radii, lx, ly, 
 # ---------------------------------------------------------------------------- the phase
 @njit(cache=True)
 def settle(pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, sequential,
-           layer, events, max_sweeps, grid, cells, scratch, order, state):
+           layer, events, max_sweeps, grid, cells, scratch, order, supports, state):
     """The settling phase of a cycle, until no present grain is left to move (or
     ``max_sweeps`` sweeps), with ``order`` (n_mobile,) as scratch: ``(ok, sweeps, visits,
     moves, stuck, left)``, ok False on cell overflow, ``stuck`` the unstable grains that
-    could not move at their last visit and ``left`` those still to settle.
+    could not move at their last visit and ``left`` those still to settle. A ``supports``
+    array (N, 3) gets the supports of every grain found stable (:func:`record_rest`), over
+    those of its earlier visits; an empty one (0, 3) records nothing.
 
     Settling moves are collision-limited steps, or with ``events`` exact moves to the next
     contact event (:func:`visit_events`). The schedule is collective, ``sequential``, or with
@@ -253,6 +303,7 @@ def settle(pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, 
     buf, rel, reach, contact, slot, normals, g, active, frame = scratch
     n = len(radii)
     n_mobile = len(order)
+    record = len(supports) > 0
     dirty = mobile.copy()
     stuck = np.zeros(n, np.bool_)
     layered = layer > 0.0 and not sequential
@@ -322,6 +373,10 @@ def settle(pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, 
                                     roll_step, eps, dirty, nx, ny, nz, hx, hy, hz, members,
                                     count, cell_of, slot_of, buf, rel, reach, contact, slot,
                                     normals, g, active)
+                if record and outcome == VISIT_STABLE:
+                    record_rest(i, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps,
+                                nx, ny, nz, hx, hy, hz, members, count, buf, rel, reach,
+                                contact, slot, normals, g, active, supports)
                 stuck[i] = outcome == VISIT_STUCK
                 if outcome != VISIT_MOVED:
                     break
@@ -335,10 +390,11 @@ def settle(pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step, eps, 
 # -------------------------------------------------------------------- domain decomposition
 @njit(cache=True)
 def settle_slab(d, sweep, pos, radii, mobile, absent, dirty, stuck, lx, ly, rmax, fall_step,
-                roll_step, eps, events, grid, cells, slabs, scratch):
+                roll_step, eps, events, grid, cells, slabs, scratch, supports):
     """One settling visit of every unstable grain of slab d not yet visited in this sweep,
     in random order (the slab's stream); ``scratch`` that of every slab
-    (:func:`bridges.shaking._kernels_slabs.new_slab_scratch`)."""
+    (:func:`bridges.shaking._kernels_slabs.new_slab_scratch`), ``supports`` as in
+    :func:`settle`."""
     nx, ny, nz, hx, hy, hz = grid
     members, count, cell_of, slot_of = cells
     slab_of_column, streams, orders, stamp, slab_counters = slabs
@@ -346,6 +402,7 @@ def settle_slab(d, sweep, pos, radii, mobile, absent, dirty, stuck, lx, ly, rmax
     bufs, rels, reaches, contacts, slots, all_normals, gs, actives, frames = scratch
     buf, rel, reach, contact, slot = bufs[d], rels[d], reaches[d], contacts[d], slots[d]
     normals, g, active, frame = all_normals[d], gs[d], actives[d], frames[d]
+    record = len(supports) > 0
     m = list_slab(d, slab_of_column, dirty, stamp, sweep, nx, cell_of, order)
     counters[SLAB_LISTED] = m
     shuffle(order, m, stream)
@@ -363,6 +420,10 @@ def settle_slab(d, sweep, pos, radii, mobile, absent, dirty, stuck, lx, ly, rmax
             outcome = visit(i, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step,
                             eps, dirty, nx, ny, nz, hx, hy, hz, members, count, cell_of,
                             slot_of, buf, rel, reach, contact, slot, normals, g, active)
+        if record and outcome == VISIT_STABLE:
+            record_rest(i, pos, radii, absent, lx, ly, rmax, fall_step, roll_step, eps, nx, ny,
+                        nz, hx, hy, hz, members, count, buf, rel, reach, contact, slot, normals,
+                        g, active, supports)
         stuck[i] = outcome == VISIT_STUCK
         if outcome == VISIT_MOVED:
             counters[SLAB_MOVES] += 1
@@ -371,11 +432,11 @@ def settle_slab(d, sweep, pos, radii, mobile, absent, dirty, stuck, lx, ly, rmax
 
 @njit(cache=True, parallel=PRANGE_ONLY)
 def settle_slabs(first_sweep, pos, radii, mobile, absent, lx, ly, rmax, fall_step, roll_step,
-                 eps, events, max_sweeps, grid, cells, slabs, scratch):
+                 eps, events, max_sweeps, grid, cells, slabs, scratch, supports):
     """The collective settling of the domain-decomposed cycle: sweeps (numbered from
     ``first_sweep``) of two colour phases, :func:`settle_slab` in every slab of a colour at
     once, until no grain is left to move (or ``max_sweeps`` sweeps): ``(sweeps, stuck,
-    left)`` as :func:`settle` counts them."""
+    left)`` as :func:`settle` counts them, ``supports`` recorded as there."""
     counters = slabs[4]
     n_slabs = len(counters)
     half = n_slabs // 2
@@ -389,7 +450,7 @@ def settle_slabs(first_sweep, pos, radii, mobile, absent, lx, ly, rmax, fall_ste
             for t in prange(half):
                 settle_slab(2 * t + colour, sweep, pos, radii, mobile, absent, dirty, stuck,
                             lx, ly, rmax, fall_step, roll_step, eps, events, grid, cells,
-                            slabs, scratch)
+                            slabs, scratch, supports)
             for d in range(colour, n_slabs, 2):
                 listed += counters[d, SLAB_LISTED]
         if listed == 0:

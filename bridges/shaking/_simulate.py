@@ -85,10 +85,10 @@ from bridges import _validate as check
 from bridges._contacts import overlaps
 from bridges._engine import DEFAULT_ENGINE, implementation
 from bridges._packing import Packing, check_packing, load
-from bridges.shaking import _kernels, _kernels_slabs
+from bridges.shaking import _kernels, _kernels_settle, _kernels_slabs
 
-__all__ = ["ShakeSettings", "deposit", "load_state", "save_state", "shake", "shake_iter",
-           "simulate"]
+__all__ = ["SettledPacking", "ShakeSettings", "deposit", "load_state", "save_state", "shake",
+           "shake_iter", "simulate"]
 
 SETTLING_MODES = ("collective", "sequential", "layered")
 SETTLE_MOVES = ("steps", "events")
@@ -230,7 +230,7 @@ class _Run:
     """Arrays of a running simulation and one call per cycle into the kernel of its engine."""
 
     def __init__(self, packing: Packing, settings: ShakeSettings,
-                 engine: str = DEFAULT_ENGINE):
+                 engine: str = DEFAULT_ENGINE, record_supports: bool = False):
         self.settings = settings
         self.run = implementation(engine, _kernels)
         self.box = packing.box
@@ -245,6 +245,11 @@ class _Run:
         # bound on how many fit, with room to spare.
         self.capacity = int(0.7405 * (cell + 2 * rmin) ** 3 / (math.pi / 6 * (2 * rmin) ** 3)) + 2
         self.slabs = _slabs(settings, self.box[0], rmax)
+        # Fixed grains are grounded; a mobile grain's row is written by every cycle's settling.
+        self.supports = np.empty((0, 3), np.int64)
+        if record_supports:
+            self.supports = np.full((len(self.radii), 3), _kernels_settle.NO_SUPPORT, np.int64)
+            self.supports[self.fixed] = _kernels_settle.FLOOR
 
     def cycle(self, amplitude: float, state: np.ndarray, mc_sweeps: int | None = None) -> None:
         s = self.settings
@@ -254,14 +259,14 @@ class _Run:
                 self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
                 sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
                 s.settle_moves == "events", s.max_settle_sweeps, self.slabs, self.capacity,
-                state, self.stats)
+                self.supports, state, self.stats)
         else:
             self.run.shake_cycle(
                 self.pos, self.radii, self.mobile, self.box[0], self.box[1], float(amplitude),
                 sweeps, s.mc_step, s.mc_bias, s.fall_step, s.roll_step, s.contact_eps,
                 s.settling == "sequential", s.settling_layer if s.settling == "layered" else 0.0,
-                s.settle_moves == "events", s.max_settle_sweeps, self.capacity, state,
-                self.stats)
+                s.settle_moves == "events", s.max_settle_sweeps, self.capacity, self.supports,
+                state, self.stats)
         if self.stats[_kernels.STAT_OVERFLOW]:
             raise RuntimeError("internal error: cell list capacity exceeded")
         if self.stats[_kernels.STAT_STUCK]:
@@ -274,7 +279,47 @@ class _Run:
                 f"({int(self.stats[_kernels.STAT_LEFT])} grains still unstable)")
 
     def packing(self) -> Packing:
+        if len(self.supports):
+            return SettledPacking(self.pos, self.radii, box=self.box, floor=0.0,
+                                  fixed=self.fixed, supports=self.supports)
         return Packing(self.pos, self.radii, box=self.box, floor=0.0, fixed=self.fixed)
+
+
+class SettledPacking(Packing):
+    """A shaken packing with the supports each grain rested on when the settling last found
+    it stable (:func:`shake` with ``record_supports=True``).
+
+    The settling holds a grain when the cone of its contact normals (gaps below
+    ``contact_eps``) holds the vertical: some triplet of contacts, or the floor. The record
+    is that triplet, or among several holding triplets the one whose smallest cone
+    multiplier is largest (ties to the smallest grain ids), taken as the grain came to rest
+    in the last cycle. :func:`bridges.bridges_from_triplets` builds the bridges of these
+    supports, to set beside :func:`bridges.find_bridges`, which re-chooses every triplet
+    from the contacts of the final positions.
+
+    Parameters
+    ----------
+    centres, radii, box, floor, fixed
+        As :class:`bridges.Packing` takes them.
+    supports : array_like of int, shape (N, 3)
+        Sorted grain ids per grain; rows of ``bridges.FLOOR`` for grains on the floor and
+        fixed grains, of ``bridges.NO_SUPPORT`` for grains no triplet held (held up to
+        rounding by one or two contacts).
+
+    Attributes
+    ----------
+    supports : ndarray of int64, shape (N, 3)
+        Read-only.
+    """
+
+    def __init__(self, centres, radii, box=None, floor=None, fixed=None, *, supports):
+        super().__init__(centres, radii, box, floor, fixed)
+        supports = np.array(supports, dtype=np.int64)
+        if supports.shape != (len(self), 3):
+            raise ValueError(f"supports must have shape ({len(self)}, 3), got "
+                             f"{supports.shape}")
+        supports.setflags(write=False)
+        self.supports = supports
 
 
 def _slabs(settings: ShakeSettings, lx: float, rmax: float) -> int:
@@ -393,8 +438,8 @@ def deposit(n: int, seed, settings: ShakeSettings | None = None, diameters=None,
 
 def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
                settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 1,
-               progress: bool = False, *, engine: str = DEFAULT_ENGINE
-               ) -> Iterator[tuple[int, Packing]]:
+               progress: bool = False, *, engine: str = DEFAULT_ENGINE,
+               record_supports: bool = False) -> Iterator[tuple[int, Packing]]:
     """Shake a packing, yielding ``(cycles done, Packing)`` after every ``every`` cycles.
 
     Parameters are those of :func:`shake`; the last cycle is always yielded.
@@ -407,8 +452,10 @@ def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
     every = check.count(every, "every")
     if every == 0:
         raise ValueError("every must be at least 1")
+    if not isinstance(record_supports, bool):
+        raise TypeError(f"record_supports must be a bool, got {type(record_supports).__name__}")
     entropy = check.entropy(seed)
-    state = _Run(packing, settings, engine)
+    state = _Run(packing, settings, engine, record_supports)
     with tqdm(total=cycles, disable=not progress, unit="cycle") as bar:
         for k in range(1, cycles + 1):
             cycle = start_cycle + k
@@ -421,7 +468,8 @@ def shake_iter(packing: Packing, amplitude: float, cycles: int, seed,
 def shake(packing: Packing, amplitude: float, cycles: int, seed,
           settings: ShakeSettings | None = None, start_cycle: int = 0, every: int = 0,
           callback: Callable[[int, Packing], None] | None = None,
-          progress: bool = False, *, engine: str = DEFAULT_ENGINE) -> Packing:
+          progress: bool = False, *, engine: str = DEFAULT_ENGINE,
+          record_supports: bool = False) -> Packing:
     """Go on shaking a packing for ``cycles`` cycles of the hybrid MC algorithm.
 
     Parameters
@@ -447,11 +495,17 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     engine : {"numba", "python"}
         The compiled kernels (default) or the same kernels uncompiled, as plain Python, for
         a few dozen grains at most (:mod:`bridges._engine`).
+    record_supports : bool
+        Record the supports each grain rested on when the settling last found it stable,
+        and return a :class:`SettledPacking` that holds them. Off by default: it costs
+        about one more visit per stable grain, and changes nothing else (the positions are
+        the same bit for bit).
 
     Returns
     -------
     Packing
-        The state after the last cycle, every mobile grain stable.
+        The state after the last cycle, every mobile grain stable (a
+        :class:`SettledPacking` with ``record_supports``).
 
     Raises
     ------
@@ -476,7 +530,8 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
     every = check.count(every, "every")
     result = packing
     for cycle, state in shake_iter(packing, amplitude, cycles, seed, settings, start_cycle,
-                                   every or max(cycles, 1), progress, engine=engine):
+                                   every or max(cycles, 1), progress, engine=engine,
+                                   record_supports=record_supports):
         if callback is not None and every and (cycle - start_cycle) % every == 0:
             callback(cycle, state)
         result = state
@@ -486,14 +541,15 @@ def shake(packing: Packing, amplitude: float, cycles: int, seed,
 def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
              settings: ShakeSettings | None = None, diameters=None, every: int = 0,
              callback: Callable[[int, Packing], None] | None = None,
-             progress: bool = False, *, engine: str = DEFAULT_ENGINE) -> Packing:
+             progress: bool = False, *, engine: str = DEFAULT_ENGINE,
+             record_supports: bool = False) -> Packing:
     """A shaken packing: :func:`deposit` of ``n`` grains, then :func:`shake`.
 
     Parameters
     ----------
     n : int
         Mobile grains (default 1630, as in the paper); base grains come on top of these.
-    amplitude, cycles, seed, settings, every, callback, progress, engine
+    amplitude, cycles, seed, settings, every, callback, progress, engine, record_supports
         As in :func:`shake`. The amplitude that gives a target packing fraction comes from
         :func:`bridges.amplitude_for_phi`.
     diameters : array_like or callable, optional
@@ -517,7 +573,7 @@ def simulate(n: int = 1630, amplitude: float = 0.03, cycles: int = 100, seed=0,
     entropy = check.entropy(seed)
     start = deposit(n, entropy, settings, diameters, engine=engine)
     return shake(start, amplitude, cycles, entropy, settings, every=every, callback=callback,
-                 progress=progress, engine=engine)
+                 progress=progress, engine=engine, record_supports=record_supports)
 
 
 # ------------------------------------------------------------------------ resumable files
