@@ -15,7 +15,9 @@ contacts). Per φ and kind, pooled over the configurations (:func:`bridges.paper
 series`): the share of bridge members with three mutual partners (branch nodes), the
 fraction of grains in bridges, α (MLE over linear n = 2..10) and τ (MLE over n >= 7), with
 bootstrap errors over configurations; and the share of supported grains whose recorded
-triplet is the geometric one.
+triplet is the geometric one: of all, of those whose final contacts offer one stabilising
+triplet (where only the contacts can differ) and of those offered several (where the rules
+differ: the most stable triplet against the lowest centroid).
 
 Output: the table on stdout and in ``paper/recorded_supports.md`` (``--out``).
 """
@@ -68,7 +70,7 @@ def compare(phis, seeds: int, equilibrate: int, configs: int, every: int) -> lis
     rows = []
     for phi in phis:
         found = {"recorded": [], "geometric": []}
-        same = []
+        same = {"all": [], "one": [], "several": [], "offered_several": []}
         for seed in range(1, seeds + 1):
             begin = time.process_time()
             for packing in configurations(phi, seed, equilibrate, configs, every):
@@ -77,21 +79,25 @@ def compare(phis, seeds: int, equilibrate: int, configs: int, every: int) -> lis
                 found["recorded"].append({TOL: measured(packing, recorded)})
                 found["geometric"].append({TOL: measured(packing, geometric)})
                 held = (~packing.fixed) & (packing.supports[:, 0] >= 0)
-                same.append(float(np.mean(np.all(packing.supports[held]
-                                                  == geometric.supports.triplets[held],
-                                                  axis=1))))
+                agree = np.all(packing.supports == geometric.supports.triplets, axis=1)
+                choices = geometric.supports.n_stabilising
+                for key, where in (("all", held), ("one", held & (choices == 1)),
+                                   ("several", held & (choices > 1))):
+                    same[key].append(float(agree[where].mean()) if where.any() else math.nan)
+                same["offered_several"].append(float(np.mean(choices[held] > 1)))
             print(f"phi {phi}: seed {seed} done ({time.process_time() - begin:.0f} s CPU)",
                   flush=True)
         for kind, series in found.items():
             row = alpha_vs_z.series("shaking", kind, series, unit="configurations")[0]
             row["phi_target"] = phi
-            row["same_triplet"] = float(np.mean(same)) if kind == "recorded" else math.nan
+            for key, values in same.items():
+                row[f"same_{key}"] = float(np.nanmean(values)) if kind == "recorded" else math.nan
             rows.append(row)
     return rows
 
 
 def verdict(rows) -> str:
-    """Where the branching comes from, read from the branch shares of the two kinds."""
+    """What the two kinds of supports say, per φ, from the branch shares and the agreement."""
     lines = []
     for phi in dict.fromkeys(r["phi_target"] for r in rows):
         by_kind = {r["knob"]: r for r in rows if r["phi_target"] == phi}
@@ -99,20 +105,25 @@ def verdict(rows) -> str:
         gap = recorded["branch_share"] - geometric["branch_share"]
         sigmas = abs(gap) / math.hypot(recorded["branch_share_err"],
                                        geometric["branch_share_err"])
-        more = "more" if gap > 0 else "fewer"
-        lines.append(f"At φ {phi:.2f} the recorded supports make {more} branch nodes than the "
-                     f"geometric ones ({recorded['branch_share']:.3f} against "
-                     f"{geometric['branch_share']:.3f}, {sigmas:.0f} standard errors apart).")
-    recorded_shares = [r["branch_share"] for r in rows if r["knob"] == "recorded"]
-    geometric_shares = [r["branch_share"] for r in rows if r["knob"] == "geometric"]
-    pairs = list(zip(recorded_shares, geometric_shares, strict=True))
-    if all(g > h for g, h in pairs):
-        lines.append("The branching comes from the settler: the triplets it rests the grains on "
-                     "are more often mutual than the lowest-centroid ones, and re-choosing the "
-                     "triplets from the final contacts removes part of it rather than making it.")
-    elif all(g < h for g, h in pairs):
-        lines.append("Re-choosing the triplets from the final contacts makes branching that the "
-                     "settler's own supports do not have.")
+        lines.append(
+            f"At φ {phi:.2f} the recorded supports make {'more' if gap > 0 else 'fewer'} branch "
+            f"nodes than the geometric ones ({recorded['branch_share']:.3f} against "
+            f"{geometric['branch_share']:.3f}, {sigmas:.0f} standard errors apart). Where the "
+            f"final contacts offer one stabilising triplet the two agree for "
+            f"{100 * recorded['same_one']:.1f} % of the grains; "
+            f"{100 * recorded['same_offered_several']:.0f} % of the grains are offered "
+            f"several, and there the recorded (most stable) triplet is the lowest-centroid one "
+            f"for {100 * recorded['same_several']:.0f} % of them.")
+    if all(r["same_one"] >= 0.99 for r in rows if r["knob"] == "recorded"):
+        lines.append("The settler does not choose among holding triplets (its cone test only "
+                     "asks whether one holds), and where there is no choice the record is the "
+                     "geometric triplet: what separates the two kinds is the choice among "
+                     "several, so the branch share follows the rule that chooses, not the "
+                     "settling itself.")
+    else:
+        lines.append("The two kinds differ also where the contacts leave no choice: the "
+                     "settler's contacts (gap below contact_eps when it last found a grain "
+                     "stable) are not the final ones at tol 1e-3.")
     return " ".join(lines)
 
 
@@ -123,11 +134,12 @@ def table(rows, command: str) -> str:
     out.write(f"Made by `{command}`.\n\n")
     out.write("| φ target | supports | configurations | φ bulk | Z | branch share | "
               "fraction in bridges | unsupported | α (n = 2..10) | τ (n ≥ 7) | recorded = "
-              "geometric |\n")
+              "geometric: all / one triplet / several |\n")
     out.write("|---" * 11 + "|\n")
     fmt = recipe.format_value
     for r in rows:
-        same = "" if math.isnan(r["same_triplet"]) else f"{100 * r['same_triplet']:.1f} %"
+        same = "" if math.isnan(r["same_all"]) else " / ".join(
+            f"{100 * r[f'same_{key}']:.1f} %" for key in ("all", "one", "several"))
         out.write(f"| {r['phi_target']:.2f} | {r['knob']} | {r['packings']} | "
                   f"{fmt(r['phi'], r['phi_err'], 1)} | {fmt(r['z'], r['z_err'], 1)} | "
                   f"{fmt(r['branch_share'], r['branch_share_err'], 1)} | "
