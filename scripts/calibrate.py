@@ -82,16 +82,18 @@ ROWS = {
         (0.01, 20, 0.1, 0.3),
     ],
     # the "experiment" beads (200 +- 15 um at phi 0.623, 300 +- 50 um at phi 0.597): the
-    # strong MC branch only, over amplitudes wide enough to bracket both
+    # strong MC branch only, over amplitudes wide enough to bracket both where fresh
+    # deposits reach them (the 200 um beads saturate at 0.620 near A = 0.012)
     "experiment": [
         (0.3, 400, 0.02, 0.5),
         (0.15, 400, 0.02, 0.5),
         (0.06, 400, 0.02, 0.5),
         (0.03, 400, 0.02, 0.5),
+        (0.02, 400, 0.02, 0.5),
         (0.012, 400, 0.02, 0.5),
+        (0.008, 400, 0.02, 0.5),
     ],
-    # the 300 +- 50 um beads around their phi = 0.597, each row from a fresh deposit
-    # (--fresh): chained from the A = 0.3 row, the next row found overlaps in its start
+    # the 300 +- 50 um beads around their phi = 0.597
     "experiment-poly": [
         (0.15, 400, 0.02, 0.5),
         (0.06, 400, 0.02, 0.5),
