@@ -565,8 +565,9 @@ def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True
     -----
     The shaking targets the beads' φ through the calibration rows of their size
     distribution. Where those rows do not reach it (from fresh deposits the 200 ± 15 µm
-    beads saturate at 0.620 in the stored calibration, below their 0.623), the nearest calibrated φ is the target instead and
-    ``Scan.target_phi`` says so; the φ reached is measured, never assumed.
+    beads saturate at 0.620 in the stored calibration, below their 0.623), the nearest
+    calibrated φ is the target instead and ``Scan.target_phi`` says so; the φ reached is
+    measured, never assumed.
     """
     beads = _beads(beads)
     s = scale(scale_)
