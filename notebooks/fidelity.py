@@ -38,7 +38,8 @@ configs = 3
 every = 20
 equilibrate = 60
 n_boot = 100
-simulation_knobs = ["protocol=weak MC phase", "settling eps=1e-4", "polydispersity=17%"]  # or "all"
+# the simulation knobs to shake, by key, or "all"
+simulation_knobs = ["protocol=weak MC phase", "settling eps=1e-4", "polydispersity=17%"]
 seconds_per_cycle = 0.08   # of one core at n_grains, for the time estimate
 workers = 2
 committed_dir = ""         # keep the study here and read it back (e.g. "paper")
