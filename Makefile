@@ -86,7 +86,7 @@ reports/%.ipynb: build/%.ipynb params/$(SCALE)/%.yaml $(LIB)
 # are newer than it and a second make finds everything up to date.
 reports/results.ipynb paper/results.md paper/results.csv &: build/results.ipynb \
 	    params/$(SCALE)/results.yaml paper/reference_values.toml $(LIB) \
-	    $(wildcard paper/fidelity_effects.csv) $(OTHER_REPORTS:.html=.ipynb)
+	    $(wildcard paper/fidelity_effects.csv paper/alpha_vs_z.csv) $(OTHER_REPORTS:.html=.ipynb)
 	$(call run_notebook,results)
 	touch paper/results.md paper/results.csv
 

@@ -24,7 +24,10 @@
 # does not quote (a variant such as the true packing of a segmented scan, `system:truth`)
 # is listed without a paper value. Above the table, one verdict per quantity says whether
 # it is reproduced within 2σ, or by how much it is not, with the reconstructed choices that
-# move it most (the knob effects of the fidelity report, `bridges.paper.results.verdicts`). The
+# move it most (the knob effects of the fidelity report, `bridges.paper.results.verdicts`) and,
+# for α and τ, where the paper's values sit among the supported rows of every generator's
+# α(Z) and τ(Z) (`bridges.paper.alpha_vs_z.reach`: can any packing of the kind measured
+# reach them with its grains supported?). The
 # table is written to `paper/results.md` and `paper/results.csv`, generated files that are
 # never edited by hand.
 
@@ -36,6 +39,8 @@ scale = "quick"
 # knob effects of the fidelity study: the first that exists (the committed largest run,
 # then this scale's fidelity report)
 effects_files = ["paper/fidelity_effects.csv", "build/fidelity/knob_effects_{scale}.csv"]
+# α and τ against Z across generators (the fidelity report's), for why a value is out of reach
+generators_file = "paper/alpha_vs_z.csv"
 
 # %%
 import math
@@ -43,7 +48,7 @@ import math
 from IPython.display import Markdown, display
 
 from bridges import paths
-from bridges.paper import results
+from bridges.paper import alpha_vs_z, results
 
 references = results.read_reference(paths.ROOT / reference_file)
 # a scale not built here (no headline CSVs) keeps its rows of the committed table
@@ -56,7 +61,18 @@ made = found[0].read_text(encoding="utf-8").partition("\n")[0].lstrip("# ") if f
 note = (f"Knob effects: `{found[0].relative_to(paths.ROOT)}` ({made or 'this scale'})."
         if found else "No knob effects (the fidelity report has not run).")
 print(note)
-verdicts = results.verdicts(rows, effects)
+generators = (alpha_vs_z.read_csv(paths.ROOT / generators_file)
+              if (paths.ROOT / generators_file).is_file() else [])
+
+
+def reach(quantity, paper_values):
+    """Where the paper's values sit among every generator's supported α or τ."""
+    if quantity not in ("alpha", "tau") or not generators:
+        return ""
+    return alpha_vs_z.reach(generators, paper_values, quantity=quantity, source=generators_file)
+
+
+verdicts = results.verdicts(rows, effects, explain=reach)
 written = results.write_comparison(rows, paths.ROOT / markdown_file, paths.ROOT / csv_file,
                                    verdicts=verdicts, verdict_note=note)
 sources = sorted({h.source for h in headlines})

@@ -156,6 +156,33 @@ def test_collapse_finds_one_curve_and_each_generator_offset():
         avz.collapse(on_curve[:3])
 
 
+def test_reach_places_values_among_the_supported_rows_only():
+    def row(knob, z, alpha, unsupported=0.0):
+        return {"generator": "g", "knob": knob, "tol": 1e-3, "z": z, "alpha": alpha,
+                "alpha_err": 0.01, "unsupported": unsupported}
+
+    # α = 0.1 (Z - 2)^2 + 0.5 on the supported rows: lowest 0.6 at Z = 3 (no row there)
+    rows = [row("a", z, 0.1 * (z - 2) ** 2 + 0.5) for z in (4.0, 5.0, 6.0)]
+    rows += [row("b", z, 0.1 * (z - 2) ** 2 + 0.5) for z in (4.5, 5.5)]
+    rows.append(row("a", 2.0, 0.3, unsupported=0.4))     # below every value, unsupported
+    text = avz.reach(rows, [0.49, 0.45, 0.49], source="here.csv")
+    assert "2 series of 1 generators (g; here.csv)" in text
+    assert ("runs from 0.900 ± 0.010 (g, a, tol 0.001, Z = 4.00) to 2.1 over "
+            "Z = 4.00..6.00") in text
+    assert "the paper's α (0.45, 0.49) lie below every supported row" in text
+    assert "χ²/dof = 0.0" in text
+    assert "is lowest, 0.5, at Z = 2.00, outside the supported range of Z" in text
+    mixed = avz.reach(rows, [0.3, 1.0, 3.0])
+    assert ("1 of the paper's α (1) lies within the supported range; 1 of the paper's α "
+            "(0.3) lies below every supported row; 1 of the paper's α (3) lies above every "
+            "supported row") in mixed
+    assert avz.reach([row("a", 2.0, 0.3, unsupported=0.4)], [0.5]) == ""
+    with pytest.raises(ValueError, match="targets is empty"):
+        avz.reach(rows, [])
+    with pytest.raises(ValueError, match="quantity"):
+        avz.reach(rows, [0.5], quantity="nu")
+
+
 def test_csv_round_trip_and_markdown(tmp_path, rng):
     rows = avz.series("synthetic", "k", [_measured(rng) for _ in range(3)], n_boot=30)
     path = avz.write_csv(rows, tmp_path / "a.csv", comment="made by a test")

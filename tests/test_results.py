@@ -162,11 +162,12 @@ theta_peak_degrees = { value = 20 }
 """
 
 
-def _verdicts(tmp_path, headlines, effects=()):
+def _verdicts(tmp_path, headlines, effects=(), explain=None):
     path = tmp_path / "reference.toml"
     path.write_text(VERDICT_REFERENCE)
     rows = results.compare(results.read_reference(path), headlines)
-    return {(v.family, v.quantity): v for v in results.verdicts(rows, effects)}
+    found = results.verdicts(rows, effects, explain=explain)
+    return {(v.family, v.quantity): v for v in found}
 
 
 def test_verdict_reproduced_when_every_value_is_within_two_sigma(tmp_path):
@@ -199,6 +200,25 @@ def test_verdict_names_the_largest_effects_and_which_move_towards_the_paper(tmp_
         "the choices that move it most: linear rule loops only (-0.2 ± 0.02, towards the "
         "paper), contact tol 0.01 (+0.13 ± 0.02), burn-in x2 (-0.05 ± 0.04)")
     assert ("experiment", "alpha") not in found  # variants are not verdicts
+
+
+def test_verdict_ends_with_the_explanation_of_quantities_with_paper_values(tmp_path):
+    asked = []
+
+    def explain(quantity, paper_values):
+        asked.append((quantity, sorted(paper_values)))
+        return "" if quantity == "nu" else f"why {quantity}"
+
+    found = _verdicts(tmp_path, [_headline("simulation.0.62", "alpha", 0.61, 0.01),
+                                 _headline("simulation.0.58", "alpha", 0.50, 0.02),
+                                 _headline("simulation.0.62", "nu", 0.62, 0.01),
+                                 _headline("simulation.0.59", "fraction_in_bridges", 0.8, 0.01)],
+                      explain=explain)
+    assert found["simulation", "alpha"].text.endswith("; why alpha")
+    assert found["simulation", "nu"].text.startswith("reproduced")
+    assert not found["simulation", "nu"].text.endswith(";")      # an empty clause adds nothing
+    # asked with the paper's values of the quantity; never for one without paper values
+    assert asked == [("alpha", [0.46, 0.49]), ("nu", [0.6, 0.6])]
 
 
 def test_verdict_without_error_bars_or_paper_values_is_not_a_test(tmp_path):

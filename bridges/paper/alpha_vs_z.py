@@ -76,6 +76,7 @@ __all__ = [
     "measure",
     "measure_all",
     "provenance",
+    "reach",
     "read_csv",
     "series",
     "summary_lines",
@@ -595,6 +596,79 @@ def summary_lines(rows: Sequence[dict], *, reference_alpha: float | None = None,
                      f"{min(r['z'] for r in group):.2f}..{max(r['z'] for r in group):.2f}")
         lines.append(text)
     return lines
+
+
+def reach(rows: Sequence[dict], targets: Sequence[float], *, quantity: str = "alpha",
+          supported: float = SUPPORTED, source: str = "") -> str:
+    """Whether any generator reaches ``targets`` with its grains supported, and where the
+    common curve in Z puts its lowest value: one clause for a verdict.
+
+    The clause reads the supported rows of every series (at most ``supported`` of the grains
+    without a stabilising triplet): the smallest and largest ``quantity`` among them, with
+    the series, tolerance and Z of the smallest, the range of Z they span, and, where one
+    quadratic in Z (:func:`collapse`) is convex, its lowest value and the Z of it.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :data:`COLUMNS` (e.g. :func:`read_csv` of ``paper/alpha_vs_z.csv``).
+    targets : sequence of float
+        The values to place (e.g. the paper's α at each φ; repeats count once): never an
+        input of the rows.
+    quantity : str
+        ``"alpha"`` or ``"tau"``.
+    supported : float
+        As in :func:`collapse`.
+    source : str
+        Where the rows come from (e.g. ``"paper/alpha_vs_z.csv"``), named in the clause.
+
+    Returns
+    -------
+    str
+        Empty when no row is supported.
+    """
+    check.choice(quantity, ("alpha", "tau"), "quantity")
+    targets = sorted({check.real(t, "targets") for t in targets})
+    if not targets:
+        raise ValueError("targets is empty: give at least one value to place")
+    held = [r for r in rows if r["unsupported"] <= supported and math.isfinite(r[quantity])]
+    if not held:
+        return ""
+    symbol = {"alpha": "α", "tau": "τ"}[quantity]
+    low = min(held, key=lambda r: r[quantity])
+    high = max(r[quantity] for r in held)
+    z_range = (min(r["z"] for r in held), max(r["z"] for r in held))
+    generators = dict.fromkeys(r["generator"] for r in held)
+    span = (f"{len(_series_of(held))} series of {len(generators)} generators "
+            f"({', '.join(generators)}{f'; {source}' if source else ''})")
+    places = {"within": [t for t in targets if low[quantity] <= t <= high],
+              "below": [t for t in targets if t < low[quantity]],
+              "above": [t for t in targets if t > high]}
+    verdict = "; ".join(
+        f"{'the' if len(values) == len(targets) else f'{len(values)} of the'} paper's "
+        f"{symbol} ({', '.join(f'{t:g}' for t in values)}) "
+        + ("lies" if len(values) == 1 else "lie")
+        + (" within the supported range" if where == "within" else
+           f" {where} every supported row")
+        for where, values in places.items() if values)
+    text = (f"across {span}, {symbol} with grains supported runs from "
+            f"{recipe.format_value(low[quantity], low[f'{quantity}_err'])} "
+            f"({low['generator']}, {low['knob']}, tol {low['tol']:g}, Z = {low['z']:.2f}) "
+            f"to {high:.3g} over Z = {z_range[0]:.2f}..{z_range[1]:.2f}; {verdict}")
+    try:
+        curve = collapse(rows, quantity=quantity, supported=supported)
+    except ValueError:
+        return text
+    a, b, _ = curve["coefficients"]
+    shape = (f"one quadratic in Z holds the supported rows of every generator to "
+             f"χ²/dof = {curve['chi2_dof']:.1f} ({curve['rms_relative']:.1%} rms)")
+    if a > 0:
+        z_low = -b / (2 * a)
+        shape += (f" and is lowest, {float(np.polyval(curve['coefficients'], z_low)):.3g}, "
+                  f"at Z = {z_low:.2f}")
+        if not z_range[0] <= z_low <= z_range[1]:
+            shape += ", outside the supported range of Z (an extrapolation)"
+    return f"{text}; {shape}"
 
 
 def write_markdown(rows: Sequence[dict], path: str | os.PathLike, *, comment: str = "",

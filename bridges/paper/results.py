@@ -28,7 +28,7 @@ import io
 import math
 import os
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -506,7 +506,8 @@ def _movers(effects: list[KnobEffect], quantity: str, sign: float, top: int) -> 
     return "; the choices that move it most: " + ", ".join(parts)
 
 
-def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3) -> list[Verdict]:
+def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3,
+             explain: Callable[[str, list[float]], str] | None = None) -> list[Verdict]:
     """One verdict per (family, quantity) of the results table.
 
     Parameters
@@ -520,6 +521,11 @@ def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3) -> list[Verdict]
         Standard errors within which a value counts as reproduced.
     top : int
         How many choices to name.
+    explain : callable, optional
+        ``explain(quantity, paper_values)`` gives a clause that says why a value can or
+        cannot be reached (e.g. :func:`bridges.paper.alpha_vs_z.reach` over the generators'
+        α(Z)); it is appended to each verdict of a quantity with paper values, and an empty
+        clause appends nothing.
 
     Returns
     -------
@@ -574,6 +580,9 @@ def verdicts(rows, effects=(), *, z: float = 2.0, top: int = 3) -> list[Verdict]
             text += " at the paper scale"
         if family == "simulation":
             text += _movers(effects, quantity, 0.0 if reproduced else sign, top)
+        why = explain(quantity, paper) if explain is not None and paper else ""
+        if why:
+            text += f"; {why}"
         out.append(Verdict(family, quantity, reproduced, deviations, text))
     return out
 
