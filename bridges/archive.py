@@ -7,7 +7,9 @@ record: one folder per condition, one compressed ``.npz`` per run (its configura
 float64, so that they can be re-analysed at any tolerance or rule), a ``condition.json``
 with every setting, and a ``README.md`` written from them. Runs are added as they finish,
 so that a long ensemble is committed piece by piece and resumed on another machine with
-``runs=`` set to the runs the archive does not hold yet (:func:`missing_runs`).
+``runs=`` set to the runs the archive does not hold yet (:func:`missing_runs`). The runs of
+an ensemble shaken with ``record_supports`` keep their recorded supports too, and are read
+back as :class:`bridges.shaking.SettledPacking`.
 
 Examples
 --------
@@ -41,7 +43,7 @@ from bridges import ensemble, recipe
 from bridges._executors import resolve
 from bridges._io import atomic_write
 from bridges._packing import Packing
-from bridges.shaking import ShakeSettings
+from bridges.shaking import SettledPacking, ShakeSettings
 
 __all__ = ["grow", "missing_runs", "read", "write"]
 
@@ -135,6 +137,9 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
                 continue
             packings = [c.packing() for c in configurations]
             first = packings[0]
+            # only an ensemble that recorded them has supports: other run files stay as they were
+            recorded = ({"supports": np.stack([p.supports for p in packings])}
+                        if runs.record_supports else {})
             with atomic_write(path, "wb") as handle:
                 np.savez_compressed(
                     handle, format=np.array(_FORMAT),
@@ -145,7 +150,8 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
                     cycles=np.array([c.cycle for c in configurations], dtype=np.int64),
                     seed=np.array(configurations[0].seed, dtype=np.uint64),
                     keys=np.array([c.key for c in configurations]),
-                    packing_fraction=np.array([recipe.bulk_packing_fraction(p) for p in packings]))
+                    packing_fraction=np.array([recipe.bulk_packing_fraction(p) for p in packings]),
+                    **recorded)
             written.append(path)
         runs_held = sorted(int(m.group(1)) for f in folder.iterdir()
                            if (m := _RUN_FILE.fullmatch(f.name)))
@@ -162,10 +168,12 @@ def write(runs: ensemble.Ensemble, directory: str | os.PathLike, *,
 
 
 def _write_readme(folder: Path, record: dict) -> None:
-    phi = []
+    phi, recorded = [], []
     for run in record["runs"]:
         with np.load(folder / f"run{run:03d}.npz", allow_pickle=False) as archive:
             phi.append(archive["packing_fraction"])
+            if "supports" in archive.files:
+                recorded.append(run)
     phi = np.array(phi)  # (runs, configs)
     cycles = [record["equilibrate"] + k * record["every"] for k in range(record["configs"])]
     held = len(record["runs"])
@@ -186,6 +194,9 @@ def _write_readme(folder: Path, record: dict) -> None:
              f"- seeds: run r is seeded by SeedSequence({record['seed']}, spawn_key=(digest "
              f"of '{record['label']}={record['value']!r}', r)); each file holds its seed",
              f"- runs held: {_ranges(record['runs'])}"]
+    if recorded:
+        lines.append(f"- runs with the supports the settling recorded (`supports`, (configs, N, "
+                     f"3) int64, bridges.shaking.SettledPacking): {_ranges(recorded)}")
     if phi.size and np.isfinite(phi).all():
         errors = (phi.std(axis=0, ddof=1) / np.sqrt(len(phi)) if len(phi) > 1
                   else np.full(phi.shape[1], np.nan))
@@ -222,10 +233,13 @@ def _condition_folders(directory, phi, amplitude) -> list[Path]:
 def _run_packing(path: Path, index: int) -> Packing:
     with np.load(path, allow_pickle=False) as archive:
         box, floor = archive["box"], archive["floor"]
-        return Packing(archive["centres"][index], archive["radii"],
-                       box=None if box.size == 0 else tuple(box),
-                       floor=None if floor.size == 0 else float(floor[0]),
-                       fixed=archive["fixed"])
+        geometry = {"box": None if box.size == 0 else tuple(box),
+                    "floor": None if floor.size == 0 else float(floor[0]),
+                    "fixed": archive["fixed"]}
+        if "supports" in archive.files:
+            return SettledPacking(archive["centres"][index], archive["radii"], **geometry,
+                                  supports=archive["supports"][index])
+        return Packing(archive["centres"][index], archive["radii"], **geometry)
 
 
 def _meta(folder: Path) -> dict:
@@ -239,7 +253,7 @@ def _meta(folder: Path) -> dict:
 
 
 def _read_condition(folder: Path, meta: dict, runs, missing: str
-                    ) -> tuple[ensemble.Condition, list, int]:
+                    ) -> tuple[ensemble.Condition, list, int, bool]:
     held = meta["runs"]
     chosen = held if runs is None else [int(r) for r in runs]
     if absent := sorted(set(chosen) - set(held)):
@@ -250,10 +264,12 @@ def _read_condition(folder: Path, meta: dict, runs, missing: str
                                 for k, v in meta["settings"].items()})
     condition = ensemble.Condition(meta["label"], meta["value"], meta["amplitude"], settings)
     configurations = []
+    recorded = True
     for run in chosen:
         path = folder / f"run{run:03d}.npz"
         with np.load(path, allow_pickle=False) as archive:
             cycles, keys, seed = archive["cycles"], archive["keys"], int(archive["seed"])
+            recorded &= "supports" in archive.files
         if len(cycles) != meta["configs"]:
             raise ValueError(f"{path}: holds {len(cycles)} configurations, the archive "
                              f"says {meta['configs']}")
@@ -262,7 +278,7 @@ def _read_condition(folder: Path, meta: dict, runs, missing: str
             configurations.append(ensemble.Configuration(
                 condition, run, index, cycle, seed, str(key),
                 _source=functools.partial(_run_packing, path, index)))
-    return condition, configurations, len(chosen)
+    return condition, configurations, len(chosen), recorded
 
 
 def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
@@ -286,7 +302,9 @@ def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
     bridges.ensemble.Ensemble
         With ``cache=None`` and ``computed == 0``; :func:`bridges.ensemble.analyse` takes it
         (its table cache keys are those of the runs' own states). ``runs`` is the smallest
-        count of runs read from a condition.
+        count of runs read from a condition; ``record_supports`` says whether every run read
+        holds recorded supports (a run that holds them gives
+        :class:`bridges.shaking.SettledPacking`).
 
     Raises
     ------
@@ -300,9 +318,11 @@ def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
     if missing not in ("raise", "skip"):
         raise ValueError(f"missing must be 'raise' or 'skip', got {missing!r}")
     conditions, configurations, metas, counts = [], [], [], []
+    recorded = True
     for folder in _condition_folders(directory, phi, amplitude):
         meta = _meta(folder)
-        condition, found, count = _read_condition(folder, meta, runs, missing)
+        condition, found, count, held_supports = _read_condition(folder, meta, runs, missing)
+        recorded &= held_supports
         if not count:
             raise ValueError(f"{folder} holds none of the runs asked for")
         conditions.append(condition)
@@ -317,7 +337,7 @@ def read(directory: str | os.PathLike, *, phi=None, amplitude=None,
     return ensemble.Ensemble(tuple(conditions), tuple(configurations), first["n"], min(counts),
                              first["configs"], first["every"], first["equilibrate"],
                              first["seed"], 0, len(configurations), None,
-                             first["polydispersity"])
+                             first["polydispersity"], record_supports=recorded)
 
 
 def missing_runs(directory: str | os.PathLike, runs: int, *, phi: float | None = None,

@@ -36,6 +36,13 @@ package and numpy versions and the source of the simulation; a table under the d
 its state, the analysis parameters and the source of the analysis. Files are ``.npz``
 written atomically and read with ``allow_pickle=False``. A state depends on its cycle and
 not on ``every`` or ``equilibrate``, so a longer ensemble extends a shorter one's runs.
+
+**Recorded supports.** With ``record_supports=True`` every sampled configuration also carries
+the supports each grain rested on when the settling last found it stable (its packing is a
+:class:`bridges.shaking.SettledPacking`). Recording changes no position, so the states and
+their keys are those of the same ensemble run without it; the supports are cached beside
+them under the digest of their state, and an ensemble cached without them shakes again only
+the segments that end at a configuration.
 """
 
 from __future__ import annotations
@@ -64,6 +71,7 @@ from bridges._packing import Packing, load
 from bridges._supports import supports
 from bridges._table import BridgeTable
 from bridges.shaking import (
+    SettledPacking,
     ShakeSettings,
     Stationarity,
     burn_in_for_phi,
@@ -223,12 +231,37 @@ class Configuration:
     _path: Path | None = field(default=None, repr=False)
     _packing: Packing | None = field(default=None, repr=False)
     _source: Callable[[], Packing] | None = field(default=None, repr=False)
+    _supports_path: Path | None = field(default=None, repr=False)
 
     def packing(self) -> Packing:
-        """The configuration's packing (read from the cache or the archive that holds it)."""
+        """The configuration's packing (read from the cache or the archive that holds it): a
+        :class:`bridges.shaking.SettledPacking` when its supports were recorded."""
         if self._packing is not None:
             return self._packing
-        return self._source() if self._source is not None else load(self._path)
+        packing = self._source() if self._source is not None else load(self._path)
+        if self._supports_path is None:
+            return packing
+        return SettledPacking(packing.centres, packing.radii, box=packing.box,
+                              floor=packing.floor, fixed=packing.fixed,
+                              supports=_read_supports(self._supports_path,
+                                                      _supports_key(self.key)))
+
+
+def _supports_key(state_key: str) -> str:
+    """Cache key of the recorded supports of a state (the state's key holds all they depend
+    on: they are recorded by the shaking that made it)."""
+    return digest({"what": "supports", "state": state_key})
+
+
+def _read_supports(path: Path, key: str) -> np.ndarray:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            if str(archive["ensemble_key"]) != key:
+                raise ValueError("it holds other supports than its name says")
+            return archive["supports"]
+    except (ValueError, OSError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"damaged cache entry {path} ({error}): remove it and run again to "
+                         f"recompute it") from None
 
 
 def _state_key(condition: Condition, n: int, seed: int, cycle: int, source: str,
@@ -261,8 +294,17 @@ class GaussianDiameters:
 
 def _segment(n: int, amplitude: float, settings: ShakeSettings, seed: int,
              start: Packing | None, start_cycle: int, cycles: int,
-             polydispersity: float = 0.0) -> Packing:
-    """One task: shake a run from ``start`` (a fresh deposit when None) by ``cycles``."""
+             polydispersity: float = 0.0, record_supports: bool = False) -> Packing:
+    """One task: shake a run from ``start`` (a fresh deposit when None) by ``cycles``; with
+    ``record_supports``, a :class:`bridges.shaking.SettledPacking` of the last state."""
+    if record_supports:
+        # The record is that of the last cycle's settling alone (every mobile grain settles
+        # in every cycle), so only that cycle pays for it; a cycle draws from its own stream,
+        # so the split shakes the same run.
+        before = _segment(n, amplitude, settings, seed, start, start_cycle, cycles - 1,
+                          polydispersity)
+        return shake(before, amplitude, 1, seed, settings=settings,
+                     start_cycle=start_cycle + cycles - 1, record_supports=True)
     if start is None:
         diameters = GaussianDiameters(polydispersity) if polydispersity else None
         return simulate(n=n, amplitude=amplitude, cycles=cycles, seed=seed,
@@ -274,15 +316,21 @@ class _RunChain:
     """The segments of one run still to compute, from its last cached checkpoint."""
 
     def __init__(self, condition, run, n, seed, checkpoints, sampled, store, source,
-                 polydispersity=0.0):
+                 polydispersity=0.0, record_supports=False):
         self.condition, self.run, self.n, self.seed = condition, run, n, seed
         self.store, self.sampled = store, sampled
         self.polydispersity = polydispersity
         self.keys = {c: _state_key(condition, n, seed, c, source, polydispersity)
                      for c in checkpoints}
+        # the sampled configurations whose supports are recorded
+        self.supports_keys = ({c: _supports_key(self.keys[c]) for c in sampled}
+                              if record_supports else {})
         self.checkpoints = checkpoints
-        # checkpoints already cached are never recomputed: a chain resumes from them
-        self.todo = [c for c in checkpoints if not store.has("states", self.keys[c])]
+        # checkpoints already cached are never recomputed: a chain resumes from them (a state
+        # cached without the supports asked for is shaken again, to record them)
+        self.todo = [c for c in checkpoints if not store.has("states", self.keys[c])
+                     or (c in self.supports_keys
+                         and not store.has("supports", self.supports_keys[c]))]
         self.last: tuple[int, Packing] | None = None
 
     def remaining(self) -> int:
@@ -303,8 +351,9 @@ class _RunChain:
             start = load(self.store.path("states", self.keys[start_cycle]))
         args = (self.n, self.condition.amplitude, self.condition.settings, self.seed, start,
                 start_cycle, target - start_cycle)
-        if self.polydispersity:  # the task of a monodisperse run keeps its signature
-            args += (self.polydispersity,)
+        record = target in self.supports_keys
+        if self.polydispersity or record:  # the task of a plain run keeps its signature
+            args += (self.polydispersity, record)
         return _segment, args, (f"{self.condition}, run {self.run}, cycles "
                                 f"{start_cycle}-{target}")
 
@@ -312,7 +361,12 @@ class _RunChain:
         target = self.todo.pop(0)
         path = self.store.path("states", self.keys[target])
         if path is not None:
-            packing.save(path, extra={"ensemble_key": np.array(self.keys[target])})
+            if not self.store.has("states", self.keys[target]):
+                packing.save(path, extra={"ensemble_key": np.array(self.keys[target])})
+            if target in self.supports_keys:
+                key = self.supports_keys[target]
+                with atomic_write(self.store.path("supports", key), "wb") as handle:
+                    np.savez(handle, ensemble_key=np.array(key), supports=packing.supports)
         elif target in self.sampled:  # without a cache the sampled states stay in memory
             self.sampled[target] = packing
         self.last = (target, packing)
@@ -336,6 +390,9 @@ class Ensemble:
     checkpoints : dict
         ``(condition value, run) -> {cycle: state key}`` of every checkpoint (equilibration
         included), for :func:`burn_in`.
+    record_supports : bool
+        Whether the configurations carry the supports the settling recorded (their packings
+        are :class:`bridges.shaking.SettledPacking`).
     """
 
     conditions: tuple[Condition, ...]
@@ -351,6 +408,7 @@ class Ensemble:
     cache: Path | None
     polydispersity: float = 0.0
     checkpoints: dict = field(default_factory=dict, repr=False)
+    record_supports: bool = False
 
     def __len__(self) -> int:
         return len(self.configurations)
@@ -454,7 +512,8 @@ _shared_doc = filled({"small_ensemble": """\
 def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
         equilibrate: int | str | None = None, n: int = 1630,
         settings: ShakeSettings | None = None, seed: int = 0, executor=None,
-        cache=True, progress: bool = False, polydispersity: float = 0.0) -> Ensemble:
+        cache=True, progress: bool = False, polydispersity: float = 0.0,
+        record_supports: bool = False) -> Ensemble:
     """Shake ``runs`` independent runs per condition and sample ``configs`` configurations.
 
     Parameters
@@ -496,6 +555,13 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     polydispersity : float
         Relative width of the mobile grains' diameters (:class:`GaussianDiameters`); 0
         (default) is monodisperse, as in the paper's simulation.
+    record_supports : bool
+        Also record, for every configuration, the supports each grain rested on when the
+        settling last found it stable (:func:`bridges.shake`); its packing is then a
+        :class:`bridges.shaking.SettledPacking`. The states are the same as without it;
+        only the last cycle before each configuration is recorded, which costs about a
+        tenth of a cycle per configuration (more when the states are cached without the
+        supports: the segments ending at the configurations are shaken again).
 
     Returns
     -------
@@ -505,6 +571,8 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     ------
     ValueError
         On bad parameters.
+    TypeError
+        If ``record_supports`` is not a bool.
     RuntimeError
         If a task fails; finished tasks are cached and a new call resumes.
 
@@ -517,11 +585,15 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     checked = validate(phi, amplitude=amplitude, runs=runs, configs=configs, every=every,
                        equilibrate=equilibrate, n=n, settings=settings, seed=seed,
                        polydispersity=polydispersity)
+    if not isinstance(record_supports, bool):
+        raise TypeError(f"record_supports must be a bool, got {type(record_supports).__name__}")
     conditions, runs, indices, configs, every, equilibrate, n, seed, width = (
         checked[key] for key in ("conditions", "runs", "run_indices", "configs", "every",
                                  "equilibrate", "n", "seed", "polydispersity"))
     store = Store(_cache_dir(cache))
     store.prepare("states")
+    if record_supports:
+        store.prepare("supports")
     sampled_cycles = [equilibrate + k * every for k in range(configs)]
     checkpoints = sorted(set(range(every, equilibrate, every)) | set(sampled_cycles))
     source = _simulation_source()
@@ -532,7 +604,8 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
             sequence = np.random.SeedSequence(seed, spawn_key=(condition.seed_key(), r))
             run_seed = int(sequence.generate_state(1, dtype=np.uint64)[0])
             chains.append(_RunChain(condition, r, n, run_seed, checkpoints,
-                                    dict.fromkeys(sampled_cycles), store, source, width))
+                                    dict.fromkeys(sampled_cycles), store, source, width,
+                                    record_supports))
     cached = sum(len(checkpoints) - chain.remaining() for chain in chains)
     with resolve(executor) as pool:
         computed = drive(pool, chains, progress, "shaking")
@@ -541,12 +614,16 @@ def run(phi=None, *, amplitude=None, runs: int, configs: int, every: int,
     for chain in chains:
         for k, cycle in enumerate(sampled_cycles):
             key = chain.keys[cycle]
+            supports_path = (store.path("supports", chain.supports_keys[cycle])
+                             if record_supports else None)
             configurations.append(Configuration(
                 chain.condition, chain.run, k, cycle, chain.seed, key,
-                store.path("states", key), chain.sampled[cycle]))
+                store.path("states", key), chain.sampled[cycle],
+                _supports_path=supports_path))
     return Ensemble(tuple(conditions), tuple(configurations), n, runs, configs, every,
                     equilibrate, seed, computed, cached, store.directory, width,
-                    {(chain.condition.value, chain.run): dict(chain.keys) for chain in chains})
+                    {(chain.condition.value, chain.run): dict(chain.keys) for chain in chains},
+                    record_supports)
 
 
 # ------------------------------------------------------------------------------ analysis

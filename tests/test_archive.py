@@ -88,3 +88,25 @@ def test_growing_with_other_parameters_is_refused_before_shaking(tmp_path):
     with pytest.raises(ValueError, match=r"other parameters .*amplitude differ"):
         archive.grow(tmp_path, phi=[0.58], runs=2, executor=Refusing(), cache=None, **SMALL)
     assert archive.missing_runs(tmp_path, 2, phi=0.58) == [1]
+
+
+def test_recorded_supports_are_kept_and_read_back(tmp_path):
+    recorded = br.ensemble.run(phi=0.58, runs=1, record_supports=True, executor=SERIAL,
+                               cache=None, **SMALL)
+    archive.write(recorded, tmp_path / "recorded")
+    back = archive.read(tmp_path / "recorded", phi=0.58)
+    assert back.record_supports
+    for mine, theirs in zip(back, recorded, strict=True):
+        a, b = mine.packing(), theirs.packing()
+        assert isinstance(a, br.shaking.SettledPacking)
+        assert np.array_equal(a.supports, b.supports) and np.array_equal(a.centres, b.centres)
+    assert "runs with the supports the settling recorded" in (
+        tmp_path / "recorded" / "phi_0.58" / "README.md").read_text()
+    # a plain ensemble's run files and readme are as they were
+    archive.write(br.ensemble.run(phi=0.58, runs=1, executor=SERIAL, cache=None, **SMALL),
+                  tmp_path / "plain")
+    with np.load(tmp_path / "plain" / "phi_0.58" / "run000.npz", allow_pickle=False) as stored:
+        assert "supports" not in stored.files
+    plain = archive.read(tmp_path / "plain", phi=0.58)
+    assert not plain.record_supports and type(plain.configurations[0].packing()) is br.Packing
+    assert "supports" not in (tmp_path / "plain" / "phi_0.58" / "README.md").read_text()

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 
 import bridges as br
 from bridges import ensemble
+from bridges._cache import digest, versions
 from bridges.cli import main
 
 SETTINGS = br.ShakeSettings(box=(4.0, 4.0))
@@ -255,6 +257,7 @@ def test_an_unreachable_scheduler_is_a_clear_error():
     ({"settings": {"box": (4, 4)}}, TypeError, "ShakeSettings"),
     ({"cache": 3}, TypeError, "cache must be"),
     ({"executor": "serial"}, TypeError, "executor must be"),
+    ({"record_supports": 1}, TypeError, "record_supports must be a bool"),
 ])
 def test_bad_input_is_refused(kwargs, error, message):
     with pytest.raises(error, match=message):
@@ -359,3 +362,57 @@ def test_runs_by_index_give_the_states_of_the_whole(reference):
         ensemble.run(**{**SMALL, "runs": [1, 1]}, executor=Refuse(), cache=None)
     with pytest.raises(ValueError, match="run index"):
         ensemble.run(**{**SMALL, "runs": [-1]}, executor=Refuse(), cache=None)
+
+
+# ------------------------------------------------------------------------ recorded supports
+# the segments that end at a configuration: 2 conditions x 2 runs x 2 configurations
+SAMPLED_SEGMENTS = 2 * 2 * 2
+
+
+def test_recorded_supports_leave_the_states_and_their_keys_as_they_were(reference, tmp_path):
+    plain, _ = reference
+    recorded = ensemble.run(**SMALL, record_supports=True, executor=SERIAL, cache=tmp_path)
+    assert recorded.record_supports and not plain.record_supports
+    assert [c.key for c in recorded] == [c.key for c in plain]
+    assert recorded.checkpoints == plain.checkpoints
+    for mine, theirs in zip(recorded, plain, strict=True):
+        packing = mine.packing()
+        assert isinstance(packing, br.shaking.SettledPacking)
+        assert type(theirs.packing()) is br.Packing
+        assert np.array_equal(packing.centres, theirs.packing().centres)
+    # the key is the digest of the state's own fields: recording is not one of them
+    first = plain.configurations[0]
+    fields = {"what": "state", **versions(), "source": ensemble._simulation_source(),
+              "n": SMALL["n"], "amplitude": first.condition.amplitude,
+              "settings": asdict(first.condition.settings), "seed": first.seed,
+              "cycle": first.cycle}
+    assert first.key == digest(fields)
+    # a plain ensemble is served from the states a recording one cached
+    again = ensemble.run(**SMALL, executor=Refuse(), cache=tmp_path)
+    assert (again.computed, again.cached) == (0, SEGMENTS)
+    assert type(again.configurations[0].packing()) is br.Packing
+
+
+def test_an_ensembles_supports_are_those_of_its_runs_shaken_whole():
+    recorded = ensemble.run(**SMALL, record_supports=True, executor=SERIAL, cache=None)
+    for configuration in recorded.configurations[:2]:
+        condition = configuration.condition
+        whole = br.simulate(n=SMALL["n"], amplitude=condition.amplitude,
+                            cycles=configuration.cycle, seed=configuration.seed,
+                            settings=condition.settings, record_supports=True)
+        packing = configuration.packing()
+        assert np.array_equal(packing.centres, whole.centres)
+        assert np.array_equal(packing.supports, whole.supports)
+        assert (packing.supports[:, 0] >= 0).mean() > 0.5
+
+
+def test_supports_asked_of_a_cached_ensemble_shake_only_the_sampled_segments(tmp_path):
+    ensemble.run(**SMALL, executor=SERIAL, cache=tmp_path)
+    recorded = ensemble.run(**SMALL, record_supports=True, executor=SERIAL, cache=tmp_path)
+    assert (recorded.computed, recorded.cached) == (SAMPLED_SEGMENTS,
+                                                    SEGMENTS - SAMPLED_SEGMENTS)
+    again = ensemble.run(**SMALL, record_supports=True, executor=Refuse(), cache=tmp_path)
+    assert (again.computed, again.cached) == (0, SEGMENTS)
+    in_memory = ensemble.run(**SMALL, record_supports=True, executor=SERIAL, cache=None)
+    for mine, theirs in zip(again, in_memory, strict=True):
+        assert np.array_equal(mine.packing().supports, theirs.packing().supports)
