@@ -14,19 +14,19 @@
 # %% [markdown]
 # # Fidelity: which reconstructed choice moves α, τ, ν
 #
-# From the default reconstruction (tol 1e-3, lowest centroid, linear = simple path of
-# mutual edges, α by MLE over n = 2..10, τ by MLE over n ≥ 7, ν by the unweighted fit of
-# `fits.nu`), one choice at a time is changed and α, τ, ν, the fraction of grains in
-# bridges, Z and the linear share at n = 10 are measured again, each with a bootstrap
-# error bar over configurations. Measurement knobs re-analyse the default's
-# configurations (paired errors); simulation knobs are new ensembles (`br.ensemble`,
-# cached). The study's machinery is `bridges.paper.fidelity`; the paper's values are read by
-# the results notebook only, with one exception: the α(Z) figure at the end draws the
-# paper's α as a reference band for the reader, read from `paper/reference_values.toml`
-# after every number is computed. What the paper's sources report is in
-# `paper/fidelity_sources.md`. With `committed_dir`, the study is kept there as committed
-# files and read back when they hold this very study (φ, knobs and parameters), so that a
-# study of hours is not run again; a build from the archive as it stands
+# From the default reconstruction (tol 1e-3, lowest centroid, linear = simple path of mutual
+# edges, α by MLE over n = 2..10, τ by MLE over n ≥ 7, ν by the unweighted fit of `fits.nu`), one
+# choice at a time is changed and α, τ, ν, the fraction of grains in bridges, Z and the linear
+# share at n = 10 are measured again, each with a bootstrap error bar over configurations.
+# Measurement knobs re-analyse the default's configurations (paired errors), `supports` with the
+# triplets the settling recorded on them (`br.bridges_from_triplets`, the default shaken with
+# `record_supports`); simulation knobs are new ensembles (`br.ensemble`, cached). The study's
+# machinery is `bridges.paper.fidelity`; the paper's values are read by the results notebook only,
+# with one exception: the α(Z) figure at the end draws the paper's α as a reference band for the
+# reader, read from `paper/reference_values.toml` after every number is computed. What the paper's
+# sources report is in `paper/fidelity_sources.md`. With `committed_dir`, the study is kept there
+# as committed files and read back when they hold this very study (φ, knobs and parameters), so
+# that a study of hours is not run again; a build from the archive as it stands
 # (`BRIDGES_ARCHIVE=as-is`) shakes nothing and leaves out a study not committed yet.
 
 # %% tags=["parameters"]

@@ -150,10 +150,12 @@ def test_knobs_are_unique_and_cover_the_issue():
     for wanted in ("contact tol", "triplet rule", "linear rule", "alpha fit", "tau fit",
                    "nu range", "settling steps", "settling eps", "settling scheme",
                    "MC sweeps", "MC step", "MC bias", "protocol", "burn-in", "system size",
-                   "box aspect", "base roughness", "polydispersity"):
+                   "box aspect", "base roughness", "polydispersity", "supports"):
         assert wanted in names
     with pytest.raises(ValueError, match="not both"):
         fidelity.knob("x", "y", tol=1e-2, n=100)
+    with pytest.raises(ValueError, match="supports must be one of"):
+        fidelity.knob("supports", "settled", supports="settled")
 
 
 def test_box_keeps_the_paper_bed_height():
@@ -348,3 +350,49 @@ def test_a_branch_that_cannot_reach_phi_is_a_row_not_a_crash(tmp_path):
     unreachable = result.rows[1]
     assert unreachable["failed"].startswith("not reachable: phi = 0.62 is outside branch 1")
     assert unreachable["configurations"] == 0 and math.isnan(unreachable["alpha"])
+
+
+# ------------------------------------------------------------------- recorded supports
+SUPPORTS_KNOB = "supports=recorded by the settling"
+
+
+def test_the_supports_knob_is_a_measurement_of_every_report():
+    (recorded,) = [k for k in fidelity.KNOBS if k.key == SUPPORTS_KNOB]
+    assert recorded.group == "measurement" and recorded.measurement.supports == "recorded"
+    assert recorded in fidelity.chosen_knobs("all") and recorded in fidelity.chosen_knobs([])
+
+
+def test_the_supports_knob_analyses_the_recorded_triplets_of_the_defaults_states(tmp_path):
+    (recorded,) = [k for k in fidelity.KNOBS if k.key == SUPPORTS_KNOB]
+    protocol = {"n": 300, "runs": 2, "configs": 2, "every": 2, "equilibrate": 2}
+    serial = br.ensemble.SerialExecutor()
+    result = fidelity.study(0.59, [recorded], **protocol, n_boot=10, executor=serial,
+                            cache=tmp_path)
+    default, row = result.rows
+    assert (row["group"], row["knob"], row["value"]) == ("measurement", "supports",
+                                                         "recorded by the settling")
+    # the default's very states, so the same contacts: Z and φ move by an exact zero
+    assert row["configurations"] == default["configurations"] == 4
+    assert row["d_z"] == 0.0 and row["d_phi"] == 0.0 and row["d_z_err"] == 0.0
+    # the default was shaken with the record, the plain ensemble's states: both are cached
+    shaken = fidelity.knob_ensemble(0.59, None, **protocol, record_supports=True,
+                                    executor=serial, cache=tmp_path)
+    plain = fidelity.knob_ensemble(0.59, None, **protocol, executor=serial, cache=tmp_path)
+    assert shaken.computed == plain.computed == 0
+    assert [c.key for c in shaken] == [c.key for c in plain]
+    # the row is the measure of bridges_from_triplets of the recorded triplets
+    records = []
+    for configuration in shaken:
+        packing = configuration.packing()
+        bridges = br.bridges_from_triplets(packing, packing.supports)
+        z = br.contact_network(packing, tol=1e-3).coordination()[~packing.fixed].mean()
+        records.append((bridges.table(), z, bridges.fraction_in_bridges,
+                        packing.packing_fraction(margin=3.0)))
+    expected = fidelity.measure(records, fidelity.Measurement())
+    for q in fidelity.QUANTITIES:
+        assert row[q] == pytest.approx(expected[q], nan_ok=True), q
+    assert row["fraction"] != default["fraction"]
+    # and it is a row of the table and of its CSV
+    assert "| supports: recorded by the settling | 4 |" in result.markdown()
+    back = fidelity.read_rows(result.to_csv(tmp_path / "table.csv"))
+    assert [(r["knob"], r["value"]) for r in back][1] == ("supports", "recorded by the settling")

@@ -11,7 +11,8 @@ of the reproduction: change one choice at a time from the default reconstruction
     br.plot.tornado([e for e in result.effects() if e["quantity"] == "alpha"], ...)
 
 **Knobs.** A :class:`Knob` changes one :class:`Measurement` choice (contact tolerance,
-triplet rule, linear/complex criterion, fit method and range) or one :class:`Simulation`
+triplet rule, where the triplets come from: chosen among the final contacts or recorded by
+the settling, linear/complex criterion, fit method and range) or one :class:`Simulation`
 choice (settling steps and contact epsilon, settling scheme, MC phase, the protocol: the
 calibration's other MC branch at the same φ, burn-in, system size, box aspect, base
 roughness, polydispersity). :data:`KNOBS` lists
@@ -20,7 +21,10 @@ every one the study varies; ``knob.key`` names each one.
 **Configurations.** The default and each simulation knob are ensembles of
 :func:`bridges.ensemble.run` (cached, resumable); measurement knobs re-analyse the default's
 configurations from one :class:`bridges.ContactNetwork` per configuration at the largest
-tolerance, filtered to each knob's (:meth:`ContactNetwork.filter`).
+tolerance, filtered to each knob's (:meth:`ContactNetwork.filter`). The ``supports`` knob
+takes the triplets the settling recorded (:func:`bridges.bridges_from_triplets`): with it,
+the default is shaken with ``record_supports`` (the same states, the last cycle before each
+configuration recorded).
 
 **Error bars.** Every quantity has a bootstrap error over configurations. A measurement knob
 shares the default's configurations, so its change is bootstrapped *paired* (the same
@@ -56,7 +60,7 @@ import numpy as np
 
 from bridges import _validate as check
 from bridges import ensemble, fits, recipe, stats
-from bridges._clusters import find_bridges
+from bridges._clusters import bridges_from_triplets, find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
 from bridges.paper.results import Headline
@@ -72,6 +76,7 @@ __all__ = [
     "HEADLINE_NAMES",
     "KNOBS",
     "QUANTITIES",
+    "SUPPORTS",
     "TABLE_QUANTITIES",
     "FidelityStudy",
     "Knob",
@@ -113,6 +118,8 @@ HEADLINE_NAMES = {"fraction": "fraction_in_bridges", "linear_share": "linear_sha
 # The size at which the share of linear bridges is read: the paper's "linear bridges
 # predominate up to n ≈ 10".
 SHARE_SIZE = 10
+# Where the triplets of the bridges come from (Measurement.supports).
+SUPPORTS = ("geometric", "recorded")
 # The paper's system: 1630 grains in a 10 x 10 box (algorithms.md §1.1).
 _PAPER_N, _PAPER_SIDE = 1630, 10.0
 
@@ -142,6 +149,11 @@ class Measurement:
         ``"lsq"`` is least squares on the log-binned P(n).
     nu_n_max : int or None
         Largest size of the ν fit (:func:`bridges.fits.nu`).
+    supports : {"geometric", "recorded"}
+        Where each grain's triplet comes from: chosen by ``rule`` among the contacts of the
+        final positions at ``tol`` (:func:`bridges.find_bridges`), or the one the settling
+        recorded as the grain came to rest (:attr:`bridges.shaking.SettledPacking.supports`,
+        :func:`bridges.bridges_from_triplets`; ``rule`` unused, Z still at ``tol``).
     """
 
     tol: float = 1e-3
@@ -151,11 +163,15 @@ class Measurement:
     alpha_n_max: int | None = recipe.ALPHA_N_MAX
     tau_method: str = "mle"
     nu_n_max: int | None = None
+    supports: str = "geometric"
+
+    def __post_init__(self):
+        check.choice(self.supports, SUPPORTS, "supports")
 
     @property
-    def analysis(self) -> tuple[float, str, str]:
-        """What needs its own bridge finding: (tol, rule, linear_rule)."""
-        return (self.tol, self.rule, self.linear_rule)
+    def analysis(self) -> tuple[float, str, str, str]:
+        """What needs its own bridge finding: (tol, rule, linear_rule, supports)."""
+        return (self.tol, self.rule, self.linear_rule, self.supports)
 
 
 @dataclass(frozen=True)
@@ -218,6 +234,7 @@ def knob(name: str, value: str, **changes) -> Knob:
 KNOBS = (
     *(knob("contact tol", f"{t:g}", tol=t) for t in (1e-4, 3e-4, 3e-3, 1e-2, 2e-2)),
     knob("triplet rule", "lowest-separation", rule="lowest-separation"),
+    knob("supports", "recorded by the settling", supports="recorded"),
     knob("linear rule", "n+2 distinct base", linear_rule="base"),
     knob("linear rule", "loops only", linear_rule="loops"),
     knob("alpha fit", "LSQ n=2..10", alpha_method="lsq"),
@@ -249,15 +266,18 @@ KNOBS = (
 
 # ------------------------------------------------------------------------ measurement
 def _analyse(packing, analyses, network):
-    """Per (tol, rule, linear_rule): (bridge table, Z, fraction in bridges)."""
+    """Per (tol, rule, linear_rule, supports): (bridge table, Z, fraction in bridges)."""
     mobile = ~packing.fixed
     out = {}
-    for tol, rule, linear_rule in analyses:
+    for tol, rule, linear_rule, supports in analyses:
         filtered = network.filter(tol=tol)
-        bs = find_bridges(packing, tol=tol, rule=rule, linear_rule=linear_rule,
-                          contacts=filtered)
-        out[(tol, rule, linear_rule)] = (bs.table(), float(filtered.coordination()[mobile]
-                                                         .mean()), bs.fraction_in_bridges)
+        if supports == "recorded":
+            bs = bridges_from_triplets(packing, packing.supports, linear_rule=linear_rule)
+        else:
+            bs = find_bridges(packing, tol=tol, rule=rule, linear_rule=linear_rule,
+                              contacts=filtered)
+        out[(tol, rule, linear_rule, supports)] = (
+            bs.table(), float(filtered.coordination()[mobile].mean()), bs.fraction_in_bridges)
     return out
 
 
@@ -596,7 +616,7 @@ def kept_study(directory: str | os.PathLike | None, phi: float, knobs, *, comput
 
 
 def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, seed,
-                  executor, cache, progress):
+                  executor, cache, progress, record_supports=False):
     n = s.n or n
     base = ShakeSettings(box=tuple(s.box_scale * side for side in box_for(n)))
     try:
@@ -612,12 +632,13 @@ def _ensemble_for(phi, s: Simulation, *, n, runs, configs, every, equilibrate, s
     return ensemble.run(amplitude=amplitude, runs=runs, configs=configs, every=every,
                         equilibrate=max(every, round(equilibrate * s.equilibrate_scale)),
                         n=n, settings=settings, seed=seed, executor=executor, cache=cache,
-                        progress=progress, polydispersity=s.polydispersity)
+                        progress=progress, polydispersity=s.polydispersity,
+                        record_supports=record_supports)
 
 
 def knob_ensemble(phi: float, k: Knob | None = None, *, n: int, runs: int, configs: int,
                   every: int, equilibrate: int, seed: int = 0, executor=None, cache=True,
-                  progress: bool = False) -> ensemble.Ensemble:
+                  progress: bool = False, record_supports: bool = False) -> ensemble.Ensemble:
     """The ensemble :func:`study` shakes for the default (``k`` None) or a simulation knob
     (cached: after a study with the same parameters, it is read, not shaken).
 
@@ -629,6 +650,9 @@ def knob_ensemble(phi: float, k: Knob | None = None, *, n: int, runs: int, confi
         A knob of the ``"simulation"`` group, or None for the default.
     n, runs, configs, every, equilibrate, seed, executor, cache, progress
         As in :func:`study`.
+    record_supports : bool
+        With the supports the settling recorded (:func:`bridges.ensemble.run`), as
+        :func:`study` shakes the default for the ``supports`` knob; the states are the same.
 
     Returns
     -------
@@ -643,7 +667,8 @@ def knob_ensemble(phi: float, k: Knob | None = None, *, n: int, runs: int, confi
         raise ValueError(f"k must be a simulation knob or None, got {k!r}")
     return _ensemble_for(phi, Simulation() if k is None else k.simulation, n=n, runs=runs,
                          configs=configs, every=every, equilibrate=equilibrate, seed=seed,
-                         executor=executor, cache=cache, progress=progress)
+                         executor=executor, cache=cache, progress=progress,
+                         record_supports=record_supports)
 
 
 def _records(runs, analyses):
@@ -692,8 +717,9 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
               "equilibrate": equilibrate, "seed": seed, "executor": executor,
               "cache": cache, "progress": progress}
     default = Measurement()
-    base = _ensemble_for(phi, Simulation(), **common)
     measured = [k for k in knobs if k.group == "measurement"]
+    recorded = any(k.measurement.supports == "recorded" for k in measured)
+    base = _ensemble_for(phi, Simulation(), **common, record_supports=recorded)
     analyses = list(dict.fromkeys([default.analysis] + [k.measurement.analysis
                                                         for k in measured]))
     records = _records(base, analyses)
@@ -746,7 +772,8 @@ def study(phi: float, knobs=KNOBS, *, n: int, runs: int, configs: int, every: in
 # ---------------------------------------------------------------------------- the report
 def chosen_knobs(simulation_knobs) -> tuple[Knob, ...]:
     """The knobs of a report: every measurement knob of :data:`KNOBS` (they re-analyse the
-    default's configurations, at no simulation cost) and the simulation knobs asked for.
+    default's configurations, at no simulation cost but the ``supports`` knob's record of
+    the last cycle before each) and the simulation knobs asked for.
 
     Parameters
     ----------
