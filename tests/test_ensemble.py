@@ -408,7 +408,9 @@ def test_an_ensembles_supports_are_those_of_its_runs_shaken_whole():
 
 def test_supports_asked_of_a_cached_ensemble_shake_only_the_sampled_segments(tmp_path):
     ensemble.run(**SMALL, executor=SERIAL, cache=tmp_path)
-    recorded = ensemble.run(**SMALL, record_supports=True, executor=SERIAL, cache=tmp_path)
+    # on worker processes: a recorded state starts the next segment there
+    with cf.ProcessPoolExecutor(2) as pool:
+        recorded = ensemble.run(**SMALL, record_supports=True, executor=pool, cache=tmp_path)
     assert (recorded.computed, recorded.cached) == (SAMPLED_SEGMENTS,
                                                     SEGMENTS - SAMPLED_SEGMENTS)
     again = ensemble.run(**SMALL, record_supports=True, executor=Refuse(), cache=tmp_path)
