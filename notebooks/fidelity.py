@@ -98,13 +98,11 @@ if result is not None:  # nothing when the study is left out
 # %% [markdown]
 # ## Beside the sources (paper/fidelity_sources.md)
 #
-# - Arévalo, Maza & Pugnaloni, PRE 74, 021303 (2006),
-#   https://ar5iv.labs.arxiv.org/html/cond-mat/0603801 :
-#   "typically, 70 % of the particles are part of arches in a granular packing of hard
-#   spheres" (citing Pugnaloni & Barker 2004), about 60 % for hard disks.
-# - Mehta, Barker & Luck, J. Stat. Mech. (2004) P10014,
-#   https://tomesphere.com/paper/cond-mat/0312410 :
-#   the linear-bridge length distribution is exponential; no α, τ or ν value was reachable.
+# - Arévalo, Maza & Pugnaloni, PRE 74, 021303 (2006), arXiv cond-mat/0603801: "typically,
+#   70 % of the particles are part of arches in a granular packing of hard spheres" (citing
+#   Pugnaloni & Barker 2004), about 60 % for hard disks.
+# - Mehta, Barker & Luck, J. Stat. Mech. (2004) P10014, arXiv cond-mat/0312410: the
+#   linear-bridge length distribution is exponential; no α, τ or ν value was reachable.
 # - Commun. Phys. (2025), s42005-025-02229-4, Fig. 3,
 #   https://preview-www.nature.com/articles/s42005-025-02229-4/figures/3 :
 #   p = e^{−α} and ⟨n⟩ for LCOM, LSQS and RANDOM against Z; the numbers are in the figure
@@ -117,13 +115,12 @@ if result is not None:
 # %% [markdown]
 # ## α and τ against Z across generators (`bridges.paper.alpha_vs_z`)
 #
-# Does α collapse onto one curve α(Z), whatever made the packing? Each series is one
-# generator at one setting, measured at every contact tolerance of
-# `alpha_vs_z.TOLERANCES`: the MC shaking's default ensemble and its simulation knobs above
-# (the same cached ensembles), the committed paper-scale MC archive (N = 1630, per φ), and
-# the LAMMPS pours of `paper/data/dem/` (N = 1630 poured on a flat frictional floor, per
-# friction μ, pooled over seeds; and the tapped states). Hollow markers: more than 5 % of
-# the grains have no stabilising triplet at that tolerance (`alpha_vs_z.SUPPORTED`).
+# Does α collapse onto one curve α(Z), whatever made the packing? A series is one generator
+# at one setting at every tolerance of `alpha_vs_z.TOLERANCES`: the MC default and knobs
+# above (same cached ensembles), the paper-scale MC archive (N = 1630, per φ), the LAMMPS
+# pours of `paper/data/dem/` (N = 1630 on a flat frictional floor, per μ; the taps). Hollow:
+# over 5 % of grains without a triplet (`SUPPORTED`). Last, the verdict: can any generator
+# reach the paper's α and τ with its grains supported (`alpha_vs_z.reach`)?
 
 # %%
 with br.ensemble.executor(workers=workers) as pool:
@@ -131,9 +128,9 @@ with br.ensemble.executor(workers=workers) as pool:
                               archive=experiment.simulation_archive(), shake=result is not None,
                               dem=ROOT / "paper" / "data" / "dem", **protocol)
 alpha_vs_z.write_csv(z_rows, BUILD / "fidelity" / f"alpha_vs_z_{scale}.csv")
-# the paper's α, for the reader only (never an input of what is computed above)
-paper_alpha = {(r.system, r.quantity): r for r in br.paper.results.read_reference(
-    ROOT / "paper" / "reference_values.toml")}[("simulation.0.59", "alpha")]
+# the paper's values, for the reader only (never an input of what is computed above)
+references = br.paper.results.read_reference(ROOT / "paper" / "reference_values.toml")
+paper_alpha = next(r for r in references if (r.system, r.quantity) == ("simulation.0.59", "alpha"))
 if alpha_vs_z_dir:
     made = alpha_vs_z.provenance(scale, phi=phi, n_boot=n_boot, **protocol)
     alpha_vs_z.write_note(z_rows, ROOT / alpha_vs_z_dir, reference=paper_alpha, comment=made)
@@ -146,5 +143,8 @@ figure = plot.against_z_panels(z_rows, supported=alpha_vs_z.SUPPORTED,
 br.save_figure(figure, FIGURES / "fidelity_alpha_vs_z.png")
 
 # %%
+paper = {q: [r.value for r in references if r.quantity == q] for q in ("alpha", "tau")}
 print("\n".join(alpha_vs_z.collapse_lines(z_rows)
-                + alpha_vs_z.summary_lines(z_rows, reference_alpha=paper_alpha.value)))
+                + alpha_vs_z.summary_lines(z_rows, reference_alpha=paper_alpha.value)
+                + [f"verdict, {q}: " + alpha_vs_z.reach(z_rows, v, quantity=q)
+                   for q, v in paper.items()]))
