@@ -283,7 +283,10 @@ def test_ctrl_c_is_status_130_without_a_traceback(tmp_path):
     child = subprocess.Popen(
         [sys.executable, "-m", "bridges.cli", "simulate", "--n", "400", "--amplitude", "0.05",
          "--cycles", "100000", "--every", "1", "--quiet", "-o", str(state)],
-        stderr=subprocess.PIPE, text=True)
+        stderr=subprocess.PIPE, text=True,
+        # a suite started in the background (`make test-all &`) ignores SIGINT, and a child
+        # inherits that: give it the terminal's default, as an interactive user's run has
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # interrupt once the run is under way (its first saved state), not during start-up
     deadline = time.monotonic() + 240
     while not state.exists() and child.poll() is None and time.monotonic() < deadline:
