@@ -80,10 +80,22 @@ def small_polydisperse_bed():
     return deposit(40, 5, SMALL, diameters=lambda rng, n: rng.uniform(0.7, 1.3, n))
 
 
-@pytest.mark.parametrize("events", [False, True])
-@pytest.mark.parametrize("settling", ["collective", "sequential", "layered"])
-@pytest.mark.parametrize("amplitude", [0.0, 0.1])
-@pytest.mark.parametrize("bed", ["small_bed", "small_polydisperse_bed"])
+# The fast tier runs six of the 24 cases, in which every level of each parameter meets every
+# level of every other (a pairwise covering); the other 18 repeat those pairs in other triples
+# at ~0.2 s each against the pure-Python reference: slow tier.
+_PAIRWISE_CYCLES = {
+    ("small_bed", "collective", 0.0, False), ("small_polydisperse_bed", "collective", 0.1, True),
+    ("small_bed", "sequential", 0.1, True), ("small_polydisperse_bed", "sequential", 0.0, False),
+    ("small_bed", "layered", 0.0, True), ("small_polydisperse_bed", "layered", 0.1, False),
+}
+
+
+@pytest.mark.parametrize("bed, settling, amplitude, events", [
+    pytest.param(bed, settling, amplitude, events, id=f"{bed}-{amplitude}-{settling}-{events}",
+                 marks=() if (bed, settling, amplitude, events) in _PAIRWISE_CYCLES
+                 else pytest.mark.slow)
+    for bed in ("small_bed", "small_polydisperse_bed") for amplitude in (0.0, 0.1)
+    for settling in ("collective", "sequential", "layered") for events in (False, True)])
 def test_cycle_matches_reference(request, bed, settling, amplitude, events):
     _check_cycle_against_reference(request.getfixturevalue(bed), settling == "sequential",
                                    amplitude, mc=(5, 0.1, 0.3), events=events,
@@ -273,13 +285,14 @@ def test_callback_every_k_cycles(small_bed):
 
 # ----------------------------------------------------------------------------- physics
 @pytest.fixture(scope="module")
-def phi_by_amplitude():
-    settings = ShakeSettings(box=(6.0, 6.0))
-    start = deposit(450, 4, settings)
+def phi_by_amplitude(medium_bed):
+    # The medium bed (300 grains), 30 cycles, the mean of the last 15: a third of the work
+    # of 450 grains over 40 cycles, and the same margin (phi differs by 0.024-0.031 over
+    # shaking seeds 1, 2, 3, 8 against the 0.01 asked; 0.029 at 450 grains).
     result = {}
     for amplitude in (0.3, 0.02):
         phis = [p.packing_fraction(margin=2)
-                for _, p in shake_iter(start, amplitude, 40, seed=8, settings=settings)][20:]
+                for _, p in shake_iter(medium_bed, amplitude, 30, seed=8, settings=MEDIUM)][15:]
         result[amplitude] = np.mean(phis)
     return result
 
