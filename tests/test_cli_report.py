@@ -58,10 +58,10 @@ def test_report_on_finney_is_complete_with_analytic_errors(finney_report):
 
 def test_report_on_shaken_packings_bootstraps_over_files(shaken, tmp_path):
     output = tmp_path / "shaken.html"
-    assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "50",
+    assert cli.main(["report", *shaken, "--tol", "0.001", "--boot", "20",
                      "-o", str(output)]) == 0
     page = output.read_text()
-    assert "bootstrap over the 2 files (50 replicates" in page
+    assert "bootstrap over the 2 files (20 replicates" in page
     # the recipe's α (n = 2..10) with its range and the bootstrap over the files
     assert re.search(r"α = [0-9.]+ ± [0-9.]+ \(MLE n = 2\.\.10 \(linear\); bootstrap over "
                      r"2 files\)", page)

@@ -1,6 +1,8 @@
 """bridges.ensemble: the same tables from every executor, cache and resume, the command."""
 
 import concurrent.futures as cf
+import contextlib
+import io
 import math
 import multiprocessing
 import os
@@ -198,12 +200,24 @@ def test_cli_killed_then_resumed_gives_the_same_tables(tmp_path):
     assert br.read_table(out / "amplitude0.05_tol0.001_lowest-centroid.csv")
 
 
-def test_cli_prints_the_summary(tmp_path, capsys):
-    assert main([*CLI, "--cache", str(tmp_path / "cache"), "-o", str(tmp_path / "o")]) == 0
-    out = capsys.readouterr().out
+@pytest.fixture(scope="module")
+def cli_ensemble(tmp_path_factory):
+    """`bridges ensemble` with ``CLI``, run once for the tests that read it: (exit status,
+    its cache, its output directory, what it printed)."""
+    directory = tmp_path_factory.mktemp("cli")
+    cache, out = directory / "cache", directory / "o"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = main([*CLI, "--cache", str(cache), "-o", str(out)])
+    return status, cache, out, printed.getvalue()
+
+
+def test_cli_prints_the_summary(cli_ensemble):
+    status, _, directory, out = cli_ensemble
+    assert status == 0
     for word in ("alpha", "tau", "nu", "in bridges", "Z", "±"):
         assert word in out
-    assert (tmp_path / "o" / "summary_tol0.001_lowest-centroid.csv").is_file()
+    assert (directory / "summary_tol0.001_lowest-centroid.csv").is_file()
 
 
 @pytest.mark.parametrize(("change", "message"), [
@@ -226,12 +240,12 @@ def test_cli_bad_parameters_give_one_line_and_status_2(tmp_path, capsys, change,
     assert not (tmp_path / "o").exists()
 
 
-def test_cli_refuses_the_directory_of_another_ensemble(tmp_path, capsys):
-    cache = ["--cache", str(tmp_path / "cache")]
-    assert main([*CLI, *cache, "-o", str(tmp_path / "o")]) == 0
-    capsys.readouterr()
+def test_cli_refuses_the_directory_of_another_ensemble(cli_ensemble, tmp_path, capsys):
+    status, cache_directory, directory, _ = cli_ensemble
+    assert status == 0
+    cache = ["--cache", str(cache_directory)]
     other = [a if a != "0.1" else "0.2" for a in CLI]
-    assert main([*other, *cache, "-o", str(tmp_path / "o")]) == 2
+    assert main([*other, *cache, "-o", str(directory)]) == 2
     assert "holds another ensemble (different amplitude)" in capsys.readouterr().err
     (tmp_path / "full").mkdir()
     (tmp_path / "full" / "notes.txt").write_text("mine")
