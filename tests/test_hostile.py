@@ -613,6 +613,10 @@ def test_an_archive_is_checked_before_it_is_inflated(run, tmp_path, make, mentio
 
 
 # ------------------------------------------------------------------- 11. smaller holes
+# A real process, for a pipe as its standard output (~1 s); /dev/stdout resolves to that pipe,
+# the branch of atomic_write that test_fifos_and_standard_output_are_streamed takes in the
+# fast tier: slow tier.
+@pytest.mark.slow
 def test_standard_output_named_as_a_device_is_streamed_into_a_pipe():
     result = run_process("analyse", FINNEY, "--tol", "0.02", "-o", "/dev/stdout")
     assert result.returncode == 0, result.stderr
@@ -727,12 +731,22 @@ def _stripe(width):
     return spoil
 
 
+@pytest.fixture(scope="module")
+def clean_pair_scan():
+    """The pair scan and its segmentation by each denoising, shared by the outliers' cases:
+    (truth, volume, origin, {denoise: found})."""
+    pair, volume, origin = _pair_scan()
+    volume.setflags(write=False)
+    return pair, volume, origin, {denoise: br.segment(volume, denoise=denoise, origin=origin)
+                                  for denoise in ("reconstruction", "none")}
+
+
 @pytest.mark.parametrize("spoil", [_zinger(1e30), _zinger(-1e30), _stripe(1), _stripe(2)],
                          ids=["zinger", "negative zinger", "stripe", "stripe two wide"])
 @pytest.mark.parametrize("denoise", ["reconstruction", "none"])
-def test_an_outlier_sets_no_grey_level(spoil, denoise):
-    pair, volume, origin = _pair_scan()
-    clean = br.segment(volume, denoise=denoise, origin=origin)
+def test_an_outlier_sets_no_grey_level(clean_pair_scan, spoil, denoise):
+    pair, volume, origin, cleanly = clean_pair_scan
+    clean = cleanly[denoise]
     spoilt = volume.copy()
     spoil(spoilt)
     found = br.segment(spoilt, denoise=denoise, origin=origin)
