@@ -4,6 +4,7 @@ result, so that a cached result is served only to the code that would compute it
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import importlib.util
 import json
@@ -42,16 +43,31 @@ def _imported_sources(names: Sequence[str]) -> list[Path]:
         if name in seen or (path := _module_file(name)) is None:
             continue
         seen[name] = path
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Import):
-                todo += [a.name for a in node.names if a.name.startswith("bridges.")]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
-                    and node.module.split(".")[0] == "bridges":
-                for alias in node.names:
+        for module, aliases in _bridges_imports(path.read_text(encoding="utf-8")):
+            if aliases is None:
+                todo.append(module)
+            else:
+                for alias in aliases:
                     # `from bridges.x import y`: y is a module or a name of bridges.x
-                    child = f"{node.module}.{alias.name}"
-                    todo.append(child if _module_file(child) else node.module)
+                    child = f"{module}.{alias}"
+                    todo.append(child if _module_file(child) else module)
     return sorted(set(seen.values()))
+
+
+@functools.cache
+def _bridges_imports(source: str) -> tuple[tuple[str, tuple[str, ...] | None], ...]:
+    """The ``bridges`` imports in a module's ``source``, in the order of the syntax tree's
+    walk: ``(name, None)`` for ``import bridges.x``, ``(module, names)`` for ``from
+    bridges.x import names``. Cached by the source text itself, so that a digest parses each
+    module once per process and an edited module anew."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found += [(a.name, None) for a in node.names if a.name.startswith("bridges.")]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
+                and node.module.split(".")[0] == "bridges":
+            found.append((node.module, tuple(alias.name for alias in node.names)))
+    return tuple(found)
 
 
 def source_digest(objects: Sequence) -> str:
