@@ -57,7 +57,7 @@ from bridges._clusters import find_bridges
 from bridges._contacts import contact_network
 from bridges._io import atomic_write
 from bridges._packing import Packing, read_lammps_dump
-from bridges.paper import fidelity
+from bridges.paper import experiment, fidelity
 
 __all__ = [
     "COLUMNS",
@@ -381,14 +381,18 @@ def _file_key(path: Path) -> str:
     return "dump:" + hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def dem_packings(directory: str | os.PathLike) -> dict[tuple[str, float], list]:
+def dem_packings(directory: str | os.PathLike, *, grains: int | None = None
+                 ) -> dict[tuple[str, float], list]:
     """The committed LAMMPS packings (``paper/data/dem/``, written by
     ``scripts/dem_pours.py``), grouped for :func:`measure_all`.
 
     Parameters
     ----------
     directory : path-like
-        Holding ``pours.csv`` (columns ``file``, ``state``, ``mu``) and the dumps it names.
+        Holding ``pours.csv`` (columns ``file``, ``state``, ``mu``, ``grains``) and the dumps
+        it names.
+    grains : int, optional
+        Only the dumps of this many grains (default: every one).
 
     Returns
     -------
@@ -411,6 +415,8 @@ def dem_packings(directory: str | os.PathLike) -> dict[tuple[str, float], list]:
         rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
     groups: dict[tuple[str, float], list] = {}
     for row in rows:
+        if grains is not None and int(row["grains"]) != grains:
+            continue
         path = directory / row["file"]
         if not path.is_file():
             raise FileNotFoundError(f"{manifest} names {row['file']}, which is missing")
@@ -448,8 +454,10 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
       ensemble cache after the study, shaken otherwise), knob ``"default"`` or the knob's key;
     - ``MC archive``: each condition of the committed paper-scale archive ``archive``
       (:func:`bridges.archive.read`), knob ``"phi=<φ>"``;
-    - ``LAMMPS pour`` and ``LAMMPS tapped``: the dumps of ``dem`` (:func:`dem_packings`), one
-      series per friction, knob ``"mu=<μ>"``, pooled over seeds (pours) or taps.
+    - ``LAMMPS pour`` and ``LAMMPS tapped``: the dumps of ``dem`` (:func:`dem_packings`) of
+      the paper-scale simulations' grain count, one series per friction, knob ``"mu=<μ>"``,
+      pooled over seeds (pours) or taps. A larger pour there (the DEM stand-in of
+      :data:`bridges.paper.experiment.POURS`) is a system of its own, not pooled with them.
 
     Parameters
     ----------
@@ -489,7 +497,8 @@ def build(*, phi: float, knobs: Sequence = (), n: int, runs: int, configs: int, 
                            measure_all(held, tolerances=tolerances, cache=cache),
                            n_boot=n_boot, seed=seed, unit="configurations")
     if dem is not None:
-        for (state, mu), items in sorted(dem_packings(dem).items()):
+        witnesses = dem_packings(dem, grains=experiment.SCALES["paper"].n)
+        for (state, mu), items in sorted(witnesses.items()):
             rows += series(POURED if state == "pour" else TAPPED, f"mu={mu:g}",
                            measure_all(items, tolerances=tolerances, cache=cache),
                            n_boot=n_boot, seed=seed,
