@@ -71,10 +71,11 @@ __all__ = [
     "volume_slice",
 ]
 
-# The paper's packing fractions and its two "experiment" systems, each a fixed colour
-# (colour-blind safe, from matplotlib's tab10) so that every figure agrees.
+# The paper's packing fractions, its two "experiment" systems and the DEM stand-in for its
+# monodisperse beads, each a fixed colour (colour-blind safe, from matplotlib's tab10) so that
+# every figure agrees.
 _PHI_COLOURS = {0.58: "#1f77b4", 0.59: "#2ca02c", 0.60: "#ff7f0e", 0.62: "#d62728"}
-_SYSTEM_COLOURS = {"mono": "#9467bd", "poly": "#8c564b"}
+_SYSTEM_COLOURS = {"mono": "#9467bd", "poly": "#8c564b", "mono-dem": "#17becf"}
 ROLE_COLOURS = {"member": "#d62728", "base": "#1f77b4", "backbone": "#222222",
                 "support": "#7f7f7f"}
 """Colours of a bridge's members, base particles, backbone bonds and support links."""
@@ -87,13 +88,14 @@ _LOG_FLOOR = 0.1
 
 
 def colour(phi: float | None = None, system: str | None = None) -> str:
-    """The colour of a packing fraction (0.58, 0.59, 0.60, 0.62) or a system ('mono', 'poly').
+    """The colour of a packing fraction (0.58, 0.59, 0.60, 0.62) or a system ('mono', 'poly',
+    'mono-dem').
 
     Parameters
     ----------
     phi : float, optional
         Matched to the nearest of the paper's packing fractions within 0.005.
-    system : {"mono", "poly"}, optional
+    system : {"mono", "poly", "mono-dem"}, optional
 
     Returns
     -------

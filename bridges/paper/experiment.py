@@ -12,6 +12,10 @@ Two kinds of system:
   :func:`bridges.segment_grains` and analysed like a measured packing (:func:`scans`,
   :func:`experiment_tables`). The true packing of each scan is analysed the same way beside
   it, so that what imaging does to the numbers shows.
+- **DEM stand-ins** (:data:`POURS`): a committed LAMMPS pour of frictional spheres
+  (``paper/data/dem/``, made by ``scripts/dem_pours.py``) standing in for a bead system, a
+  second, physically frictional packing beside the shaken one, rendered with that system's
+  scene and segmented and analysed like its scans (:func:`scans` of a :class:`Pour`).
 
 A scan is one packing, so its error bars come from a bootstrap over lateral blocks of the
 analysed region (``Scale.blocks`` per side) of every scan: bridges of neighbouring blocks
@@ -30,8 +34,10 @@ scan it does not hold yet is left out (:func:`skipped_beads`).
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import functools
+import hashlib
 import math
 import os
 from dataclasses import dataclass
@@ -44,19 +50,19 @@ from bridges._cache import digest, source_digest, versions
 from bridges._clusters import find_bridges
 from bridges._compare import match_grains
 from bridges._contacts import contacts as _contacts
-from bridges._packing import Packing, load
+from bridges._packing import Packing, load, read_lammps_dump
 from bridges._table import BridgeTable
 from bridges.imaging import Scene, pair_scores, render, segment_grains
 from bridges.paper.results import Headline
 from bridges.shaking import ShakeSettings, bond_order, calibrated_range, settings_for_phi, simulate
 
-__all__ = ["ARCHIVE_MODES", "BEADS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables",
-           "Scale", "Scan", "System", "ToleranceRule", "alpha_variants", "archive_mode",
-           "contact_tolerance", "ensemble_at", "estimate", "estimate_fit", "experiment_tables",
-           "headline", "order", "scale", "scan_archive", "scanned_packings", "scans",
-           "shaken_packing", "simulation_archive", "simulation_runs", "simulations",
-           "size_fits", "size_fits_text", "size_headlines", "skipped_beads", "systems",
-           "tolerance_bracket", "tolerance_scores"]
+__all__ = ["ARCHIVE_MODES", "BEADS", "POURS", "SCALES", "TOLERANCES", "Beads", "ExperimentTables",
+           "Pour", "Scale", "Scan", "System", "ToleranceRule", "alpha_variants", "archive_mode",
+           "contact_tolerance", "dem_data", "ensemble_at", "estimate", "estimate_fit",
+           "experiment_tables", "headline", "order", "pour_windows", "scale", "scan_archive",
+           "scanned_packings", "scans", "shaken_packing", "simulation_archive", "simulation_runs",
+           "simulations", "size_fits", "size_fits_text", "size_headlines", "skipped_beads",
+           "systems", "tolerance_bracket", "tolerance_scores"]
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,74 @@ class Beads:
 BEADS = {"mono": Beads("mono", 200.0, 15.0, 18000, 0.623),
          "poly": Beads("poly", 300.0, 50.0, 5000, 0.597)}
 """The paper's two bead systems (its text: glass beads, µCT at 6.88 µm voxels)."""
+
+
+@dataclass(frozen=True)
+class Pour:
+    """A committed DEM pour standing in for a bead system: frictional spheres poured by
+    LAMMPS (``scripts/dem_pours.py``) as many as the bead system's scan holds.
+
+    Attributes
+    ----------
+    name : str
+        E.g. ``"mono-dem"``.
+    beads : Beads
+        The bead system it stands in for: its scans' scene, contact tolerance and φ.
+
+    Notes
+    -----
+    The deck pours equal spheres, so a stand-in for beads with a spread of diameters is
+    monodisperse; its friction was chosen by ``scripts/dem_pours.py`` (the μ whose smaller
+    pours come nearest the beads' φ), and the manifest ``pours.csv`` says which.
+    """
+
+    name: str
+    beads: Beads
+
+    @property
+    def system(self) -> str:
+        """Its name in :mod:`bridges.paper.results`, e.g. ``"experiment.mono-dem"``."""
+        return f"experiment.{self.name}"
+
+    @property
+    def path(self) -> Path:
+        """The committed dump: the one untapped pour of the manifest
+        ``paper/data/dem/pours.csv`` with as many grains as the beads' scan.
+
+        Raises
+        ------
+        FileNotFoundError
+            Without the manifest or the dump.
+        ValueError
+            If the manifest lists no such pour, or more than one.
+        """
+        manifest = dem_data() / "pours.csv"
+        with open(manifest, newline="") as handle:
+            rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
+        chosen = [row["file"] for row in rows
+                  if row["state"] == "pour" and int(row["grains"]) == self.beads.count]
+        if len(chosen) != 1:
+            raise ValueError(f"{manifest} lists {len(chosen)} untapped pours of "
+                             f"{self.beads.count} grains for {self.system}, expected one "
+                             f"(python scripts/dem_pours.py --stand-in makes it)")
+        path = dem_data() / chosen[0]
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: the pour of {self.system} is in the manifest "
+                                    f"but not on disk")
+        return path
+
+    def packing(self) -> Packing:
+        """The poured packing (periodic in x and y, floor at the box's lower z)."""
+        return read_lammps_dump(self.path)
+
+
+POURS = {"mono-dem": Pour("mono-dem", BEADS["mono"])}
+"""The DEM stand-ins, each beside the bead system it stands in for."""
+
+
+def dem_data() -> Path:
+    """Where the DEM pours are committed (``scripts/dem_pours.py``)."""
+    return paths.ROOT / "paper" / "data" / "dem"
 
 
 @dataclass(frozen=True)
@@ -407,8 +481,10 @@ class Scan:
     Attributes
     ----------
     beads : Beads
+        The bead system scanned, or the one a DEM pour stands in for.
     truth : Packing
-        The shaken packing (periodic, floor at 0, base grains fixed).
+        The scanned packing: the shaken one (periodic, floor at 0, base grains fixed), or a
+        DEM pour or a lateral window of it (:func:`pour_windows`).
     found : Packing
         Centres and radii recovered from the scan (no box, no floor).
     cut : ndarray of bool
@@ -421,7 +497,10 @@ class Scan:
         Its cache key.
     target_phi : float
         The φ it was shaken to: the beads' φ, or the nearest end of the calibrated range of
-        their size distribution when that does not reach it (see :func:`scans`).
+        their size distribution when that does not reach it (see :func:`scans`); for a DEM
+        pour, the beads' φ its friction was chosen for.
+    width : float
+        Lateral side of the scanned sample: its side faces are at 0 and ``width`` in x and y.
     """
 
     beads: Beads
@@ -432,6 +511,7 @@ class Scan:
     shape: tuple[int, int, int]
     key: str
     target_phi: float
+    width: float
 
 
 def _scene(beads: Beads, s: Scale) -> Scene:
@@ -445,6 +525,26 @@ def _scan_key(state_key: str, scene: Scene) -> str:
     source = source_digest([render, segment_grains, Scene])
     return digest({"what": "scan", **versions(), "source": source,
                              "state": state_key, "scene": repr(scene)})
+
+
+def _segmented(truth: Packing, scene: Scene, key: str, path: Path | None
+               ) -> tuple[Packing, np.ndarray, tuple[int, int, int]]:
+    """The grains segmented from the scan of ``truth`` and which of them a face cuts, read
+    from ``path`` when stored there, else rendered, segmented and stored (``path`` None:
+    not stored); and the scan's shape."""
+    origin, shape = scene.grid(truth.centres, truth.radii)
+    if path is not None and path.is_file():
+        packing = load(path, deep_overlaps="allow")  # our own segmentation, stored
+        with np.load(path, allow_pickle=False) as stored:
+            cut = stored["cut"]
+    else:
+        volume = render(truth, scene)
+        segmentation = segment_grains(volume, scene.voxel_size, origin=origin)
+        packing, cut = segmentation.packing, segmentation.cut
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            packing.save(path, extra={"cut": cut, "scan_key": np.array(key)})
+    return packing, np.asarray(cut, dtype=bool), tuple(int(k) for k in shape)
 
 
 def _beads(beads) -> Beads:
@@ -546,13 +646,16 @@ def scanned_packings(beads, scale_, *, independent: bool = False, executor=None,
 
 def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True,
           progress: bool = False) -> list[Scan]:
-    """The scans of a bead system at a scale: shaken, rendered, segmented, all cached.
+    """The scans of a bead system at a scale: shaken, rendered, segmented, all cached; or
+    those of a DEM stand-in, its windows (:func:`pour_windows`) rendered with the scene of
+    the beads it stands in for and segmented (cached in ``<cache>/scans``).
 
     Parameters
     ----------
     beads, scale_, independent
         As in :func:`scanned_packings` (``independent``: the scan that measures the contact
-        tolerance).
+        tolerance; a bead system only). ``beads`` may also be a :class:`Pour` or the name of
+        one (a key of :data:`POURS`).
     executor, cache, progress
         As in :func:`bridges.ensemble.run` (the shaking runs on the executor; rendering and
         segmentation in this process).
@@ -569,6 +672,11 @@ def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True
     calibrated φ is the target instead and ``Scan.target_phi`` says so; the φ reached is
     measured, never assumed.
     """
+    if isinstance(beads, Pour) or beads in POURS:
+        if independent:
+            raise ValueError("a DEM pour has no independent scan: its contact tolerance is "
+                             "that of the beads it stands in for")
+        return _pour_scans(POURS.get(beads, beads), scale(scale_), cache)
     beads = _beads(beads)
     s = scale(scale_)
     runs, directory, target = scanned_packings(beads, s, independent=independent,
@@ -578,23 +686,71 @@ def scans(beads, scale_, *, independent: bool = False, executor=None, cache=True
     found = []
     for configuration in runs:
         truth = configuration.packing()
-        origin, shape = scene.grid(truth.centres, truth.radii)
         key = _scan_key(configuration.key, scene)
         name = f"found{configuration.run:03d}" if s.archived else key
         path = directory / f"{name}.npz" if directory is not None else None
-        if path is not None and path.is_file():
-            packing = load(path, deep_overlaps="allow")  # our own segmentation, stored
-            with np.load(path, allow_pickle=False) as stored:
-                cut = stored["cut"]
-        else:
-            volume = render(truth, scene)
-            segmentation = segment_grains(volume, scene.voxel_size, origin=origin)
-            packing, cut = segmentation.packing, segmentation.cut
-            if path is not None:
-                directory.mkdir(parents=True, exist_ok=True)
-                packing.save(path, extra={"cut": cut, "scan_key": np.array(key)})
-        found.append(Scan(beads, truth, packing, np.asarray(cut, dtype=bool),
-                          scene.voxel_size, tuple(int(k) for k in shape), key, target))
+        packing, cut, shape = _segmented(truth, scene, key, path)
+        found.append(Scan(beads, truth, packing, cut, scene.voxel_size, shape, key, target,
+                          truth.box[0]))
+    return found
+
+
+def pour_windows(pour: Pour, scale_) -> list[tuple[Packing, float]]:
+    """The scanned samples of a DEM pour at a scale, each a packing and its lateral side.
+
+    At a scale whose scans hold the paper's bead count (the pour's), the whole periodic pour.
+    At a scale of fewer beads per scan, ``Scale.scans`` disjoint square windows of the pour's
+    full height holding about that many grains each, their lower corners spaced along the
+    box's diagonal: the grains whose centres lie in the window (the pour is periodic, so a
+    window may wrap), shifted so that it spans [0, side) in x and y, with no box (a window
+    is not periodic) and the pour's floor.
+
+    Parameters
+    ----------
+    pour : Pour
+    scale_ : str or Scale
+
+    Returns
+    -------
+    list of (Packing, float)
+
+    Raises
+    ------
+    ValueError
+        If the windows would overlap (more scans than fit side by side along the diagonal).
+    """
+    s = scale(scale_)
+    whole = pour.packing()
+    box = float(whole.box[0])
+    count = s.bead_count(pour.beads)
+    if count >= len(whole):
+        return [(whole, box)]
+    side = box * math.sqrt(count / len(whole))  # grains per floor area are uniform
+    if s.scans * side > box:
+        raise ValueError(f"{s.scans} windows of side {side:.3g} do not fit apart along the "
+                         f"diagonal of the {box:.3g} box of {pour.system}")
+    windows = []
+    for k in range(s.scans):
+        shifted = whole.centres.copy()
+        shifted[:, :2] = np.mod(shifted[:, :2] - k * box / s.scans, box)
+        inside = np.all(shifted[:, :2] < side, axis=1)
+        windows.append((Packing(shifted[inside], whole.radii[inside], box=None,
+                                floor=whole.floor), side))
+    return windows
+
+
+def _pour_scans(pour: Pour, s: Scale, cache) -> list[Scan]:
+    scene = _scene(pour.beads, s)
+    store = ensemble._cache_dir(cache)
+    dump = hashlib.sha256(pour.path.read_bytes()).hexdigest()
+    found = []
+    for k, (truth, side) in enumerate(pour_windows(pour, s)):
+        key = _scan_key(digest({"what": "pour window", "dump": dump, "window": k,
+                                "side": side, "grains": len(truth)}), scene)
+        path = store / "scans" / f"{key}.npz" if store is not None else None
+        packing, cut, shape = _segmented(truth, scene, key, path)
+        found.append(Scan(pour.beads, truth, packing, cut, scene.voxel_size, shape, key,
+                          pour.beads.phi, side))
     return found
 
 
@@ -607,6 +763,7 @@ class ExperimentTables:
     Attributes
     ----------
     beads : Beads
+        The bead system scanned, or the one a DEM pour stands in for.
     tol : float
     rule : str
     found, truth : list of bridges.BridgeTable
@@ -657,7 +814,8 @@ def experiment_tables(beads, scale_, *, tol: float, rule: str = "lowest-centroid
 
     Parameters
     ----------
-    beads : str or Beads
+    beads : str, Beads or Pour
+        A bead system or a DEM stand-in (:func:`scans`).
     scale_ : str or Scale
     tol : float
         Relative contact gap tolerance (the paper gives none for its scans).
@@ -674,7 +832,7 @@ def experiment_tables(beads, scale_, *, tol: float, rule: str = "lowest-centroid
     taken = scans(beads, s, executor=executor, cache=cache, progress=progress)
     found, truth = [], []
     for scan in taken:
-        box = scan.truth.box[0]
+        box = scan.width
         for packing, into in ((scan.found, found), (scan.truth, truth)):
             # as a scan is measured: no periodic box, floor at 0; a segmentation may overlap
             # deeply where it split a grain, which is its result, not corrupt input
@@ -867,8 +1025,12 @@ def _mean_err(values) -> tuple[float, float]:
 def _scan_phi(scan: Scan, packing: Packing, margin: float) -> float:
     """Bulk packing fraction of the scan's analysed region (3 d above the floor and below
     the surface, ``margin`` inside the side faces), the same region for scan and truth."""
-    lo, hi = scan.truth.analysis_region(3.0)
-    box = scan.truth.box[0]
+    box = scan.width
+    # only the slab's heights come from the truth: viewed across its side faces as if
+    # periodic, which a window of a pour is not, its analysis region is the slab alone
+    slab = Packing(scan.truth.centres, scan.truth.radii, box=(box, box),
+                   floor=scan.truth.floor, max_overlap=None)
+    lo, hi = slab.analysis_region(3.0)
     region = (np.array([margin, margin, lo[2]]), np.array([box - margin, box - margin, hi[2]]))
     return Packing(packing.centres, packing.radii,
                    max_overlap=None).packing_fraction(region=region)
@@ -878,7 +1040,8 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
             which=("simulation", "experiment"), executor=None, cache=True,
             progress: bool = False) -> list[System]:
     """Every system of a scale: the simulations at each φ, then each bead system's scan and
-    its true packing.
+    its true packing, then each DEM stand-in's (:data:`POURS`) scan and its true packing,
+    at the contact tolerance of the beads it stands in for.
 
     Parameters
     ----------
@@ -898,7 +1061,7 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
     Returns
     -------
     list of System
-        Without the bead systems of :func:`skipped_beads`.
+        Without the bead systems of :func:`skipped_beads`, nor their stand-ins.
     """
     from bridges.plot import colour  # plot imports matplotlib: only when systems are drawn
 
@@ -917,19 +1080,23 @@ def systems(scale_, *, tol: float, tol_scan: float | None = None, rule: str = "l
             found.append(System(f"simulation.{phi:.2f}", f"simulation φ = {phi:.2f}",
                                 chosen, tol, rule, colour(phi=phi), "o", mean, err, phi))
     if "experiment" in which:
-        for name, beads in BEADS.items():
-            if name in skipped:
+        tols = {}
+        for name, scanned in [*BEADS.items(), *POURS.items()]:
+            beads = scanned.beads if isinstance(scanned, Pour) else scanned
+            if beads.name in skipped:
                 continue
-            chosen_tol = (tol_scan if tol_scan is not None else
-                          contact_tolerance(beads, s, tol=tol, executor=executor, cache=cache,
-                                            progress=progress).best)
-            analysed = experiment_tables(beads, s, tol=chosen_tol, rule=rule,
+            if beads.name not in tols:
+                tols[beads.name] = (tol_scan if tol_scan is not None else
+                                    contact_tolerance(beads, s, tol=tol, executor=executor,
+                                                      cache=cache, progress=progress).best)
+            chosen_tol = tols[beads.name]
+            analysed = experiment_tables(scanned, s, tol=chosen_tol, rule=rule,
                                          executor=executor, cache=cache, progress=progress)
             for part, suffix, marker, words in (("found", "", "o", "scan"),
                                                 ("truth", ":truth", "s", "true packing")):
                 mean, err = _mean_err([_scan_phi(scan, getattr(scan, part), s.margin)
                                        for scan in analysed.scans])
-                found.append(System(f"{beads.system}{suffix}", f"{name} {words}",
+                found.append(System(f"{scanned.system}{suffix}", f"{name} {words}",
                                     analysed.tables(part), chosen_tol, rule,
                                     colour(system=name), marker, mean, err,
                                     analysed.scans[0].target_phi))
