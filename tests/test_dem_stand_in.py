@@ -39,7 +39,7 @@ def _box_bounds(path):
 
 
 def test_the_stand_in_is_the_committed_pour_of_as_many_grains_as_the_beads(poured):
-    assert STAND_IN.beads is BEADS["mono"] and STAND_IN.system == "experiment.mono-dem"
+    assert STAND_IN.beads is BEADS["mono"] and STAND_IN.system == "experiment.mono:dem"
     assert len(poured) == BEADS["mono"].count
     (xlo, xhi), (ylo, yhi), (zlo, _) = _box_bounds(STAND_IN.path)
     assert poured.floor == zlo == 0.0  # the floor is the box's lower z, the wall's plane
@@ -119,7 +119,7 @@ def test_the_stand_in_is_a_system_of_the_quick_scale_beside_the_scans(monkeypatc
     monkeypatch.setattr(experiment, "BEADS", {})
     found = experiment.systems("quick", tol=1e-3, tol_scan=0.01, which=("experiment",),
                                cache=None)
-    assert [s.key for s in found] == ["experiment.mono-dem", "experiment.mono-dem:truth"]
+    assert [s.key for s in found] == ["experiment.mono:dem", "experiment.mono:dem:truth"]
     scan, truth = found
     assert scan.experiment and scan.tol == 0.01 and scan.target == BEADS["mono"].phi
     quick = SCALES["quick"]

@@ -132,8 +132,9 @@ class Pour:
 
     @property
     def system(self) -> str:
-        """Its name in :mod:`bridges.paper.results`, e.g. ``"experiment.mono-dem"``."""
-        return f"experiment.{self.name}"
+        """Its name in :mod:`bridges.paper.results`, the DEM variant of the bead system's,
+        ``"experiment.mono:dem"``: listed beside it, without a paper value of its own."""
+        return f"{self.beads.system}:dem"
 
     @property
     def path(self) -> Path:
@@ -980,7 +981,7 @@ class System:
     ----------
     key : str
         Its name in :mod:`bridges.paper.results` (``"simulation.0.58"``, ``"experiment.mono"``,
-        ``"experiment.mono:truth"``...).
+        ``"experiment.mono:truth"``, ``"experiment.mono:dem"``...).
     label : str
         Legend text.
     configurations : list
