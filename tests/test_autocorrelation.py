@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.signal import lfilter
 
 import bridges as br
 from bridges.shaking import autocorrelation_time
@@ -20,7 +19,13 @@ def ar1(coefficient: float, runs: int, samples: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     noise = rng.standard_normal((runs, samples))
     noise[:, 0] /= math.sqrt(1 - coefficient**2)
-    return lfilter([1.0], [1.0, -coefficient], noise, axis=1)
+    # x[t] = a x[t-1] + e[t], one step at a time across the runs (scipy.signal.lfilter would
+    # do it, at 0.6 s of import in a fast suite that needs it nowhere else)
+    series = np.empty_like(noise)
+    series[:, 0] = noise[:, 0]
+    for t in range(1, samples):
+        series[:, t] = coefficient * series[:, t - 1] + noise[:, t]
+    return series
 
 
 @pytest.mark.parametrize("coefficient", [0.5, 0.8, 0.9])

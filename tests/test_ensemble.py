@@ -254,6 +254,7 @@ def test_cli_refuses_the_directory_of_another_ensemble(cli_ensemble, tmp_path, c
     assert main([*CLI, *cache, "-o", str(tmp_path / "full")]) == 2
 
 
+@pytest.mark.slow  # importing dask.distributed alone takes ~1 s; every dask test is slow
 def test_an_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("distributed")
     with pytest.raises(ValueError, match="cannot reach the dask scheduler"), \

@@ -314,7 +314,8 @@ def test_bad_scene_files_are_refused(tmp_path, text, message):
 
 def test_rendering_slab_by_slab_into_a_file_gives_the_same_voxels(tmp_path):
     finney = br.datasets.finney()
-    scene = Scene(voxel_size=0.25, effects=[PartialVolume("supersampled", 2), *POST_EFFECTS])
+    # coarse voxels: the one-slice slabs re-render their halo for every slice
+    scene = Scene(voxel_size=0.4, effects=[PartialVolume("supersampled", 2), *POST_EFFECTS])
     whole = render(finney, scene)
     slice_bytes = 16 * whole.shape[1] * whole.shape[2]
     halo = 2 * Blur(1.0).halo
